@@ -1,0 +1,34 @@
+# smc-lab: `make run` serves the dashboard, `make test` runs every test. Both bootstrap .venv first,
+# with nothing but python3 and pip.
+
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: run test lint bench figures clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(BIN)/python -m app
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+bench: $(STAMP)
+	$(BIN)/python bench/bench_core.py
+
+figures: $(STAMP)
+	$(BIN)/smc-sim figures --out docs/figures
+
+clean:
+	rm -rf $(VENV) out figures .pytest_cache

@@ -1,0 +1,168 @@
+"""smc-sim: the letter's comparison from the command line.
+
+    smc-sim run [--controller smc|usosmo|both] [--duration 20] [--dt 0.001] [--out DIR] ...
+    smc-sim figures [--out DIR] ...
+
+Errors in the input (a bad flag, a negative gain, an unusable URDF, an unreachable task) and a run
+that diverges end with one line on stderr and exit code 2; no file is left half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from ._files import write_atomic
+from .controllers import SmcGains
+from .errors import SmcError
+from .experiment import RunResult, run_controllers
+from .model import DEFAULT_URDF, RobotModel
+from .observer import ObserverGains
+from .plant import PlantSettings
+from .simulation import SimConfig
+
+_DEF_SIM = SimConfig()
+_DEF_SMC = SmcGains()
+_DEF_OBS = ObserverGains()
+_DEF_PLANT = PlantSettings()
+
+
+def _float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def _vector(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(_float(x) for x in text.split(","))
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r} ({exc})") from None
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    sim = p.add_argument_group("run")
+    sim.add_argument("--controller", choices=("smc", "usosmo", "both"), default="both",
+                     help="which controller(s) to run (default: both)")
+    sim.add_argument("--duration", type=_float, default=_DEF_SIM.duration, help="run length [s] (default: 20)")
+    sim.add_argument("--dt", type=_float, default=_DEF_SIM.dt, help="control period [s] (default: 0.001)")
+    sim.add_argument("--substeps", type=int, default=_DEF_SIM.substeps,
+                     help="plant integration sub-steps per control period (default: 1)")
+    sim.add_argument("--initial-offset", type=_vector, default=_DEF_SIM.initial_offset, metavar="Q1,Q2,..",
+                     help="q(0) - q_des(0) [rad] (default: 0.1,-0.1,0.1)")
+    plant = p.add_argument_group("plant")
+    plant.add_argument("--uncertainty", type=_float, default=_DEF_PLANT.uncertainty,
+                       help="model error u: true H, V, G are (1+u) times the URDF's (default: 0.3)")
+    plant.add_argument("--disturbance-scale", type=_float, default=_DEF_PLANT.disturbance_scale,
+                       help="multiplies the letter's disturbance tau_d (default: 1)")
+    plant.add_argument("--no-friction", action="store_true", help="turn the friction f_r off")
+    gains = p.add_argument_group("controller and observer gains (defaults: the letter's Table 1)")
+    gains.add_argument("--beta", type=_float, default=_DEF_SMC.beta, help="surface slope beta [1/s]")
+    gains.add_argument("--gamma", type=_float, default=_DEF_SMC.gamma, help="reaching gain Gamma [1/s]")
+    gains.add_argument("--rho", type=_float, default=_DEF_SMC.rho, help="switching gain rho [rad/s^2]")
+    gains.add_argument("--delta-bound", type=_float, default=_DEF_SMC.delta_bound,
+                       help="SMC's uncertainty bound delta [rad/s^2]")
+    gains.add_argument("--boundary-layer", type=_float, default=_DEF_SMC.boundary_layer, metavar="WIDTH",
+                       help="replace sign(s) by sat(s/WIDTH) [rad/s] (default: 0, sign)")
+    gains.add_argument("--pi1", type=_float, default=_DEF_OBS.pi1, help="observer gain pi1")
+    gains.add_argument("--pi2", type=_float, default=_DEF_OBS.pi2, help="observer gain pi2")
+    gains.add_argument("--alpha", type=_float, default=_DEF_OBS.alpha, help="observer weight alpha")
+    robot = p.add_argument_group("robot")
+    robot.add_argument("--urdf", type=Path, default=DEFAULT_URDF, help="robot description (default: the letter's arm)")
+    robot.add_argument("--ee", default="ee", help="end-effector frame name (default: ee)")
+
+
+def parser() -> argparse.ArgumentParser:
+    """The smc-sim argument parser."""
+    top = argparse.ArgumentParser(
+        prog="smc-sim",
+        description="Conventional SMC against the USOSMO-based SMC on a robot arm (nothing here is random: "
+        "the same flags always give the same files).",
+    )
+    sub = top.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="simulate and write <controller>.csv and metrics.json")
+    _common(run)
+    run.add_argument("--out", type=Path, default=Path("out"), help="output folder (default: ./out)")
+    fig = sub.add_parser("figures", help="draw the letter's Figures 2-6 and a metrics table")
+    _common(fig)
+    fig.add_argument("--out", type=Path, default=Path("figures"), help="output folder (default: ./figures)")
+    return top
+
+
+def config_from_args(args: argparse.Namespace) -> SimConfig:
+    """Build (and so validate) the SimConfig that the flags describe."""
+    return SimConfig(
+        controller="usosmo" if args.controller == "both" else args.controller,
+        dt=args.dt,
+        duration=args.duration,
+        substeps=args.substeps,
+        initial_offset=args.initial_offset,
+        smc=SmcGains(args.beta, args.gamma, args.rho, args.delta_bound, args.boundary_layer),
+        observer=ObserverGains(args.pi1, args.pi2, args.alpha),
+        plant=dataclasses.replace(
+            _DEF_PLANT,
+            uncertainty=args.uncertainty,
+            disturbance_scale=args.disturbance_scale,
+            friction=not args.no_friction,
+        ),
+    )
+
+
+def _table(results: list[RunResult]) -> str:
+    def vec(values: list[float]) -> str:
+        return " ".join(f"{v:9.2e}" for v in values)
+
+    lines = []
+    for r in results:
+        m = r.metrics
+        lines.append(f"{r.name}: {m['steps']} steps in {m['wall_time_s']:.2f} s "
+                     f"({r.config.duration / m['wall_time_s']:.0f}x real time)")
+        lines.append(f"  RMS joint error [rad]      {vec(m['rms_error_joint'])}")
+        lines.append(f"  RMS Cartesian error [m]    {vec(m['rms_error_cartesian'])}")
+        lines.append(f"  torque variation [N m/s]   {vec(m['torque_tv_per_s'])}")
+        if "rms_estimation_error" in m:
+            lines.append(f"  RMS delta error [rad/s^2]  {vec(m['rms_estimation_error'])}")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the smc-sim console script; returns the exit code."""
+    args = parser().parse_args(argv)
+    names = ("smc", "usosmo") if args.controller == "both" else (args.controller,)
+    try:
+        config = config_from_args(args)
+        model = RobotModel(args.urdf, ee_frame=args.ee)
+        results = run_controllers(config, names, model)
+        out: Path = args.out
+        out.mkdir(parents=True, exist_ok=True)
+        if args.command == "run":
+            for r in results:
+                r.write_csv(out / f"{r.name}.csv")
+            metrics = {r.name: r.metrics for r in results}
+            write_atomic(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+        else:
+            from .figures import write_figures
+
+            write_figures(results, out)
+    except SmcError as exc:
+        print(f"smc-sim: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"smc-sim: error: cannot write to {args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    print(_table(results))
+    print(f"wrote {', '.join(sorted(p.name for p in out.iterdir() if not p.name.startswith('.')))} in {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,158 @@
+"""The letter's Figures 2-6 and a metrics table, drawn from finished runs with matplotlib.
+
+matplotlib is imported here only, with the non-interactive Agg backend: the core never needs it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ._files import write_atomic
+from .experiment import RunResult
+
+COLORS = {"smc": "#d62728", "usosmo": "#1f77b4", "desired": "#222222"}
+LABELS = {"smc": "SMC (eq. 12)", "usosmo": "USOSMO-SMC (eq. 9)", "desired": "desired"}
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> None:
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    write_atomic(path, buf.getvalue())
+
+
+def figure_estimation(result: RunResult, path: Path) -> None:
+    """Fig. 2: the observer's delta_hat against the true delta, per joint."""
+    plt = _pyplot()
+    t = result.log.array("t")
+    d, dh = result.log.array("delta"), result.log.array("delta_hat")
+    n = d.shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n), sharex=True)
+    for j, ax in enumerate(np.atleast_1d(axes)):
+        ax.plot(t, d[:, j], color="#999999", lw=2.0, label=r"true $\delta$")
+        ax.plot(t, dh[:, j], color=COLORS["usosmo"], lw=1.0, ls="--", label=r"USOSMO $\hat\delta$")
+        ax.set_ylabel(rf"joint {j + 1} [rad/s$^2$]")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].legend(loc="upper right")
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    fig.suptitle("Fig. 2: lumped uncertainty and its USOSMO estimate")
+    _save(fig, path)
+    plt.close(fig)
+
+
+def figure_path(results: list[RunResult], path: Path) -> None:
+    """Fig. 3: the end-effector path in 3-D, desired and achieved."""
+    plt = _pyplot()
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    ee_des = results[0].ee_des
+    ax.plot(*ee_des.T, color=COLORS["desired"], lw=2.5, label=LABELS["desired"])
+    for r in results:
+        ax.plot(*r.ee.T, color=COLORS[r.name], lw=1.0, ls="--", label=LABELS[r.name])
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.set_zlabel("Z [m]")
+    ax.legend()
+    ax.set_title("Fig. 3: trajectory tracking")
+    _save(fig, path)
+    plt.close(fig)
+
+
+def _errors(results: list[RunResult], path: Path, title: str, which: str) -> None:
+    plt = _pyplot()
+    first = results[0]
+    cols = 3 if which == "cartesian" else first.log.n
+    names = ["X", "Y", "Z"] if which == "cartesian" else [f"joint {j + 1}" for j in range(cols)]
+    unit = "m" if which == "cartesian" else "rad"
+    fig, axes = plt.subplots(cols, 1, figsize=(8, 2.2 * cols), sharex=True)
+    for r in results:
+        t = r.log.array("t")
+        err = r.ee - r.ee_des if which == "cartesian" else r.log.array("q") - r.log.array("q_des")
+        for j, ax in enumerate(np.atleast_1d(axes)):
+            ax.plot(t, err[:, j], color=COLORS[r.name], lw=1.0, label=LABELS[r.name])
+    for j, ax in enumerate(np.atleast_1d(axes)):
+        ax.set_ylabel(f"{names[j]} error [{unit}]")
+        ax.set_yscale("symlog", linthresh=1e-6)
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].legend(loc="upper right")
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    fig.suptitle(title + " (symmetric log scale, linear below 1e-6)")
+    _save(fig, path)
+    plt.close(fig)
+
+
+def figure_torques(results: list[RunResult], path: Path) -> None:
+    """Fig. 6: control torques of both controllers, per joint."""
+    plt = _pyplot()
+    n = results[0].log.n
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n), sharex=True)
+    for r in results:
+        t, tau = r.log.array("t"), r.log.array("tau")
+        for j, ax in enumerate(np.atleast_1d(axes)):
+            ax.plot(t, tau[:, j], color=COLORS[r.name], lw=0.6, alpha=0.85, label=LABELS[r.name])
+    for j, ax in enumerate(np.atleast_1d(axes)):
+        ax.set_ylabel(f"tau {j + 1} [N m]")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].legend(loc="upper right")
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    fig.suptitle("Fig. 6: control torques")
+    _save(fig, path)
+    plt.close(fig)
+
+
+def metrics_table(results: list[RunResult]) -> str:
+    """A Markdown table of the steady-state metrics, one row per metric and joint/axis."""
+
+    def fmt(values: list[float]) -> str:
+        return ", ".join(f"{v:.3g}" for v in values)
+
+    names = [r.name for r in results]
+    rows = [
+        ("RMS joint error [rad]", "rms_error_joint"),
+        ("max joint error [rad]", "max_error_joint"),
+        ("RMS Cartesian error X, Y, Z [m]", "rms_error_cartesian"),
+        ("torque total variation [N m/s]", "torque_tv_per_s"),
+        ("RMS estimation error [rad/s^2]", "rms_estimation_error"),
+    ]
+    lines = ["| metric (t >= 2 s) | " + " | ".join(LABELS[n] for n in names) + " |"]
+    lines.append("|---" * (len(names) + 1) + "|")
+    for label, key in rows:
+        cells = [fmt(r.metrics[key]) if key in r.metrics else "–" for r in results]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    rtf = [f"{r.config.duration / r.metrics['wall_time_s']:.0f}x" for r in results]
+    lines.append("| real-time factor | " + " | ".join(rtf) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_figures(results: list[RunResult], out: Path) -> list[Path]:
+    """Draw Figures 2-6 and metrics.md into `out`; returns the paths written."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    by_name = {r.name: r for r in results}
+    paths = []
+    if "usosmo" in by_name:
+        paths.append(out / "fig2_estimation.png")
+        figure_estimation(by_name["usosmo"], paths[-1])
+    paths.append(out / "fig3_path.png")
+    figure_path(results, paths[-1])
+    paths.append(out / "fig4_cartesian_errors.png")
+    _errors(results, paths[-1], "Fig. 4: Cartesian tracking errors", "cartesian")
+    paths.append(out / "fig5_joint_errors.png")
+    _errors(results, paths[-1], "Fig. 5: joint tracking errors", "joint")
+    paths.append(out / "fig6_torques.png")
+    figure_torques(results, paths[-1])
+    paths.append(out / "metrics.md")
+    write_atomic(paths[-1], metrics_table(results))
+    return paths

@@ -1,0 +1,110 @@
+"""RobotModel: the nominal rigid-body model of an arm, read from a URDF. The only module importing pinocchio.
+
+Pinocchio's split is kept: `model` is the description, `data` the workspace. Every method takes joint
+vectors in pinocchio's joint order (`joint_names`) as float arrays of shape (n,).
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ModelError
+
+DEFAULT_URDF = Path(__file__).resolve().parents[2] / "assets" / "urdf" / "arm3.urdf"
+"""The letter's 3-DOF arm (paper-notes section 5), shipped in `assets/urdf/`."""
+
+
+class RobotModel:
+    """Nominal dynamics H0, V0, G0 and end-effector kinematics of a fixed-base arm of revolute joints.
+
+    `rnea(q, v, a) = H0 a + V0 v + G0` [N m] (inverse dynamics) and `aba(q, v, tau) = Theta + J tau`
+    [rad/s^2] (forward dynamics) in the letter's notation (J = H0^-1). These two calls are all the
+    controllers, the observer and the plant need.
+    """
+
+    def __init__(self, urdf: str | Path = DEFAULT_URDF, *, ee_frame: str = "ee") -> None:
+        path = Path(urdf)
+        if not path.is_file():
+            raise ModelError(f"URDF file not found: {path}")
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except (RuntimeError, ValueError) as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ModelError(f"cannot parse URDF {path}: {first}") from exc
+        if model.nv == 0:
+            raise ModelError(f"URDF {path} has no movable joint")
+        if model.nq != model.nv:
+            raise ModelError(
+                f"URDF {path} has joints with more position than velocity coordinates "
+                f"(nq={model.nq}, nv={model.nv}: continuous or floating joints); only revolute and "
+                "prismatic joints are supported"
+            )
+        if not model.existFrame(ee_frame):
+            frames = ", ".join(f.name for f in model.frames if f.name != "universe")
+            raise ModelError(f"URDF {path} has no frame named {ee_frame!r}; its frames are: {frames}")
+        self.path = path
+        """Where the description was read from."""
+        self.model = model
+        """Pinocchio model (description)."""
+        self.data = model.createData()
+        """Pinocchio data (workspace); not thread-safe: one RobotModel per thread."""
+        self.ee_frame = ee_frame
+        """Name of the end-effector frame whose origin follows the task."""
+        self.ee_id = model.getFrameId(ee_frame)
+        self.n = model.nv
+        """Number of joints."""
+        self.joint_names: tuple[str, ...] = tuple(model.names[1:])
+        """Joint names in pinocchio's order (the order of every joint vector here)."""
+        self.gravity = np.array(model.gravity.linear)
+        """Gravity in the world frame [m/s^2]."""
+        # Bound once: the simulation calls these every step, and a partial costs no Python frame.
+        self.rnea = functools.partial(pin.rnea, model, self.data)
+        self.aba = functools.partial(pin.aba, model, self.data)
+
+    def copy(self) -> RobotModel:
+        """A model with its own workspace (pinocchio data are not shareable between threads)."""
+        return RobotModel(self.path, ee_frame=self.ee_frame)
+
+    def inertia(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia matrix H0(q), full and symmetric [kg m^2]."""
+        H = pin.crba(self.model, self.data, q)
+        return np.triu(H) + np.triu(H, 1).T
+
+    def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Coriolis, centrifugal and gravity torques V0(q, v) v + G0(q) [N m]."""
+        return pin.nonLinearEffects(self.model, self.data, q, v)
+
+    def ee_position(self, q: np.ndarray) -> np.ndarray:
+        """End-effector origin in the world frame [m], shape (3,)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.ee_id].translation.copy()
+
+    def ee_positions(self, qs: np.ndarray) -> np.ndarray:
+        """End-effector origins for a sequence of configurations, shape (N, 3) [m]."""
+        out = np.empty((len(qs), 3))
+        for i, q in enumerate(qs):
+            pin.framesForwardKinematics(self.model, self.data, q)
+            out[i] = self.data.oMf[self.ee_id].translation
+        return out
+
+    def ee_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Linear Jacobian of the end-effector origin, world-aligned, shape (3, n) [m/rad]."""
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, pin.LOCAL_WORLD_ALIGNED)
+        return J[:3].copy()
+
+    def ee_jdot_v(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Drift term dJ/dt v of the end-effector origin's acceleration, world frame [m/s^2]."""
+        pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.n))
+        acc = pin.getFrameClassicalAcceleration(
+            self.model, self.data, self.ee_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        return acc.linear.copy()
+
+    def joint_placements(self, q: np.ndarray) -> list[np.ndarray]:
+        """World placements of every joint frame (4x4 homogeneous), for drawing [m]."""
+        pin.forwardKinematics(self.model, self.data, q)
+        return [self.data.oMi[i].homogeneous.copy() for i in range(1, self.model.njoints)]

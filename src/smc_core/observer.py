@@ -1,0 +1,71 @@
+"""USOSMO: the uniform second-order sliding-mode observer of letter eq. (4)-(5), with its sign fixed.
+
+Per joint, with eps = v - x2_hat (the velocity estimation error):
+
+    x2_hat' = J tau + Theta + delta_hat + pi1 Psi1(eps)
+    delta_hat' = + pi2 Psi2(eps)          (the letter prints -pi2; that sign diverges, paper-notes 2)
+    Psi1(eps) = [eps]^0.5 + alpha [eps]^1.5
+    Psi2(eps) = 0.5 [eps]^0 + 2 alpha eps + 1.5 alpha^2 [eps]^2     (= Psi1' Psi1)
+
+where [x]^p = |x|^p sign(x). With delta_tilde = delta - delta_hat the error dynamics are the uniform
+robust exact differentiator (letter eq. 6). Discretised with explicit Euler at the control period.
+Vectorised (any leading batch shape); `Simulation` runs the same step on Python floats.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate as check
+
+
+@dataclass(frozen=True)
+class ObserverGains:
+    """Gains of the USOSMO (letter eq. 4-5, Table 1)."""
+
+    pi1: float = 10.0
+    """Gain on Psi1(eps), the velocity-error injection [(rad/s)^0.5 / s]."""
+    pi2: float = 60.0
+    """Gain on Psi2(eps), the uncertainty estimate's rate [1/s^2]."""
+    alpha: float = 2.0 * math.sqrt(30.0)
+    """Weight of the high-order terms that make convergence uniform [(rad/s)^-1]."""
+
+    def __post_init__(self) -> None:
+        check.positive("ObserverGains", "pi1", self.pi1)
+        check.positive("ObserverGains", "pi2", self.pi2)
+        check.non_negative("ObserverGains", "alpha", self.alpha)
+
+
+def psi1(eps: np.ndarray, alpha: float) -> np.ndarray:
+    """Psi1(eps) = [eps]^0.5 + alpha [eps]^1.5, elementwise."""
+    eps = np.asarray(eps, dtype=float)
+    mag = np.abs(eps)
+    return np.sign(eps) * np.sqrt(mag) * (1.0 + alpha * mag)
+
+
+def psi2(eps: np.ndarray, alpha: float) -> np.ndarray:
+    """Psi2(eps) = 0.5 [eps]^0 + 2 alpha eps + 1.5 alpha^2 [eps]^2, elementwise (= Psi1' Psi1)."""
+    eps = np.asarray(eps, dtype=float)
+    mag = np.abs(eps)
+    return np.sign(eps) * (0.5 + mag * (2.0 * alpha + 1.5 * alpha * alpha * mag))
+
+
+def observer_step(
+    x2_hat: np.ndarray,
+    delta_hat: np.ndarray,
+    v: np.ndarray,
+    a_nominal: np.ndarray,
+    gains: ObserverGains,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One explicit-Euler step of length dt [s]: returns the new (x2_hat, delta_hat), elementwise.
+
+    `v` is the measured joint velocity [rad/s]; `a_nominal` = Theta + J tau, the acceleration the
+    nominal model predicts for the applied torque [rad/s^2].
+    """
+    eps = np.asarray(v, dtype=float) - x2_hat
+    x2_next = x2_hat + dt * (np.asarray(a_nominal, dtype=float) + delta_hat + gains.pi1 * psi1(eps, gains.alpha))
+    return x2_next, delta_hat + dt * gains.pi2 * psi2(eps, gains.alpha)

@@ -1,0 +1,108 @@
+"""The true robot of letter eq. (1): heavier than its model, with friction and an external disturbance.
+
+    H q'' + V q' + G + f_r(q') + tau_d = tau,   H = (1+u) H0, V = (1+u) V0, G = (1+u) G0
+
+so that q'' = aba0(q, v, (tau - f_r - tau_d) / (1 + u)): one nominal forward-dynamics call.
+Friction f_r = coulomb sign(v) + viscous v per joint; the disturbance is the letter's (paper-notes 1),
+
+    tau_d,j = k_d ( sum_m A_jm sin(w_m t) + c_j [q_j]^0.8 ).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _validate as check
+from .errors import ConfigError
+from .model import RobotModel
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """An external joint disturbance: sinusoids in time plus a term in the joint position."""
+
+    amplitudes: tuple[tuple[float, ...], ...] = ((6.0, 4.0, 0.0, 2.0), (5.0, 1.0, 0.0, 2.0), (7.0, 0.0, 3.0, 2.0))
+    """A[j][m]: amplitude of sin(w_m t) on joint j [N m]."""
+    frequencies: tuple[float, ...] = (2.0, 0.5, 1.0 / 3.0, 1.0)
+    """w_m [rad/s]."""
+    position_gains: tuple[float, ...] = (3.0, 2.0, 3.0)
+    """c_j: coefficient of [q_j]^exponent [N m / rad^exponent]."""
+    exponent: float = 0.8
+    """Exponent of the position term (signed power)."""
+
+    def __post_init__(self) -> None:
+        n = len(self.position_gains)
+        if len(self.amplitudes) != n or any(len(r) != len(self.frequencies) for r in self.amplitudes):
+            raise ConfigError(
+                "Disturbance.amplitudes must have one row per joint and one column per frequency"
+            )
+
+    @property
+    def n(self) -> int:
+        """Number of joints it acts on."""
+        return len(self.position_gains)
+
+    def waves(self, t: np.ndarray) -> np.ndarray:
+        """The time part sum_m A_jm sin(w_m t) at times t of shape (N,); returns (N, n) [N m]."""
+        t = np.asarray(t, dtype=float)
+        return np.sin(np.outer(t, self.frequencies)) @ np.asarray(self.amplitudes, dtype=float).T
+
+
+LETTER_DISTURBANCE = Disturbance()
+"""The letter's tau_d for its 3-DOF arm (section 5)."""
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    """How the true robot departs from its nominal model (paper-notes 1)."""
+
+    uncertainty: float = 0.3
+    """u: the true H, V, G are (1 + u) times the nominal ones [-]."""
+    disturbance_scale: float = 1.0
+    """k_d: multiplies the letter's tau_d [-]."""
+    friction: bool = True
+    """Whether the friction f_r acts at all."""
+    coulomb: float = 0.01
+    """Coulomb friction, the coefficient of sign(v) [N m]."""
+    viscous: float = 2.0
+    """Viscous friction, the coefficient of v [N m s/rad]."""
+    disturbance: Disturbance = field(default_factory=Disturbance)
+    """The disturbance's shape (amplitudes, frequencies, position term)."""
+
+    def __post_init__(self) -> None:
+        check.non_negative("PlantSettings", "uncertainty", self.uncertainty)
+        check.non_negative("PlantSettings", "disturbance_scale", self.disturbance_scale)
+        check.non_negative("PlantSettings", "coulomb", self.coulomb)
+        check.non_negative("PlantSettings", "viscous", self.viscous)
+
+
+def friction_torque(v: np.ndarray, settings: PlantSettings) -> np.ndarray:
+    """f_r(v) = coulomb sign(v) + viscous v per joint [N m]; zero when friction is off."""
+    v = np.asarray(v, dtype=float)
+    if not settings.friction:
+        return np.zeros_like(v)
+    return settings.coulomb * np.sign(v) + settings.viscous * v
+
+
+def effective_torque(
+    tau: np.ndarray, q: np.ndarray, v: np.ndarray, wave: np.ndarray, settings: PlantSettings
+) -> np.ndarray:
+    """(tau - f_r(v) - tau_d) / (1 + u): the torque that gives the true q'' through the nominal aba [N m].
+
+    `wave` is the disturbance's time part at this instant (`Disturbance.waves`). Elementwise.
+    """
+    q = np.asarray(q, dtype=float)
+    d = settings.disturbance
+    tau_d = settings.disturbance_scale * (
+        np.asarray(wave, dtype=float) + np.asarray(d.position_gains) * np.sign(q) * np.abs(q) ** d.exponent
+    )
+    return (np.asarray(tau, dtype=float) - friction_torque(v, settings) - tau_d) / (1.0 + settings.uncertainty)
+
+
+def true_acceleration(
+    model: RobotModel, tau: np.ndarray, q: np.ndarray, v: np.ndarray, wave: np.ndarray, settings: PlantSettings
+) -> np.ndarray:
+    """The true robot's q'' = aba0(q, v, effective_torque(...)) [rad/s^2], for one state of shape (n,)."""
+    return model.aba(q, v, effective_torque(tau, q, v, wave, settings))

@@ -1,0 +1,335 @@
+"""Fixed-step closed-loop simulation of the letter's setup: plant, observer and one controller.
+
+One control step of length dt, from t_k = k dt:
+
+1. the controller reads (q_k, v_k), the reference at t_k and the observer's delta_hat_k, and returns
+   tau_k (held constant over the step, zero-order hold) and a_nom_k = Theta + J tau_k;
+2. the true plant is integrated over [t_k, t_k + dt] with `substeps` semi-implicit Euler sub-steps
+   (v += h q''(t, q, v, tau_k), then q += h v, with h = dt / substeps);
+3. the true lumped uncertainty of the step is delta_k = (v_{k+1} - v_k) / dt - a_nom_k, the mean
+   true acceleration minus the nominal prediction (paper-notes 1: from the true acceleration);
+4. the observer takes one explicit-Euler step with the measured v_k and a_nom_k.
+
+The observer runs under both controllers (so SMC's plots can show what it would have estimated);
+only the USOSMO-SMC uses its estimate.
+
+The step is one fused loop over the joints on Python floats, with two pinocchio calls (rnea for the
+controller, aba for the plant). For a handful of joints numpy's ~1 us per call would dominate; the
+vectorised laws in `controllers`, `observer` and `plant` define the same arithmetic, and
+tests/test_simulation.py checks that a step here equals their composition.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal, NamedTuple
+
+import numpy as np
+
+from . import _validate as check
+from .controllers import CONTROLLERS, SmcGains, switching_gain
+from .errors import ConfigError, SimulationDiverged
+from .ik import DEFAULT_SEED, Reference, joint_reference
+from .log import RunLog
+from .model import RobotModel
+from .observer import ObserverGains
+from .plant import PlantSettings
+from .trajectory import CartesianTask
+
+ControllerName = Literal["smc", "usosmo"]
+
+copysign = math.copysign
+sqrt = math.sqrt
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything a run depends on. Defaults are the letter's (Table 1, section 5, paper-notes)."""
+
+    controller: ControllerName = "usosmo"
+    """Which law closes the loop: "smc" (eq. 12) or "usosmo" (eq. 9)."""
+    dt: float = 1e-3
+    """Control period [s]."""
+    duration: float = 20.0
+    """Length of the run [s]."""
+    substeps: int = 1
+    """Plant integration sub-steps per control period (semi-implicit Euler) [-]."""
+    initial_offset: tuple[float, ...] = (0.1, -0.1, 0.1)
+    """q(0) - q_des(0) [rad]; v(0) = 0."""
+    max_speed: float = 100.0
+    """A joint speed beyond this counts as divergence [rad/s]."""
+    smc: SmcGains = field(default_factory=SmcGains)
+    """Sliding-mode gains (both laws)."""
+    observer: ObserverGains = field(default_factory=ObserverGains)
+    """USOSMO gains."""
+    plant: PlantSettings = field(default_factory=PlantSettings)
+    """Model error, friction and disturbance of the true robot."""
+    task: CartesianTask = field(default_factory=CartesianTask)
+    """The end-effector path."""
+
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ConfigError(
+                f"SimConfig.controller must be one of {', '.join(CONTROLLERS)}, got {self.controller!r}"
+            )
+        check.positive("SimConfig", "dt", self.dt)
+        check.positive("SimConfig", "duration", self.duration)
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or self.substeps < 1:
+            raise ConfigError(f"SimConfig.substeps must be an integer >= 1, got {self.substeps!r}")
+        for i, x in enumerate(self.initial_offset):
+            check.finite("SimConfig", f"initial_offset[{i}]", x)
+        check.positive("SimConfig", "max_speed", self.max_speed)
+        if self.dt > self.duration:
+            raise ConfigError(f"SimConfig.dt ({self.dt} s) is longer than the run ({self.duration} s)")
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps in the run."""
+        return int(round(self.duration / self.dt))
+
+    def times(self) -> np.ndarray:
+        """Control instants t_k = k dt, k = 0 .. steps - 1 [s]."""
+        return np.arange(self.steps) * self.dt
+
+
+class Snapshot(NamedTuple):
+    """The state of a simulation after its latest step (frozen; safe to hand to another thread)."""
+
+    step: int
+    """Number of control steps taken."""
+    t: float
+    """Simulation time [s]."""
+    q: tuple[float, ...]
+    """Joint positions [rad]."""
+    v: tuple[float, ...]
+    """Joint velocities [rad/s]."""
+    q_des: tuple[float, ...]
+    """Reference positions at t [rad]."""
+    tau: tuple[float, ...]
+    """Last applied torque [N m]."""
+    delta: tuple[float, ...]
+    """True lumped uncertainty of the last step [rad/s^2]."""
+    delta_hat: tuple[float, ...]
+    """Observer estimate [rad/s^2]."""
+    s: tuple[float, ...]
+    """Sliding variable [rad/s]."""
+
+
+def make_reference(model: RobotModel, config: SimConfig, q_seed=DEFAULT_SEED) -> Reference:
+    """The joint references of config.task on the control instants of config (IK; may raise)."""
+    return joint_reference(model, config.task, config.times(), q_seed)
+
+
+class Simulation:
+    """One closed loop, stepped by the caller (`step`) or run to the end (`run`).
+
+    The same config (and reference) always gives the same log: nothing here is random.
+    """
+
+    def __init__(
+        self,
+        config: SimConfig,
+        model: RobotModel | None = None,
+        reference: Reference | None = None,
+    ) -> None:
+        self.model = model if model is not None else RobotModel()
+        n = self.model.n
+        if len(config.initial_offset) != n:
+            raise ConfigError(
+                f"SimConfig.initial_offset has {len(config.initial_offset)} entries, the arm has {n} joints"
+            )
+        if config.plant.disturbance.n != n:
+            raise ConfigError(f"the disturbance acts on {config.plant.disturbance.n} joints, the arm has {n}")
+        if reference is None:
+            reference = make_reference(self.model, config)
+        elif len(reference.t) < config.steps or (
+            len(reference.t) > 1 and not math.isclose(float(reference.t[1] - reference.t[0]), config.dt)
+        ):
+            raise ConfigError("the reference does not match the config's time grid")
+        self.reference = reference
+        self._ref_q = reference.q.tolist()
+        self._ref_v = reference.v.tolist()
+        self._ref_a = reference.a.tolist()
+        sub_t = np.arange(config.steps * config.substeps) * (config.dt / config.substeps)
+        self._waves = config.plant.disturbance.waves(sub_t).tolist()
+        self.uses_observer = CONTROLLERS[config.controller].uses_observer
+        """Whether the estimate feeds the control law (the USOSMO-SMC)."""
+        self._zeros = [0.0] * n
+        self._set_config(config)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to t = 0: q = q_des(0) + initial_offset, v = 0, observer at rest; empties the log."""
+        n = self.model.n
+        self.k = 0
+        """Index of the next control step."""
+        self._q = [a + b for a, b in zip(self._ref_q[0], self.config.initial_offset)]
+        self._v = [0.0] * n
+        self.x2_hat = [0.0] * n
+        """Observer's velocity estimate [rad/s]."""
+        self.delta_hat = [0.0] * n
+        """Observer's lumped-uncertainty estimate [rad/s^2]."""
+        self.log = RunLog(n, self.config.controller, has_estimate=self.uses_observer)
+        """Everything logged since the last reset."""
+        self.diverged: SimulationDiverged | None = None
+        """Set once the loop has diverged; every later step raises it again."""
+        self._last: tuple[list[float], ...] = ([0.0] * n,) * 4
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint positions now [rad]."""
+        return np.array(self._q)
+
+    @property
+    def v(self) -> np.ndarray:
+        """Joint velocities now [rad/s]."""
+        return np.array(self._v)
+
+    @property
+    def t(self) -> float:
+        """Current simulation time [s]."""
+        return self.k * self.config.dt
+
+    @property
+    def done(self) -> bool:
+        """Whether every step of the run has been taken."""
+        return self.k >= self.config.steps
+
+    def configure(self, config: SimConfig) -> None:
+        """Take new gains and plant settings between two steps (the time grid must not change)."""
+        fixed = ("controller", "dt", "duration", "substeps", "task", "initial_offset")
+        changed = [f for f in fixed if getattr(config, f) != getattr(self.config, f)]
+        if changed or config.plant.disturbance != self.config.plant.disturbance:
+            raise ConfigError(
+                f"{', '.join(changed) or 'the disturbance shape'} change only with a new Simulation"
+            )
+        self._set_config(config)
+
+    def _set_config(self, config: SimConfig) -> None:
+        """Keep config and the constants the step derives from it (computed once, not per step)."""
+        self.config = config
+        g, pl, ob = config.smc, config.plant, config.observer
+        c, b = (pl.coulomb, pl.viscous) if pl.friction else (0.0, 0.0)
+        alpha = ob.alpha
+        self._constants = (
+            config.dt, g.beta, g.gamma, g.boundary_layer, switching_gain(config.controller, g),
+            self.uses_observer, 1.0 / (1.0 + pl.uncertainty), pl.disturbance_scale,
+            pl.disturbance.exponent, pl.disturbance.position_gains, c, b, config.substeps,
+            config.dt / config.substeps, alpha, 2.0 * alpha, 1.5 * alpha * alpha,
+            config.dt * ob.pi1, config.dt * ob.pi2, config.max_speed,
+        )  # fmt: skip
+
+    def step(self) -> None:
+        """Advance one control step and log it; raises SimulationDiverged when the loop blows up."""
+        if self.diverged is not None:
+            raise self.diverged
+        k = self.k
+        (dt, beta, gamma, width, K, uses_observer, inv_1u, kd, p, pos_gains, c, b, n_sub, h,
+         alpha, c2, c3, k1, k2, max_speed) = self._constants  # fmt: skip
+        q0, v0 = self._q, self._v
+        x2_hat, delta_hat = self.x2_hat, self.delta_hat
+        dh_used = delta_hat if uses_observer else self._zeros
+        model = self.model
+        q_des = self._ref_q[k]
+
+        # 1. Controller (eq. 9 or 12): a_cmd, then tau = rnea(q, v, a_cmd).
+        s_out = []
+        a_cmd = []
+        for qj, vj, qd, vd, ad, dh in zip(q0, v0, q_des, self._ref_v[k], self._ref_a[k], dh_used):
+            e_dot = vj - vd
+            s = e_dot + beta * (qj - qd)
+            if width > 0.0:
+                r = s / width
+                sw = 1.0 if r > 1.0 else (-1.0 if r < -1.0 else r)
+            else:
+                sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+            s_out.append(s)
+            a_cmd.append(ad - beta * e_dot - gamma * s - K * sw - dh)
+        q_arr, v_arr = np.array(q0), np.array(v0)
+        tau = model.rnea(q_arr, v_arr, np.array(a_cmd)).tolist()
+
+        # 2. True plant, semi-implicit Euler sub-steps with tau held.
+        q, v = q0, v0
+        # Explicit loops, not comprehensions: on Python 3.11 a comprehension would turn these locals
+        # into closure cells and cost a few microseconds per step.
+        for i in range(n_sub):
+            tau_eff = []
+            for tj, wj, gj, qj, vj in zip(tau, self._waves[k * n_sub + i], pos_gains, q, v):
+                f_r = (c if vj > 0.0 else (-c if vj < 0.0 else 0.0)) + b * vj
+                tau_eff.append((tj - kd * (wj + gj * copysign(abs(qj) ** p, qj)) - f_r) * inv_1u)
+            if i:
+                q_arr, v_arr = np.array(q), np.array(v)
+            acc = model.aba(q_arr, v_arr, np.array(tau_eff)).tolist()
+            q_next = []
+            v_next = []
+            for qj, vj, aj in zip(q, v, acc):
+                vj += h * aj
+                v_next.append(vj)
+                q_next.append(qj + h * vj)
+            q, v = q_next, v_next
+        if not max(map(abs, v)) < max_speed:  # the comparison is False for nan too
+            self._diverge((k + 1) * dt, v)
+
+        # 3. True lumped uncertainty of the step; 4. observer (eq. 4-5, sign fixed), explicit Euler.
+        delta = []
+        x2_next = []
+        dh_next = []
+        for vj, v1, aj, xj, dj in zip(v0, v, a_cmd, x2_hat, delta_hat):
+            delta.append((v1 - vj) / dt - aj)
+            eps = vj - xj
+            xj += dt * (aj + dj)
+            if eps > 0.0:
+                xj += k1 * sqrt(eps) * (1.0 + alpha * eps)
+                dj += k2 * (0.5 + eps * (c2 + c3 * eps))
+            elif eps < 0.0:
+                mag = -eps
+                xj -= k1 * sqrt(mag) * (1.0 + alpha * mag)
+                dj -= k2 * (0.5 + mag * (c2 + c3 * mag))
+            x2_next.append(xj)
+            dh_next.append(dj)
+
+        # The lists logged are never mutated afterwards: the log keeps references, not copies.
+        self.log.append((k * dt, q0, q_des, tau, delta, delta_hat, s_out))
+        self._last = (tau, delta, delta_hat, s_out)
+        self.x2_hat, self.delta_hat = x2_next, dh_next
+        self._q, self._v = q, v
+        self.k = k + 1
+
+    def _diverge(self, t: float, v: list[float]) -> None:
+        bound = self.config.max_speed
+        joint = next(j for j, x in enumerate(v) if not abs(x) < bound)
+        value = v[joint]
+        what = (
+            "a non-finite speed" if not math.isfinite(value) else f"|v| = {abs(value):.3g} rad/s > {bound:g}"
+        )
+        self.diverged = SimulationDiverged(
+            f"{self.config.controller} diverged at t = {t:.4f} s: joint {joint + 1} reached {what}",
+            t=t,
+            joint=joint,
+            value=value,
+        )
+        raise self.diverged
+
+    def run(self) -> RunLog:
+        """Step to the end of the run and return the log."""
+        step = self.step
+        for _ in range(self.config.steps - self.k):
+            step()
+        return self.log
+
+    def snapshot(self) -> Snapshot:
+        """The current state, for display."""
+        k = min(self.k, self.config.steps - 1)
+        tau, delta, delta_hat, s = self._last
+        return Snapshot(
+            self.k,
+            self.t,
+            tuple(self._q),
+            tuple(self._v),
+            tuple(self._ref_q[k]),
+            tuple(tau),
+            tuple(delta),
+            tuple(delta_hat),
+            tuple(s),
+        )

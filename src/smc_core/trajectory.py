@@ -1,0 +1,56 @@
+"""The letter's Cartesian task (section 5): a circle in the y-z plane drifting along x.
+
+    X = 0.85 - 0.01 t,  Y = 0.2 + 0.2 sin(0.5 t),  Z = 0.7 + 0.2 cos(0.5 t)   [m]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate as check
+
+
+@dataclass(frozen=True)
+class CartesianTask:
+    """A circle of radius `radius` in the y-z plane around `center`, whose centre drifts along x."""
+
+    center: tuple[float, float, float] = (0.85, 0.2, 0.7)
+    """Circle centre at t = 0, world frame [m]."""
+    radius: float = 0.2
+    """Circle radius [m]."""
+    omega: float = 0.5
+    """Angular rate around the circle [rad/s]."""
+    drift: float = -0.01
+    """Speed of the centre along x [m/s]."""
+
+    def __post_init__(self) -> None:
+        for i, c in enumerate(self.center):
+            check.finite("CartesianTask", f"center[{i}]", c)
+        check.non_negative("CartesianTask", "radius", self.radius)
+        check.finite("CartesianTask", "omega", self.omega)
+        check.finite("CartesianTask", "drift", self.drift)
+
+    def position(self, t: np.ndarray) -> np.ndarray:
+        """Desired end-effector position at times t, shape t.shape + (3,) [m]."""
+        t = np.asarray(t, dtype=float)
+        cx, cy, cz = self.center
+        w = self.omega * t
+        return np.stack(
+            [cx + self.drift * t, cy + self.radius * np.sin(w), cz + self.radius * np.cos(w)], axis=-1
+        )
+
+    def velocity(self, t: np.ndarray) -> np.ndarray:
+        """Its time derivative [m/s]."""
+        t = np.asarray(t, dtype=float)
+        w = self.omega * t
+        rw = self.radius * self.omega
+        return np.stack([np.full_like(t, self.drift), rw * np.cos(w), -rw * np.sin(w)], axis=-1)
+
+    def acceleration(self, t: np.ndarray) -> np.ndarray:
+        """Its second time derivative [m/s^2]."""
+        t = np.asarray(t, dtype=float)
+        w = self.omega * t
+        rw2 = self.radius * self.omega**2
+        return np.stack([np.zeros_like(t), -rw2 * np.sin(w), -rw2 * np.cos(w)], axis=-1)
