@@ -1,7 +1,7 @@
 """smc_core: the letter's sliding-mode controllers, USOSMO observer and 3-DOF arm, headless.
 
-    >>> from smc_core import SimConfig, run_controllers
-    >>> smc, usosmo = run_controllers(SimConfig(duration=5.0))
+>>> from smc_core import SimConfig, run_controllers
+>>> smc, usosmo = run_controllers(SimConfig(duration=5.0))
 """
 
 from .controllers import CONTROLLERS as CONTROLLERS

@@ -51,33 +51,73 @@ def _vector(text: str) -> tuple[float, ...]:
 
 def _common(p: argparse.ArgumentParser) -> None:
     sim = p.add_argument_group("run")
-    sim.add_argument("--controller", choices=("smc", "usosmo", "both"), default="both",
-                     help="which controller(s) to run (default: both)")
-    sim.add_argument("--duration", type=_float, default=_DEF_SIM.duration, help="run length [s] (default: 20)")
+    sim.add_argument(
+        "--controller",
+        choices=("smc", "usosmo", "both"),
+        default="both",
+        help="which controller(s) to run (default: both)",
+    )
+    sim.add_argument(
+        "--duration", type=_float, default=_DEF_SIM.duration, help="run length [s] (default: 20)"
+    )
     sim.add_argument("--dt", type=_float, default=_DEF_SIM.dt, help="control period [s] (default: 0.001)")
-    sim.add_argument("--substeps", type=int, default=_DEF_SIM.substeps,
-                     help="plant integration sub-steps per control period (default: 1)")
-    sim.add_argument("--initial-offset", type=_vector, default=_DEF_SIM.initial_offset, metavar="Q1,Q2,..",
-                     help="q(0) - q_des(0) [rad] (default: 0.1,-0.1,0.1)")
+    sim.add_argument(
+        "--substeps",
+        type=int,
+        default=_DEF_SIM.substeps,
+        help="plant integration sub-steps per control period (default: 1)",
+    )
+    sim.add_argument(
+        "--initial-offset",
+        type=_vector,
+        default=_DEF_SIM.initial_offset,
+        metavar="Q1,Q2,..",
+        help="q(0) - q_des(0) [rad] (default: 0.1,-0.1,0.1)",
+    )
+    sim.add_argument(
+        "--max-speed",
+        type=_float,
+        default=_DEF_SIM.max_speed,
+        help="a joint speed beyond this counts as divergence [rad/s] (default: 100)",
+    )
     plant = p.add_argument_group("plant")
-    plant.add_argument("--uncertainty", type=_float, default=_DEF_PLANT.uncertainty,
-                       help="model error u: true H, V, G are (1+u) times the URDF's (default: 0.3)")
-    plant.add_argument("--disturbance-scale", type=_float, default=_DEF_PLANT.disturbance_scale,
-                       help="multiplies the letter's disturbance tau_d (default: 1)")
+    plant.add_argument(
+        "--uncertainty",
+        type=_float,
+        default=_DEF_PLANT.uncertainty,
+        help="model error u: true H, V, G are (1+u) times the URDF's (default: 0.3)",
+    )
+    plant.add_argument(
+        "--disturbance-scale",
+        type=_float,
+        default=_DEF_PLANT.disturbance_scale,
+        help="multiplies the letter's disturbance tau_d (default: 1)",
+    )
     plant.add_argument("--no-friction", action="store_true", help="turn the friction f_r off")
     gains = p.add_argument_group("controller and observer gains (defaults: the letter's Table 1)")
     gains.add_argument("--beta", type=_float, default=_DEF_SMC.beta, help="surface slope beta [1/s]")
     gains.add_argument("--gamma", type=_float, default=_DEF_SMC.gamma, help="reaching gain Gamma [1/s]")
     gains.add_argument("--rho", type=_float, default=_DEF_SMC.rho, help="switching gain rho [rad/s^2]")
-    gains.add_argument("--delta-bound", type=_float, default=_DEF_SMC.delta_bound,
-                       help="SMC's uncertainty bound delta [rad/s^2]")
-    gains.add_argument("--boundary-layer", type=_float, default=_DEF_SMC.boundary_layer, metavar="WIDTH",
-                       help="replace sign(s) by sat(s/WIDTH) [rad/s] (default: 0, sign)")
+    gains.add_argument(
+        "--delta-bound",
+        type=_float,
+        default=_DEF_SMC.delta_bound,
+        help="SMC's uncertainty bound delta [rad/s^2]",
+    )
+    gains.add_argument(
+        "--boundary-layer",
+        type=_float,
+        default=_DEF_SMC.boundary_layer,
+        metavar="WIDTH",
+        help="replace sign(s) by sat(s/WIDTH) [rad/s] (default: 0, sign)",
+    )
     gains.add_argument("--pi1", type=_float, default=_DEF_OBS.pi1, help="observer gain pi1")
     gains.add_argument("--pi2", type=_float, default=_DEF_OBS.pi2, help="observer gain pi2")
     gains.add_argument("--alpha", type=_float, default=_DEF_OBS.alpha, help="observer weight alpha")
     robot = p.add_argument_group("robot")
-    robot.add_argument("--urdf", type=Path, default=DEFAULT_URDF, help="robot description (default: the letter's arm)")
+    robot.add_argument(
+        "--urdf", type=Path, default=DEFAULT_URDF, help="robot description (default: the letter's arm)"
+    )
     robot.add_argument("--ee", default="ee", help="end-effector frame name (default: ee)")
 
 
@@ -106,6 +146,7 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
         duration=args.duration,
         substeps=args.substeps,
         initial_offset=args.initial_offset,
+        max_speed=args.max_speed,
         smc=SmcGains(args.beta, args.gamma, args.rho, args.delta_bound, args.boundary_layer),
         observer=ObserverGains(args.pi1, args.pi2, args.alpha),
         plant=dataclasses.replace(
@@ -124,8 +165,10 @@ def _table(results: list[RunResult]) -> str:
     lines = []
     for r in results:
         m = r.metrics
-        lines.append(f"{r.name}: {m['steps']} steps in {m['wall_time_s']:.2f} s "
-                     f"({r.config.duration / m['wall_time_s']:.0f}x real time)")
+        lines.append(
+            f"{r.name}: {m['steps']} steps in {m['wall_time_s']:.2f} s "
+            f"({r.config.duration / m['wall_time_s']:.0f}x real time)"
+        )
         lines.append(f"  RMS joint error [rad]      {vec(m['rms_error_joint'])}")
         lines.append(f"  RMS Cartesian error [m]    {vec(m['rms_error_cartesian'])}")
         lines.append(f"  torque variation [N m/s]   {vec(m['torque_tv_per_s'])}")

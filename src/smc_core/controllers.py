@@ -67,7 +67,11 @@ class Controller(Protocol):
     gains: SmcGains
 
     def __call__(
-        self, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray], delta_hat: np.ndarray
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        ref: tuple[np.ndarray, np.ndarray, np.ndarray],
+        delta_hat: np.ndarray,
     ) -> ControlOutput: ...
 
 
@@ -109,7 +113,7 @@ class ConventionalSMC:
     name: ClassVar[str] = "smc"
     uses_observer: ClassVar[bool] = False
 
-    def __call__(self, q, v, ref, delta_hat) -> ControlOutput:  # noqa: D102 (see Controller)
+    def __call__(self, q, v, ref, delta_hat) -> ControlOutput:
         a_cmd, s = commanded_acceleration(q, v, ref, None, self.gains, switching_gain("smc", self.gains))
         return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
 
@@ -123,7 +127,7 @@ class ObserverSMC:
     name: ClassVar[str] = "usosmo"
     uses_observer: ClassVar[bool] = True
 
-    def __call__(self, q, v, ref, delta_hat) -> ControlOutput:  # noqa: D102 (see Controller)
+    def __call__(self, q, v, ref, delta_hat) -> ControlOutput:
         a_cmd, s = commanded_acceleration(q, v, ref, delta_hat, self.gains, self.gains.rho)
         return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
 

@@ -57,26 +57,49 @@ def solve_position_ik(
     max_iterations: int = 100,
     damping: float = 1e-9,
 ) -> IkResult:
-    """Find q with ee_position(q) = target [m], starting from q0 [rad]; never raises."""
+    """Find q with ee_position(q) = target [m], starting from q0 [rad]; never raises.
+
+    Damped least-squares Newton steps dq = J^T (J J^T + damping I)^-1 e, halved while they make the
+    error grow, so that a far start does not overshoot.
+    """
     q = np.array(q0, dtype=float)
     target = np.asarray(target, dtype=float)
-    err = target - model.ee_position(q)
+    p, J = model.ee_kinematics(q)
+    err = target - p
     norm = math.sqrt(err @ err)
     for it in range(1, max_iterations + 1):
         if norm < tol:
             return IkResult(q, True, norm, it - 1)
-        J = model.ee_jacobian(q)
         dq = J.T @ np.linalg.solve(J @ J.T + damping * _EYE3, err)
-        # Halve the step while it makes things worse, so that far starts do not overshoot wildly.
-        for _ in range(20):
-            q_new = q + dq
-            err_new = target - model.ee_position(q_new)
+        for _ in range(30):
+            p_new, J_new = model.ee_kinematics(q + dq)
+            err_new = target - p_new
             norm_new = math.sqrt(err_new @ err_new)
             if norm_new < norm or norm_new < tol:
                 break
             dq *= 0.5
-        q, err, norm = q_new, err_new, norm_new
+        q, J, err, norm = q + dq, J_new, err_new, norm_new
     return IkResult(q, norm < tol, norm, max_iterations)
+
+
+COARSE_STEP = 0.01
+"""Spacing of the sequential continuation along the path [s]; finer samples are solved in batches."""
+
+
+def _unreachable(t: float, p: np.ndarray, why: str) -> TaskUnreachable:
+    return TaskUnreachable(
+        f"task point {np.round(p, 4).tolist()} m at t = {t:.3f} s {why}",
+        t=float(t),
+        point=tuple(float(x) for x in p),
+    )
+
+
+def _kinematics(model: RobotModel, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    P = np.empty((len(Q), 3))
+    J = np.empty((len(Q), 3, model.n))
+    for i, q in enumerate(Q):
+        P[i], J[i] = model.ee_kinematics(q)
+    return P, J
 
 
 def joint_reference(
@@ -89,48 +112,78 @@ def joint_reference(
 ) -> Reference:
     """Joint references for the task at the increasing times t [s]; raises TaskUnreachable.
 
-    Positions come from Newton, warm-started by quadratic extrapolation of the previous three
-    solutions (one Newton step per sample at a fine grid); velocities and accelerations are then
-    solved for all samples at once.
+    1. Continuation: Newton from sample to sample along a coarse subset of t (COARSE_STEP apart),
+       each warm-started from the previous solution moved by its velocity; this fixes the branch.
+    2. Every sample: a cubic Hermite interpolation of the coarse solutions, then Newton steps for
+       all samples at once until each is within tol [m].
+    3. v_des = J^+ x_dot and a_des = J^+ (x_ddot - dJ/dt v_des), for all samples at once.
     """
     t = np.asarray(t, dtype=float)
-    p, pd, pdd = task.position(t), task.velocity(t), task.acceleration(t)
-    n = model.n
     N = len(t)
+    n = model.n
+    P_des, Pd, Pdd = task.position(t), task.velocity(t), task.acceleration(t)
     guess = np.array(q_seed, dtype=float)
     if guess.shape != (n,):
-        raise TaskUnreachable(
-            f"IK seed has {guess.size} joints, the arm has {n}", t=float(t[0]), point=tuple(p[0])
+        raise _unreachable(
+            t[0], P_des[0], f"cannot be solved from an IK seed of {guess.size} joints (the arm has {n})"
         )
-    Q = np.empty((N, n))
-    Jac = np.empty((N, 3, n))
-    for i in range(N):
-        if i >= 3:
-            guess = 3.0 * (Q[i - 1] - Q[i - 2]) + Q[i - 3]
-        elif i >= 1:
-            guess = Q[i - 1]
-        res = solve_position_ik(model, p[i], guess, tol=tol)
+
+    # 1. Continuation on the coarse samples.
+    spacing = float(np.median(np.diff(t))) if N > 1 else COARSE_STEP
+    stride = max(1, round(COARSE_STEP / spacing))
+    coarse = np.arange(0, N, stride)
+    if coarse[-1] != N - 1:
+        coarse = np.append(coarse, N - 1)
+    Qc = np.empty((len(coarse), n))
+    Vc = np.empty((len(coarse), n))
+    for j, i in enumerate(coarse):
+        if j:
+            guess = Qc[j - 1] + (t[i] - t[coarse[j - 1]]) * Vc[j - 1]
+        res = solve_position_ik(model, P_des[i], guess, tol=tol)
         if not res.converged:
-            raise TaskUnreachable(
-                f"task point {np.round(p[i], 4).tolist()} m at t = {t[i]:.3f} s is out of reach "
-                f"(IK stopped {res.error:.3g} m away)",
-                t=float(t[i]),
-                point=tuple(float(x) for x in p[i]),
-            )
-        Q[i] = res.q
-        Jac[i] = model.ee_jacobian(res.q)
-    sigma_min = np.linalg.svd(Jac, compute_uv=False)[:, -1]
+            raise _unreachable(t[i], P_des[i], f"is out of reach (IK stopped {res.error:.3g} m away)")
+        Qc[j] = res.q
+        Vc[j] = np.linalg.pinv(model.ee_jacobian(res.q)) @ Pd[i]
+
+    # 2. Hermite guesses between the coarse solutions, then batched Newton.
+    Q = np.empty((N, n))
+    Q[coarse] = Qc
+    seg = np.searchsorted(coarse, np.arange(N), side="right") - 1
+    seg = np.clip(seg, 0, len(coarse) - 2) if len(coarse) > 1 else np.zeros(N, dtype=int)
+    if len(coarse) > 1:
+        i0, i1 = coarse[seg], coarse[seg + 1]
+        h = (t[i1] - t[i0])[:, None]
+        s = ((t - t[i0])[:, None]) / h
+        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+        Q = h00 * Qc[seg] + h10 * h * Vc[seg] + h01 * Qc[seg + 1] + h11 * h * Vc[seg + 1]
+    else:
+        Q[:] = Qc[0]
+    for _ in range(20):
+        P, J = _kinematics(model, Q)
+        E = P_des - P
+        err = np.linalg.norm(E, axis=1)
+        todo = err >= tol
+        if not todo.any():
+            break
+        Jt = J[todo]
+        JJt = Jt @ Jt.transpose(0, 2, 1) + 1e-9 * np.eye(3)
+        Q[todo] += np.einsum("nji,nj->ni", Jt, np.linalg.solve(JJt, E[todo][..., None])[..., 0])
+    else:
+        i = int(np.flatnonzero(todo)[0])
+        raise _unreachable(t[i], P_des[i], f"is out of reach (IK stopped {err[i]:.3g} m away)")
+
+    # 3. Velocities and accelerations.
+    sigma_min = np.linalg.svd(J, compute_uv=False)[:, -1]
     bad = np.flatnonzero(sigma_min < 1e-6)
     if bad.size:
         i = int(bad[0])
-        raise TaskUnreachable(
-            f"task point {np.round(p[i], 4).tolist()} m at t = {t[i]:.3f} s is at a singularity "
-            f"(smallest singular value of the Jacobian {sigma_min[i]:.2e} m/rad)",
-            t=float(t[i]),
-            point=tuple(float(x) for x in p[i]),
+        raise _unreachable(
+            t[i], P_des[i], f"is at a singularity (smallest singular value of J {sigma_min[i]:.2e} m/rad)"
         )
-    J_pinv = np.linalg.pinv(Jac)
-    V = np.einsum("nij,nj->ni", J_pinv, pd)
-    drift = np.array([model.ee_jdot_v(Q[i], V[i]) for i in range(N)])
-    A = np.einsum("nij,nj->ni", J_pinv, pdd - drift)
+    J_pinv = np.linalg.pinv(J)
+    V = np.einsum("nij,nj->ni", J_pinv, Pd)
+    drift = np.empty((N, 3))
+    for i in range(N):
+        drift[i] = model.ee_jdot_v(Q[i], V[i])
+    A = np.einsum("nij,nj->ni", J_pinv, Pdd - drift)
     return Reference(t, Q, V, A)

@@ -68,7 +68,7 @@ class RunLog:
         cols = ["t"]
         for name in _BLOCKS:
             cols += [f"{name}{j + 1}" for j in range(self.n)]
-        return cols + ["x", "y", "z", "x_des", "y_des", "z_des"]
+        return [*cols, "x", "y", "z", "x_des", "y_des", "z_des"]
 
     def to_csv_text(self, ee: np.ndarray, ee_des: np.ndarray) -> str:
         """The CSV text, given the end-effector positions of q and of q_des, each (N, 3) [m]."""

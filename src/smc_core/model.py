@@ -91,6 +91,11 @@ class RobotModel:
             out[i] = self.data.oMf[self.ee_id].translation
         return out
 
+    def ee_kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """End-effector origin [m], shape (3,), and its world-aligned linear Jacobian [m/rad], (3, n)."""
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, pin.LOCAL_WORLD_ALIGNED)
+        return self.data.oMf[self.ee_id].translation.copy(), J[:3].copy()
+
     def ee_jacobian(self, q: np.ndarray) -> np.ndarray:
         """Linear Jacobian of the end-effector origin, world-aligned, shape (3, n) [m/rad]."""
         J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, pin.LOCAL_WORLD_ALIGNED)
@@ -99,9 +104,7 @@ class RobotModel:
     def ee_jdot_v(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Drift term dJ/dt v of the end-effector origin's acceleration, world frame [m/s^2]."""
         pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.n))
-        acc = pin.getFrameClassicalAcceleration(
-            self.model, self.data, self.ee_id, pin.LOCAL_WORLD_ALIGNED
-        )
+        acc = pin.getFrameClassicalAcceleration(self.model, self.data, self.ee_id, pin.LOCAL_WORLD_ALIGNED)
         return acc.linear.copy()
 
     def joint_placements(self, q: np.ndarray) -> list[np.ndarray]:

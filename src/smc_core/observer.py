@@ -67,5 +67,7 @@ def observer_step(
     nominal model predicts for the applied torque [rad/s^2].
     """
     eps = np.asarray(v, dtype=float) - x2_hat
-    x2_next = x2_hat + dt * (np.asarray(a_nominal, dtype=float) + delta_hat + gains.pi1 * psi1(eps, gains.alpha))
+    x2_next = x2_hat + dt * (
+        np.asarray(a_nominal, dtype=float) + delta_hat + gains.pi1 * psi1(eps, gains.alpha)
+    )
     return x2_next, delta_hat + dt * gains.pi2 * psi2(eps, gains.alpha)

@@ -23,7 +23,11 @@ from .model import RobotModel
 class Disturbance:
     """An external joint disturbance: sinusoids in time plus a term in the joint position."""
 
-    amplitudes: tuple[tuple[float, ...], ...] = ((6.0, 4.0, 0.0, 2.0), (5.0, 1.0, 0.0, 2.0), (7.0, 0.0, 3.0, 2.0))
+    amplitudes: tuple[tuple[float, ...], ...] = (
+        (6.0, 4.0, 0.0, 2.0),
+        (5.0, 1.0, 0.0, 2.0),
+        (7.0, 0.0, 3.0, 2.0),
+    )
     """A[j][m]: amplitude of sin(w_m t) on joint j [N m]."""
     frequencies: tuple[float, ...] = (2.0, 0.5, 1.0 / 3.0, 1.0)
     """w_m [rad/s]."""
@@ -98,11 +102,18 @@ def effective_torque(
     tau_d = settings.disturbance_scale * (
         np.asarray(wave, dtype=float) + np.asarray(d.position_gains) * np.sign(q) * np.abs(q) ** d.exponent
     )
-    return (np.asarray(tau, dtype=float) - friction_torque(v, settings) - tau_d) / (1.0 + settings.uncertainty)
+    return (np.asarray(tau, dtype=float) - friction_torque(v, settings) - tau_d) / (
+        1.0 + settings.uncertainty
+    )
 
 
 def true_acceleration(
-    model: RobotModel, tau: np.ndarray, q: np.ndarray, v: np.ndarray, wave: np.ndarray, settings: PlantSettings
+    model: RobotModel,
+    tau: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    wave: np.ndarray,
+    settings: PlantSettings,
 ) -> np.ndarray:
     """The true robot's q'' = aba0(q, v, effective_torque(...)) [rad/s^2], for one state of shape (n,)."""
     return model.aba(q, v, effective_torque(tau, q, v, wave, settings))

@@ -86,7 +86,7 @@ class SimConfig:
     @property
     def steps(self) -> int:
         """Number of control steps in the run."""
-        return int(round(self.duration / self.dt))
+        return round(self.duration / self.dt)
 
     def times(self) -> np.ndarray:
         """Control instants t_k = k dt, k = 0 .. steps - 1 [s]."""
@@ -214,24 +214,32 @@ class Simulation:
         alpha = ob.alpha
         self._constants = (
             config.dt, g.beta, g.gamma, g.boundary_layer, switching_gain(config.controller, g),
-            self.uses_observer, 1.0 / (1.0 + pl.uncertainty), pl.disturbance_scale,
-            pl.disturbance.exponent, pl.disturbance.position_gains, c, b, config.substeps,
+            self.uses_observer, 1.0 / (1.0 + pl.uncertainty), config.substeps,
             config.dt / config.substeps, alpha, 2.0 * alpha, 1.5 * alpha * alpha,
             config.dt * ob.pi1, config.dt * ob.pi2, config.max_speed,
         )  # fmt: skip
+        self._plant_constants = (
+            pl.disturbance_scale,
+            pl.disturbance.exponent,
+            pl.disturbance.position_gains,
+            c,
+            b,
+        )
 
     def step(self) -> None:
         """Advance one control step and log it; raises SimulationDiverged when the loop blows up."""
         if self.diverged is not None:
             raise self.diverged
         k = self.k
-        (dt, beta, gamma, width, K, uses_observer, inv_1u, kd, p, pos_gains, c, b, n_sub, h,
+        (dt, beta, gamma, width, K, uses_observer, inv_1u, n_sub, h,
          alpha, c2, c3, k1, k2, max_speed) = self._constants  # fmt: skip
         q0, v0 = self._q, self._v
-        x2_hat, delta_hat = self.x2_hat, self.delta_hat
+        delta_hat = self.delta_hat
         dh_used = delta_hat if uses_observer else self._zeros
         model = self.model
         q_des = self._ref_q[k]
+        # Explicit loops, not comprehensions, throughout: on Python 3.11 a comprehension would turn
+        # these locals into closure cells and cost microseconds per step.
 
         # 1. Controller (eq. 9 or 12): a_cmd, then tau = rnea(q, v, a_cmd).
         s_out = []
@@ -249,18 +257,17 @@ class Simulation:
         q_arr, v_arr = np.array(q0), np.array(v0)
         tau = model.rnea(q_arr, v_arr, np.array(a_cmd)).tolist()
 
-        # 2. True plant, semi-implicit Euler sub-steps with tau held.
+        # 2. True plant: semi-implicit Euler sub-steps with tau held (all but the last here).
         q, v = q0, v0
-        # Explicit loops, not comprehensions: on Python 3.11 a comprehension would turn these locals
-        # into closure cells and cost a few microseconds per step.
         for i in range(n_sub):
             tau_eff = []
-            for tj, wj, gj, qj, vj in zip(tau, self._waves[k * n_sub + i], pos_gains, q, v):
-                f_r = (c if vj > 0.0 else (-c if vj < 0.0 else 0.0)) + b * vj
-                tau_eff.append((tj - kd * (wj + gj * copysign(abs(qj) ** p, qj)) - f_r) * inv_1u)
+            for tj, ej in zip(tau, self._external_torque(q, v, k * n_sub + i)):
+                tau_eff.append((tj - ej) * inv_1u)
             if i:
                 q_arr, v_arr = np.array(q), np.array(v)
             acc = model.aba(q_arr, v_arr, np.array(tau_eff)).tolist()
+            if i == n_sub - 1:
+                break
             q_next = []
             v_next = []
             for qj, vj, aj in zip(q, v, acc):
@@ -268,17 +275,21 @@ class Simulation:
                 v_next.append(vj)
                 q_next.append(qj + h * vj)
             q, v = q_next, v_next
-        if not max(map(abs, v)) < max_speed:  # the comparison is False for nan too
-            self._diverge((k + 1) * dt, v)
 
-        # 3. True lumped uncertainty of the step; 4. observer (eq. 4-5, sign fixed), explicit Euler.
+        # 3. Last sub-step; the true lumped uncertainty of the step, delta = mean true acceleration
+        # minus a_nom; 4. the observer (eq. 4-5, sign fixed), explicit Euler on the measured v0.
+        q_next = []
+        v_next = []
         delta = []
         x2_next = []
         dh_next = []
-        for vj, v1, aj, xj, dj in zip(v0, v, a_cmd, x2_hat, delta_hat):
-            delta.append((v1 - vj) / dt - aj)
-            eps = vj - xj
-            xj += dt * (aj + dj)
+        for qj, vj, aj, vj0, ac, xj, dj in zip(q, v, acc, v0, a_cmd, self.x2_hat, delta_hat):
+            vj += h * aj
+            v_next.append(vj)
+            q_next.append(qj + h * vj)
+            delta.append((vj - vj0) / dt - ac)
+            eps = vj0 - xj
+            xj += dt * (ac + dj)
             if eps > 0.0:
                 xj += k1 * sqrt(eps) * (1.0 + alpha * eps)
                 dj += k2 * (0.5 + eps * (c2 + c3 * eps))
@@ -288,13 +299,27 @@ class Simulation:
                 dj -= k2 * (0.5 + mag * (c2 + c3 * mag))
             x2_next.append(xj)
             dh_next.append(dj)
+        if not max(map(abs, v_next)) < max_speed:  # the comparison is False for nan too
+            self._diverge((k + 1) * dt, v_next)
 
         # The lists logged are never mutated afterwards: the log keeps references, not copies.
         self.log.append((k * dt, q0, q_des, tau, delta, delta_hat, s_out))
         self._last = (tau, delta, delta_hat, s_out)
         self.x2_hat, self.delta_hat = x2_next, dh_next
-        self._q, self._v = q, v
+        self._q, self._v = q_next, v_next
         self.k = k + 1
+
+    def _external_torque(self, q: list[float], v: list[float], sub_index: int) -> list[float]:
+        """tau_d + f_r at plant sub-step `sub_index` in state (q, v) [N m] (paper-notes 1)."""
+        kd, p, pos_gains, c, b = self._plant_constants
+        out = []
+        for wj, gj, qj, vj in zip(self._waves[sub_index], pos_gains, q, v):
+            out.append(
+                kd * (wj + gj * copysign(abs(qj) ** p, qj))
+                + (c if vj > 0.0 else (-c if vj < 0.0 else 0.0))
+                + b * vj
+            )
+        return out
 
     def _diverge(self, t: float, v: list[float]) -> None:
         bound = self.config.max_speed

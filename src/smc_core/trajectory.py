@@ -1,6 +1,6 @@
 """The letter's Cartesian task (section 5): a circle in the y-z plane drifting along x.
 
-    X = 0.85 - 0.01 t,  Y = 0.2 + 0.2 sin(0.5 t),  Z = 0.7 + 0.2 cos(0.5 t)   [m]
+X = 0.85 - 0.01 t,  Y = 0.2 + 0.2 sin(0.5 t),  Z = 0.7 + 0.2 cos(0.5 t)   [m]
 """
 
 from __future__ import annotations

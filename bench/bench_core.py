@@ -1,0 +1,109 @@
+"""Benchmark: the letter's 20 s run per controller, against a straightforward numpy loop.
+
+    .venv/bin/python bench/bench_core.py [--repeat 3]
+
+Reports real-time factor (simulated seconds per wall second) and microseconds per control step for
+smc_core's Simulation and for a plain loop that builds H with crba and solves a linear system each
+step (what one writes first). Both run the same laws on the same reference; the script checks that
+they agree. Then the cost at dt = 0.1 ms. Timing excludes the reference (IK), reported separately.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import platform
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from smc_core import RobotModel, SimConfig, Simulation, make_reference
+from smc_core.controllers import commanded_acceleration, switching_gain
+from smc_core.observer import observer_step
+
+
+def straightforward_run(model: RobotModel, cfg: SimConfig, ref) -> np.ndarray:
+    """The textbook loop: numpy arrays, H from crba, a linear solve for the true acceleration."""
+    m, d = model.model, model.data
+    q = ref.q[0] + np.array(cfg.initial_offset)
+    v = np.zeros(model.n)
+    x2, dh = np.zeros(model.n), np.zeros(model.n)
+    pl = cfg.plant
+    dist = pl.disturbance
+    A, w, c = np.array(dist.amplitudes), np.array(dist.frequencies), np.array(dist.position_gains)
+    K = switching_gain(cfg.controller, cfg.smc)
+    uses = cfg.controller == "usosmo"
+    qs = np.empty((cfg.steps, model.n))
+    for k in range(cfg.steps):
+        t = k * cfg.dt
+        qs[k] = q
+        H = pin.crba(m, d, q)
+        H = np.triu(H) + np.triu(H, 1).T
+        nle = pin.nonLinearEffects(m, d, q, v)
+        a_cmd, _ = commanded_acceleration(
+            q, v, (ref.q[k], ref.v[k], ref.a[k]), dh if uses else None, cfg.smc, K
+        )
+        tau = H @ a_cmd + nle
+        tau_d = pl.disturbance_scale * (A @ np.sin(w * t) + c * np.sign(q) * np.abs(q) ** dist.exponent)
+        f_r = pl.coulomb * np.sign(v) + pl.viscous * v
+        a = np.linalg.solve((1 + pl.uncertainty) * H, tau - f_r - tau_d - (1 + pl.uncertainty) * nle)
+        x2, dh = observer_step(x2, dh, v, a_cmd, cfg.observer, cfg.dt)
+        v = v + cfg.dt * a
+        q = q + cfg.dt * v
+    return qs
+
+
+def best_of(fn, repeat: int) -> tuple[float, object]:
+    best, out = float("inf"), None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeat", type=int, default=3, help="best of N runs (default: 3)")
+    args = ap.parse_args()
+    model = RobotModel()
+    print(
+        f"# smc_core benchmark ({platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}, pinocchio {pin.__version__}, numpy {np.__version__})\n"
+    )
+    rows = []
+    for dt in (1e-3, 1e-4):
+        base = SimConfig(dt=dt)
+        start = time.perf_counter()
+        ref = make_reference(model, base)
+        ik_s = time.perf_counter() - start
+        print(
+            f"reference (IK) for 20 s at dt = {dt * 1e3:g} ms: {ik_s:.2f} s, "
+            f"{ik_s / base.steps * 1e6:.1f} us/sample"
+        )
+        for name in ("smc", "usosmo"):
+            cfg = dataclasses.replace(base, controller=name)
+            ours, log = best_of(lambda cfg=cfg, ref=ref: Simulation(cfg, model, ref).run(), args.repeat)
+            rows.append((name, dt, "smc_core.Simulation", cfg.steps, ours))
+            if dt == 1e-3:
+                plain, qs = best_of(lambda cfg=cfg, ref=ref: straightforward_run(model, cfg, ref), 1)
+                gap = np.abs(qs - log.array("q")).max()
+                assert gap < 1e-8, f"the two loops disagree by {gap:.2e} rad"
+                rows.append((name, dt, "straightforward (crba + solve)", cfg.steps, plain))
+    print("\n| controller | dt | loop | steps | wall [s] | us/step | real-time factor |")
+    print("|---|---|---|---|---|---|---|")
+    for name, dt, loop, steps, wall in rows:
+        print(
+            f"| {name} | {dt * 1e3:g} ms | {loop} | {steps} | {wall:.3f} | {wall / steps * 1e6:.1f} "
+            f"| {20.0 / wall:.1f}x |"
+        )
+    by = {(n, d, lp): w for n, d, lp, _, w in rows}
+    for name in ("smc", "usosmo"):
+        ratio = by[(name, 1e-3, "straightforward (crba + solve)")] / by[(name, 1e-3, "smc_core.Simulation")]
+        print(f"\n{name}: smc_core is {ratio:.1f}x faster than the straightforward loop at dt = 1 ms")
+
+
+if __name__ == "__main__":
+    main()

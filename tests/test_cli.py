@@ -1,0 +1,100 @@
+"""smc-sim: files written whole and valid, and one clean error line for bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from smc_core.cli import main
+
+
+def test_run_writes_csv_and_metrics(tmp_path, capsys):
+    """`smc-sim run` writes <controller>.csv with the documented columns and metrics.json."""
+    out = tmp_path / "out"
+    code = main(["run", "--duration", "2.5", "--dt", "0.002", "--out", str(out)])
+    assert code == 0
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "smc.csv", "usosmo.csv"]
+    with open(out / "usosmo.csv") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    assert header[:4] == ["t", "q1", "q2", "q3"] and header[-6:] == ["x", "y", "z", "x_des", "y_des", "z_des"]
+    assert "delta_hat3" in header and "s1" in header
+    assert len(rows) == 1 + 1250
+    assert all(len(r) == len(header) for r in rows)
+    with open(out / "smc.csv") as f:
+        smc_rows = list(csv.reader(f))
+    i = header.index("delta_hat1")
+    assert smc_rows[5][i] == "" and rows[5][i] != ""  # delta_hat is empty for SMC
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics) == {"smc", "usosmo"}
+    assert len(metrics["usosmo"]["rms_error_joint"]) == 3
+    assert "rms_estimation_error" in metrics["usosmo"] and "rms_estimation_error" not in metrics["smc"]
+    assert metrics["smc"]["steps"] == 1250
+    assert "real time" in capsys.readouterr().out
+
+
+def test_single_controller_run(tmp_path):
+    """--controller smc writes only smc.csv and an smc entry."""
+    assert main(["run", "--controller", "smc", "--duration", "2.2", "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "smc.csv"]
+    assert set(json.loads((tmp_path / "metrics.json").read_text())) == {"smc"}
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--gamma", "-3"], "smc-sim: error: SmcGains.gamma must be >= 0, got -3.0"),
+        (["--urdf", "missing.urdf"], "smc-sim: error: URDF file not found: missing.urdf"),
+        (["--initial-offset", "0.1,0.2"], "smc-sim: error: SimConfig.initial_offset has 2 entries"),
+        (["--duration", "1.0"], "smc-sim: error: the run has no samples at t >= 2.0 s"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, args, message):
+    """Bad input: exit code 2, one line on stderr, and nothing written."""
+    out = tmp_path / "out"
+    code = main(["run", "--out", str(out), *args])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith(message)
+    assert err.count("\n") == 1
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_divergence_is_a_clean_error(tmp_path, capsys):
+    """A run that blows up (a reaching gain too high for a 10 ms step) says where; exit 2, no files."""
+    code = main(["run", "--out", str(tmp_path / "o"), "--duration", "3", "--gamma", "300", "--dt", "0.01"])
+    err = capsys.readouterr().err
+    assert code == 2 and "diverged at t =" in err and "joint" in err
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
+def test_argparse_errors_exit_2():
+    """A malformed number is refused by the parser itself (exit 2), through the console script."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "smc_core.cli", "run", "--dt", "fast"], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert "not a number: 'fast'" in proc.stderr
+
+
+def test_figures_are_drawn(tmp_path):
+    """`smc-sim figures` writes the letter's Figures 2-6 as PNGs and a Markdown metrics table."""
+    out = tmp_path / "fig"
+    assert main(["figures", "--duration", "2.5", "--dt", "0.002", "--out", str(out)]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [
+        "fig2_estimation.png",
+        "fig3_path.png",
+        "fig4_cartesian_errors.png",
+        "fig5_joint_errors.png",
+        "fig6_torques.png",
+        "metrics.md",
+    ]
+    for p in out.glob("*.png"):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+    table = (out / "metrics.md").read_text()
+    assert table.startswith("| metric (t >= 2 s) | SMC (eq. 12) | USOSMO-SMC (eq. 9) |")

@@ -1,0 +1,75 @@
+"""Both sliding-mode laws: their arithmetic, and their closed loops on the nominal plant."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from smc_core import (
+    ConfigError,
+    ConventionalSMC,
+    ObserverSMC,
+    PlantSettings,
+    SimConfig,
+    Simulation,
+    SmcGains,
+    commanded_acceleration,
+)
+
+
+def test_commanded_acceleration_is_eq_12_and_eq_9():
+    """a_cmd = a_des - beta e_dot - Gamma s - K sign(s) [- delta_hat], worked by hand for one joint."""
+    g = SmcGains(beta=2.0, gamma=3.0, rho=0.5, delta_bound=4.0)
+    ref = (np.array([1.0]), np.array([0.5]), np.array([0.25]))
+    q, v = np.array([1.25]), np.array([0.0])  # e = 0.25, e_dot = -0.5, s = -0.5 + 2 * 0.25 = 0
+    a, s = commanded_acceleration(q, v, ref, None, g, 4.5)
+    assert s == pytest.approx([0.0])
+    assert a == pytest.approx([0.25 + 1.0])  # sign(0) = 0
+    q = np.array([1.5])  # e = 0.5, s = -0.5 + 1.0 = 0.5
+    a, s = commanded_acceleration(q, v, ref, np.array([0.75]), g, 0.5)
+    assert s == pytest.approx([0.5])
+    assert a == pytest.approx([0.25 + 1.0 - 1.5 - 0.5 - 0.75])
+
+
+def test_boundary_layer_saturates_linearly():
+    """With a boundary layer phi_b, sign(s) becomes s / phi_b inside |s| < phi_b."""
+    g = SmcGains(beta=1.0, gamma=0.0, rho=1.0, boundary_layer=0.5)
+    zero = (np.zeros(1), np.zeros(1), np.zeros(1))
+    a_in, _ = commanded_acceleration(np.array([0.1]), np.zeros(1), zero, None, g, 1.0)
+    a_out, _ = commanded_acceleration(np.array([2.0]), np.zeros(1), zero, None, g, 1.0)
+    assert a_in == pytest.approx([-0.1 * 1.0 / 0.5])
+    assert a_out == pytest.approx([-1.0])
+
+
+def test_torque_is_nominal_inverse_dynamics_of_a_cmd(model):
+    """Each law's torque makes the nominal model accelerate exactly as a_cmd (so a_nominal is exact)."""
+    q, v = np.array([0.2, 0.7, -0.3]), np.array([0.1, -0.2, 0.3])
+    ref = (q + 0.01, v - 0.02, np.array([0.5, -0.5, 0.2]))
+    for law in (ConventionalSMC(model, SmcGains()), ObserverSMC(model, SmcGains())):
+        out = law(q, v, ref, np.array([1.0, 2.0, 3.0]))
+        assert model.aba(q, v, out.tau) == pytest.approx(out.a_nominal, abs=1e-9)
+
+
+@pytest.mark.parametrize("controller", ["smc", "usosmo"])
+def test_closed_loop_on_the_nominal_plant_converges(model, default_reference, controller):
+    """With no model error, friction or disturbance, both laws drive e to ~0 (s reaches and stays at 0)."""
+    nominal = PlantSettings(uncertainty=0.0, disturbance_scale=0.0, friction=False)
+    cfg = SimConfig(controller=controller, duration=4.0, plant=nominal)
+    log = Simulation(cfg, model, default_reference).run()
+    e = log.array("q") - log.array("q_des")
+    t = log.array("t")
+    assert np.abs(e[0]).max() == pytest.approx(0.1)
+    assert np.abs(e[t >= 3.0]).max() < 1e-4
+
+
+def test_negative_gain_is_refused_with_its_name():
+    """SmcGains refuses a negative reaching gain, a zero slope and a non-numeric rho."""
+    with pytest.raises(ConfigError, match=r"SmcGains.gamma must be >= 0, got -1.0"):
+        SmcGains(gamma=-1.0)
+    with pytest.raises(ConfigError, match=r"SmcGains.beta must be > 0, got 0"):
+        SmcGains(beta=0)
+    with pytest.raises(ConfigError, match=r"SmcGains.rho must be a number, got '1'"):
+        SmcGains(rho="1")
+    assert dataclasses.replace(SmcGains(), rho=2.0).rho == 2.0

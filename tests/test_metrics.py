@@ -1,0 +1,46 @@
+"""Metric functions on small cases worked by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from smc_core import ConfigError
+from smc_core.metrics import max_abs, rms, steady_state, summarize, total_variation_per_second
+
+
+def test_rms_and_max_abs_per_column():
+    """rms([3, -4]) = sqrt(12.5); max_abs takes magnitudes; both act per column."""
+    x = np.array([[3.0, 1.0], [-4.0, 1.0]])
+    assert rms(x) == pytest.approx([np.sqrt(12.5), 1.0])
+    assert max_abs(x) == pytest.approx([4.0, 1.0])
+
+
+def test_total_variation_per_second():
+    """x = 0, 1, -1, 0 over 3 s: |1| + |-2| + |1| = 4, so 4/3 per second."""
+    t = np.array([0.0, 1.0, 2.0, 3.0])
+    x = np.array([[0.0], [1.0], [-1.0], [0.0]])
+    assert total_variation_per_second(x, t) == pytest.approx([4.0 / 3.0])
+
+
+def test_summarize_uses_the_steady_state_window_only():
+    """Errors before t = 2 s do not count: a huge transient at t = 0 leaves the metrics untouched."""
+    t = np.array([0.0, 1.0, 2.0, 3.0])
+    q_des = np.zeros((4, 1))
+    q = np.array([[100.0], [100.0], [0.1], [-0.1]])
+    tau = np.array([[50.0], [-50.0], [1.0], [2.0]])
+    ee = np.zeros((4, 3))
+    m = summarize(t, q, q_des, tau, ee, ee, q, q_des)
+    assert m["rms_error_joint"] == pytest.approx([0.1])
+    assert m["max_error_joint"] == pytest.approx([0.1])
+    assert m["torque_tv_per_s"] == pytest.approx([1.0])
+    assert m["rms_estimation_error"] == pytest.approx([0.1])
+    assert steady_state(t).tolist() == [False, False, True, True]
+
+
+def test_summarize_refuses_a_run_shorter_than_the_window():
+    """A run that ends before t = 2 s has no steady state to measure: ConfigError."""
+    t = np.array([0.0, 1.0])
+    z = np.zeros((2, 1))
+    with pytest.raises(ConfigError, match=r"no samples at t >= 2\.0 s"):
+        summarize(t, z, z, z, np.zeros((2, 3)), np.zeros((2, 3)))

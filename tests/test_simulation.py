@@ -1,0 +1,160 @@
+"""The closed loop: fused step against the vectorised laws, determinism, divergence, the letter's claims."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from smc_core import (
+    ConfigError,
+    ObserverGains,
+    PlantSettings,
+    SimConfig,
+    Simulation,
+    SimulationDiverged,
+    SmcGains,
+    commanded_acceleration,
+    observer_step,
+    run_controllers,
+    true_acceleration,
+)
+from smc_core.controllers import switching_gain
+
+
+@pytest.mark.parametrize("controller", ["smc", "usosmo"])
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_step_equals_the_composition_of_the_vectorised_laws(model, default_reference, controller, substeps):
+    """Fifty fused steps equal controller -> plant sub-steps -> observer built from the public functions."""
+    cfg = SimConfig(controller=controller, substeps=substeps, smc=SmcGains(boundary_layer=0.05))
+    sim = Simulation(cfg, model, default_reference)
+    ref = default_reference
+    q = ref.q[0] + np.array(cfg.initial_offset)
+    v = np.zeros(3)
+    x2, dh = np.zeros(3), np.zeros(3)
+    waves = cfg.plant.disturbance.waves(np.arange(50 * substeps) * cfg.dt / substeps)
+    for k in range(50):
+        used = dh if controller == "usosmo" else None
+        a_cmd, s = commanded_acceleration(
+            q, v, (ref.q[k], ref.v[k], ref.a[k]), used, cfg.smc, switching_gain(controller, cfg.smc)
+        )
+        tau = model.rnea(q, v, a_cmd)
+        q1, v1 = q.copy(), v.copy()
+        h = cfg.dt / substeps
+        for i in range(substeps):
+            v1 = v1 + h * true_acceleration(model, tau, q1, v1, waves[k * substeps + i], cfg.plant)
+            q1 = q1 + h * v1
+        delta = (v1 - v) / cfg.dt - a_cmd
+        x2, dh_next = observer_step(x2, dh, v, a_cmd, cfg.observer, cfg.dt)
+        sim.step()
+        row = sim.log.tail(1)
+        assert row["tau"][0] == pytest.approx(tau, rel=1e-12, abs=1e-9)
+        assert row["delta"][0] == pytest.approx(delta, rel=1e-9, abs=1e-7)
+        assert row["delta_hat"][0] == pytest.approx(dh, abs=1e-12)
+        assert row["s"][0] == pytest.approx(s, abs=1e-12)
+        q, v, dh = q1, v1, dh_next
+    assert sim.q == pytest.approx(q, abs=1e-12)
+    assert sim.v == pytest.approx(v, abs=1e-10)
+
+
+def test_same_settings_give_the_same_log(model, default_reference):
+    """Nothing is random: two runs of one config log identical numbers."""
+    cfg = SimConfig(duration=1.0)
+    a = Simulation(cfg, model, default_reference).run()
+    b = Simulation(cfg, model, default_reference).run()
+    for name in ("t", "q", "tau", "delta", "delta_hat", "s"):
+        assert np.array_equal(a.array(name), b.array(name))
+
+
+def test_reset_starts_over(model, default_reference):
+    """After reset the simulation is at t = 0 with an empty log, and re-runs identically."""
+    sim = Simulation(SimConfig(duration=0.5), model, default_reference)
+    first = sim.run().array("q").copy()
+    sim.reset()
+    assert sim.t == 0.0 and len(sim.log) == 0
+    assert np.array_equal(sim.run().array("q"), first)
+
+
+def test_divergence_is_reported_with_time_and_joint(model, default_reference):
+    """A loop that blows up (no feedback, 30x disturbance) raises SimulationDiverged and stays stopped."""
+    cfg = SimConfig(
+        controller="smc",
+        duration=5.0,
+        max_speed=20.0,
+        smc=SmcGains(beta=1e-3, gamma=0.0, rho=0.0, delta_bound=0.0),
+        plant=PlantSettings(disturbance_scale=30.0),
+    )
+    sim = Simulation(cfg, model, default_reference)
+    with pytest.raises(SimulationDiverged, match=r"smc diverged at t = \d+\.\d+ s: joint \d reached") as info:
+        sim.run()
+    err = info.value
+    assert 0.0 < err.t < 5.0 and abs(err.value) >= 20.0 and err.joint in (0, 1, 2)
+    logged = len(sim.log)
+    assert np.isfinite(sim.log.array("q")).all()
+    with pytest.raises(SimulationDiverged):
+        sim.step()
+    assert len(sim.log) == logged
+
+
+def test_configure_changes_gains_between_steps(model, default_reference):
+    """configure() takes new gains at once; it refuses to change the time grid."""
+    sim = Simulation(SimConfig(duration=1.0), model, default_reference)
+    for _ in range(10):
+        sim.step()
+    sim.configure(dataclasses.replace(sim.config, observer=ObserverGains(pi1=20.0)))
+    assert sim.config.observer.pi1 == 20.0
+    with pytest.raises(ConfigError, match="dt change only with a new Simulation"):
+        sim.configure(dataclasses.replace(sim.config, dt=2e-3))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"dt": 0.0}, r"SimConfig.dt must be > 0, got 0.0"),
+        ({"dt": -1e-3}, r"SimConfig.dt must be > 0"),
+        ({"duration": float("inf")}, r"SimConfig.duration must be finite"),
+        ({"substeps": 0}, r"SimConfig.substeps must be an integer >= 1, got 0"),
+        ({"controller": "pid"}, r"SimConfig.controller must be one of smc, usosmo, got 'pid'"),
+        ({"dt": 2.0, "duration": 1.0}, r"dt \(2.0 s\) is longer than the run"),
+    ],
+)
+def test_bad_settings_are_refused(kwargs, message):
+    """SimConfig validates itself and says which field is wrong."""
+    with pytest.raises(ConfigError, match=message):
+        SimConfig(**kwargs)
+
+
+@pytest.fixture(scope="module")
+def letter_runs(model):
+    """Both controllers at the letter's defaults, 20 s at dt = 1 ms."""
+    return {r.name: r for r in run_controllers(SimConfig(), model=model)}
+
+
+def test_observer_smc_has_ten_times_smaller_error_on_every_joint(letter_runs):
+    """The letter's Figs. 4-5: USOSMO-SMC's steady RMS joint error is >= 10x below SMC's, joint by joint."""
+    smc = np.array(letter_runs["smc"].metrics["rms_error_joint"])
+    usosmo = np.array(letter_runs["usosmo"].metrics["rms_error_joint"])
+    assert (usosmo * 10 <= smc).all()
+    assert (smc > 1e-5).all() and (smc < 5e-3).all()  # paper-notes 6: SMC near 1e-4 .. 5e-4 rad
+
+
+def test_observer_smc_chatters_ten_times_less(letter_runs):
+    """The letter's Fig. 6: USOSMO-SMC's torque total variation is >= 10x lower on every joint."""
+    smc = np.array(letter_runs["smc"].metrics["torque_tv_per_s"])
+    usosmo = np.array(letter_runs["usosmo"].metrics["torque_tv_per_s"])
+    assert (usosmo * 10 <= smc).all()
+
+
+def test_observer_estimates_delta_accurately(letter_runs):
+    """The letter's Fig. 2: RMS(delta - delta_hat) is below 2 % of max |delta| on every joint."""
+    r = letter_runs["usosmo"]
+    err = np.array(r.metrics["rms_estimation_error"])
+    peak = np.abs(r.log.array("delta")).max(axis=0)
+    assert (err < 0.02 * peak).all()
+
+
+def test_both_controllers_track_the_path(letter_runs):
+    """The letter's Fig. 3: both keep the end-effector within 2 mm of the path after 2 s."""
+    for r in letter_runs.values():
+        assert max(r.metrics["rms_error_cartesian"]) < 2e-3
