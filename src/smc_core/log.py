@@ -40,13 +40,20 @@ class RunLog:
         self._rows.append(row)
         self._arrays = None
 
+    def copy(self) -> RunLog:
+        """A log with the rows appended so far (safe while another thread appends)."""
+        out = RunLog(self.n, self.controller, has_estimate=self.has_estimate)
+        out._rows = self._rows[:]
+        return out
+
     def __len__(self) -> int:
         return len(self._rows)
 
     @staticmethod
-    def _to_arrays(rows: list[tuple], n: int) -> dict[str, np.ndarray]:
+    def _to_arrays(rows: list[tuple], n: int, blocks: tuple[str, ...] = _BLOCKS) -> dict[str, np.ndarray]:
         out = {"t": np.array([r[0] for r in rows], dtype=float)}
-        for b, name in enumerate(_BLOCKS, start=1):
+        for name in blocks:
+            b = _BLOCKS.index(name) + 1
             out[name] = np.array([r[b] for r in rows], dtype=float).reshape(len(rows), n)
         return out
 
@@ -59,9 +66,18 @@ class RunLog:
         """Column block `name` ("t", "q", "q_des", "tau", "delta", "delta_hat", "s") as an array."""
         return self._build()[name]
 
-    def tail(self, count: int) -> dict[str, np.ndarray]:
-        """The last `count` rows, as arrays by block name (cheap: converts only those rows)."""
-        return self._to_arrays(self._rows[-count:] if count > 0 else [], self.n)
+    def tail(
+        self, count: int, *, stride: int = 1, blocks: tuple[str, ...] = _BLOCKS
+    ) -> dict[str, np.ndarray]:
+        """Every `stride`-th of the last `count` rows (ending with the newest), as arrays by block name.
+
+        Cheap for a short window: only those rows and blocks are converted. Safe to call from another
+        thread while the simulation appends (the row list is copied by slicing).
+        """
+        rows = self._rows[-count:] if count > 0 else []
+        if stride > 1:
+            rows = rows[(len(rows) - 1) % stride :: stride]
+        return self._to_arrays(rows, self.n, blocks)
 
     def csv_header(self) -> list[str]:
         """CSV column names: t, q1..qn, q_des1.., tau1.., delta1.., delta_hat1.., s1.., x..z_des."""

@@ -1,0 +1,186 @@
+"""The control panel: sliders and choices built from the core's settings dataclasses, and presets.
+
+GUI callbacks never touch the simulation: each one reads every control, builds a LiveSettings and
+submits it (idempotent, so several callbacks at once are harmless).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import NamedTuple
+
+import viser
+
+from smc_core import ConfigError, ObserverGains, PlantSettings, SimConfig, SmcGains
+from smc_core.live import Apply, LiveRun, LiveSettings, Pause, Play, Reset, Step
+
+
+class SliderSpec(NamedTuple):
+    """How one settings field appears as a slider."""
+
+    section: str
+    """"smc", "observer" or "plant": the SimConfig field holding it."""
+    name: str
+    """The dataclass field."""
+    label: str
+    """The letter's symbol and a word."""
+    lo: float
+    hi: float
+    step: float
+    hint: str
+
+
+SLIDERS: tuple[SliderSpec, ...] = (
+    SliderSpec("smc", "beta", "β slope", 0.5, 50.0, 0.5, "sliding surface s = ė + β e [1/s]"),
+    SliderSpec("smc", "gamma", "Γ reaching", 0.0, 100.0, 0.5, "reaching gain Γ = diag(Γ, Γ, Γ) [1/s]"),
+    SliderSpec("smc", "rho", "ρ switching", 0.0, 40.0, 0.1, "switching gain ρ of both laws [rad/s²]"),
+    SliderSpec("smc", "delta_bound", "δ bound (SMC)", 0.0, 40.0, 0.5, "SMC's assumed bound on |δ| [rad/s²]"),
+    SliderSpec(
+        "smc",
+        "boundary_layer",
+        "φ_b layer",
+        0.0,
+        1.0,
+        0.005,
+        "boundary layer: sat(s/φ_b) replaces sign(s); 0 keeps sign(s) [rad/s]",
+    ),
+    SliderSpec("observer", "pi1", "π₁ observer", 0.5, 100.0, 0.5, "USOSMO gain on Ψ₁(ε)"),
+    SliderSpec("observer", "pi2", "π₂ observer", 1.0, 600.0, 1.0, "USOSMO gain on Ψ₂(ε)"),
+    SliderSpec("observer", "alpha", "α observer", 0.0, 40.0, 0.01, "weight of the uniform terms in Ψ₁, Ψ₂"),
+    SliderSpec("plant", "disturbance_scale", "k_d disturbance", 0.0, 5.0, 0.05, "× the letter's τ_d"),
+    SliderSpec(
+        "plant", "uncertainty", "u model error", 0.0, 1.0, 0.05, "true H, V, G = (1 + u) × the URDF's"
+    ),
+)
+"""Every slider; defaults come from the dataclasses (the letter's Table 1)."""
+
+MODES = {"Compare both": "compare", "USOSMO-SMC (eq. 9)": "usosmo", "Conventional SMC (eq. 12)": "smc"}
+SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}
+DTS = {"0.1 ms": 1e-4, "0.2 ms": 2e-4, "0.5 ms": 5e-4, "1 ms": 1e-3, "2 ms": 2e-3, "5 ms": 5e-3}
+
+
+def _default(section: str, name: str) -> float:
+    return getattr({"smc": SmcGains(), "observer": ObserverGains(), "plant": PlantSettings()}[section], name)
+
+
+def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, object]]:
+    """A preset: control values by key ("mode", "friction", "smc.rho", ...), defaults elsewhere."""
+
+    def build() -> dict[str, object]:
+        out: dict[str, object] = {f"{s.section}.{s.name}": _default(s.section, s.name) for s in SLIDERS}
+        out.update({"mode": mode, "friction": True})
+        out.update({k.replace("__", "."): v for k, v in values.items()})
+        return out
+
+    return build
+
+
+PRESETS: dict[str, Callable[[], dict[str, object]]] = {
+    "Letter, Table 1": _preset(),
+    "No observer (SMC with ρ only)": _preset("smc", smc__delta_bound=0.0),
+    "Weak observer (π₁ = 2, π₂ = 4)": _preset("compare", observer__pi1=2.0, observer__pi2=4.0),
+    "Huge switching gain (ρ = 30)": _preset("compare", smc__rho=30.0),
+    "Boundary layer (φ_b = 0.05)": _preset("compare", smc__boundary_layer=0.05),
+    "Triple disturbance (k_d = 3)": _preset("compare", plant__disturbance_scale=3.0),
+}
+"""Presets that teach; the first is the letter's setting."""
+
+
+class Controls:
+    """The shared control panel (every browser sees and drives the same run)."""
+
+    def __init__(self, server: viser.ViserServer, live: LiveRun, base: SimConfig) -> None:
+        self._server = server
+        self._live = live
+        self._base = base
+        gui = server.gui
+        self.run_buttons = gui.add_button_group("Run", ("Play", "Pause", "Step", "Reset"))
+        self.mode = gui.add_dropdown("Controller", tuple(MODES), initial_value="Compare both")
+        self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value="1×")
+        self.dt = gui.add_dropdown("dt (control period)", tuple(DTS), initial_value="1 ms")
+        self.loop = gui.add_checkbox("Loop the 20 s task", True)
+        self.sliders: dict[str, viser.GuiInputHandle] = {}
+        tabs = gui.add_tab_group()
+        titles = {"smc": "Controller (eq. 9, 12)", "observer": "Observer (eq. 4–5)", "plant": "Plant"}
+        for section, title in titles.items():
+            with tabs.add_tab(title):
+                for spec in (s for s in SLIDERS if s.section == section):
+                    self.sliders[f"{section}.{spec.name}"] = gui.add_slider(
+                        spec.label,
+                        min=spec.lo,
+                        max=spec.hi,
+                        step=spec.step,
+                        initial_value=float(_default(section, spec.name)),
+                        hint=spec.hint,
+                    )
+                if section == "plant":
+                    self.friction = gui.add_checkbox("Friction f_r", True, hint="0.01 sign(φ̇) + 2 φ̇ [N m]")
+        with tabs.add_tab("Presets"):
+            self.preset = gui.add_dropdown("Preset", tuple(PRESETS), initial_value="Letter, Table 1")
+            self.apply_preset = gui.add_button("Apply preset")
+            self.defaults = gui.add_button("Reset to defaults")
+
+        for handle in (self.mode, self.speed, self.dt, self.loop, self.friction, *self.sliders.values()):
+            handle.on_update(self._changed)
+        self.run_buttons.on_click(self._run_clicked)
+        self.apply_preset.on_click(lambda _: self.load(PRESETS[self.preset.value]()))
+        self.defaults.on_click(lambda _: self.load(PRESETS["Letter, Table 1"]()))
+        # Keyboard shortcuts (viser commands; they do not fire while a text field has focus).
+        for label, key, command in (
+            ("Play / pause", "space", None),
+            ("Step", "S", Step()),
+            ("Reset", "R", Reset()),
+        ):
+            handle = gui.add_command(label, hotkey=key, description=f"{label} (key {key})")
+            handle.on_trigger(lambda _, c=command: self._live.submit(c if c is not None else self._toggle()))
+
+    def _toggle(self):
+        snap = self._live.snapshot()
+        return Pause() if snap is not None and snap.playing else Play()
+
+    def _run_clicked(self, event: viser.GuiEvent) -> None:
+        commands = {"Play": Play(), "Pause": Pause(), "Step": Step(), "Reset": Reset()}
+        self._live.submit(commands[self.run_buttons.value])
+
+    def settings(self) -> LiveSettings:
+        """The settings the controls show now (raises ConfigError if they are inconsistent)."""
+        by_section: dict[str, dict[str, float]] = {"smc": {}, "observer": {}, "plant": {}}
+        for key, handle in self.sliders.items():
+            section, name = key.split(".")
+            by_section[section][name] = float(handle.value)
+        base = self._base
+        config = dataclasses.replace(
+            base,
+            dt=DTS[self.dt.value],
+            smc=dataclasses.replace(base.smc, **by_section["smc"]),
+            observer=dataclasses.replace(base.observer, **by_section["observer"]),
+            plant=dataclasses.replace(base.plant, friction=bool(self.friction.value), **by_section["plant"]),
+        )
+        return LiveSettings(
+            mode=MODES[self.mode.value],
+            config=config,
+            speed=SPEEDS[self.speed.value],
+            loop=bool(self.loop.value),
+        )
+
+    def _changed(self, event: viser.GuiEvent) -> None:
+        try:
+            self._live.submit(Apply(self.settings()))
+        except ConfigError as exc:  # cannot happen with the slider ranges, but never crash a callback
+            if event.client is not None:
+                event.client.add_notification("Setting refused", str(exc), color="red", auto_close_seconds=8)
+
+    def load(self, values: dict[str, object]) -> None:
+        """Set the controls to a preset's values (each assignment submits the settings once more)."""
+        inverse_modes = {v: k for k, v in MODES.items()}
+        with self._server.atomic():
+            for key, value in values.items():
+                if key == "mode":
+                    self.mode.value = inverse_modes[str(value)]
+                elif key == "friction":
+                    self.friction.value = bool(value)
+                else:
+                    self.sliders[key].value = float(value)  # type: ignore[arg-type]
+        self._live.submit(Apply(self.settings()))

@@ -1,0 +1,122 @@
+"""The dashboard: a viser server, the control panel, the scene and the plots over one LiveRun.
+
+Threads: viser's (callbacks only enqueue commands), the LiveRun's (simulates and publishes snapshots)
+and one render thread here, which reads the latest snapshot and draws it: the scene at ~30 Hz, the
+plots and text at ~8 Hz. Nothing a control can do stops the server: a divergence or an error in the
+simulation is shown on every page and Reset recovers.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from pathlib import Path
+
+import viser
+
+from smc_core import DEFAULT_URDF, RobotModel, SimConfig
+from smc_core.live import LiveRun, LiveSettings
+
+from .controls import Controls
+from .panels import equations_markdown, metrics_markdown, status_markdown
+from .plots import Plots
+from .scene import Scene, load_urdf
+
+log = logging.getLogger(__name__)
+
+SCENE_HZ = 30.0
+PLOT_HZ = 8.0
+METRICS_WINDOW = 3.0  # [s]
+
+
+class Dashboard:
+    """Serve the lab on host:port until `close()`."""
+
+    def __init__(
+        self,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        urdf: Path = DEFAULT_URDF,
+        ee_frame: str = "ee",
+        playing: bool = True,
+        verbose: bool = True,
+    ) -> None:
+        model = RobotModel(urdf, ee_frame=ee_frame)
+        drawing = load_urdf(urdf)
+        base = SimConfig()
+        self.live = LiveRun(LiveSettings(config=base), model, metrics_window=METRICS_WINDOW, playing=playing)
+        self.server = viser.ViserServer(host=host, port=port, label="smc-lab", verbose=verbose)
+        self.server.gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
+        gui = self.server.gui
+        self.status = gui.add_markdown(status_markdown(None))
+        self.controls = Controls(self.server, self.live, base)
+        self.plots_folder = gui.add_folder("Live plots")
+        self.plots = Plots(self.server, self.plots_folder)
+        with gui.add_folder("Live metrics"):
+            self.metrics = gui.add_markdown(metrics_markdown(None, METRICS_WINDOW))
+        with gui.add_folder("Equations being simulated", expand_by_default=False):
+            self.equations = gui.add_markdown("")
+        with gui.add_folder("Export"):
+            self.download = gui.add_button(
+                "Download CSV", icon=viser.Icon.DOWNLOAD, hint="same columns as smc-sim run"
+            )
+        self.download.on_click(self._download)
+        self.scene = Scene(self.server, drawing, model.joint_names)
+        self._stop = threading.Event()
+        self._render_thread = threading.Thread(target=self._render, name="smc-render", daemon=True)
+        self.live.start()
+        self._render_thread.start()
+
+    @property
+    def url(self) -> str:
+        """Where the page is served."""
+        host = self.server.get_host()
+        shown = "localhost" if host in ("127.0.0.1", "localhost") else host
+        return f"http://{shown}:{self.server.get_port()}"
+
+    def close(self) -> None:
+        """Stop the render thread, the simulation thread and the server."""
+        self._stop.set()
+        self._render_thread.join(5.0)
+        self.live.stop()
+        self.server.stop()
+
+    def _download(self, event: viser.GuiEvent) -> None:
+        if event.client is None:
+            return
+        for name, text in self.live.export_csv().items():
+            event.client.send_file_download(f"{name}.csv", text.encode(), save_immediately=True)
+
+    def _notify(self) -> None:
+        for ev in self.live.events():
+            title = {"diverged": "Simulation diverged", "error": "Simulation error"}.get(ev.kind, "smc-lab")
+            for client in self.server.get_clients().values():
+                client.add_notification(
+                    title, ev.message + " Paused: press Reset.", color="red", with_close_button=True
+                )
+
+    def _render(self) -> None:
+        last_seq = -1
+        last_plot = 0.0
+        last_equations = None
+        while not self._stop.is_set():
+            start = time.perf_counter()
+            try:
+                snap = self.live.snapshot()
+                self._notify()
+                if snap is not None and snap.seq != last_seq:
+                    last_seq = snap.seq
+                    self.scene.update(snap)
+                    if start - last_plot >= 1.0 / PLOT_HZ:
+                        last_plot = start
+                        self.plots.update(snap)
+                        self.status.content = status_markdown(snap)
+                        self.metrics.content = metrics_markdown(snap, METRICS_WINDOW)
+                        if snap.settings.config != last_equations:
+                            self.equations.content = equations_markdown(snap)
+                            last_equations = snap.settings.config
+            except Exception:  # keep drawing: one bad frame must not end the dashboard
+                log.exception("render loop")
+            self._stop.wait(max(0.0, 1.0 / SCENE_HZ - (time.perf_counter() - start)))

@@ -1,0 +1,76 @@
+"""Text panels as pure functions of a snapshot: the status line, live metrics, the equations."""
+
+from __future__ import annotations
+
+import math
+
+from smc_core.live import LiveSnapshot
+
+TITLES = {"usosmo": "USOSMO-SMC", "smc": "SMC"}
+MODE_TEXT = {"compare": "both controllers", "usosmo": "USOSMO-SMC", "smc": "conventional SMC"}
+
+
+def status_markdown(snap: LiveSnapshot | None) -> str:
+    """One line: what the run is doing, simulation time and real-time factor, and why if it stopped."""
+    if snap is None:
+        return "**starting…**"
+    speed = "max" if snap.settings.speed == math.inf else f"{snap.settings.speed:g}×"
+    head = (
+        f"**{snap.status}** · t = {snap.t:6.2f} s · {snap.rtf:4.2f}× real time (speed {speed}) · "
+        f"{MODE_TEXT[snap.settings.mode]} · dt = {snap.settings.config.dt * 1e3:g} ms"
+    )
+    if snap.status in ("diverged", "error"):
+        return head + f"\n\n<span style='color:#c0392b'>⚠ {snap.message}</span>"
+    if snap.message and snap.status != "running":
+        return head + f"\n\n{snap.message}"
+    return head
+
+
+def _fmt(values: list[float]) -> str:
+    return " / ".join(f"{v:.2e}" for v in values)
+
+
+def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
+    """A table of live metrics over the last `window` seconds, one column per controller."""
+    if snap is None or not any(r.metrics for r in snap.runs):
+        return f"_metrics appear after a moment (over the last {window:g} s)_"
+    runs = [r for r in snap.runs if r.metrics]
+    head = f"| last {window:g} s, per joint | " + " | ".join(TITLES[r.name] for r in runs) + " |"
+    rows = [head, "|---" * (len(runs) + 1) + "|"]
+    rows.append("| RMS error [rad] | " + " | ".join(_fmt(r.metrics["rms_error_joint"]) for r in runs) + " |")
+    rows.append(
+        "| torque variation [N m/s] | " + " | ".join(_fmt(r.metrics["torque_tv_per_s"]) for r in runs) + " |"
+    )
+    rows.append(
+        "| observer RMS δ − δ̂ [rad/s²] | "
+        + " | ".join(_fmt(r.metrics["rms_estimation_error"]) for r in runs)
+        + " |"
+    )
+    return "\n".join(rows)
+
+
+def equations_markdown(snap: LiveSnapshot | None) -> str:
+    """The laws being simulated, in the letter's notation, with the current gains filled in."""
+    if snap is None:
+        return ""
+    c = snap.settings.config
+    g, o, p = c.smc, c.observer, c.plant
+    sw = "sign(s)" if g.boundary_layer == 0 else f"sat(s / {g.boundary_layer:g})"
+    return f"""\
+**Surface (eq. 7)**  s = ė + β e, with e = φ − φ_d, β = {g.beta:g}
+
+**USOSMO-SMC (eq. 9)**  τ = H₀ (φ̈_d − β ė − Γ s − ρ {sw} − δ̂) + V₀ φ̇ + G₀
+ with Γ = {g.gamma:g}, ρ = {g.rho:g}
+
+**Conventional SMC (eq. 12)**  τ = H₀ (φ̈_d − β ė − Γ s − (δ + ρ) {sw}) + V₀ φ̇ + G₀
+ with δ + ρ = {g.delta_bound + g.rho:g}
+
+**Observer (eq. 4–5)**  ε = φ̇ − x̂₂
+ x̂₂′ = Θ + J τ + δ̂ + π₁ Ψ₁(ε),  δ̂′ = + π₂ Ψ₂(ε)  (the letter prints −π₂: it diverges)
+ Ψ₁ = [ε]^½ + α [ε]^³ᐟ²,  Ψ₂ = ½ [ε]⁰ + 2α ε + (3/2) α² [ε]²
+ with π₁ = {o.pi1:g}, π₂ = {o.pi2:g}, α = {o.alpha:.3g}
+
+**Plant (eq. 1)**  (1 + u)(H₀ φ̈ + V₀ φ̇ + G₀) + f_r + k_d τ_d = τ
+ with u = {p.uncertainty:g}, k_d = {p.disturbance_scale:g}, friction {"on" if p.friction else "off"}
+ δ = φ̈ − Θ − J τ is what the observer estimates ([x]^p = |x|^p sign x).
+"""

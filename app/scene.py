@@ -1,0 +1,113 @@
+"""The 3-D scene: one URDF arm per running controller, the desired path, the target and a trail."""
+
+from __future__ import annotations
+
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import viser
+import yourdfpy
+from viser.extras import ViserUrdf
+
+from smc_core import ModelError
+from smc_core.live import LiveSnapshot
+
+# Where each controller's arm stands, and its colour in the scene and the plots.
+OFFSETS = {"usosmo": np.zeros(3), "smc": np.array([0.0, -1.3, 0.0])}
+TITLES = {"usosmo": "USOSMO-SMC (eq. 9)", "smc": "Conventional SMC (eq. 12)"}
+TRAIL_COLORS = {"usosmo": (31, 119, 180), "smc": (214, 39, 40)}
+TRAIL_SECONDS = 4.0
+
+
+def load_urdf(path: Path) -> yourdfpy.URDF:
+    """The URDF for drawing (yourdfpy); ModelError if it does not load."""
+    try:
+        return yourdfpy.URDF.load(str(path), build_collision_scene_graph=False, load_collision_meshes=False)
+    except Exception as exc:  # yourdfpy raises many types for a bad file
+        raise ModelError(f"cannot load URDF {path} for drawing: {exc}") from exc
+
+
+class _Arm:
+    def __init__(
+        self, server: viser.ViserServer, urdf: yourdfpy.URDF, name: str, joint_names: tuple[str, ...]
+    ):
+        offset = OFFSETS[name]
+        self.root = server.scene.add_frame(f"/{name}", show_axes=False, position=tuple(offset))
+        self.urdf = ViserUrdf(server, urdf, root_node_name=f"/{name}")
+        order = self.urdf.get_actuated_joint_names()
+        missing = set(order) - set(joint_names)
+        if missing:
+            raise ModelError(f"joints {sorted(missing)} are drawn but not simulated")
+        self.index = [joint_names.index(j) for j in order]
+        self.label = server.scene.add_label(
+            f"/{name}/title", TITLES[name], position=(0.0, 0.0, 1.45), anchor="bottom-center"
+        )
+        self.path = server.scene.add_spline_catmull_rom(
+            f"/{name}/path", points=np.zeros((2, 3)), color=(60, 60, 60), thickness=0.006
+        )
+        self.target = server.scene.add_icosphere(
+            f"/{name}/target", radius=0.018, color=(240, 180, 0), position=(0.0, 0.0, 0.0)
+        )
+        self.trail = server.scene.add_line_segments(
+            f"/{name}/trail",
+            points=np.zeros((1, 2, 3)),
+            colors=TRAIL_COLORS[name],
+            thickness=3.0,
+            thickness_units="screen",
+        )
+        self.trail_points: deque[tuple[float, float, float]] = deque()
+        self.last_q: tuple[float, ...] | None = None
+        self.path_id: int | None = None
+        self.last_t = -1.0
+
+    def remove(self) -> None:
+        self.root.remove()
+
+
+class Scene:
+    """Draws a LiveSnapshot; called from the render thread only."""
+
+    def __init__(self, server: viser.ViserServer, urdf: yourdfpy.URDF, joint_names: tuple[str, ...]) -> None:
+        self._server = server
+        self._urdf = urdf
+        self._joint_names = joint_names
+        self._arms: dict[str, _Arm] = {}
+        server.scene.set_up_direction("+z")
+        server.scene.configure_default_lights(cast_shadow=False)
+        server.scene.add_grid(
+            "/grid", width=4.0, height=4.0, cell_size=0.1, section_size=0.5, position=(0, -0.65, 0)
+        )
+        server.initial_camera.position = (2.9, -2.2, 1.7)
+        server.initial_camera.look_at = (0.35, -0.65, 0.75)
+
+    def update(self, snap: LiveSnapshot) -> None:
+        names = [r.name for r in snap.runs]
+        for name in list(self._arms):
+            if name not in names:
+                self._arms.pop(name).remove()
+        for run in snap.runs:
+            arm = self._arms.get(run.name)
+            if arm is None:
+                arm = self._arms[run.name] = _Arm(self._server, self._urdf, run.name, self._joint_names)
+            if arm.path_id != id(snap.path):
+                arm.path.remove()
+                arm.path = self._server.scene.add_spline_catmull_rom(
+                    f"/{run.name}/path", points=snap.path, color=(60, 60, 60), thickness=0.006
+                )
+                arm.path_id = id(snap.path)
+            t = run.state.t
+            if t < arm.last_t:  # the run started over
+                arm.trail_points.clear()
+            arm.last_t = t
+            if run.state.q != arm.last_q:
+                arm.urdf.update_cfg(np.array([run.state.q[i] for i in arm.index]))
+                arm.last_q = run.state.q
+                arm.target.position = run.ee_des
+                arm.trail_points.append(run.ee)
+                horizon = TRAIL_SECONDS * 30
+                while len(arm.trail_points) > horizon:
+                    arm.trail_points.popleft()
+                if len(arm.trail_points) >= 2:
+                    pts = np.array(arm.trail_points)
+                    arm.trail.points = np.stack([pts[:-1], pts[1:]], axis=1)

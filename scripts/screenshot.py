@@ -1,0 +1,76 @@
+"""Take the README's screenshot of the dashboard in headless Chromium.
+
+    .venv/bin/python scripts/screenshot.py [--out docs/dashboard.png] [--seconds 8]
+
+Starts the dashboard on a free loopback port, lets the run go for a few seconds, and saves a PNG.
+Needs Debian's chromium (/usr/bin/chromium) and the playwright package.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+from playwright.sync_api import sync_playwright
+
+from app.dashboard import Dashboard
+
+CHROMIUM_ARGS = [
+    "--headless=new",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path("docs/dashboard.png"))
+    ap.add_argument("--seconds", type=float, default=8.0, help="simulated time before the picture")
+    ap.add_argument("--width", type=int, default=1600)
+    ap.add_argument("--height", type=int, default=1000)
+    args = ap.parse_args()
+    dash = Dashboard(port=0, verbose=False)
+    try:
+        with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
+            browser = p.chromium.launch_persistent_context(
+                profile,
+                executable_path="/usr/bin/chromium",
+                args=CHROMIUM_ARGS,
+                viewport={"width": args.width, "height": args.height},
+            )
+            try:
+                page = browser.new_page()
+                page.goto(dash.url)
+                page.wait_for_function(
+                    "() => window.__viserTestpoints?.rendererInfo?.render?.triangles > 0", timeout=60_000
+                )
+                deadline = time.time() + 120
+                while (
+                    dash.live.snapshot() is None or dash.live.snapshot().t < args.seconds
+                ) and time.time() < deadline:
+                    time.sleep(0.2)
+                time.sleep(1.5)  # let software WebGL draw a few more frames
+                # The "software WebGL" toast is about the test machine, not the app: close it.
+                page.evaluate(
+                    "() => document.querySelectorAll('.mantine-Notification-closeButton, "
+                    "button[class*=Notification] ').forEach(b => b.click())"
+                )
+                time.sleep(0.5)
+                args.out.parent.mkdir(parents=True, exist_ok=True)
+                page.screenshot(path=str(args.out))
+                print(f"wrote {args.out}")
+            finally:
+                browser.close()
+    finally:
+        dash.close()
+
+
+if __name__ == "__main__":
+    main()

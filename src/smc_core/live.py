@@ -1,0 +1,481 @@
+"""A live run for a user interface: the simulation in a background thread, commands in, snapshots out.
+
+The thread owns every Simulation. Other threads never touch them: they `submit` frozen commands,
+which the thread applies between two control steps, and read `snapshot()`, the latest frozen state
+(latest wins), and `events()`, an ordered list of what happened (never dropped). The thread paces the
+simulation to wall-clock time x speed, and keeps running (paused) after a divergence or an exception
+in the simulation, so that Reset recovers. Nothing here imports a GUI toolkit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import queue
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Literal, NamedTuple
+
+import numpy as np
+
+from .errors import ConfigError, SimulationDiverged, SmcError
+from .ik import Reference
+from .metrics import rms, total_variation_per_second
+from .model import RobotModel
+from .simulation import SimConfig, Simulation, Snapshot, make_reference
+
+log = logging.getLogger(__name__)
+
+Mode = Literal["compare", "smc", "usosmo"]
+MODES: dict[str, tuple[str, ...]] = {"compare": ("smc", "usosmo"), "smc": ("smc",), "usosmo": ("usosmo",)}
+"""Which controllers run in each mode."""
+
+
+@dataclass(frozen=True)
+class LiveSettings:
+    """What the user chose: which controllers run, with what settings, how fast."""
+
+    mode: Mode = "compare"
+    """"compare" runs both controllers side by side from the same start; "smc" or "usosmo" one."""
+    config: SimConfig = field(default_factory=SimConfig)
+    """Gains, plant, dt and duration (its `controller` field is ignored: `mode` decides)."""
+    speed: float = 1.0
+    """Simulated seconds per wall second; math.inf runs as fast as the machine allows [-]."""
+    loop: bool = True
+    """Start over when the run reaches its duration (else pause at the end)."""
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ConfigError(f"LiveSettings.mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if not (self.speed > 0):
+            raise ConfigError(f"LiveSettings.speed must be > 0, got {self.speed!r}")
+
+
+# Commands: frozen, applied by the simulation thread in the order submitted.
+@dataclass(frozen=True)
+class Apply:
+    """Take these settings. Gains and plant apply live; a new mode, dt or duration restarts the run."""
+
+    settings: LiveSettings
+
+
+@dataclass(frozen=True)
+class Play:
+    """Run (paced)."""
+
+
+@dataclass(frozen=True)
+class Pause:
+    """Stop stepping; the state and plots stay."""
+
+
+@dataclass(frozen=True)
+class Step:
+    """While paused: advance `count` control steps."""
+
+    count: int = 1
+
+
+@dataclass(frozen=True)
+class Reset:
+    """Back to t = 0 with the current settings (also clears a divergence); keeps playing if it was."""
+
+
+Command = Apply | Play | Pause | Step | Reset
+
+Status = Literal["preparing", "running", "paused", "finished", "diverged", "error"]
+
+
+class RunView(NamedTuple):
+    """One controller's part of a snapshot."""
+
+    name: str
+    """Controller short name."""
+    state: Snapshot
+    """Its latest step."""
+    ee: tuple[float, float, float]
+    """End-effector position [m]."""
+    ee_des: tuple[float, float, float]
+    """Target point on the path [m]."""
+    window: dict[str, np.ndarray]
+    """Recent history, decimated for plotting: t, delta, delta_hat, tau, error (q - q_des), ee."""
+    metrics: dict[str, list[float]]
+    """Over the metrics window: rms_error_joint [rad], torque_tv_per_s [N m/s], rms_estimation_error."""
+
+
+@dataclass(frozen=True)
+class LiveSnapshot:
+    """Everything a view shows, as of one instant of the simulation thread."""
+
+    seq: int
+    """Increases with every publication."""
+    status: Status
+    message: str
+    """A sentence for the status line (why it paused, diverged, ...)."""
+    settings: LiveSettings
+    playing: bool
+    """Whether the user wants it to run (it may still be paused by a divergence)."""
+    t: float
+    """Simulation time [s]."""
+    rtf: float
+    """Measured real-time factor over the last second [-]."""
+    runs: tuple[RunView, ...]
+    path: np.ndarray
+    """The desired end-effector path over the whole run, (M, 3) [m], for drawing."""
+
+
+class LiveEvent(NamedTuple):
+    """Something every viewer should be told once (ordered, never dropped)."""
+
+    kind: Literal["diverged", "error", "info"]
+    message: str
+
+
+def steps_due(wall_elapsed: float, sim_elapsed: float, dt: float, speed: float, max_lag: float = 0.25) -> int:
+    """Control steps to take now so that simulated time keeps up with wall time x speed.
+
+    `wall_elapsed` [s] is the wall time since the pacing anchor and `sim_elapsed` [s] the simulated
+    time since then. Returns -1 when the simulation is more than `max_lag` simulated seconds behind:
+    the machine cannot keep up, and the caller re-anchors instead of racing to catch up.
+    """
+    if speed == math.inf:
+        return 1 << 30
+    behind = speed * wall_elapsed - sim_elapsed
+    if behind > max_lag * max(speed, 1.0):
+        return -1
+    return max(0, int(behind / dt + 1e-9))
+
+
+class LiveRun:
+    """Owns the simulation thread. Thread-safe: `submit`, `snapshot`, `events`, `export_csv`, `stop`."""
+
+    def __init__(
+        self,
+        settings: LiveSettings | None = None,
+        model: RobotModel | None = None,
+        *,
+        publish_hz: float = 30.0,
+        plot_window: float = 5.0,
+        plot_points: int = 250,
+        metrics_window: float = 3.0,
+        metrics_hz: float = 2.0,
+        playing: bool = True,
+    ) -> None:
+        self._model = model if model is not None else RobotModel()
+        self._export_model = self._model.copy()
+        self._export_lock = threading.Lock()
+        self._settings = settings if settings is not None else LiveSettings()
+        self._publish_period = 1.0 / publish_hz
+        self._plot_window = plot_window
+        self._plot_points = plot_points
+        self._metrics_window = metrics_window
+        self._metrics_period = 1.0 / metrics_hz
+        self._commands: queue.Queue[Command] = queue.Queue()
+        self._events: deque[LiveEvent] = deque()
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._playing = playing
+        self._status: Status = "preparing"
+        self._message = "computing the joint reference (inverse kinematics)"
+        self._sims: list[Simulation] = []
+        self._references: dict[tuple, Reference] = {}
+        self._path = np.zeros((0, 3))
+        self._seq = 0
+        self._snapshot: LiveSnapshot | None = None
+        self._metrics: dict[str, dict[str, list[float]]] = {}
+        self._last_metrics = -math.inf
+        self._rtf_samples: deque[tuple[float, float]] = deque(maxlen=64)
+        self._thread = threading.Thread(target=self._main, name="smc-live", daemon=True)
+
+    # -- the interface other threads use -------------------------------------------------------
+
+    def start(self) -> LiveRun:
+        """Start the simulation thread; returns self."""
+        self._thread.start()
+        return self
+
+    def stop(self, timeout: float = 5.0) -> None:
+        """Ask the thread to end and wait for it."""
+        self._stop.set()
+        self._commands.put(Pause())
+        if self._thread.is_alive():
+            self._thread.join(timeout)
+
+    @property
+    def alive(self) -> bool:
+        """Whether the simulation thread is running."""
+        return self._thread.is_alive()
+
+    def submit(self, command: Command) -> None:
+        """Queue a command for the simulation thread (never blocks, never raises for a bad value)."""
+        self._commands.put(command)
+
+    def snapshot(self) -> LiveSnapshot | None:
+        """The latest published state (None until the first publication)."""
+        return self._snapshot
+
+    def events(self) -> list[LiveEvent]:
+        """Events since the last call, oldest first."""
+        out = []
+        while self._events:
+            out.append(self._events.popleft())
+        return out
+
+    def export_csv(self) -> dict[str, str]:
+        """The current run of each controller as CSV text (the columns of `smc-sim run`), by name."""
+        with self._lock:
+            logs = [sim.log.copy() for sim in self._sims]
+        out = {}
+        with self._export_lock:  # one pinocchio workspace for exports, shared by the callers' threads
+            for run_log in logs:
+                ee = self._export_model.ee_positions(run_log.array("q"))
+                ee_des = self._export_model.ee_positions(run_log.array("q_des"))
+                out[run_log.controller] = run_log.to_csv_text(ee, ee_des)
+        return out
+
+    # -- the simulation thread -----------------------------------------------------------------
+
+    def _main(self) -> None:
+        try:
+            self._rebuild()
+        except Exception as exc:  # a bad URDF or task must not kill the thread: report, wait for commands
+            self._fail(exc)
+        anchor_wall = time.perf_counter()
+        anchor_sim = self._t()
+        last_publish = -math.inf
+        while not self._stop.is_set():
+            try:
+                changed = self._drain(block=not self._running())
+                if changed:
+                    anchor_wall, anchor_sim = time.perf_counter(), self._t()
+                if self._running():
+                    anchor_wall, anchor_sim = self._advance(anchor_wall, anchor_sim)
+                now = time.perf_counter()
+                if now - last_publish >= self._publish_period or changed:
+                    self._publish()
+                    last_publish = now
+                if self._running() and self._settings.speed != math.inf:
+                    # Sleep until the next control step is due (at least a little, to yield the GIL).
+                    due = anchor_wall + (self._t() + self._dt() - anchor_sim) / self._settings.speed
+                    time.sleep(min(max(due - time.perf_counter(), 0.0005), self._publish_period))
+                elif self._running():
+                    time.sleep(0.0005)
+            except Exception as exc:  # never let the thread die; the page and the log say what happened
+                self._fail(exc)
+
+    def _running(self) -> bool:
+        return self._playing and self._status == "running"
+
+    def _t(self) -> float:
+        return self._sims[0].t if self._sims else 0.0
+
+    def _dt(self) -> float:
+        return self._settings.config.dt
+
+    def _drain(self, *, block: bool) -> bool:
+        """Apply queued commands; wait up to one publish period for one if `block`. True if any came."""
+        got = False
+        try:
+            cmd = self._commands.get(timeout=self._publish_period) if block else self._commands.get_nowait()
+        except queue.Empty:
+            return False
+        while True:
+            got = True
+            self._apply(cmd)
+            try:
+                cmd = self._commands.get_nowait()
+            except queue.Empty:
+                return got
+
+    def _apply(self, cmd: Command) -> None:
+        if isinstance(cmd, Apply):
+            old, new = self._settings, cmd.settings
+            self._settings = new
+            grid = ("dt", "duration", "substeps", "task", "initial_offset")
+            restart = old.mode != new.mode or any(
+                getattr(old.config, f) != getattr(new.config, f) for f in grid
+            )
+            if restart or not self._sims:
+                self._rebuild()
+            else:
+                for sim in self._sims:
+                    sim.configure(dataclasses.replace(new.config, controller=sim.config.controller))
+        elif isinstance(cmd, Play):
+            self._playing = True
+            if self._status in ("paused", "finished"):
+                if self._status == "finished":
+                    self._reset()
+                self._set_status("running", "")
+        elif isinstance(cmd, Pause):
+            self._playing = False
+            if self._status == "running":
+                self._set_status("paused", "paused")
+        elif isinstance(cmd, Step):
+            if self._status in ("paused", "finished") and not self._playing:
+                if self._status == "finished":
+                    self._reset()
+                    self._set_status("paused", "paused")
+                self._step_all(max(1, int(cmd.count)))
+        elif isinstance(cmd, Reset):
+            if self._status in ("diverged", "error") or not self._sims:
+                self._rebuild()
+            else:
+                self._reset()
+                self._set_status("running" if self._playing else "paused", "" if self._playing else "paused")
+
+    def _set_status(self, status: Status, message: str) -> None:
+        self._status = status
+        self._message = message
+
+    def _reference(self, config: SimConfig) -> Reference:
+        key = (config.dt, config.duration, config.task)
+        if key not in self._references:
+            if len(self._references) >= 4:
+                self._references.pop(next(iter(self._references)))
+            self._references[key] = make_reference(self._model, config)
+        return self._references[key]
+
+    def _rebuild(self) -> None:
+        """New simulations for the current settings (computes the reference if this grid is new)."""
+        cfg = self._settings.config
+        key = (cfg.dt, cfg.duration, cfg.task)
+        if key not in self._references:
+            self._set_status("preparing", f"computing the joint reference for dt = {cfg.dt * 1e3:g} ms")
+            self._publish()
+        ref = self._reference(cfg)
+        sims = [
+            Simulation(dataclasses.replace(cfg, controller=name), self._model, ref)
+            for name in MODES[self._settings.mode]
+        ]
+        stride = max(1, len(ref.t) // 400)
+        path = self._model.ee_positions(ref.q[::stride])
+        with self._lock:
+            self._sims = sims
+            self._path = path
+        self._metrics = {}
+        self._rtf_samples.clear()
+        self._set_status("running" if self._playing else "paused", "" if self._playing else "paused")
+
+    def _reset(self) -> None:
+        for sim in self._sims:
+            sim.reset()
+        self._metrics = {}
+        self._rtf_samples.clear()
+
+    def _step_all(self, count: int) -> bool:
+        """Step every simulation `count` times in lockstep; False if the run ended or diverged."""
+        sims = self._sims
+        for _ in range(count):
+            if sims[0].done:
+                if self._settings.loop:
+                    self._reset()
+                else:
+                    self._set_status("finished", f"finished at t = {sims[0].t:.2f} s; Play starts over")
+                    return False
+            try:
+                for sim in sims:
+                    sim.step()
+            except SimulationDiverged as exc:
+                self._set_status("diverged", f"{exc}. Change the settings and press Reset.")
+                self._events.append(LiveEvent("diverged", str(exc)))
+                log.warning("%s", exc)
+                return False
+        return True
+
+    def _advance(self, anchor_wall: float, anchor_sim: float) -> tuple[float, float]:
+        """Step until simulated time catches up with wall time x speed (bounded work per call)."""
+        speed = self._settings.speed
+        dt = self._dt()
+        start = time.perf_counter()
+        budget = 0.02  # [s] of wall time per call, so that commands and publications stay responsive
+        steps = steps_due(start - anchor_wall, self._t() - anchor_sim, dt, speed)
+        if steps < 0:  # cannot keep up: re-anchor, and report the real-time factor actually reached
+            anchor_wall, anchor_sim = start, self._t()
+            steps = int(budget * speed / dt) + 1
+        t0 = self._t()
+        done = 0
+        while done < steps and time.perf_counter() - start < budget:
+            chunk = min(steps - done, 50)
+            if not self._step_all(chunk):
+                break
+            done += chunk
+        if self._t() < t0:  # looped back to t = 0
+            anchor_wall, anchor_sim = time.perf_counter(), self._t()
+        self._rtf_samples.append((time.perf_counter(), done * dt))
+        return anchor_wall, anchor_sim
+
+    def _rtf(self) -> float:
+        samples = [s for s in self._rtf_samples if s[0] > time.perf_counter() - 1.0]
+        if len(samples) < 2:
+            return 0.0
+        span = samples[-1][0] - samples[0][0]
+        return sum(s[1] for s in samples[1:]) / span if span > 0 else 0.0
+
+    def _fail(self, exc: Exception) -> None:
+        self._playing = False
+        if isinstance(exc, SmcError):
+            message = str(exc)
+            log.error("%s", message)
+        else:
+            message = f"internal error in the simulation thread: {type(exc).__name__}: {exc}"
+            log.exception("simulation thread")
+        self._set_status("error", message + " Press Reset to try again.")
+        self._events.append(LiveEvent("error", message))
+        self._publish()
+
+    def _publish(self) -> None:
+        now = time.perf_counter()
+        if now - self._last_metrics >= self._metrics_period:
+            self._metrics = {sim.config.controller: self._window_metrics(sim) for sim in self._sims}
+            self._last_metrics = now
+        runs = tuple(self._view(sim) for sim in self._sims)
+        self._seq += 1
+        self._snapshot = LiveSnapshot(
+            self._seq,
+            self._status,
+            self._message,
+            self._settings,
+            self._playing,
+            self._t(),
+            self._rtf() if self._running() else 0.0,
+            runs,
+            self._path,
+        )
+
+    def _view(self, sim: Simulation) -> RunView:
+        state = sim.snapshot()
+        count = max(1, round(self._plot_window / sim.config.dt))
+        stride = max(1, count // self._plot_points)
+        w = sim.log.tail(count, stride=stride, blocks=("q", "q_des", "tau", "delta", "delta_hat"))
+        window = {
+            "t": w["t"],
+            "delta": w["delta"],
+            "delta_hat": w["delta_hat"],
+            "tau": w["tau"],
+            "error": w["q"] - w["q_des"],
+        }
+        q = np.array(state.q)
+        ref_k = min(sim.k, sim.config.steps - 1)
+        return RunView(
+            sim.config.controller,
+            state,
+            tuple(self._model.ee_position(q).tolist()),
+            tuple(self._model.ee_position(sim.reference.q[ref_k]).tolist()),
+            window,
+            self._metrics.get(sim.config.controller, {}),
+        )
+
+    def _window_metrics(self, sim: Simulation) -> dict[str, list[float]]:
+        count = min(round(self._metrics_window / sim.config.dt), 20_000)
+        w = sim.log.tail(count, blocks=("q", "q_des", "tau", "delta", "delta_hat"))
+        if len(w["t"]) < 2:
+            return {}
+        out = {
+            "rms_error_joint": rms(w["q"] - w["q_des"]).tolist(),
+            "torque_tv_per_s": total_variation_per_second(w["tau"], w["t"]).tolist(),
+            "rms_estimation_error": rms(w["delta"] - w["delta_hat"]).tolist(),
+        }
+        return out
