@@ -1,9 +1,10 @@
 """The dashboard: a viser server, the control panel, the scene and the plots over one LiveRun.
 
 Threads: viser's (callbacks only enqueue commands), the LiveRun's (simulates and publishes snapshots)
-and one render thread here, which reads the latest snapshot and draws it: the scene at ~30 Hz, the
-plots and text at ~8 Hz. Nothing a control can do stops the server: a divergence or an error in the
-simulation is shown on every page and Reset recovers.
+and one render thread here, which reads the latest snapshot and draws it: the arms at ~24 Hz; the
+plots, trails and text at ~6 Hz (each plot update resends its whole window). Nothing a control can
+do stops the server: a divergence or an error in the simulation is shown on every page, and Reset
+recovers.
 """
 
 from __future__ import annotations
@@ -25,8 +26,8 @@ from .scene import Scene, load_urdf
 
 log = logging.getLogger(__name__)
 
-SCENE_HZ = 30.0
-PLOT_HZ = 8.0
+SCENE_HZ = 24.0
+PLOT_HZ = 6.0
 METRICS_WINDOW = 3.0  # [s]
 
 
@@ -46,7 +47,9 @@ class Dashboard:
         model = RobotModel(urdf, ee_frame=ee_frame)
         drawing = load_urdf(urdf)
         base = SimConfig()
-        self.live = LiveRun(LiveSettings(config=base), model, metrics_window=METRICS_WINDOW, playing=playing)
+        self.live = LiveRun(
+            LiveSettings(config=base), model, metrics_window=METRICS_WINDOW, plot_hz=PLOT_HZ, playing=playing
+        )
         self.server = viser.ViserServer(host=host, port=port, label="smc-lab", verbose=verbose)
         self.server.gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
         gui = self.server.gui
@@ -108,8 +111,9 @@ class Dashboard:
                 self._notify()
                 if snap is not None and snap.seq != last_seq:
                     last_seq = snap.seq
-                    self.scene.update(snap)
-                    if start - last_plot >= 1.0 / PLOT_HZ:
+                    plot_now = start - last_plot >= 1.0 / PLOT_HZ
+                    self.scene.update(snap, send_trails=plot_now)
+                    if plot_now:
                         last_plot = start
                         self.plots.update(snap)
                         self.status.content = status_markdown(snap)

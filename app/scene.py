@@ -17,7 +17,8 @@ from smc_core.live import LiveSnapshot
 OFFSETS = {"usosmo": np.zeros(3), "smc": np.array([0.0, -1.3, 0.0])}
 TITLES = {"usosmo": "USOSMO-SMC (eq. 9)", "smc": "Conventional SMC (eq. 12)"}
 TRAIL_COLORS = {"usosmo": (31, 119, 180), "smc": (214, 39, 40)}
-TRAIL_SECONDS = 4.0
+TRAIL_POINTS = 100
+"""End-effector positions kept in the trail (one per scene frame, ~4 s)."""
 
 
 def load_urdf(path: Path) -> yourdfpy.URDF:
@@ -81,7 +82,8 @@ class Scene:
         server.initial_camera.position = (2.9, -2.2, 1.7)
         server.initial_camera.look_at = (0.35, -0.65, 0.75)
 
-    def update(self, snap: LiveSnapshot) -> None:
+    def update(self, snap: LiveSnapshot, *, send_trails: bool = True) -> None:
+        """Pose the arms and the targets; resend the trails only when `send_trails` (they are bulky)."""
         names = [r.name for r in snap.runs]
         for name in list(self._arms):
             if name not in names:
@@ -105,9 +107,8 @@ class Scene:
                 arm.last_q = run.state.q
                 arm.target.position = run.ee_des
                 arm.trail_points.append(run.ee)
-                horizon = TRAIL_SECONDS * 30
-                while len(arm.trail_points) > horizon:
+                while len(arm.trail_points) > TRAIL_POINTS:
                     arm.trail_points.popleft()
-                if len(arm.trail_points) >= 2:
+                if send_trails and len(arm.trail_points) >= 2:
                     pts = np.array(arm.trail_points)
                     arm.trail.points = np.stack([pts[:-1], pts[1:]], axis=1)

@@ -159,7 +159,8 @@ class LiveRun:
         *,
         publish_hz: float = 30.0,
         plot_window: float = 5.0,
-        plot_points: int = 250,
+        plot_points: int = 150,
+        plot_hz: float = 6.0,
         metrics_window: float = 3.0,
         metrics_hz: float = 2.0,
         playing: bool = True,
@@ -171,6 +172,9 @@ class LiveRun:
         self._publish_period = 1.0 / publish_hz
         self._plot_window = plot_window
         self._plot_points = plot_points
+        self._plot_period = 1.0 / plot_hz
+        self._last_windows = -math.inf
+        self._windows: dict[str, dict[str, np.ndarray]] = {}
         self._metrics_window = metrics_window
         self._metrics_period = 1.0 / metrics_hz
         self._commands: queue.Queue[Command] = queue.Queue()
@@ -184,6 +188,7 @@ class LiveRun:
         self._references: dict[tuple, Reference] = {}
         self._path = np.zeros((0, 3))
         self._seq = 0
+        self._published_status: Status | None = None
         self._snapshot: LiveSnapshot | None = None
         self._metrics: dict[str, dict[str, list[float]]] = {}
         self._last_metrics = -math.inf
@@ -254,7 +259,9 @@ class LiveRun:
                 if self._running():
                     anchor_wall, anchor_sim = self._advance(anchor_wall, anchor_sim)
                 now = time.perf_counter()
-                if now - last_publish >= self._publish_period or changed:
+                # Publish when something changed: while paused, the views have nothing new to send.
+                moved = self._running() or self._status != self._published_status
+                if changed or (moved and now - last_publish >= self._publish_period):
                     self._publish()
                     last_publish = now
                 if self._running() and self._settings.speed != math.inf:
@@ -356,6 +363,7 @@ class LiveRun:
             self._sims = sims
             self._path = path
         self._metrics = {}
+        self._windows = {}
         self._rtf_samples.clear()
         self._set_status("running" if self._playing else "paused", "" if self._playing else "paused")
 
@@ -363,6 +371,7 @@ class LiveRun:
         for sim in self._sims:
             sim.reset()
         self._metrics = {}
+        self._windows = {}
         self._rtf_samples.clear()
 
     def _step_all(self, count: int) -> bool:
@@ -431,8 +440,12 @@ class LiveRun:
         if now - self._last_metrics >= self._metrics_period:
             self._metrics = {sim.config.controller: self._window_metrics(sim) for sim in self._sims}
             self._last_metrics = now
+        if now - self._last_windows >= self._plot_period or self._status != "running":
+            self._windows = {sim.config.controller: self._window(sim) for sim in self._sims}
+            self._last_windows = now
         runs = tuple(self._view(sim) for sim in self._sims)
         self._seq += 1
+        self._published_status = self._status
         self._snapshot = LiveSnapshot(
             self._seq,
             self._status,
@@ -445,18 +458,24 @@ class LiveRun:
             self._path,
         )
 
-    def _view(self, sim: Simulation) -> RunView:
-        state = sim.snapshot()
+    def _window(self, sim: Simulation) -> dict[str, np.ndarray]:
+        """The last plot_window seconds of the log, decimated to about plot_points rows."""
         count = max(1, round(self._plot_window / sim.config.dt))
         stride = max(1, count // self._plot_points)
         w = sim.log.tail(count, stride=stride, blocks=("q", "q_des", "tau", "delta", "delta_hat"))
-        window = {
+        return {
             "t": w["t"],
             "delta": w["delta"],
             "delta_hat": w["delta_hat"],
             "tau": w["tau"],
             "error": w["q"] - w["q_des"],
         }
+
+    def _view(self, sim: Simulation) -> RunView:
+        state = sim.snapshot()
+        window = self._windows.get(sim.config.controller)
+        if window is None:
+            window = self._windows[sim.config.controller] = self._window(sim)
         q = np.array(state.q)
         ref_k = min(sim.k, sim.config.steps - 1)
         return RunView(

@@ -1,0 +1,164 @@
+"""Benchmark: the dashboard under load, and the latency from a slider to the plots.
+
+    .venv/bin/python bench/bench_dashboard.py [--seconds 10] [--clients 1,5,20]
+
+Serves the dashboard (default run, compare mode, speed 1x) in this process and connects N websocket
+clients from a second process; they speak viser's protocol, so the server does the same work as for
+browsers (software-rendered browsers would load the 2 cores and distort the measure). For each N it
+reports the server process's CPU (all its threads, as a share of one core), the real-time factor the
+simulation held, and the bytes per second each client received. With one client it then moves the
+k_d slider five times and measures, at the client, the time until the page's data reflect it (the
+first message carrying the re-rendered equations, sent in the same batch as the plots).
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import multiprocessing as mp
+import resource
+import statistics
+import time
+
+RECV_TIMEOUT = 10.0
+
+
+def _client_main(url: str, n: int, warmup: float, seconds: float, slider: str | None, out) -> None:
+    """Runs in a separate process: n connections; report bytes per second each, and latencies."""
+    import msgspec
+    import viser
+    import websockets
+    import zstandard
+    from viser import _messages
+
+    async def connection(i: int, counts: list[int], start: float, stop: float, inbox: asyncio.Queue | None):
+        count_stop = start + seconds
+        async with websockets.connect(
+            url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, compression=None
+        ) as ws:
+            # A browser announces itself with its camera; viser treats it as connected from then on.
+            camera = _messages.ViewerCameraMessage(
+                (1.0, 0.0, 0.0, 0.0),
+                (3.0, -2.0, 1.7),
+                1.0,
+                0.01,
+                100.0,
+                1000,
+                1600,
+                (0.3, -0.6, 0.7),
+                (0, 0, 1),
+            )
+            await ws.send(msgspec.msgpack.encode(camera.as_serializable_dict()))
+            if inbox is not None:
+                inbox.put_nowait(ws)
+            while time.time() < stop:
+                try:
+                    raw = await asyncio.wait_for(ws.recv(), timeout=RECV_TIMEOUT)
+                except asyncio.TimeoutError:
+                    continue
+                now = time.time()
+                if start <= now < count_stop:
+                    counts[i] += len(raw)
+                if inbox is not None and i == 0:
+                    await inbox.put((now, raw))
+
+    async def latency(inbox: asyncio.Queue, ws) -> list[float]:
+        dctx = zstandard.ZstdDecompressor()
+        results = []
+        for value in (1.5, 2.0, 2.5, 3.0, 1.0):
+            # Drain what is queued, then move the slider and wait for its effect to come back.
+            while not inbox.empty():
+                inbox.get_nowait()
+            message = _messages.GuiUpdateMessage(slider, {"value": value})
+            sent = time.time()
+            await ws.send(msgspec.msgpack.encode(message.as_serializable_dict()))
+            needle = f"k_d = {value:g},".encode()
+            while True:
+                when, raw = await inbox.get()
+                size = int.from_bytes(raw[8:16], "little")
+                body = dctx.decompress(raw[16 : 16 + size], max_output_size=1 << 28)
+                if needle in body:
+                    results.append(when - sent)
+                    break
+            await asyncio.sleep(1.0)
+        return results
+
+    async def main() -> None:
+        counts = [0] * n
+        begin = time.time()
+        start, stop = begin + warmup, begin + warmup + seconds
+        inbox: asyncio.Queue | None = asyncio.Queue() if slider else None
+        if slider:
+            stop += 12.0  # time for the latency probes after the load window
+        tasks = [
+            asyncio.create_task(connection(i, counts, start, stop, inbox if i == 0 else None))
+            for i in range(n)
+        ]
+        lat: list[float] = []
+        if slider and inbox is not None:
+            ws = await inbox.get()
+            await asyncio.sleep(max(0.0, start + seconds - time.time()))
+            lat = await latency(inbox, ws)
+        await asyncio.gather(*tasks)
+        out.send({"bytes_per_s": [c / seconds for c in counts], "latency_s": lat})
+
+    asyncio.run(main())
+
+
+def measure(dash, n: int, seconds: float, warmup: float, with_latency: bool) -> dict:
+    parent, child = mp.Pipe()
+    slider = dash.controls.sliders["plant.disturbance_scale"]._impl.uuid if with_latency else None
+    url = dash.url.replace("http://", "ws://").replace("localhost", "127.0.0.1")
+    proc = mp.get_context("spawn").Process(target=_client_main, args=(url, n, warmup, seconds, slider, child))
+    proc.start()
+    time.sleep(warmup)
+    usage0 = resource.getrusage(resource.RUSAGE_SELF)
+    wall0 = time.perf_counter()
+    sim_time, last_t = 0.0, dash.live.snapshot().t
+    while time.perf_counter() - wall0 < seconds:
+        time.sleep(0.05)
+        t = dash.live.snapshot().t
+        sim_time += t - last_t if t >= last_t else t  # the run loops every 20 s
+        last_t = t
+    wall = time.perf_counter() - wall0
+    usage1 = resource.getrusage(resource.RUSAGE_SELF)
+    cpu = (usage1.ru_utime - usage0.ru_utime) + (usage1.ru_stime - usage0.ru_stime)
+    result = parent.recv()
+    proc.join()
+    return {"clients": n, "cpu": cpu / wall, "rtf": sim_time / wall, **result}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seconds", type=float, default=10.0, help="measurement window per client count")
+    ap.add_argument("--clients", default="1,5,20", help="comma-separated client counts")
+    args = ap.parse_args()
+
+    from app.dashboard import Dashboard
+
+    dash = Dashboard(port=0, verbose=False)
+    try:
+        while dash.live.snapshot() is None or dash.live.snapshot().status != "running":
+            time.sleep(0.1)
+        time.sleep(2.0)
+        rows = []
+        for i, n in enumerate(int(x) for x in args.clients.split(",")):
+            rows.append(measure(dash, n, args.seconds, warmup=3.0, with_latency=(i == 0)))
+        print("# Dashboard load (default run, compare mode, 1x; server = this process, all threads)\n")
+        print("| clients | server CPU [% of one core] | real-time factor | KiB/s per client (mean) |")
+        print("|---|---|---|---|")
+        for r in rows:
+            per = statistics.mean(r["bytes_per_s"]) / 1024
+            print(f"| {r['clients']} | {100 * r['cpu']:.1f} | {r['rtf']:.3f} | {per:.0f} |")
+        lat = rows[0]["latency_s"]
+        if lat:
+            print(
+                f"\nslider -> plots latency at the client over {len(lat)} moves: median "
+                f"{1e3 * statistics.median(lat):.0f} ms, max {1e3 * max(lat):.0f} ms"
+            )
+    finally:
+        dash.close()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,152 @@
+"""LiveRun: the simulation thread behind the dashboard (commands in, snapshots out), without a browser."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import pytest
+
+from smc_core import SimConfig, SmcGains
+from smc_core.live import Apply, LiveRun, LiveSettings, Pause, Play, Reset, Step, steps_due
+from smc_core.simulation import Simulation
+
+SHORT = SimConfig(duration=3.0)
+
+
+def wait_for(predicate, timeout: float = 20.0):
+    """Poll until predicate() is truthy; return its value (fail the test on timeout)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.01)
+    pytest.fail(f"condition not met within {timeout} s")
+
+
+@pytest.fixture
+def paused(model):
+    """A LiveRun that starts paused (so that tests step it deterministically)."""
+    run = LiveRun(LiveSettings(config=SHORT), model.copy(), playing=False).start()
+    wait_for(lambda: run.snapshot() is not None and run.snapshot().status == "paused")
+    yield run
+    run.stop()
+    assert not run.alive
+
+
+def test_steps_due_keeps_simulated_time_at_wall_time_times_speed():
+    """steps_due asks for the steps that bring sim time to wall x speed, and gives up when far behind."""
+    assert steps_due(0.010, 0.0, 1e-3, 1.0) == 10
+    assert steps_due(0.010, 0.0, 1e-3, 0.5) == 5
+    assert steps_due(0.010, 0.010, 1e-3, 1.0) == 0
+    assert steps_due(0.010, 0.020, 1e-3, 1.0) == 0  # ahead: wait
+    assert steps_due(1.0, 0.0, 1e-3, 1.0) == -1  # a second behind: re-anchor instead of racing
+    assert steps_due(0.01, 0.0, 1e-3, math.inf) > 10**6
+
+
+def test_step_command_advances_exactly_that_many_control_steps(paused):
+    """While paused, Step(n) advances n control steps and nothing more."""
+    paused.submit(Step(7))
+    snap = wait_for(
+        lambda: paused.snapshot().runs and paused.snapshot().runs[0].state.step == 7 and paused.snapshot()
+    )
+    time.sleep(0.1)
+    assert paused.snapshot().runs[0].state.step == 7
+    assert snap.t == pytest.approx(7 * SHORT.dt)
+    assert [r.name for r in snap.runs] == ["smc", "usosmo"]
+
+
+def test_play_pause_and_reset(paused):
+    """Play runs, Pause freezes time, Reset goes back to t = 0 and keeps the play state."""
+    paused.submit(Play())
+    wait_for(lambda: paused.snapshot().t > 0.05)
+    paused.submit(Pause())
+    wait_for(lambda: paused.snapshot().status == "paused")
+    t = paused.snapshot().t
+    time.sleep(0.2)
+    assert paused.snapshot().t == t
+    paused.submit(Reset())
+    wait_for(lambda: paused.snapshot().t == 0.0)
+    assert paused.snapshot().status == "paused"
+
+
+def test_simulated_time_never_runs_ahead_of_wall_time(model):
+    """At speed 1 the simulation is paced: simulated time never exceeds the wall time elapsed."""
+    run = LiveRun(LiveSettings(config=SHORT), model.copy(), playing=False).start()
+    try:
+        wait_for(lambda: run.snapshot() is not None and run.snapshot().status == "paused")
+        start = time.perf_counter()
+        run.submit(Play())
+        for _ in range(10):
+            time.sleep(0.05)
+            assert run.snapshot().t <= time.perf_counter() - start + SHORT.dt
+    finally:
+        run.stop()
+
+
+def test_gains_apply_live_and_mode_restarts(paused):
+    """New gains reach the running simulations without a restart; a new mode restarts with other runs."""
+    paused.submit(Step(50))
+    wait_for(lambda: paused.snapshot().runs[0].state.step == 50)
+    settings = paused.snapshot().settings
+    new = dataclasses.replace(settings, config=dataclasses.replace(settings.config, smc=SmcGains(rho=2.0)))
+    paused.submit(Apply(new))
+    snap = wait_for(lambda: paused.snapshot().settings.config.smc.rho == 2.0 and paused.snapshot())
+    assert snap.runs[0].state.step == 50  # not restarted
+    assert all(sim.config.smc.rho == 2.0 for sim in paused._sims)
+    paused.submit(Apply(dataclasses.replace(new, mode="usosmo")))
+    snap = wait_for(lambda: [r.name for r in paused.snapshot().runs] == ["usosmo"] and paused.snapshot())
+    assert snap.t == 0.0
+
+
+def test_divergence_pauses_reports_and_reset_recovers(paused):
+    """A diverging setting pauses with a message and one event; the thread lives; Reset recovers."""
+    settings = paused.snapshot().settings
+    wild = dataclasses.replace(
+        settings, config=dataclasses.replace(SHORT, dt=0.01, smc=SmcGains(gamma=300.0))
+    )
+    paused.submit(Apply(wild))
+    paused.submit(Play())
+    snap = wait_for(lambda: paused.snapshot().status == "diverged" and paused.snapshot())
+    assert "diverged at t =" in snap.message and "Reset" in snap.message
+    events = paused.events()
+    assert [e.kind for e in events] == ["diverged"]
+    assert len(snap.runs[0].window["t"]) > 0  # the last good plots stay
+    assert paused.alive
+    paused.submit(Apply(settings))
+    paused.submit(Reset())
+    wait_for(lambda: paused.snapshot().status == "running" and paused.snapshot().t > 0.05)
+
+
+def test_an_exception_in_the_simulation_is_reported_not_fatal(paused, monkeypatch):
+    """An unexpected exception in a step becomes status 'error' and an event; Reset recovers."""
+    calls = {"n": 0}
+    original = Simulation.step
+
+    def flaky(self):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise RuntimeError("boom")
+        return original(self)
+
+    monkeypatch.setattr(Simulation, "step", flaky)
+    paused.submit(Step(5))
+    snap = wait_for(lambda: paused.snapshot().status == "error" and paused.snapshot())
+    assert "RuntimeError: boom" in snap.message
+    assert [e.kind for e in paused.events()] == ["error"]
+    assert paused.alive
+    paused.submit(Reset())
+    paused.submit(Step(2))
+    wait_for(lambda: paused.snapshot().status == "paused" and paused.snapshot().runs[0].state.step == 2)
+
+
+def test_export_is_the_current_run_as_csv(paused):
+    """export_csv gives one CSV per running controller, with one row per step taken so far."""
+    paused.submit(Step(20))
+    wait_for(lambda: paused.snapshot().runs[0].state.step == 20)
+    files = paused.export_csv()
+    assert set(files) == {"smc", "usosmo"}
+    lines = files["usosmo"].strip().split("\n")
+    assert lines[0].startswith("t,q1,q2,q3,q_des1") and len(lines) == 21
