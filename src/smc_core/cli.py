@@ -13,18 +13,22 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
 from ._files import write_atomic
+from .batch import METRIC_NAMES
 from .controllers import SmcGains
-from .errors import SmcError
+from .errors import ConfigError, SmcError
 from .experiment import RunResult, run_controllers
 from .model import DEFAULT_URDF, RobotModel
 from .observer import ObserverGains
 from .plant import PlantSettings
 from .simulation import SimConfig
+from .sweep import PARAMETERS
 
 _DEF_SIM = SimConfig()
 _DEF_SMC = SmcGains()
@@ -135,6 +139,44 @@ def parser() -> argparse.ArgumentParser:
     fig = sub.add_parser("figures", help="draw the letter's Figures 2-6 and a metrics table")
     _common(fig)
     fig.add_argument("--out", type=Path, default=Path("figures"), help="output folder (default: ./figures)")
+    sw = sub.add_parser(
+        "sweep",
+        help="many variants at once: a grid over one or two parameters, or a Monte Carlo",
+        description="Parameters: " + ", ".join(PARAMETERS) + ". Metrics: " + ", ".join(METRIC_NAMES) + ".",
+    )
+    _common(sw)
+    sw.set_defaults(controller="usosmo")
+    sw.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="NAME=LO:HI:N",
+        help="grid over this parameter (give once or twice)",
+    )
+    sw.add_argument("--samples", type=int, default=None, help="Monte Carlo: this many variants")
+    sw.add_argument(
+        "--range",
+        action="append",
+        default=[],
+        metavar="NAME=LO:HI",
+        dest="ranges",
+        help="Monte Carlo: draw this parameter uniformly in [LO, HI] (repeatable)",
+    )
+    sw.add_argument("--seed", type=int, default=0, help="Monte Carlo random seed (default: 0)")
+    sw.add_argument(
+        "--metric", default="rms_error_joint", help="what sweep.png shows (default: rms_error_joint)"
+    )
+    sw.add_argument(
+        "--workers", type=int, default=os.cpu_count() or 1, help="local processes (default: one per core)"
+    )
+    sw.add_argument("--chunk", type=int, default=64, help="variants per batch (default: 64)")
+    sw.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run the chunks on a Dask distributed scheduler (needs the 'dask' extra)",
+    )
+    sw.add_argument("--out", type=Path, default=Path("sweep"), help="output folder (default: ./sweep)")
     return top
 
 
@@ -177,9 +219,99 @@ def _table(results: list[RunResult]) -> str:
     return "\n".join(lines)
 
 
+class _Progress:
+    """A one-line progress bar on stderr (a line per update when stderr is not a terminal)."""
+
+    def __init__(self) -> None:
+        self.start = time.perf_counter()
+        self.tty = sys.stderr.isatty()
+
+    def __call__(self, done: int, total: int) -> None:
+        frac = done / total if total else 1.0
+        bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / frac - elapsed if frac > 0 else float("nan")
+        line = f"[{bar}] {done}/{total} variants  {elapsed:5.1f} s  eta {eta:5.1f} s"
+        print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
+        if self.tty and done == total:
+            print(file=sys.stderr)
+
+
+def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:
+    from .figures import sweep_figure
+    from .sweep import check_metric, run_sweep, variants_from
+
+    check_metric(args.metric)
+    if args.workers < 1 or args.chunk < 1:
+        raise ConfigError("--workers and --chunk must be >= 1")
+    variants, kind = variants_from(args.vary, args.ranges, args.samples, args.seed)
+    args.out.mkdir(parents=True, exist_ok=True)
+    executor = client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ConfigError("--scheduler needs Dask: pip install 'smc-lab[dask]'") from None
+        client = Client(args.scheduler)
+        executor = client.get_executor()
+    try:
+        result = run_sweep(
+            config,
+            variants,
+            args.out / "sweep.csv",
+            model=model,
+            executor=executor,
+            workers=args.workers,
+            chunk_size=args.chunk,
+            progress=_Progress(),
+        )
+    finally:
+        if client is not None:
+            client.close()
+    if not result.complete:
+        print(
+            f"smc-sim: interrupted: {len(result.rows)} of {len(variants)} variants are in "
+            f"{args.out / 'sweep.csv'}",
+            file=sys.stderr,
+        )
+        return 130
+    names = ", ".join(variants[0]) if variants else ""
+    sweep_figure(
+        result,
+        kind,
+        args.metric,
+        args.out / "sweep.png",
+        mark=_letter_point(),
+        title=f"{config.controller}: {names}, {config.duration:g} s at dt = {config.dt * 1e3:g} ms",
+    )
+    diverged = sum(1 for r in result.rows if r["diverged"])
+    print(f"{len(result.rows)} variants ({diverged} diverged); wrote sweep.csv, sweep.png in {args.out}")
+    return 0
+
+
+def _letter_point() -> dict[str, float]:
+    """The letter's Table 1, by sweep parameter name (for marking it on a landscape)."""
+    from .sweep import PARAMETERS
+
+    sections = {"smc": _DEF_SMC, "observer": _DEF_OBS, "plant": _DEF_PLANT}
+    return {
+        name: getattr(sections[p.section], p.field) for name, p in PARAMETERS.items() if p.section in sections
+    }
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the smc-sim console script; returns the exit code."""
     args = parser().parse_args(argv)
+    if args.command == "sweep":
+        try:
+            config = config_from_args(args)
+            return _sweep(args, config, RobotModel(args.urdf, ee_frame=args.ee))
+        except SmcError as exc:
+            print(f"smc-sim: error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("smc-sim: interrupted", file=sys.stderr)
+            return 130
     names = ("smc", "usosmo") if args.controller == "both" else (args.controller,)
     try:
         config = config_from_args(args)

@@ -156,3 +156,91 @@ def write_figures(results: list[RunResult], out: Path) -> list[Path]:
     paths.append(out / "metrics.md")
     write_atomic(paths[-1], metrics_table(results))
     return paths
+
+
+def sweep_figure(
+    sweep,
+    kind: str,
+    metric: str,
+    path: Path,
+    *,
+    mark: dict[str, float] | None = None,
+    title: str = "",
+) -> None:
+    """sweep.png: a heatmap over two parameters, a curve over one, or a histogram for a Monte Carlo.
+
+    The value shown is the largest over joints of `metric`; diverged variants are drawn grey (grid)
+    or counted apart (histogram). `mark` puts a star at one parameter point (e.g. the letter's).
+    """
+    from matplotlib.colors import LogNorm
+
+    from .sweep import PARAMETERS, scalar
+
+    plt = _pyplot()
+    names = list(sweep.variants[0]) if sweep.variants else []
+    values = np.array([scalar(r, metric) for r in sweep.rows])
+    diverged = np.array([bool(r["diverged"]) for r in sweep.rows])
+    fig, ax = plt.subplots(figsize=(7, 5.2))
+    label = f"{metric} (max over joints)"
+    if kind == "monte-carlo":
+        finite = values[np.isfinite(values) & (values > 0)]
+        if finite.size:
+            bins = np.logspace(np.log10(finite.min()), np.log10(finite.max()) + 1e-9, 30)
+            ax.hist(finite, bins=bins, color=COLORS["usosmo"])
+            ax.set_xscale("log")
+        ax.set_xlabel(label)
+        ax.set_ylabel("variants")
+        ax.set_title(title + f"\n{len(values)} samples, {int(diverged.sum())} diverged")
+    elif len(names) == 1:
+        x = np.array([r[names[0]] for r in sweep.rows])
+        ax.plot(x, values, "o-", color=COLORS["usosmo"])
+        if diverged.any():
+            ax.plot(
+                x[diverged],
+                np.full(diverged.sum(), np.nanmin(values) if np.isfinite(values).any() else 1.0),
+                "x",
+                color="grey",
+                label="diverged",
+            )
+            ax.legend()
+        ax.set_yscale("log")
+        ax.set_xlabel(PARAMETERS[names[0]].label)
+        ax.set_ylabel(label)
+        ax.set_title(title)
+    else:
+        xs = sorted({r[names[1]] for r in sweep.rows})
+        ys = sorted({r[names[0]] for r in sweep.rows})
+        Z = np.full((len(ys), len(xs)), np.nan)
+        for r, v in zip(sweep.rows, values):
+            Z[ys.index(r[names[0]]), xs.index(r[names[1]])] = v
+        finite = Z[np.isfinite(Z) & (Z > 0)]
+        norm = LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size else None
+        ax.set_facecolor("#bbbbbb")  # diverged (or missing) cells show the background
+        mesh = ax.pcolormesh(
+            _edges(xs), _edges(ys), np.ma.masked_invalid(Z), norm=norm, cmap="viridis", shading="flat"
+        )
+        fig.colorbar(mesh, ax=ax, label=label)
+        ax.set_xlabel(PARAMETERS[names[1]].label)
+        ax.set_ylabel(PARAMETERS[names[0]].label)
+        ax.set_title(title + ("\ngrey: diverged" if diverged.any() else ""))
+        if mark is not None and names[0] in mark and names[1] in mark:
+            ax.plot(
+                mark[names[1]],
+                mark[names[0]],
+                marker="*",
+                ms=16,
+                color="#ff4136",
+                mec="white",
+                label="the letter",
+            )
+            ax.legend(loc="upper right")
+    _save(fig, path)
+    plt.close(fig)
+
+
+def _edges(centers: list[float]) -> np.ndarray:
+    c = np.asarray(centers, dtype=float)
+    if len(c) == 1:
+        return np.array([c[0] - 0.5, c[0] + 0.5])
+    mid = (c[1:] + c[:-1]) / 2
+    return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])

@@ -65,6 +65,74 @@ class RobotModel:
         self.rnea = functools.partial(pin.rnea, model, self.data)
         self.aba = functools.partial(pin.aba, model, self.data)
 
+    # -- batches: arrays of shape (n, B), one column per variant ------------------------------------
+
+    def _pool(self, size: int):
+        pool = getattr(self, "_pool_cache", None)
+        if pool is None or pool.size() < size:
+            pool = self._pool_cache = pin.ModelPool(self.model, size)
+        return pool
+
+    def rnea_batch(
+        self, Q: np.ndarray, V: np.ndarray, A: np.ndarray, out: np.ndarray, threads: int = 1
+    ) -> None:
+        """Inverse dynamics of B states at once into `out`; all arrays (n, B), Fortran order [N m]."""
+        pin.rneaInParallel(threads, self._pool(threads), Q, V, A, out)
+
+    def aba_batch(
+        self, Q: np.ndarray, V: np.ndarray, T: np.ndarray, out: np.ndarray, threads: int = 1
+    ) -> None:
+        """Forward dynamics of B states at once into `out`; all arrays (n, B), Fortran order [rad/s^2]."""
+        pin.abaInParallel(threads, self._pool(threads), Q, V, T, out)
+
+    def ee_positions_batch(self, Q: np.ndarray) -> np.ndarray:
+        """End-effector origins for B configurations Q of shape (n, B), vectorised: (B, 3) [m].
+
+        Forward kinematics along the kinematic tree in numpy (revolute and prismatic joints), the
+        same placements pinocchio composes, for every column at once.
+        """
+        if not hasattr(self, "_fk_plan"):
+            self._fk_plan = self._make_fk_plan()
+        Q = np.asarray(Q, dtype=float)
+        B = Q.shape[1]
+        R = {0: np.broadcast_to(np.eye(3), (B, 3, 3))}
+        p = {0: np.zeros((B, 3))}
+        for i, parent, R_l, p_l, kind, axis, iq in self._fk_plan:
+            R_p, p_p = R[parent], p[parent]
+            R_i = R_p @ R_l
+            p_i = p_p + R_p @ p_l
+            q = Q[iq]
+            if kind == "R":
+                K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+                s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
+                R_i = R_i @ (np.eye(3) + s * K + (1.0 - c) * (K @ K))
+            else:
+                p_i = p_i + (R_i @ axis) * q[:, None]
+            R[i], p[i] = R_i, p_i
+        frame = self.model.frames[self.ee_id]
+        j = frame.parentJoint
+        return p[j] + R[j] @ frame.placement.translation
+
+    def _make_fk_plan(self) -> list:
+        plan = []
+        axes = {"X": np.array([1.0, 0, 0]), "Y": np.array([0, 1.0, 0]), "Z": np.array([0, 0, 1.0])}
+        for i in range(1, self.model.njoints):
+            joint = self.model.joints[i]
+            name = joint.shortname()
+            M = self.model.jointPlacements[i]
+            if name.startswith("JointModelR") and name[-1] in axes:
+                kind, axis = "R", axes[name[-1]]
+            elif name.startswith("JointModelP") and name[-1] in axes:
+                kind, axis = "P", axes[name[-1]]
+            elif name in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
+                kind, axis = name[10], np.array(joint.extract().axis)
+            else:
+                raise ModelError(f"joint {self.model.names[i]!r} ({name}) is not revolute or prismatic")
+            plan.append(
+                (i, self.model.parents[i], M.rotation.copy(), M.translation.copy(), kind, axis, joint.idx_q)
+            )
+        return plan
+
     def copy(self) -> RobotModel:
         """A model with its own workspace (pinocchio data are not shareable between threads)."""
         return RobotModel(self.path, ee_frame=self.ee_frame)

@@ -1,0 +1,267 @@
+"""Gain landscapes: many variants of the letter's run, as a grid or a Monte Carlo sample.
+
+A sweep is a list of variants (parameter values applied to a base SimConfig), cut into chunks;
+each chunk is one BatchSimulation, run through any `concurrent.futures.Executor`: local processes
+by default, or Dask's (`distributed.Client(address).get_executor()`). Rows reach the CSV as chunks
+finish, so an interrupted sweep leaves every finished row; a finished sweep rewrites the file in
+variant order.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import math
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from ._files import write_atomic
+from .batch import METRIC_NAMES, BatchSimulation
+from .errors import ConfigError
+from .ik import Reference
+from .model import RobotModel
+from .simulation import SimConfig, make_reference
+
+
+class Parameter(NamedTuple):
+    """A setting a sweep can vary."""
+
+    section: str
+    """Where it lives in SimConfig: "smc", "observer", "plant" or "offset"."""
+    field: str
+    """Its field (for "offset": the scale applied to the default initial offset)."""
+    label: str
+    """For axes: the letter's symbol and the unit."""
+
+
+PARAMETERS: dict[str, Parameter] = {
+    "beta": Parameter("smc", "beta", "β [1/s]"),
+    "gamma": Parameter("smc", "gamma", "Γ [1/s]"),
+    "rho": Parameter("smc", "rho", "ρ [rad/s²]"),
+    "delta_bound": Parameter("smc", "delta_bound", "δ [rad/s²]"),
+    "boundary_layer": Parameter("smc", "boundary_layer", "φ_b [rad/s]"),
+    "pi1": Parameter("observer", "pi1", "π₁"),
+    "pi2": Parameter("observer", "pi2", "π₂"),
+    "alpha": Parameter("observer", "alpha", "α"),
+    "uncertainty": Parameter("plant", "uncertainty", "u"),
+    "disturbance_scale": Parameter("plant", "disturbance_scale", "k_d"),
+    "offset_scale": Parameter("offset", "scale", "initial offset × (0.1, −0.1, 0.1) rad"),
+}
+"""Every parameter by its command-line name."""
+
+
+def apply(base: SimConfig, values: dict[str, float]) -> SimConfig:
+    """base with `values` ({name: value}) set; raises ConfigError for an unknown name or a bad value."""
+    cfg = base
+    for name, value in values.items():
+        if name not in PARAMETERS:
+            raise ConfigError(f"unknown sweep parameter {name!r}; choose from {', '.join(PARAMETERS)}")
+        p = PARAMETERS[name]
+        if p.section == "offset":
+            cfg = dataclasses.replace(cfg, initial_offset=tuple(value * x for x in base.initial_offset))
+        else:
+            section = dataclasses.replace(getattr(cfg, p.section), **{p.field: float(value)})
+            cfg = dataclasses.replace(cfg, **{p.section: section})
+    return cfg
+
+
+def parse_range(text: str) -> tuple[str, float, float, int | None]:
+    """NAME=LO:HI[:N] -> (name, lo, hi, n or None); ConfigError if malformed."""
+    name, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    if not sep or len(parts) not in (2, 3):
+        raise ConfigError(f"expected NAME=LO:HI or NAME=LO:HI:N, got {text!r}")
+    if name not in PARAMETERS:
+        raise ConfigError(f"unknown sweep parameter {name!r}; choose from {', '.join(PARAMETERS)}")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+        n = int(parts[2]) if len(parts) == 3 else None
+    except ValueError:
+        raise ConfigError(f"expected numbers in {text!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or (n is not None and n < 1):
+        raise ConfigError(f"bad range {text!r}: LO and HI must be finite and N >= 1")
+    return name, lo, hi, n
+
+
+def grid(ranges: Sequence[tuple[str, float, float, int]]) -> list[dict[str, float]]:
+    """The full grid over one or two (name, lo, hi, n) ranges, first name varying slowest."""
+    if not 1 <= len(ranges) <= 2:
+        raise ConfigError("a grid sweep varies one or two parameters")
+    axes = [np.linspace(lo, hi, n) if n > 1 else np.array([lo]) for _, lo, hi, n in ranges]
+    names = [r[0] for r in ranges]
+    if len(axes) == 1:
+        return [{names[0]: float(a)} for a in axes[0]]
+    return [{names[0]: float(a), names[1]: float(b)} for a in axes[0] for b in axes[1]]
+
+
+def monte_carlo(
+    ranges: Sequence[tuple[str, float, float]], samples: int, seed: int
+) -> list[dict[str, float]]:
+    """`samples` variants drawn uniformly in the ranges, reproducibly from `seed`."""
+    if samples < 1:
+        raise ConfigError(f"--samples must be >= 1, got {samples}")
+    rng = np.random.default_rng(seed)
+    draws = {name: rng.uniform(lo, hi, samples) for name, lo, hi in ranges}
+    return [{name: float(d[i]) for name, d in draws.items()} for i in range(samples)]
+
+
+def _flatten(metrics: dict[str, list[float]]) -> dict[str, float]:
+    out = {}
+    for name in METRIC_NAMES:
+        for j, value in enumerate(metrics[name]):
+            out[f"{name}{j + 1}"] = value
+    return out
+
+
+def run_chunk(
+    urdf: str, ee_frame: str, configs: list[SimConfig], reference: Reference, start: int, threads: int = 1
+) -> list[dict]:
+    """Simulate one chunk of variants (indices start, start+1, ...) and return their CSV rows.
+
+    A module-level function taking only picklable arguments, so that any executor can run it.
+    """
+    model = RobotModel(urdf, ee_frame=ee_frame)
+    result = BatchSimulation(configs, model, reference, threads=threads).run()
+    rows = []
+    for i, metrics in enumerate(result.metrics):
+        rows.append(
+            {
+                "variant": start + i,
+                **_flatten(metrics),
+                "diverged": bool(result.diverged[i]),
+                "diverged_at": float(result.diverged_at[i]),
+            }
+        )
+    return rows
+
+
+class Sweep(NamedTuple):
+    """A finished (or interrupted) sweep."""
+
+    variants: list[dict[str, float]]
+    """The parameter values of each variant."""
+    rows: list[dict]
+    """CSV rows (parameters, metrics, divergence), in variant order."""
+    complete: bool
+    """False if it was interrupted."""
+
+
+def run_sweep(
+    base: SimConfig,
+    variants: list[dict[str, float]],
+    out_csv: Path,
+    *,
+    model: RobotModel | None = None,
+    executor: Executor | None = None,
+    workers: int = 1,
+    chunk_size: int = 64,
+    progress: Callable[[int, int], None] | None = None,
+) -> Sweep:
+    """Run every variant and write `out_csv`; rows appear as chunks finish.
+
+    Without an executor, chunks run in `workers` local processes (in this process if workers == 1).
+    KeyboardInterrupt cancels what has not started, leaves the CSV with the finished rows, and returns
+    with complete=False.
+    """
+    model = model if model is not None else RobotModel()
+    configs = [apply(base, v) for v in variants]  # validates every variant before anything runs
+    reference = make_reference(model, base)
+    names = list(variants[0]) if variants else []
+    header = ["variant", *names]
+    for m in METRIC_NAMES:
+        count = 3 if m == "rms_error_cartesian" else model.n
+        header += [f"{m}{j + 1}" for j in range(count)]
+    header += ["diverged", "diverged_at"]
+    chunks = [(start, configs[start : start + chunk_size]) for start in range(0, len(configs), chunk_size)]
+    rows: list[dict] = []
+    out_csv = Path(out_csv)
+    own_executor = executor is None and workers > 1
+    if own_executor:
+        executor = ProcessPoolExecutor(max_workers=workers)
+    complete = False
+    with open(out_csv, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=header)
+        writer.writeheader()
+        f.flush()
+
+        def emit(chunk_rows: list[dict]) -> None:
+            for r in chunk_rows:
+                r.update(variants[r["variant"]])
+            buf = io.StringIO()
+            csv.DictWriter(buf, fieldnames=header).writerows(chunk_rows)
+            f.write(buf.getvalue())  # one write per chunk: a partial file ends on a whole row
+            f.flush()
+            rows.extend(chunk_rows)
+            if progress is not None:
+                progress(len(rows), len(configs))
+
+        try:
+            if executor is None:
+                for start, chunk in chunks:
+                    emit(run_chunk(str(model.path), model.ee_frame, chunk, reference, start))
+            else:
+                futures: list[Future] = [
+                    executor.submit(run_chunk, str(model.path), model.ee_frame, chunk, reference, start)
+                    for start, chunk in chunks
+                ]
+                try:
+                    for fut in as_completed(futures):
+                        emit(fut.result())
+                finally:
+                    for fut in futures:
+                        fut.cancel()
+            complete = True
+        except KeyboardInterrupt:
+            complete = False
+        finally:
+            if own_executor:
+                executor.shutdown(wait=complete, cancel_futures=True)
+    rows.sort(key=lambda r: r["variant"])
+    if complete:
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=header)
+        writer.writeheader()
+        writer.writerows(rows)
+        write_atomic(out_csv, buf.getvalue())
+    return Sweep(variants, rows, complete)
+
+
+def scalar(row: dict, metric: str) -> float:
+    """The largest of a row's per-joint (or per-axis) values of `metric` (NaN if it diverged)."""
+    values = [v for k, v in row.items() if k.startswith(metric) and k[len(metric) :].isdigit()]
+    if not values:
+        raise ConfigError(f"unknown metric {metric!r}; choose from {', '.join(METRIC_NAMES)}")
+    return float(max(values)) if not any(math.isnan(v) for v in values) else math.nan
+
+
+def check_metric(metric: str) -> None:
+    """ConfigError unless `metric` is one of METRIC_NAMES."""
+    if metric not in METRIC_NAMES:
+        raise ConfigError(f"unknown metric {metric!r}; choose from {', '.join(METRIC_NAMES)}")
+
+
+def variants_from(
+    vary: Iterable[str], ranges: Iterable[str], samples: int | None, seed: int
+) -> tuple[list[dict[str, float]], str]:
+    """Variants from command-line specs: a grid (--vary) or a Monte Carlo (--samples, --range)."""
+    vary, ranges = list(vary), list(ranges)
+    if samples is None:
+        if not vary:
+            raise ConfigError(
+                "give --vary NAME=LO:HI:N (once or twice) or --samples N with --range NAME=LO:HI"
+            )
+        parsed = [parse_range(v) for v in vary]
+        if any(n is None for *_, n in parsed):
+            raise ConfigError("--vary needs NAME=LO:HI:N (the number of points)")
+        return grid([(name, lo, hi, n) for name, lo, hi, n in parsed]), "grid"
+    if vary:
+        raise ConfigError("use --vary for a grid or --samples with --range for a Monte Carlo, not both")
+    if not ranges:
+        raise ConfigError("--samples needs at least one --range NAME=LO:HI")
+    parsed = [parse_range(r) for r in ranges]
+    return monte_carlo([(name, lo, hi) for name, lo, hi, _ in parsed], samples, seed), "monte-carlo"
