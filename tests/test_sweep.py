@@ -49,7 +49,7 @@ def test_bad_ranges_are_refused(text, message):
 def test_a_negative_gain_in_a_sweep_is_refused_before_running(tmp_path):
     """A range that reaches an invalid gain fails at once, naming the field, and writes no CSV."""
     variants, _ = variants_from(["pi1=-1:1:3"], [], None, 0)
-    with pytest.raises(ConfigError, match="ObserverGains.pi1 must be > 0"):
+    with pytest.raises(ConfigError, match=r"ObserverGains\.pi1 must be > 0"):
         run_sweep(BASE, variants, tmp_path / "sweep.csv")
     assert not (tmp_path / "sweep.csv").exists()
 
@@ -62,8 +62,9 @@ def _read(path):
 def test_sweep_command_writes_csv_and_figure(tmp_path):
     """`smc-sim sweep` over two parameters writes one CSV row per grid point and a PNG heatmap."""
     out = tmp_path / "sw"
-    code = main(["sweep", "--vary", "pi1=5:15:2", "--vary", "pi2=30:90:2", "--duration", "2.2", "--dt", "0.002",
-                 "--workers", "1", "--chunk", "3", "--out", str(out)])  # fmt: skip
+    grid_flags = ["--vary", "pi1=5:15:2", "--vary", "pi2=30:90:2"]
+    run_flags = ["--duration", "2.2", "--dt", "0.002", "--workers", "1", "--chunk", "3", "--out", str(out)]
+    code = main(["sweep", *grid_flags, *run_flags])
     assert code == 0
     rows = _read(out / "sweep.csv")
     assert [int(r["variant"]) for r in rows] == [0, 1, 2, 3]
@@ -78,11 +79,13 @@ def test_sweep_results_do_not_depend_on_the_executor(tmp_path):
     variants = grid([("rho", 0.1, 1.0, 3), ("disturbance_scale", 0.5, 1.5, 2)])
     inline = run_sweep(BASE, variants, tmp_path / "a.csv", chunk_size=2)
     local = run_sweep(BASE, variants, tmp_path / "b.csv", chunk_size=2, workers=2)
-    with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
-    ) as c:
-        with distributed.Client(c) as client:
-            dask = run_sweep(BASE, variants, tmp_path / "c.csv", chunk_size=2, executor=client.get_executor())
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        ) as c,
+        distributed.Client(c) as client,
+    ):
+        dask = run_sweep(BASE, variants, tmp_path / "c.csv", chunk_size=2, executor=client.get_executor())
     assert inline.complete and local.complete and dask.complete
     a = (tmp_path / "a.csv").read_text()
     assert a == (tmp_path / "b.csv").read_text() == (tmp_path / "c.csv").read_text()
