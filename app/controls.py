@@ -70,7 +70,7 @@ def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, ob
 
     def build() -> dict[str, object]:
         out: dict[str, object] = {f"{s.section}.{s.name}": _default(s.section, s.name) for s in SLIDERS}
-        out.update({"mode": mode, "friction": True})
+        out.update({"mode": mode, "friction": True, "dt": "1 ms"})
         out.update({k.replace("__", "."): v for k, v in values.items()})
         return out
 
@@ -102,7 +102,7 @@ class Controls:
         self.dt = gui.add_dropdown("dt (control period)", tuple(DTS), initial_value="1 ms")
         self.loop = gui.add_checkbox("Loop the 20 s task", True)
         self.sliders: dict[str, viser.GuiInputHandle] = {}
-        tabs = gui.add_tab_group()
+        self.tabs = tabs = gui.add_tab_group()
         titles = {"smc": "Controller (eq. 9, 12)", "observer": "Observer (eq. 4–5)", "plant": "Plant"}
         for section, title in titles.items():
             with tabs.add_tab(title):
@@ -181,6 +181,8 @@ class Controls:
                     self.mode.value = inverse_modes[str(value)]
                 elif key == "friction":
                     self.friction.value = bool(value)
+                elif key == "dt":
+                    self.dt.value = str(value)
                 else:
                     self.sliders[key].value = float(value)  # type: ignore[arg-type]
         self._live.submit(Apply(self.settings()))

@@ -20,6 +20,7 @@ from smc_core import DEFAULT_URDF, RobotModel, SimConfig
 from smc_core.live import LiveRun, LiveSettings
 
 from .controls import Controls
+from .landscape import Landscape
 from .panels import equations_markdown, metrics_markdown, status_markdown
 from .plots import Plots
 from .scene import Scene, load_urdf
@@ -55,6 +56,8 @@ class Dashboard:
         gui = self.server.gui
         self.status = gui.add_markdown(status_markdown(None))
         self.controls = Controls(self.server, self.live, base)
+        with self.controls.tabs.add_tab("Landscape"):
+            self.landscape = Landscape(self.server, self.controls)
         self.plots_folder = gui.add_folder("Live plots")
         self.plots = Plots(self.server, self.plots_folder)
         with gui.add_folder("Live metrics"):
@@ -101,7 +104,8 @@ class Dashboard:
                 )
 
     def _render(self) -> None:
-        last_seq = -1
+        last_seq = -1  # newest snapshot drawn in the scene
+        drawn_seq = -1  # newest snapshot drawn in the plots and text
         last_plot = 0.0
         last_equations = None
         while not self._stop.is_set():
@@ -109,12 +113,16 @@ class Dashboard:
             try:
                 snap = self.live.snapshot()
                 self._notify()
-                if snap is not None and snap.seq != last_seq:
-                    last_seq = snap.seq
-                    plot_now = start - last_plot >= 1.0 / PLOT_HZ
-                    self.scene.update(snap, send_trails=plot_now)
+                if snap is not None:
+                    # A snapshot that arrives between two plot slots is drawn at the next slot: the
+                    # last one before a pause or a divergence must not be skipped.
+                    plot_now = snap.seq != drawn_seq and start - last_plot >= 1.0 / PLOT_HZ
+                    if snap.seq != last_seq:
+                        last_seq = snap.seq
+                        self.scene.update(snap, send_trails=plot_now)
                     if plot_now:
                         last_plot = start
+                        drawn_seq = snap.seq
                         self.plots.update(snap)
                         self.status.content = status_markdown(snap)
                         self.metrics.content = metrics_markdown(snap, METRICS_WINDOW)

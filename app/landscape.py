@@ -1,0 +1,176 @@
+"""The Landscape tab: a gain sweep in the background, its map, and loading a point into the live run.
+
+The sweep runs in a separate process (spawned, so the server's threads are not forked), one chunk
+of variants at a time, so that the live run keeps its core and the progress bar moves.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import multiprocessing
+import tempfile
+import threading
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from smc_core import SmcError
+from smc_core.batch import METRIC_NAMES
+from smc_core.sweep import PARAMETERS, grid, run_sweep, scalar
+
+from .controls import SLIDERS, Controls
+
+log = logging.getLogger(__name__)
+
+# Parameters that have a slider (so that a point can be loaded into the live run), with its range.
+CHOICES = {
+    name: next(s for s in SLIDERS if (s.section, s.name) == (p.section, p.field))
+    for name, p in PARAMETERS.items()
+    if any((s.section, s.name) == (p.section, p.field) for s in SLIDERS)
+}
+
+
+class Landscape:
+    """Widgets of the Landscape tab and its background job."""
+
+    def __init__(self, server: viser.ViserServer, controls: Controls) -> None:
+        self._server = server
+        self._controls = controls
+        self._lock = threading.Lock()
+        self._job: threading.Thread | None = None
+        self._points: dict[str, dict[str, float]] = {}
+        gui = server.gui
+        names = tuple(CHOICES)
+        self.x = gui.add_dropdown("x parameter", names, initial_value="pi2")
+        self.x_lo = gui.add_number("x from", 10.0)
+        self.x_hi = gui.add_number("x to", 300.0)
+        self.x_n = gui.add_slider("x points", min=2, max=12, step=1, initial_value=6)
+        self.y = gui.add_dropdown("y parameter", ("none", *names), initial_value="pi1")
+        self.y_lo = gui.add_number("y from", 2.0)
+        self.y_hi = gui.add_number("y to", 40.0)
+        self.y_n = gui.add_slider("y points", min=2, max=12, step=1, initial_value=6)
+        self.metric = gui.add_dropdown("Metric", METRIC_NAMES, initial_value="rms_error_joint")
+        self.duration = gui.add_number("Run length [s]", 6.0, min=2.5, max=20.0, step=0.5)
+        self.run = gui.add_button("Run landscape", icon=viser.Icon.PLAYER_PLAY)
+        self.progress = gui.add_progress_bar(0.0, animated=False)
+        self.status = gui.add_markdown(
+            "_gains, plant and dt are the live run's; the map shows the worst joint_"
+        )
+        self.image = gui.add_image(np.full((8, 8, 3), 255, dtype=np.uint8), visible=False)
+        self.point = gui.add_dropdown("Point (best first)", ("–",), disabled=True)
+        self.load = gui.add_button("Load point into the live run", disabled=True)
+        self.x.on_update(lambda _: self._default_range(self.x, self.x_lo, self.x_hi))
+        self.y.on_update(lambda _: self._default_range(self.y, self.y_lo, self.y_hi))
+        self.run.on_click(lambda _: self.start())
+        self.load.on_click(lambda _: self._load())
+
+    def _default_range(self, which, lo, hi) -> None:
+        spec = CHOICES.get(which.value)
+        if spec is not None:
+            lo.value, hi.value = max(spec.lo, spec.step), spec.hi
+
+    def start(self) -> bool:
+        """Start a sweep with the current widgets; False if one is already running."""
+        with self._lock:
+            if self._job is not None and self._job.is_alive():
+                return False
+            try:
+                ranges = [(self.x.value, float(self.x_lo.value), float(self.x_hi.value), int(self.x_n.value))]
+                if self.y.value != "none":
+                    if self.y.value == self.x.value:
+                        raise SmcError("choose two different parameters (or y = none)")
+                    ranges.insert(
+                        0, (self.y.value, float(self.y_lo.value), float(self.y_hi.value), int(self.y_n.value))
+                    )
+                variants = grid(ranges)
+                settings = self._controls.settings()
+                controller = "smc" if settings.mode == "smc" else "usosmo"
+                base = dataclasses.replace(
+                    settings.config, controller=controller, duration=float(self.duration.value)
+                )
+            except SmcError as exc:
+                self.status.content = f"<span style='color:#c0392b'>⚠ {exc}</span>"
+                return False
+            self.run.disabled = True
+            self.progress.value = 0.0
+            self.status.content = f"running {len(variants)} variants of the {controller} run…"
+            self._job = threading.Thread(
+                target=self._work, args=(base, variants), name="landscape", daemon=True
+            )
+            self._job.start()
+            return True
+
+    def wait(self, timeout: float | None = None) -> None:
+        """Block until the current sweep (if any) ends."""
+        job = self._job
+        if job is not None:
+            job.join(timeout)
+
+    def _work(self, base, variants: list[dict[str, float]]) -> None:
+        metric = self.metric.value
+        try:
+            with (
+                tempfile.TemporaryDirectory() as tmp,
+                ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool,
+            ):
+                chunk = max(1, math.ceil(len(variants) / 12))
+                result = run_sweep(
+                    base,
+                    variants,
+                    Path(tmp) / "sweep.csv",
+                    executor=pool,
+                    chunk_size=chunk,
+                    progress=lambda done, total: setattr(self.progress, "value", 100.0 * done / total),
+                )
+                from matplotlib.image import imread
+
+                from smc_core.figures import sweep_figure
+
+                png = Path(tmp) / "sweep.png"
+                mark = {
+                    k: getattr(getattr(base, PARAMETERS[k].section), PARAMETERS[k].field) for k in variants[0]
+                }
+                sweep_figure(
+                    result, "grid", metric, png, mark=mark, title=f"{base.controller}, {base.duration:g} s"
+                )
+                image = (imread(png)[..., :3] * 255).astype(np.uint8)
+            scored = sorted(
+                ((scalar(r, metric), {k: r[k] for k in variants[0]}) for r in result.rows),
+                key=lambda p: (math.isnan(p[0]), p[0]),
+            )
+            labels = {}
+            for value, point in scored:
+                text = ", ".join(f"{k} = {v:.4g}" for k, v in point.items())
+                labels[f"{text} → {'diverged' if math.isnan(value) else f'{value:.3g}'}"] = point
+            self._points = labels
+            diverged = sum(1 for r in result.rows if r["diverged"])
+            with self._server.atomic():
+                self.image.image = image
+                self.image.visible = True
+                self.point.options = tuple(labels)
+                self.point.value = next(iter(labels))
+                self.point.disabled = False
+                self.load.disabled = False
+                self.status.content = (
+                    f"{len(result.rows)} variants, {diverged} diverged; the star is the live run's point. "
+                    "Pick a point and load it."
+                )
+        except Exception as exc:  # report in the page; the server goes on
+            log.exception("landscape")
+            self.status.content = f"<span style='color:#c0392b'>⚠ landscape failed: {exc}</span>"
+        finally:
+            self.progress.value = 100.0
+            self.run.disabled = False
+
+    def _load(self) -> None:
+        point = self._points.get(self.point.value)
+        if point is None:
+            return
+        for name, value in point.items():
+            spec = CHOICES[name]
+            handle = self._controls.sliders[f"{spec.section}.{spec.name}"]
+            handle.value = float(min(max(value, spec.lo), spec.hi))

@@ -1,0 +1,266 @@
+"""The dashboard in a real browser: it renders, every control is there and drives the LiveRun.
+
+One dashboard and one headless Chromium page serve the whole module (see conftest.py); tests that
+change settings put the defaults back (the `restore` fixture), so their order does not matter.
+Run with `.venv/bin/python -m pytest tests/browser -q`; skipped when /usr/bin/chromium is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from pathlib import Path
+
+import pytest
+
+if not Path("/usr/bin/chromium").exists():
+    pytest.skip("needs Debian's chromium at /usr/bin/chromium", allow_module_level=True)
+pytest.importorskip("playwright.sync_api")
+
+pytestmark = pytest.mark.browser
+
+DELTA_TITLE = "δ̂ (dashed) against true δ"
+CHART_TITLES = (DELTA_TITLE, "Torques τ [N m]", "Tracking error |φ − φ_d| [rad], log scale")
+TABS = {
+    "Controller (eq. 9, 12)": ("β slope", "Γ reaching", "ρ switching", "δ bound (SMC)", "φ_b layer"),
+    "Observer (eq. 4–5)": ("π₁ observer", "π₂ observer", "α observer"),
+    "Plant": ("k_d disturbance", "u model error", "Friction f_r"),
+    "Presets": ("Preset",),
+    "Landscape": ("x parameter", "x points", "y parameter", "y points", "Metric", "Run length [s]"),
+}
+MAIN_LABELS = ("Run", "Controller", "Speed", "dt (control period)", "Loop the 20 s task")
+DROPDOWNS = {
+    "Controller": ["Compare both", "USOSMO-SMC (eq. 9)", "Conventional SMC (eq. 12)"],
+    "Speed": ["0.25×", "0.5×", "1×", "2×", "as fast as possible"],
+    "dt (control period)": ["0.1 ms", "0.2 ms", "0.5 ms", "1 ms", "2 ms", "5 ms"],
+}
+BUTTONS = ("Play", "Pause", "Step", "Reset", "Download CSV")
+FOLDERS = ("Live plots", "Live metrics", "Equations being simulated", "Export")
+# Max |δ| over the δ chart's true-δ series, on the points at or after simulated time `since`
+# (all points if `since` is null, or if the run looped back to t = 0 after `since`).
+DELTA_STATS = """(H, since) => {
+  const e = H.chart(TITLE);
+  if (!e) return null;
+  const d = e.chart.data, x = d[0];
+  let xmax = -Infinity;
+  for (const v of x) xmax = Math.max(xmax, v);
+  const all = since === null || xmax < since;
+  let max = 0, n = 0;
+  for (let i = 1; i < d.length; i++) {
+    if (!/^δ\\d+$/.test(e.chart.series[i].label)) continue;
+    for (let k = 0; k < x.length; k++) {
+      if (all || x[k] >= since) { max = Math.max(max, Math.abs(d[i][k])); n++; }
+    }
+  }
+  return {max, n, xmax, len: x.length, createCount: e.createCount};
+}""".replace("TITLE", json.dumps(DELTA_TITLE))
+
+
+def status_t(text: str | None) -> float:
+    """The simulation time printed on the status line."""
+    m = re.search(r"t =\s*([0-9.]+) s", text or "")
+    assert m, f"no time on the status line {text!r}"
+    return float(m.group(1))
+
+
+def test_page_loads_and_scene_renders(ui):
+    """The page draws the two arms (thousands of triangles, frames advancing) and a live "running" status."""
+    ui.wait_js("() => window.__viserTestpoints?.rendererInfo?.render?.triangles > 2000", timeout=30.0)
+    frame = ui.js("() => window.__viserTestpoints.rendererInfo.render.frame")
+    ui.wait_js("(H, f) => window.__viserTestpoints.rendererInfo.render.frame >= f + 3", frame, timeout=15.0)
+    text = ui.wait_js("(H) => H.status()?.startsWith('running') && H.status()", timeout=10.0)
+    t0 = status_t(text)
+    ui.wait_js(
+        "(H, t0) => { const m = /t =\\s*([0-9.]+) s/.exec(H.status() || ''); return m && +m[1] > t0 + 0.2; }",
+        t0,
+        timeout=10.0,
+    )
+    assert ui.dash.live.snapshot().status == "running"
+    assert ui.page_errors == []
+
+
+def test_every_control_is_present(ui):
+    """Every control, tab, dropdown option, button, folder and chart of the panel is in the page."""
+    labels = ui.wait_js(
+        "(H, want) => want.every((l) => H.labels().includes(l)) && H.labels()", list(MAIN_LABELS), 10.0
+    )
+    assert set(MAIN_LABELS) <= set(labels)
+    assert ui.js("(H) => H.tabs().map((t) => t.title)") == list(TABS)
+    for label, options in DROPDOWNS.items():
+        assert ui.dropdown_options(label) == options, label
+    assert ui.js("(H) => document.getElementById(H.label('Controller').htmlFor).value") == "Compare both"
+    assert ui.js("(H) => document.getElementById(H.label('Loop the 20 s task').htmlFor).checked") is True
+    for text in BUTTONS:
+        assert ui.js("(H, t) => H.buttons(t).length", text) == 1, text
+    body = ui.js("() => document.body.textContent")
+    for folder in FOLDERS:
+        assert folder in body, folder
+    titles = ui.wait_js(
+        "(H, n) => H.charts().length >= n && H.charts().map((e) => e.chart.root.querySelector('.u-title')"
+        "?.textContent || '')",
+        len(CHART_TITLES),
+        timeout=20.0,
+    )
+    for prefix in CHART_TITLES:
+        assert sum(t.startswith(prefix) for t in titles) == 1, (prefix, titles)
+
+    from app.controls import PRESETS, SLIDERS
+
+    specs = {s.label: s for s in SLIDERS}
+    for tab, tab_labels in TABS.items():
+        ui.select_tab(tab)
+        shown = ui.wait_js(
+            "(H, want) => { const v = H.visibleLabels(); return want.every((l) => v.includes(l)) && v; }",
+            tab_labels,
+        )
+        others = {lab for t, ls in TABS.items() if t != tab for lab in ls}
+        assert not others & set(shown), f"tab {tab!r} also shows {others & set(shown)}"
+        for label in tab_labels:
+            if label not in specs:
+                continue
+            spec = specs[label]
+            thumb = ui.js(
+                "(H, t) => { const s = H.row(t)?.querySelector('[role=slider]'); return s && "
+                "[+s.getAttribute('aria-valuemin'), +s.getAttribute('aria-valuemax'), "
+                "+s.getAttribute('aria-valuenow')]; }",
+                label,
+            )
+            assert thumb is not None, f"no slider in the row {label!r}"
+            default = float(ui.dash.controls.sliders[f"{spec.section}.{spec.name}"].value)
+            assert thumb[:2] == [spec.lo, spec.hi], label
+            assert thumb[2] == pytest.approx(default, abs=spec.step), label
+            assert ui.number_value(label) not in (None, ""), label
+    assert ui.js("(H) => document.getElementById(H.label('Friction f_r').htmlFor) !== null")
+    assert ui.dropdown_options("Preset") == list(PRESETS)
+    for text in ("Apply preset", "Reset to defaults"):
+        assert ui.js("(H, t) => H.buttons(t).length", text) == 1, text
+    ui.select_tab("Plant")
+    assert ui.js("(H) => document.getElementById(H.label('Friction f_r').htmlFor).checked") is True
+    ui.select_tab("Controller (eq. 9, 12)")
+
+
+def test_slider_changes_simulation_and_plots(restore):
+    """Typing k_d = 3 into its slider reaches the running simulation and makes the plotted |δ| grow."""
+    ui = restore
+    ui.select_tab("Plant")
+    ui.wait_js("(H, n) => H.charts().length >= n", len(CHART_TITLES), timeout=20.0)
+    before = ui.wait_js(f"(H) => {{ const s = ({DELTA_STATS})(H, null); return s && s.len > 20 && s; }}")
+    assert before["max"] > 0
+    ui.set_number("k_d disturbance", 3)
+    snap = ui.wait_snapshot(
+        lambda s: s.settings.config.plant.disturbance_scale == 3.0, timeout=5.0, what="k_d = 3 applied"
+    )
+    assert ui.number_value("k_d disturbance") == "3"
+    since = snap.t
+    # The disturbance enters δ directly: the plotted |δ| after the change exceeds the last 5 s's.
+    after = ui.wait_js(
+        f"(H, a) => {{ const s = ({DELTA_STATS})(H, a.since);"
+        " return s?.n > 0 && s.max > 1.4 * a.max && s; }",
+        {"since": since, "max": before["max"]},
+        timeout=12.0,
+    )
+    assert after["xmax"] != before["xmax"]
+    assert after["createCount"] == before["createCount"]  # data pushed into the same chart
+
+    ui.select_tab("Presets")
+    ui.click_button("Reset to defaults")
+    ui.wait_snapshot(lambda s: s.settings.config.plant.disturbance_scale == 1.0, 5.0, "k_d back to 1")
+    ui.select_tab("Plant")
+    ui.wait_js("(H) => H.numberInput('k_d disturbance')?.value === '1'", timeout=5.0)
+    ui.select_tab("Controller (eq. 9, 12)")
+
+
+def test_pause_step_reset_play(restore):
+    """Pause freezes t, Reset takes it back to 0, Step advances one dt, Play runs again."""
+    ui = restore
+    ui.click_button("Pause")
+    snap = ui.wait_snapshot(lambda s: s.status == "paused", 5.0, "paused")
+    assert not snap.playing
+    time.sleep(0.5)
+    assert ui.dash.live.snapshot().t == snap.t
+    ui.wait_js("(H) => H.status()?.startsWith('paused')", timeout=5.0)
+    assert snap.t > 0.1  # so that Reset has something to undo
+
+    ui.click_button("Reset")
+    snap = ui.wait_snapshot(lambda s: s.t < 1e-9, 5.0, "t back to 0")
+    assert snap.status == "paused"
+    ui.click_button("Step")
+    dt = snap.settings.config.dt
+    ui.wait_snapshot(lambda s: s.t == pytest.approx(dt, abs=1e-12), 5.0, "one step")
+
+    ui.click_button("Play")
+    snap = ui.wait_snapshot(lambda s: s.status == "running", 5.0, "running")
+    ui.wait_snapshot(lambda s: s.t > snap.t + 0.3, 5.0, "t advancing")
+    ui.wait_js("(H) => H.status()?.startsWith('running')", timeout=5.0)
+
+
+def test_download_csv(ui):
+    """Download CSV saves the run's log with the columns of `smc-sim run`."""
+    with ui.page.expect_download(timeout=20_000) as info:
+        ui.click_button("Download CSV")
+    download = info.value
+    assert download.suggested_filename.endswith(".csv")
+    text = Path(download.path()).read_text()
+    assert text.startswith("t,q1,q2,q3,q_des1"), text[:80]
+    assert len(text.splitlines()) > 100
+
+
+def test_divergence_is_reported_and_reset_recovers(restore):
+    """π₁ = 100 at dt = 5 ms diverges: the page says so, the server survives, and Reset recovers."""
+    ui = restore
+    ui.select_option("dt (control period)", "5 ms")
+    ui.wait_snapshot(lambda s: s.settings.config.dt == 0.005 and s.status == "running", 15.0, "dt = 5 ms")
+    ui.select_tab("Observer (eq. 4–5)")
+    ui.set_number("π₁ observer", 100)
+    snap = ui.wait_snapshot(lambda s: s.status == "diverged", 15.0, "divergence")
+    assert "diverged" in snap.message
+    ui.wait_js("(H) => H.status()?.startsWith('diverged')", timeout=10.0)
+    ui.wait_js("(H) => H.notifications().some((n) => n.includes('Simulation diverged'))", timeout=10.0)
+    assert ui.dash.live.alive
+
+    # A divergence stays until Reset, even once the gain is sane again.
+    ui.set_number("π₁ observer", 10)
+    ui.wait_snapshot(lambda s: s.settings.config.observer.pi1 == 10.0, 5.0, "π₁ = 10 applied")
+    time.sleep(0.3)
+    assert ui.dash.live.snapshot().status == "diverged"
+    ui.click_button("Reset")
+    snap = ui.wait_snapshot(lambda s: s.status == "running", 10.0, "running after Reset")
+    ui.wait_snapshot(lambda s: s.status == "running" and s.t > snap.t + 0.3, 5.0, "t advancing")
+    ui.wait_js("(H) => H.status()?.startsWith('running')", timeout=10.0)
+
+    ui.select_option("dt (control period)", "1 ms")
+    snap = ui.wait_snapshot(lambda s: s.settings.config.dt == 0.001 and s.status == "running", 15.0)
+    ui.wait_snapshot(lambda s: s.t > snap.t + 0.3, 5.0, "t advancing at dt = 1 ms")
+    assert ui.dash.live.alive
+    ui.select_tab("Controller (eq. 9, 12)")
+
+
+def test_landscape_runs_in_the_background_and_loads_a_point(restore):
+    """A 2 x 2 landscape runs while the live run goes on, shows its map, and loads a point's gains."""
+    ui = restore
+    ui.select_tab("Landscape")
+    ui.set_number("x points", 2)
+    ui.set_number("y points", 2)
+    ui.set_number("Run length [s]", 2.5)
+    land = ui.dash.landscape
+    ui.wait_snapshot(lambda s: int(land.x_n.value) == 2 and int(land.y_n.value) == 2, 5.0, "2 x 2 grid")
+    t0 = ui.dash.live.snapshot().t
+    ui.click_button("Run landscape")
+    ui.wait_js("(H) => document.body.textContent.includes('4 variants, 0 diverged')", timeout=90.0)
+    assert ui.dash.live.snapshot().t != t0 and ui.dash.live.snapshot().status == "running"
+    ui.wait_js("() => [...document.querySelectorAll('img')].some((i) => i.naturalWidth > 300)", timeout=10.0)
+    best = land._points[land.point.value]
+    ui.click_button("Load point into the live run")
+    snap = ui.wait_snapshot(
+        lambda s: (
+            (s.settings.config.observer.pi1, s.settings.config.observer.pi2) == (best["pi1"], best["pi2"])
+        ),
+        5.0,
+        "the point's gains in the live run",
+    )
+    assert snap.status == "running"
+    ui.select_tab("Presets")
+    ui.click_button("Reset to defaults")
+    ui.wait_snapshot(lambda s: s.settings.config.observer.pi1 == 10.0, 5.0, "defaults back")
+    ui.select_tab("Controller (eq. 9, 12)")
