@@ -17,7 +17,7 @@ GAINS = ObserverGains()
 @given(eps=st.floats(-50.0, 50.0).filter(lambda x: abs(x) > 1e-6), alpha=st.floats(0.0, 20.0))
 def test_psi2_is_psi1_derivative_times_psi1(eps, alpha):
     """Psi2 = Psi1' Psi1, the uniform robust exact differentiator's pair (Cruz-Zavala et al.)."""
-    h = 1e-6 * max(1.0, abs(eps))
+    h = 1e-5 * abs(eps)  # relative step: sqrt(|eps|) bends sharply near 0
     d_psi1 = (psi1(eps + h, alpha) - psi1(eps - h, alpha)) / (2 * h)
     assert psi2(eps, alpha) == pytest.approx(d_psi1 * psi1(eps, alpha), rel=1e-4)
 

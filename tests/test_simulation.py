@@ -158,3 +158,13 @@ def test_both_controllers_track_the_path(letter_runs):
     """The letter's Fig. 3: both keep the end-effector within 2 mm of the path after 2 s."""
     for r in letter_runs.values():
         assert max(r.metrics["rms_error_cartesian"]) < 2e-3
+
+
+@pytest.mark.parametrize("n", [1, 2, 6, 7])
+def test_the_unrolled_loop_is_generated_for_any_joint_count(n):
+    """The hot loop's template expands and compiles for arms of 1 to 7 joints, with one variable each."""
+    from smc_core._kernel import TEMPLATE, _expand, advance_for
+
+    source = _expand(TEMPLATE, n)
+    assert f"q{n - 1}" in source and f"q{n}" not in source
+    assert callable(advance_for(n))

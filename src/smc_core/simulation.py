@@ -28,6 +28,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from . import _validate as check
+from ._kernel import advance_for
 from .controllers import CONTROLLERS, SmcGains, switching_gain
 from .errors import ConfigError, SimulationDiverged
 from .ik import DEFAULT_SEED, Reference, joint_reference
@@ -38,9 +39,6 @@ from .plant import PlantSettings
 from .trajectory import CartesianTask
 
 ControllerName = Literal["smc", "usosmo"]
-
-copysign = math.copysign
-sqrt = math.sqrt
 
 
 @dataclass(frozen=True)
@@ -233,103 +231,10 @@ class Simulation:
     def advance(self, count: int) -> None:
         """Take `count` control steps (fewer if the run ends); raises SimulationDiverged.
 
-        The loop keeps everything in local variables and writes the state back at the end: per step,
-        attribute look-ups and method calls would cost as much as the arithmetic.
+        The loop is `_kernel.advance_for(n)`: the steps above written out with every joint unrolled
+        into local variables, which for a few joints halves the interpreter's work per step.
         """
-        if self.diverged is not None:
-            raise self.diverged
-        (dt, beta, gamma, width, K, uses_observer, inv_1u, n_sub, h,
-         alpha, c2, c3, k1, k2, max_speed) = self._constants  # fmt: skip
-        kd, p, pos_gains, c, b = self._plant_constants
-        rnea, aba, array = self.model.rnea, self.model.aba, np.array
-        ref_q, ref_v, ref_a, waves = self._ref_q, self._ref_v, self._ref_a, self._waves
-        append = self.log.append
-        zeros = self._zeros
-        q0, v0, x2_hat, delta_hat = self._q, self._v, self.x2_hat, self.delta_hat
-        k = self.k
-        stop = min(k + count, self.config.steps)
-        last = self._last
-        try:
-            # Explicit loops, not comprehensions, throughout: on Python 3.11 a comprehension would
-            # turn these locals into closure cells and cost microseconds per step.
-            while k < stop:
-                q_des = ref_q[k]
-                dh_used = delta_hat if uses_observer else zeros
-
-                # 1. Controller (eq. 9 or 12): a_cmd, then tau = rnea(q, v, a_cmd).
-                s_out = []
-                a_cmd = []
-                for qj, vj, qd, vd, ad, dh in zip(q0, v0, q_des, ref_v[k], ref_a[k], dh_used):
-                    e_dot = vj - vd
-                    s = e_dot + beta * (qj - qd)
-                    if width > 0.0:
-                        r = s / width
-                        sw = 1.0 if r > 1.0 else (-1.0 if r < -1.0 else r)
-                    else:
-                        sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
-                    s_out.append(s)
-                    a_cmd.append(ad - beta * e_dot - gamma * s - K * sw - dh)
-                q_arr, v_arr = array(q0), array(v0)
-                tau = rnea(q_arr, v_arr, array(a_cmd)).tolist()
-
-                # 2. True plant: semi-implicit Euler sub-steps with tau held; tau_eff = (tau - tau_d
-                # - f_r) / (1 + u) through the nominal aba (paper-notes 1).
-                q, v = q0, v0
-                for i in range(n_sub):
-                    tau_eff = []
-                    for tj, wj, gj, qj, vj in zip(tau, waves[k * n_sub + i], pos_gains, q, v):
-                        f_r = (c if vj > 0.0 else (-c if vj < 0.0 else 0.0)) + b * vj
-                        tau_eff.append((tj - kd * (wj + gj * copysign(abs(qj) ** p, qj)) - f_r) * inv_1u)
-                    if i:
-                        q_arr, v_arr = array(q), array(v)
-                    acc = aba(q_arr, v_arr, array(tau_eff)).tolist()
-                    if i == n_sub - 1:
-                        break
-                    q_next = []
-                    v_next = []
-                    for qj, vj, aj in zip(q, v, acc):
-                        vj += h * aj
-                        v_next.append(vj)
-                        q_next.append(qj + h * vj)
-                    q, v = q_next, v_next
-
-                # 3. Last sub-step; the true lumped uncertainty of the step, delta = mean true
-                # acceleration minus a_nom; 4. the observer (eq. 4-5, sign fixed), explicit Euler on
-                # the measured v0.
-                q_next = []
-                v_next = []
-                delta = []
-                x2_next = []
-                dh_next = []
-                for qj, vj, aj, vj0, ac, xj, dj in zip(q, v, acc, v0, a_cmd, x2_hat, delta_hat):
-                    vj += h * aj
-                    v_next.append(vj)
-                    q_next.append(qj + h * vj)
-                    delta.append((vj - vj0) / dt - ac)
-                    eps = vj0 - xj
-                    xj += dt * (ac + dj)
-                    if eps > 0.0:
-                        xj += k1 * sqrt(eps) * (1.0 + alpha * eps)
-                        dj += k2 * (0.5 + eps * (c2 + c3 * eps))
-                    elif eps < 0.0:
-                        mag = -eps
-                        xj -= k1 * sqrt(mag) * (1.0 + alpha * mag)
-                        dj -= k2 * (0.5 + mag * (c2 + c3 * mag))
-                    x2_next.append(xj)
-                    dh_next.append(dj)
-                if not max(map(abs, v_next)) < max_speed:  # the comparison is False for nan too
-                    self._diverge((k + 1) * dt, v_next)
-
-                # The lists logged are never mutated afterwards: the log keeps references.
-                append((k * dt, q0, q_des, tau, delta, delta_hat, s_out))
-                last = (tau, delta, delta_hat, s_out)
-                x2_hat, delta_hat = x2_next, dh_next
-                q0, v0 = q_next, v_next
-                k += 1
-        finally:
-            self._q, self._v, self.x2_hat, self.delta_hat = q0, v0, x2_hat, delta_hat
-            self.k = k
-            self._last = last
+        advance_for(self.model.n)(self, count)
 
     def _diverge(self, t: float, v: list[float]) -> None:
         bound = self.config.max_speed
