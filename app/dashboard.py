@@ -1,7 +1,7 @@
 """The dashboard: a viser server, the control panel, the scene and the plots over one LiveRun.
 
 Threads: viser's (callbacks only enqueue commands), the LiveRun's (simulates and publishes snapshots)
-and one render thread here, which reads the latest snapshot and draws it: the arms at ~24 Hz; the
+and one render thread here, which reads the latest snapshot and draws it: the arms at ~20 Hz; the
 plots, trails and text at ~6 Hz (each plot update resends its whole window). Nothing a control can
 do stops the server: a divergence or an error in the simulation is shown on every page, and Reset
 recovers.
@@ -27,7 +27,7 @@ from .scene import Scene, load_urdf
 
 log = logging.getLogger(__name__)
 
-SCENE_HZ = 24.0
+SCENE_HZ = 20.0
 PLOT_HZ = 6.0
 METRICS_WINDOW = 3.0  # [s]
 
@@ -116,7 +116,10 @@ class Dashboard:
                 if snap is not None:
                     # A snapshot that arrives between two plot slots is drawn at the next slot: the
                     # last one before a pause or a divergence must not be skipped.
-                    plot_now = snap.seq != drawn_seq and start - last_plot >= 1.0 / PLOT_HZ
+                    # A new setting is drawn at once, so that a slider answers without waiting a slot.
+                    plot_now = snap.seq != drawn_seq and (
+                        start - last_plot >= 1.0 / PLOT_HZ or snap.settings.config != last_equations
+                    )
                     if snap.seq != last_seq:
                         last_seq = snap.seq
                         self.scene.update(snap, send_trails=plot_now)

@@ -79,8 +79,8 @@ class Scene:
         server.scene.add_grid(
             "/grid", width=4.0, height=4.0, cell_size=0.1, section_size=0.5, position=(0, -0.65, 0)
         )
-        server.initial_camera.position = (2.9, -2.2, 1.7)
-        server.initial_camera.look_at = (0.35, -0.65, 0.75)
+        server.initial_camera.position = (2.55, -2.35, 1.55)
+        server.initial_camera.look_at = (0.3, -0.45, 0.7)
 
     def update(self, snap: LiveSnapshot, *, send_trails: bool = True) -> None:
         """Pose the arms and the targets; resend the trails only when `send_trails` (they are bulky)."""

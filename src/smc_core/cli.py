@@ -275,7 +275,7 @@ def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> in
             file=sys.stderr,
         )
         return 130
-    names = ", ".join(variants[0]) if variants else ""
+    names = " × ".join(PARAMETERS[n].label.split(" [")[0] for n in variants[0]) if variants else ""
     sweep_figure(
         result,
         kind,

@@ -162,7 +162,7 @@ class LiveRun:
         plot_points: int = 150,
         plot_hz: float = 6.0,
         metrics_window: float = 3.0,
-        metrics_hz: float = 2.0,
+        metrics_hz: float = 1.0,
         playing: bool = True,
     ) -> None:
         self._model = model if model is not None else RobotModel()
