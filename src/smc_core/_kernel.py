@@ -20,8 +20,11 @@ def advance(sim, count):
         raise sim.diverged
     (dt, beta, gamma, width, K, uses_observer, inv_1u, n_sub, h,
      alpha, c2, c3, k1, k2, max_speed) = sim._constants
-    kd, p, pos_gains, c, b = sim._plant_constants
+    kds, p, pos_gains, cs, bs = sim._plant_constants
     {all:g{j}} = pos_gains
+    {all:kd{j}} = kds
+    {all:fc{j}} = cs
+    {all:fv{j}} = bs
     rnea, aba = sim.model.rnea, sim.model.aba
     ref_q, ref_v, ref_a, waves = sim._ref_q, sim._ref_v, sim._ref_a, sim._waves
     append = sim.log.append
@@ -66,8 +69,8 @@ def advance(sim, count):
                 if i:
                     q_arr = array(({all:pq{j}}))
                     v_arr = array(({all:pv{j}}))
-                fr{j} = (c if pv{j} > 0.0 else (-c if pv{j} < 0.0 else 0.0)) + b * pv{j}
-                te{j} = (t{j} - kd * (w{j} + g{j} * copysign(abs(pq{j}) ** p, pq{j})) - fr{j}) * inv_1u
+                fr{j} = (fc{j} if pv{j} > 0.0 else (-fc{j} if pv{j} < 0.0 else 0.0)) + fv{j} * pv{j}
+                te{j} = (t{j} - kd{j} * (w{j} + g{j} * copysign(abs(pq{j}) ** p, pq{j})) - fr{j}) * inv_1u
                 {all:a{j}} = aba(q_arr, v_arr, array(({all:te{j}}))).tolist()
                 pv{j} += h * a{j}
                 pq{j} += h * pv{j}

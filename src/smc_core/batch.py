@@ -101,9 +101,10 @@ class BatchSimulation:
         self._K = _column([switching_gain(c.controller, c.smc) for c in configs])
         self._mask = _column([1.0 if CONTROLLERS[c.controller].uses_observer else 0.0 for c in configs])
         self._inv_1u = _column([1.0 / (1.0 + x.uncertainty) for x in pl])
-        self._kd = _column([x.disturbance_scale for x in pl])
-        self._coulomb = _column([x.coulomb if x.friction else 0.0 for x in pl])
-        self._viscous = _column([x.viscous if x.friction else 0.0 for x in pl])
+        scale = np.array([x.scale() for x in pl]).T  # (n, B)
+        self._kd = _column([x.disturbance_scale for x in pl]) * scale
+        self._coulomb = _column([x.coulomb if x.friction else 0.0 for x in pl]) * scale
+        self._viscous = _column([x.viscous if x.friction else 0.0 for x in pl]) * scale
         self._alpha = _column([x.alpha for x in o])
         self._k1 = _column([dt * x.pi1 for x in o])
         self._k2 = _column([dt * x.pi2 for x in o])

@@ -7,6 +7,7 @@ vectors in pinocchio's joint order (`joint_names`) as float arrays of shape (n,)
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,13 @@ class RobotModel:
     controllers, the observer and the plant need.
     """
 
-    def __init__(self, urdf: str | Path = DEFAULT_URDF, *, ee_frame: str = "ee") -> None:
+    def __init__(
+        self,
+        urdf: str | Path = DEFAULT_URDF,
+        *,
+        ee_frame: str = "ee",
+        lock: Mapping[str, float] | None = None,
+    ) -> None:
         path = Path(urdf)
         if not path.is_file():
             raise ModelError(f"URDF file not found: {path}")
@@ -35,6 +42,20 @@ class RobotModel:
         except (RuntimeError, ValueError) as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise ModelError(f"cannot parse URDF {path}: {first}") from exc
+        lock = dict(lock or {})
+        if lock:
+            unknown = sorted(set(lock) - set(model.names[1:]))
+            if unknown:
+                raise ModelError(
+                    f"cannot lock {unknown}: no such joint in {path} (joints: {', '.join(model.names[1:])})"
+                )
+            q_ref = pin.neutral(model)
+            for name, value in lock.items():
+                j = model.getJointId(name)
+                if model.joints[j].nq != 1:
+                    raise ModelError(f"cannot lock joint {name!r}: only one-coordinate joints can be locked")
+                q_ref[model.joints[j].idx_q] = value
+            model = pin.buildReducedModel(model, [model.getJointId(n) for n in lock], q_ref)
         if model.nv == 0:
             raise ModelError(f"URDF {path} has no movable joint")
         if model.nq != model.nv:
@@ -48,6 +69,8 @@ class RobotModel:
             raise ModelError(f"URDF {path} has no frame named {ee_frame!r}; its frames are: {frames}")
         self.path = path
         """Where the description was read from."""
+        self.lock = lock
+        """Joints held fixed (name: position [rad or m]); they are not part of the model."""
         self.model = model
         """Pinocchio model (description)."""
         self.data = model.createData()
@@ -61,6 +84,8 @@ class RobotModel:
         """Joint names in pinocchio's order (the order of every joint vector here)."""
         self.gravity = np.array(model.gravity.linear)
         """Gravity in the world frame [m/s^2]."""
+        self.effort_limits = np.array(model.effortLimit)
+        """Joint torque limits from the URDF [N m] (informative: the simulation does not clip)."""
         # Bound once: the simulation calls these every step, and a partial costs no Python frame.
         self.rnea = functools.partial(pin.rnea, model, self.data)
         self.aba = functools.partial(pin.aba, model, self.data)
@@ -135,7 +160,7 @@ class RobotModel:
 
     def copy(self) -> RobotModel:
         """A model with its own workspace (pinocchio data are not shareable between threads)."""
-        return RobotModel(self.path, ee_frame=self.ee_frame)
+        return RobotModel(self.path, ee_frame=self.ee_frame, lock=self.lock)
 
     def inertia(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia matrix H0(q), full and symmetric [kg m^2]."""

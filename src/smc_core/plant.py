@@ -3,9 +3,12 @@
     H q'' + V q' + G + f_r(q') + tau_d = tau,   H = (1+u) H0, V = (1+u) V0, G = (1+u) G0
 
 so that q'' = aba0(q, v, (tau - f_r - tau_d) / (1 + u)): one nominal forward-dynamics call.
-Friction f_r = coulomb sign(v) + viscous v per joint; the disturbance is the letter's (paper-notes 1),
+Friction f_r = s_j (coulomb sign(v) + viscous v) per joint; the disturbance is the letter's
+(paper-notes 1),
 
-    tau_d,j = k_d ( sum_m A_jm sin(w_m t) + c_j [q_j]^0.8 ).
+    tau_d,j = k_d s_j ( sum_m A_jm sin(w_m t) + c_j [q_j]^0.8 ),
+
+where s_j (`joint_scale`, 1 for the letter's arm) sizes both for another arm (see robots.py).
 """
 
 from __future__ import annotations
@@ -43,6 +46,17 @@ class Disturbance:
                 "Disturbance.amplitudes must have one row per joint and one column per frequency"
             )
 
+    @classmethod
+    def cycled(cls, n: int) -> Disturbance:
+        """The letter's three rows repeated over n joints (joint j takes row j mod 3)."""
+        base = cls()
+        return cls(
+            amplitudes=tuple(base.amplitudes[j % 3] for j in range(n)),
+            frequencies=base.frequencies,
+            position_gains=tuple(base.position_gains[j % 3] for j in range(n)),
+            exponent=base.exponent,
+        )
+
     @property
     def n(self) -> int:
         """Number of joints it acts on."""
@@ -74,12 +88,28 @@ class PlantSettings:
     """Viscous friction, the coefficient of v [N m s/rad]."""
     disturbance: Disturbance = field(default_factory=Disturbance)
     """The disturbance's shape (amplitudes, frequencies, position term)."""
+    joint_scale: tuple[float, ...] | None = None
+    """Per-joint factor on tau_d and f_r, to size them for another arm; None is 1 everywhere [-]."""
 
     def __post_init__(self) -> None:
         check.non_negative("PlantSettings", "uncertainty", self.uncertainty)
         check.non_negative("PlantSettings", "disturbance_scale", self.disturbance_scale)
         check.non_negative("PlantSettings", "coulomb", self.coulomb)
         check.non_negative("PlantSettings", "viscous", self.viscous)
+        if self.joint_scale is not None:
+            if len(self.joint_scale) != self.disturbance.n:
+                raise ConfigError(
+                    f"PlantSettings.joint_scale has {len(self.joint_scale)} entries, "
+                    f"the disturbance {self.disturbance.n}"
+                )
+            for j, x in enumerate(self.joint_scale):
+                check.non_negative("PlantSettings", f"joint_scale[{j}]", x)
+
+    def scale(self) -> np.ndarray:
+        """The per-joint factor on tau_d and f_r, shape (n,)."""
+        if self.joint_scale is None:
+            return np.ones(self.disturbance.n)
+        return np.asarray(self.joint_scale, dtype=float)
 
 
 def friction_torque(v: np.ndarray, settings: PlantSettings) -> np.ndarray:
@@ -87,7 +117,7 @@ def friction_torque(v: np.ndarray, settings: PlantSettings) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     if not settings.friction:
         return np.zeros_like(v)
-    return settings.coulomb * np.sign(v) + settings.viscous * v
+    return settings.scale() * (settings.coulomb * np.sign(v) + settings.viscous * v)
 
 
 def effective_torque(
@@ -99,7 +129,7 @@ def effective_torque(
     """
     q = np.asarray(q, dtype=float)
     d = settings.disturbance
-    tau_d = settings.disturbance_scale * (
+    tau_d = (settings.disturbance_scale * settings.scale()) * (
         np.asarray(wave, dtype=float) + np.asarray(d.position_gains) * np.sign(q) * np.abs(q) ** d.exponent
     )
     return (np.asarray(tau, dtype=float) - friction_torque(v, settings) - tau_d) / (

@@ -216,12 +216,13 @@ class Simulation:
             config.dt / config.substeps, alpha, 2.0 * alpha, 1.5 * alpha * alpha,
             config.dt * ob.pi1, config.dt * ob.pi2, config.max_speed,
         )  # fmt: skip
+        scale = pl.scale().tolist()
         self._plant_constants = (
-            pl.disturbance_scale,
+            [pl.disturbance_scale * x for x in scale],
             pl.disturbance.exponent,
             pl.disturbance.position_gains,
-            c,
-            b,
+            [c * x for x in scale],
+            [b * x for x in scale],
         )
 
     def step(self) -> None:
