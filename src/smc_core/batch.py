@@ -69,7 +69,7 @@ class BatchSimulation:
         if not configs:
             raise ConfigError("a batch needs at least one variant")
         first = configs[0]
-        shared = ("dt", "duration", "substeps", "task", "max_speed")
+        shared = ("dt", "duration", "substeps", "task", "posture", "max_speed")
         for i, cfg in enumerate(configs):
             for name in shared:
                 if getattr(cfg, name) != getattr(first, name):

@@ -19,16 +19,19 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from . import robots
 from ._files import write_atomic
 from .batch import METRIC_NAMES
 from .controllers import SmcGains
 from .errors import ConfigError, SmcError
 from .experiment import RunResult, run_controllers
-from .model import DEFAULT_URDF, RobotModel
+from .model import RobotModel
 from .observer import ObserverGains
 from .plant import PlantSettings
+from .robots import ROBOTS, RobotSpec
 from .simulation import SimConfig
 from .sweep import PARAMETERS
+from .trajectory import JointTask
 
 _DEF_SIM = SimConfig()
 _DEF_SMC = SmcGains()
@@ -53,6 +56,16 @@ def _vector(text: str) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r} ({exc})") from None
 
 
+def _locks(text: str) -> dict[str, float]:
+    out = {}
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise argparse.ArgumentTypeError(f"expected JOINT=VALUE, got {item!r}")
+        out[name.strip()] = _float(value)
+    return out
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     sim = p.add_argument_group("run")
     sim.add_argument(
@@ -74,9 +87,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     sim.add_argument(
         "--initial-offset",
         type=_vector,
-        default=_DEF_SIM.initial_offset,
+        default=None,
         metavar="Q1,Q2,..",
-        help="q(0) - q_des(0) [rad] (default: 0.1,-0.1,0.1)",
+        help="q(0) - q_des(0) [rad] (default: 0.1,-0.1,0.1,... alternating)",
     )
     sim.add_argument(
         "--max-speed",
@@ -99,30 +112,47 @@ def _common(p: argparse.ArgumentParser) -> None:
     )
     plant.add_argument("--no-friction", action="store_true", help="turn the friction f_r off")
     gains = p.add_argument_group("controller and observer gains (defaults: the letter's Table 1)")
-    gains.add_argument("--beta", type=_float, default=_DEF_SMC.beta, help="surface slope beta [1/s]")
-    gains.add_argument("--gamma", type=_float, default=_DEF_SMC.gamma, help="reaching gain Gamma [1/s]")
-    gains.add_argument("--rho", type=_float, default=_DEF_SMC.rho, help="switching gain rho [rad/s^2]")
+    gains.add_argument("--beta", type=_float, default=None, help="surface slope beta [1/s]")
+    gains.add_argument("--gamma", type=_float, default=None, help="reaching gain Gamma [1/s]")
+    gains.add_argument("--rho", type=_float, default=None, help="switching gain rho [rad/s^2]")
     gains.add_argument(
         "--delta-bound",
         type=_float,
-        default=_DEF_SMC.delta_bound,
+        default=None,
         help="SMC's uncertainty bound delta [rad/s^2]",
     )
     gains.add_argument(
         "--boundary-layer",
         type=_float,
-        default=_DEF_SMC.boundary_layer,
+        default=None,
         metavar="WIDTH",
         help="replace sign(s) by sat(s/WIDTH) [rad/s] (default: 0, sign)",
     )
-    gains.add_argument("--pi1", type=_float, default=_DEF_OBS.pi1, help="observer gain pi1")
-    gains.add_argument("--pi2", type=_float, default=_DEF_OBS.pi2, help="observer gain pi2")
-    gains.add_argument("--alpha", type=_float, default=_DEF_OBS.alpha, help="observer weight alpha")
-    robot = p.add_argument_group("robot")
+    gains.add_argument("--pi1", type=_float, default=None, help="observer gain pi1")
+    gains.add_argument("--pi2", type=_float, default=None, help="observer gain pi2")
+    gains.add_argument("--alpha", type=_float, default=None, help="observer weight alpha")
+    robot = p.add_argument_group("robot and task")
     robot.add_argument(
-        "--urdf", type=Path, default=DEFAULT_URDF, help="robot description (default: the letter's arm)"
+        "--robot",
+        default="arm3",
+        choices=tuple(ROBOTS),
+        help="a named arm (default: arm3, the letter's); see README for each one's defaults",
     )
-    robot.add_argument("--ee", default="ee", help="end-effector frame name (default: ee)")
+    robot.add_argument("--urdf", type=Path, default=None, help="any URDF instead of a named arm")
+    robot.add_argument("--ee", default=None, help="end-effector frame of --urdf (default: ee)")
+    robot.add_argument(
+        "--lock",
+        type=_locks,
+        default=None,
+        metavar="JOINT=VALUE,...",
+        help="hold these joints fixed, e.g. wrist_1_joint=0,wrist_2_joint=0",
+    )
+    robot.add_argument(
+        "--task",
+        choices=("cartesian", "joint"),
+        default="cartesian",
+        help="the letter's Cartesian path (IK), or sinusoids per joint (no IK)",
+    )
 
 
 def parser() -> argparse.ArgumentParser:
@@ -180,19 +210,52 @@ def parser() -> argparse.ArgumentParser:
     return top
 
 
-def config_from_args(args: argparse.Namespace) -> SimConfig:
-    """Build (and so validate) the SimConfig that the flags describe."""
-    return SimConfig(
+def robot_from_args(args: argparse.Namespace) -> tuple[RobotSpec, RobotModel]:
+    """The arm the flags name (--robot, or --urdf/--ee), with --lock applied."""
+    extra = args.lock or {}
+    if args.urdf is None:
+        spec = robots.get(args.robot)
+        if args.ee is not None:
+            spec = dataclasses.replace(spec, ee_frame=args.ee)
+        if extra:
+            spec = dataclasses.replace(spec, lock=(*spec.lock, *extra.items()))
+            model = robots.load_model(spec)
+            # Locked joints leave the posture: keep the entries of the joints that remain.
+            full = robots.load_model(
+                dataclasses.replace(spec, lock=tuple((k, v) for k, v in spec.lock if k not in extra))
+            )
+            keep = [full.joint_names.index(j) for j in model.joint_names]
+            spec = dataclasses.replace(spec, posture=tuple(spec.posture[i] for i in keep))
+            return spec, model
+        return spec, robots.load_model(spec)
+    return robots.custom(args.urdf, args.ee or "ee", extra)
+
+
+def config_from_args(
+    args: argparse.Namespace, spec: RobotSpec | None = None, model: RobotModel | None = None
+) -> SimConfig:
+    """Build (and so validate) the SimConfig that the flags describe, on the arm's defaults."""
+    base = robots.robot_config(spec, model) if spec is not None else SimConfig()
+    smc_flags = ("beta", "gamma", "rho", "delta_bound", "boundary_layer")
+    smc = {k: getattr(args, k) for k in smc_flags if getattr(args, k) is not None}
+    obs = {k: getattr(args, k) for k in ("pi1", "pi2", "alpha") if getattr(args, k) is not None}
+    task = base.task
+    if args.task == "joint":
+        posture = base.posture if base.posture is not None else robots.DEFAULT_SEED
+        task = JointTask(center=tuple(posture))
+    return dataclasses.replace(
+        base,
         controller="usosmo" if args.controller == "both" else args.controller,
         dt=args.dt,
         duration=args.duration,
         substeps=args.substeps,
-        initial_offset=args.initial_offset,
+        initial_offset=args.initial_offset if args.initial_offset is not None else base.initial_offset,
         max_speed=args.max_speed,
-        smc=SmcGains(args.beta, args.gamma, args.rho, args.delta_bound, args.boundary_layer),
-        observer=ObserverGains(args.pi1, args.pi2, args.alpha),
+        task=task,
+        smc=dataclasses.replace(base.smc, **smc),
+        observer=dataclasses.replace(base.observer, **obs),
         plant=dataclasses.replace(
-            _DEF_PLANT,
+            base.plant,
             uncertainty=args.uncertainty,
             disturbance_scale=args.disturbance_scale,
             friction=not args.no_friction,
@@ -304,8 +367,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.command == "sweep":
         try:
-            config = config_from_args(args)
-            return _sweep(args, config, RobotModel(args.urdf, ee_frame=args.ee))
+            spec, model = robot_from_args(args)
+            config = config_from_args(args, spec, model)
+            return _sweep(args, config, model)
         except SmcError as exc:
             print(f"smc-sim: error: {exc}", file=sys.stderr)
             return 2
@@ -314,8 +378,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 130
     names = ("smc", "usosmo") if args.controller == "both" else (args.controller,)
     try:
-        config = config_from_args(args)
-        model = RobotModel(args.urdf, ee_frame=args.ee)
+        spec, model = robot_from_args(args)
+        config = config_from_args(args, spec, model)
         results = run_controllers(config, names, model)
         out: Path = args.out
         out.mkdir(parents=True, exist_ok=True)

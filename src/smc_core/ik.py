@@ -2,7 +2,11 @@
 
 Position IK is Newton's method on the end-effector origin (a damped least-squares step), warm-started
 along the path from the previous solution, so it stays on one continuous branch (elbow-up for the
-default arm, from its seed). Then v_des = J^+ x_dot and a_des = J^+ (x_ddot - dJ/dt v_des).
+default arm, from its seed). For three joints v_des = J^+ x_dot and a_des = J^+ (x_ddot - dJ/dt v_des).
+
+A redundant arm (more than three joints) has a family of solutions for each point: the reference
+takes, at every instant, the one nearest its posture (min |q - q_posture|^2 subject to the position),
+a smooth function of time; its velocity and acceleration are 4th-order central differences of it.
 """
 
 from __future__ import annotations
@@ -56,12 +60,20 @@ def solve_position_ik(
     tol: float = 1e-12,
     max_iterations: int = 100,
     damping: float = 1e-9,
+    posture: np.ndarray | None = None,
 ) -> IkResult:
     """Find q with ee_position(q) = target [m], starting from q0 [rad]; never raises.
 
     Damped least-squares Newton steps dq = J^T (J J^T + damping I)^-1 e, halved while they make the
-    error grow, so that a far start does not overshoot.
+    error grow, so that a far start does not overshoot. With a `posture` (redundant arms), each step
+    also moves in the null space of J towards it, so that the solution converges to the one nearest
+    the posture.
     """
+    if posture is not None:
+        target, q0, posture = np.asarray(target, float), np.array(q0, float), np.asarray(posture, float)
+        return _solve_with_posture(
+            model, target, q0, posture, tol=tol, max_iterations=max_iterations, damping=damping
+        )
     q = np.array(q0, dtype=float)
     target = np.asarray(target, dtype=float)
     p, J = model.ee_kinematics(q)
@@ -80,6 +92,61 @@ def solve_position_ik(
             dq *= 0.5
         q, J, err, norm = q + dq, J_new, err_new, norm_new
     return IkResult(q, norm < tol, norm, max_iterations)
+
+
+def _solve_with_posture(
+    model: RobotModel,
+    target: np.ndarray,
+    q: np.ndarray,
+    posture: np.ndarray,
+    *,
+    tol: float,
+    max_iterations: int,
+    damping: float,
+) -> IkResult:
+    """min |q - posture|^2 s.t. ee_position(q) = target, by projected Newton steps."""
+    eye_n = np.eye(model.n)
+    norm = math.inf
+    for it in range(1, max_iterations + 1):
+        p, J = model.ee_kinematics(q)
+        err = target - p
+        norm = math.sqrt(err @ err)
+        J_pinv = J.T @ np.linalg.inv(J @ J.T + damping * _EYE3)
+        null = (eye_n - J_pinv @ J) @ (posture - q)
+        if norm < tol and math.sqrt(null @ null) < 1e-9:
+            return IkResult(q, True, norm, it - 1)
+        step = J_pinv @ err + null
+        scale = min(1.0, 0.5 / max(1e-12, float(np.abs(step).max())))  # at most 0.5 rad per iteration
+        q = q + scale * step
+    return IkResult(q, norm < tol, norm, max_iterations)
+
+
+def _redundant_reference(
+    model: RobotModel, task: CartesianTask, t: np.ndarray, posture: np.ndarray, tol: float
+) -> Reference:
+    """Posture-nearest IK at every sample, derivatives by 4th-order central differences."""
+    h = float(t[1] - t[0]) if len(t) > 1 else 1e-3
+    ext = np.concatenate([t[0] - h * np.array([2.0, 1.0]), t, t[-1] + h * np.array([1.0, 2.0])])
+    P = task.position(ext)
+    Q = np.empty((len(ext), model.n))
+    guess = posture
+    for i in range(len(ext)):
+        res = solve_position_ik(model, P[i], guess, tol=tol, posture=posture)
+        if not res.converged:
+            raise _unreachable(ext[i], P[i], f"is out of reach (IK stopped {res.error:.3g} m away)")
+        Q[i] = res.q
+        guess = res.q if i < 2 else 3.0 * (Q[i] - Q[i - 1]) + Q[i - 2]
+    V = (-Q[4:] + 8.0 * Q[3:-1] - 8.0 * Q[1:-3] + Q[:-4]) / (12.0 * h)
+    A = (-Q[4:] + 16.0 * Q[3:-1] - 30.0 * Q[2:-2] + 16.0 * Q[1:-3] - Q[:-4]) / (12.0 * h * h)
+    J = np.array([model.ee_jacobian(q) for q in Q[2:-2]])
+    sigma_min = np.linalg.svd(J, compute_uv=False)[:, -1]
+    bad = np.flatnonzero(sigma_min < 1e-6)
+    if bad.size:
+        i = int(bad[0])
+        raise _unreachable(
+            t[i], P[i + 2], f"is at a singularity (smallest singular value {sigma_min[i]:.2e})"
+        )
+    return Reference(t, Q[2:-2].copy(), V, A)
 
 
 COARSE_STEP = 0.01

@@ -301,7 +301,7 @@ class LiveRun:
         if isinstance(cmd, Apply):
             old, new = self._settings, cmd.settings
             self._settings = new
-            grid = ("dt", "duration", "substeps", "task", "initial_offset")
+            grid = ("dt", "duration", "substeps", "task", "posture", "initial_offset")
             restart = old.mode != new.mode or any(
                 getattr(old.config, f) != getattr(new.config, f) for f in grid
             )
@@ -338,7 +338,7 @@ class LiveRun:
         self._message = message
 
     def _reference(self, config: SimConfig) -> Reference:
-        key = (config.dt, config.duration, config.task)
+        key = (config.dt, config.duration, config.task, config.posture)
         if key not in self._references:
             if len(self._references) >= 4:
                 self._references.pop(next(iter(self._references)))
@@ -348,7 +348,7 @@ class LiveRun:
     def _rebuild(self) -> None:
         """New simulations for the current settings (computes the reference if this grid is new)."""
         cfg = self._settings.config
-        key = (cfg.dt, cfg.duration, cfg.task)
+        key = (cfg.dt, cfg.duration, cfg.task, cfg.posture)
         if key not in self._references:
             self._set_status("preparing", f"computing the joint reference for dt = {cfg.dt * 1e3:g} ms")
             self._publish()

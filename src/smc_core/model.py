@@ -55,7 +55,10 @@ class RobotModel:
                 if model.joints[j].nq != 1:
                     raise ModelError(f"cannot lock joint {name!r}: only one-coordinate joints can be locked")
                 q_ref[model.joints[j].idx_q] = value
-            model = pin.buildReducedModel(model, [model.getJointId(n) for n in lock], q_ref)
+            try:
+                model = pin.buildReducedModel(model, [model.getJointId(n) for n in lock], q_ref)
+            except (RuntimeError, ValueError) as exc:
+                raise ModelError(f"cannot lock {sorted(lock)} in {path}: {exc}") from exc
         if model.nv == 0:
             raise ModelError(f"URDF {path} has no movable joint")
         if model.nq != model.nv:

@@ -36,7 +36,7 @@ from .log import RunLog
 from .model import RobotModel
 from .observer import ObserverGains
 from .plant import PlantSettings
-from .trajectory import CartesianTask
+from .trajectory import CartesianTask, JointTask
 
 ControllerName = Literal["smc", "usosmo"]
 
@@ -57,14 +57,16 @@ class SimConfig:
     """q(0) - q_des(0) [rad]; v(0) = 0."""
     max_speed: float = 100.0
     """A joint speed beyond this counts as divergence [rad/s]."""
+    posture: tuple[float, ...] | None = None
+    """IK seed, and the posture a redundant arm stays nearest to [rad]; None: the default arm's."""
     smc: SmcGains = field(default_factory=SmcGains)
     """Sliding-mode gains (both laws)."""
     observer: ObserverGains = field(default_factory=ObserverGains)
     """USOSMO gains."""
     plant: PlantSettings = field(default_factory=PlantSettings)
     """Model error, friction and disturbance of the true robot."""
-    task: CartesianTask = field(default_factory=CartesianTask)
-    """The end-effector path."""
+    task: CartesianTask | JointTask = field(default_factory=CartesianTask)
+    """The end-effector path, or a joint-space task."""
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -114,9 +116,19 @@ class Snapshot(NamedTuple):
     """Sliding variable [rad/s]."""
 
 
-def make_reference(model: RobotModel, config: SimConfig, q_seed=DEFAULT_SEED) -> Reference:
-    """The joint references of config.task on the control instants of config (IK; may raise)."""
-    return joint_reference(model, config.task, config.times(), q_seed)
+def make_reference(model: RobotModel, config: SimConfig, q_seed=None) -> Reference:
+    """The joint references of config.task on the control instants of config (IK; may raise).
+
+    The IK seed (and posture, for a redundant arm) is `q_seed`, else config.posture, else the
+    default arm's elbow-up seed.
+    """
+    t = config.times()
+    if isinstance(config.task, JointTask):
+        if len(config.task.center) != model.n:
+            raise ConfigError(f"the joint task has {len(config.task.center)} joints, the arm has {model.n}")
+        return Reference(t, *config.task.sample(t))
+    seed = q_seed if q_seed is not None else (config.posture if config.posture is not None else DEFAULT_SEED)
+    return joint_reference(model, config.task, t, seed)
 
 
 class Simulation:
@@ -196,7 +208,7 @@ class Simulation:
 
     def configure(self, config: SimConfig) -> None:
         """Take new gains and plant settings between two steps (the time grid must not change)."""
-        fixed = ("controller", "dt", "duration", "substeps", "task", "initial_offset")
+        fixed = ("controller", "dt", "duration", "substeps", "task", "posture", "initial_offset")
         changed = [f for f in fixed if getattr(config, f) != getattr(self.config, f)]
         if changed or config.plant.disturbance != self.config.plant.disturbance:
             raise ConfigError(

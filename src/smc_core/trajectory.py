@@ -54,3 +54,36 @@ class CartesianTask:
         w = self.omega * t
         rw2 = self.radius * self.omega**2
         return np.stack([np.zeros_like(t), -rw2 * np.sin(w), -rw2 * np.cos(w)], axis=-1)
+
+
+@dataclass(frozen=True)
+class JointTask:
+    """q_des,j(t) = center_j + amplitude (sin(omega t + j phase_step) - sin(j phase_step)), per joint.
+
+    It starts at `center` (the offset makes q_des(0) = center) and needs no inverse kinematics.
+    """
+
+    center: tuple[float, ...]
+    """Posture the joints move about [rad]."""
+    amplitude: float = 0.3
+    """Amplitude of every joint's sinusoid [rad]."""
+    omega: float = 0.5
+    """Angular rate [rad/s]."""
+    phase_step: float = 0.7
+    """Phase of joint j is j times this [rad]."""
+
+    def __post_init__(self) -> None:
+        for i, c in enumerate(self.center):
+            check.finite("JointTask", f"center[{i}]", c)
+        check.non_negative("JointTask", "amplitude", self.amplitude)
+        check.finite("JointTask", "omega", self.omega)
+        check.finite("JointTask", "phase_step", self.phase_step)
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, v, a) at times t, each of shape (N, n) [rad, rad/s, rad/s^2]."""
+        t = np.asarray(t, dtype=float)[:, None]
+        phase = self.phase_step * np.arange(len(self.center))
+        w = self.omega
+        arg = w * t + phase
+        q = np.asarray(self.center) + self.amplitude * (np.sin(arg) - np.sin(phase))
+        return q, self.amplitude * w * np.cos(arg), -self.amplitude * w * w * np.sin(arg)
