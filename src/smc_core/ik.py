@@ -5,8 +5,8 @@ along the path from the previous solution, so it stays on one continuous branch 
 default arm, from its seed). For three joints v_des = J^+ x_dot and a_des = J^+ (x_ddot - dJ/dt v_des).
 
 A redundant arm (more than three joints) has a family of solutions for each point: the reference
-takes, at every instant, the one nearest its posture (min |q - q_posture|^2 subject to the position),
-a smooth function of time; its velocity and acceleration are 4th-order central differences of it.
+keeps the null-space coordinates of its posture fixed (an extended Jacobian: the n - 3 directions
+that do not move the end effector at the posture are held), so q(t) is smooth and v, a are exact.
 """
 
 from __future__ import annotations
@@ -60,20 +60,12 @@ def solve_position_ik(
     tol: float = 1e-12,
     max_iterations: int = 100,
     damping: float = 1e-9,
-    posture: np.ndarray | None = None,
 ) -> IkResult:
     """Find q with ee_position(q) = target [m], starting from q0 [rad]; never raises.
 
     Damped least-squares Newton steps dq = J^T (J J^T + damping I)^-1 e, halved while they make the
-    error grow, so that a far start does not overshoot. With a `posture` (redundant arms), each step
-    also moves in the null space of J towards it, so that the solution converges to the one nearest
-    the posture.
+    error grow, so that a far start does not overshoot.
     """
-    if posture is not None:
-        target, q0, posture = np.asarray(target, float), np.array(q0, float), np.asarray(posture, float)
-        return _solve_with_posture(
-            model, target, q0, posture, tol=tol, max_iterations=max_iterations, damping=damping
-        )
     q = np.array(q0, dtype=float)
     target = np.asarray(target, dtype=float)
     p, J = model.ee_kinematics(q)
@@ -94,59 +86,55 @@ def solve_position_ik(
     return IkResult(q, norm < tol, norm, max_iterations)
 
 
-def _solve_with_posture(
-    model: RobotModel,
-    target: np.ndarray,
-    q: np.ndarray,
-    posture: np.ndarray,
-    *,
-    tol: float,
-    max_iterations: int,
-    damping: float,
-) -> IkResult:
-    """min |q - posture|^2 s.t. ee_position(q) = target, by projected Newton steps."""
-    eye_n = np.eye(model.n)
-    norm = math.inf
-    for it in range(1, max_iterations + 1):
-        p, J = model.ee_kinematics(q)
-        err = target - p
-        norm = math.sqrt(err @ err)
-        J_pinv = J.T @ np.linalg.inv(J @ J.T + damping * _EYE3)
-        null = (eye_n - J_pinv @ J) @ (posture - q)
-        if norm < tol and math.sqrt(null @ null) < 1e-9:
-            return IkResult(q, True, norm, it - 1)
-        step = J_pinv @ err + null
-        scale = min(1.0, 0.5 / max(1e-12, float(np.abs(step).max())))  # at most 0.5 rad per iteration
-        q = q + scale * step
-    return IkResult(q, norm < tol, norm, max_iterations)
-
-
 def _redundant_reference(
     model: RobotModel, task: CartesianTask, t: np.ndarray, posture: np.ndarray, tol: float
 ) -> Reference:
-    """Posture-nearest IK at every sample, derivatives by 4th-order central differences."""
-    h = float(t[1] - t[0]) if len(t) > 1 else 1e-3
-    ext = np.concatenate([t[0] - h * np.array([2.0, 1.0]), t, t[-1] + h * np.array([1.0, 2.0])])
-    P = task.position(ext)
-    Q = np.empty((len(ext), model.n))
-    guess = posture
-    for i in range(len(ext)):
-        res = solve_position_ik(model, P[i], guess, tol=tol, posture=posture)
-        if not res.converged:
-            raise _unreachable(ext[i], P[i], f"is out of reach (IK stopped {res.error:.3g} m away)")
-        Q[i] = res.q
-        guess = res.q if i < 2 else 3.0 * (Q[i] - Q[i - 1]) + Q[i - 2]
-    V = (-Q[4:] + 8.0 * Q[3:-1] - 8.0 * Q[1:-3] + Q[:-4]) / (12.0 * h)
-    A = (-Q[4:] + 16.0 * Q[3:-1] - 30.0 * Q[2:-2] + 16.0 * Q[1:-3] - Q[:-4]) / (12.0 * h * h)
-    J = np.array([model.ee_jacobian(q) for q in Q[2:-2]])
-    sigma_min = np.linalg.svd(J, compute_uv=False)[:, -1]
+    """Extended-Jacobian IK: the position task plus C (q - posture) = 0, with C spanning the null space
+    of J at the posture. The system is square, so q(t) is a smooth (and, on a closed path, cyclic)
+    function of the path, and v, a solve [J; C] v = [x_dot; 0], [J; C] a = [x_ddot - dJ/dt v; 0] exactly.
+    """
+    n = model.n
+    _, _, Vt = np.linalg.svd(model.ee_jacobian(posture))
+    C = Vt[3:]  # (n - 3, n): directions that do not move the end effector at the posture
+    P, Pd, Pdd = task.position(t), task.velocity(t), task.acceleration(t)
+    N = len(t)
+    Q = np.empty((N, n))
+    Jac = np.empty((N, n, n))
+    guess = posture.copy()
+    zeros = np.zeros(n - 3)
+    for i in range(N):
+        if i >= 3:
+            guess = 3.0 * (Q[i - 1] - Q[i - 2]) + Q[i - 3]
+        elif i:
+            guess = Q[i - 1]
+        q = guess
+        for _ in range(50):
+            p, J = model.ee_kinematics(q)
+            r = np.concatenate([P[i] - p, C @ (posture - q)])
+            if math.sqrt(r @ r) < tol:
+                break
+            A = np.vstack([J, C])
+            step = np.linalg.solve(A, r)
+            q = q + min(1.0, 0.5 / max(1e-12, float(np.abs(step).max()))) * step
+        else:
+            raise _unreachable(
+                t[i],
+                P[i],
+                f"is out of reach with the arm near its posture (IK residual {math.sqrt(r @ r):.3g})",
+            )
+        Q[i] = q
+        Jac[i] = np.vstack([J, C])
+    sigma_min = np.linalg.svd(Jac, compute_uv=False)[:, -1]
     bad = np.flatnonzero(sigma_min < 1e-6)
     if bad.size:
         i = int(bad[0])
-        raise _unreachable(
-            t[i], P[i + 2], f"is at a singularity (smallest singular value {sigma_min[i]:.2e})"
-        )
-    return Reference(t, Q[2:-2].copy(), V, A)
+        raise _unreachable(t[i], P[i], f"is at a singularity (smallest singular value {sigma_min[i]:.2e})")
+    V = np.linalg.solve(Jac, np.concatenate([Pd, np.tile(zeros, (N, 1))], axis=1)[..., None])[..., 0]
+    drift = np.empty((N, 3))
+    for i in range(N):
+        drift[i] = model.ee_jdot_v(Q[i], V[i])
+    A = np.linalg.solve(Jac, np.concatenate([Pdd - drift, np.tile(zeros, (N, 1))], axis=1)[..., None])[..., 0]
+    return Reference(t, Q, V, A)
 
 
 COARSE_STEP = 0.01
@@ -194,6 +182,8 @@ def joint_reference(
         raise _unreachable(
             t[0], P_des[0], f"cannot be solved from an IK seed of {guess.size} joints (the arm has {n})"
         )
+    if n > 3:
+        return _redundant_reference(model, task, t, guess, tol)
 
     # 1. Continuation on the coarse samples.
     spacing = float(np.median(np.diff(t))) if N > 1 else COARSE_STEP
