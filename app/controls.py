@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -95,6 +96,7 @@ class Controls:
         self._server = server
         self._live = live
         self._base = base
+        self._loading = threading.local()
         gui = server.gui
         self.run_buttons = gui.add_button_group("Run", ("Play", "Pause", "Step", "Reset"))
         self.mode = gui.add_dropdown("Controller", tuple(MODES), initial_value="Compare both")
@@ -166,6 +168,8 @@ class Controls:
         )
 
     def _changed(self, event: viser.GuiEvent) -> None:
+        if getattr(self._loading, "active", False):
+            return  # load() submits once, when every control is set
         try:
             self._live.submit(Apply(self.settings()))
         except ConfigError as exc:  # cannot happen with the slider ranges, but never crash a callback
@@ -173,8 +177,17 @@ class Controls:
                 event.client.add_notification("Setting refused", str(exc), color="red", auto_close_seconds=8)
 
     def load(self, values: dict[str, object]) -> None:
-        """Set the controls to a preset's values (each assignment submits the settings once more)."""
+        """Set the controls to a preset's values, then submit the settings once."""
         inverse_modes = {v: k for k, v in MODES.items()}
+        # Assigning .value runs the callbacks in this thread: hold them back until all are set.
+        self._loading.active = True
+        try:
+            self._set_values(values, inverse_modes)
+        finally:
+            self._loading.active = False
+        self._live.submit(Apply(self.settings()))
+
+    def _set_values(self, values: dict[str, object], inverse_modes: dict[str, str]) -> None:
         with self._server.atomic():
             for key, value in values.items():
                 if key == "mode":
@@ -185,4 +198,3 @@ class Controls:
                     self.dt.value = str(value)
                 else:
                     self.sliders[key].value = float(value)  # type: ignore[arg-type]
-        self._live.submit(Apply(self.settings()))

@@ -20,7 +20,7 @@ import viser
 
 from smc_core import SmcError
 from smc_core.batch import METRIC_NAMES
-from smc_core.sweep import PARAMETERS, grid, run_sweep, scalar
+from smc_core.sweep import PARAMETERS, apply, grid, run_sweep, scalar
 
 from .controls import SLIDERS, Controls
 
@@ -92,12 +92,15 @@ class Landscape:
                 base = dataclasses.replace(
                     settings.config, controller=controller, duration=float(self.duration.value)
                 )
+                for corner in (variants[0], variants[-1]):
+                    apply(base, corner)  # a bad range (say a negative gain) is refused here, in words
             except SmcError as exc:
                 self.status.content = f"<span style='color:#c0392b'>⚠ {exc}</span>"
                 return False
             self.run.disabled = True
             self.progress.value = 0.0
             self.status.content = f"running {len(variants)} variants of the {controller} run…"
+            self._controller = controller
             self._job = threading.Thread(
                 target=self._work, args=(base, variants), name="landscape", daemon=True
             )
@@ -156,8 +159,8 @@ class Landscape:
                 self.point.disabled = False
                 self.load.disabled = False
                 self.status.content = (
-                    f"{len(result.rows)} variants, {diverged} diverged; the star is the live run's point. "
-                    "Pick a point and load it."
+                    f"{self._controller} runs: {len(result.rows)} variants, {diverged} diverged; the star is "
+                    "the live run's point. Pick a point and load it."
                 )
         except Exception as exc:  # report in the page; the server goes on
             log.exception("landscape")

@@ -40,6 +40,16 @@ VARIANTS = [
 ]
 
 
+def test_substeps_give_the_single_runs_trajectory(model, short_reference):
+    """With 3 plant sub-steps per period too, each column follows its single run to 1e-9."""
+    configs = [dataclasses.replace(c, substeps=3) for c in VARIANTS]
+    batch = BatchSimulation(configs, model, short_reference, record=True)
+    batch.run()
+    for i, cfg in enumerate(configs):
+        log = Simulation(cfg, model, short_reference).run()
+        assert np.abs(np.array(batch.log["q"])[:, :, i] - log.array("q")).max() < 1e-9
+
+
 def test_each_column_is_the_single_run(model, short_reference):
     """Column i of a batch follows Simulation(config i) to 1e-9, and its metrics match summarize()."""
     batch = BatchSimulation(VARIANTS, model, short_reference, record=True)

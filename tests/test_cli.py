@@ -72,13 +72,33 @@ def test_divergence_is_a_clean_error(tmp_path, capsys):
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 
-def test_argparse_errors_exit_2():
-    """A malformed number is refused by the parser itself (exit 2), through the console script."""
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--dt", "fast"], "not a number: 'fast'"),
+        (["--controller", "pid"], "invalid choice: 'pid'"),
+        (["--urdf", "{bad}"], "not well-formed XML"),
+        (["--urdf", "{noee}"], "joint 'j' names child link 'ee', which is not defined"),
+    ],
+)
+def test_errors_are_one_line_on_stderr_in_a_real_process(tmp_path, args, message):
+    """Through the console script (so C++ output would show too): exit 2 and exactly one stderr line."""
+    (tmp_path / "bad.urdf").write_text("<robot name='x'><link name='a'></robot")
+    (tmp_path / "noee.urdf").write_text(
+        "<robot name='x'><link name='base'/><joint name='j' type='revolute'><parent link='base'/>"
+        "<child link='ee'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/>"
+        "</joint></robot>"
+    )
+    args = [a.format(bad=tmp_path / "bad.urdf", noee=tmp_path / "noee.urdf") for a in args]
     proc = subprocess.run(
-        [sys.executable, "-m", "smc_core.cli", "run", "--dt", "fast"], capture_output=True, text=True
+        [sys.executable, "-m", "smc_core.cli", "run", "--out", str(tmp_path / "o"), *args],
+        capture_output=True,
+        text=True,
     )
     assert proc.returncode == 2
-    assert "not a number: 'fast'" in proc.stderr
+    assert message in proc.stderr
+    assert proc.stderr.count("\n") == 1, proc.stderr
+    assert not (tmp_path / "o").exists()
 
 
 def test_figures_are_drawn(tmp_path):

@@ -16,6 +16,7 @@ from smc_core import (
     SimulationDiverged,
     SmcGains,
     commanded_acceleration,
+    make_reference,
     observer_step,
     run_controllers,
     true_acceleration,
@@ -23,16 +24,32 @@ from smc_core import (
 from smc_core.controllers import switching_gain
 
 
+@pytest.fixture(scope="module", params=["arm3", "ur5"])
+def arm_case(request, model, default_reference):
+    """(model, base config, reference): the letter's arm, and a 6-joint arm for the unrolled loop."""
+    if request.param == "arm3":
+        return model, SimConfig(), default_reference
+    from smc_core.robots import get, load_model, robot_config
+
+    spec = get(request.param)
+    ur5 = load_model(spec)
+    cfg = dataclasses.replace(robot_config(spec, ur5), duration=0.5)
+    return ur5, cfg, make_reference(ur5, cfg)
+
+
 @pytest.mark.parametrize("controller", ["smc", "usosmo"])
 @pytest.mark.parametrize("substeps", [1, 3])
-def test_step_equals_the_composition_of_the_vectorised_laws(model, default_reference, controller, substeps):
+def test_step_equals_the_composition_of_the_vectorised_laws(arm_case, controller, substeps):
     """Fifty fused steps equal controller -> plant sub-steps -> observer built from the public functions."""
-    cfg = SimConfig(controller=controller, substeps=substeps, smc=SmcGains(boundary_layer=0.05))
-    sim = Simulation(cfg, model, default_reference)
-    ref = default_reference
+    model, base, ref = arm_case
+    cfg = dataclasses.replace(
+        base, controller=controller, substeps=substeps, smc=SmcGains(boundary_layer=0.05)
+    )
+    sim = Simulation(cfg, model, ref)
+    n = model.n
     q = ref.q[0] + np.array(cfg.initial_offset)
-    v = np.zeros(3)
-    x2, dh = np.zeros(3), np.zeros(3)
+    v = np.zeros(n)
+    x2, dh = np.zeros(n), np.zeros(n)
     waves = cfg.plant.disturbance.waves(np.arange(50 * substeps) * cfg.dt / substeps)
     for k in range(50):
         used = dh if controller == "usosmo" else None

@@ -93,7 +93,7 @@ def test_sweep_results_do_not_depend_on_the_executor(tmp_path):
 
 
 def test_interrupted_sweep_leaves_whole_rows(tmp_path, monkeypatch):
-    """Ctrl-C after the first chunk leaves a CSV with that chunk's rows, each complete."""
+    """Ctrl-C after the first chunk leaves the partial CSV with that chunk's rows, an old CSV untouched."""
     import smc_core.sweep as sweep_module
 
     real = sweep_module.run_chunk
@@ -107,8 +107,24 @@ def test_interrupted_sweep_leaves_whole_rows(tmp_path, monkeypatch):
 
     monkeypatch.setattr(sweep_module, "run_chunk", interrupt_second)
     variants = grid([("rho", 0.1, 1.0, 4)])
+    (tmp_path / "s.csv").write_text("an earlier, complete sweep\n")
     result = run_sweep(BASE, variants, tmp_path / "s.csv", chunk_size=2)
     assert not result.complete
-    rows = _read(tmp_path / "s.csv")
+    assert (tmp_path / "s.csv").read_text() == "an earlier, complete sweep\n"
+    rows = _read(tmp_path / "s.partial.csv")
     assert [int(r["variant"]) for r in rows] == [0, 1]
     assert all(not math.isnan(float(r["rms_error_joint3"])) for r in rows)
+
+
+def test_a_parameter_varied_twice_is_refused():
+    """--vary pi1 twice would silently drop values: ConfigError naming it."""
+    with pytest.raises(ConfigError, match="repeated: pi1"):
+        variants_from(["pi1=1:2:3", "pi1=3:4:2"], [], None, 0)
+
+
+def test_a_sweep_too_short_for_the_metrics_is_refused(tmp_path):
+    """A sweep that ends before t = 2 s would be all NaN: ConfigError, no file."""
+    short = SimConfig(duration=1.0)
+    with pytest.raises(ConfigError, match=r"no samples at t >= 2\.0 s"):
+        run_sweep(short, grid([("rho", 0.1, 0.2, 2)]), tmp_path / "s.csv")
+    assert not any(tmp_path.iterdir())

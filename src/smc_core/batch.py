@@ -210,7 +210,7 @@ class BatchSimulation:
             active = self.active = active & ok
 
         t = k * dt
-        if t >= self.t_from - 1e-12:
+        if t >= self.t_from:
             self._accumulate(t, q0, tau, delta, active)
         if self.record:
             for name, value in (

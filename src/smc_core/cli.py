@@ -155,14 +155,21 @@ def _common(p: argparse.ArgumentParser) -> None:
     )
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the one-line error of the rest of smc-sim (and exit code 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
 def parser() -> argparse.ArgumentParser:
     """The smc-sim argument parser."""
-    top = argparse.ArgumentParser(
+    top = _Parser(
         prog="smc-sim",
         description="Conventional SMC against the USOSMO-based SMC on a robot arm (nothing here is random: "
         "the same flags always give the same files).",
     )
-    sub = top.add_subparsers(dest="command", required=True)
+    sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="simulate and write <controller>.csv and metrics.json")
     _common(run)
     run.add_argument("--out", type=Path, default=Path("out"), help="output folder (default: ./out)")
@@ -175,7 +182,10 @@ def parser() -> argparse.ArgumentParser:
         description="Parameters: " + ", ".join(PARAMETERS) + ". Metrics: " + ", ".join(METRIC_NAMES) + ".",
     )
     _common(sw)
-    sw.set_defaults(controller="usosmo")
+    for action in sw._actions:  # a sweep runs one controller
+        if action.dest == "controller":
+            action.choices, action.default = ("smc", "usosmo"), "usosmo"
+            action.help = "which controller the variants run (default: usosmo)"
     sw.add_argument(
         "--vary",
         action="append",
@@ -334,7 +344,7 @@ def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> in
     if not result.complete:
         print(
             f"smc-sim: interrupted: {len(result.rows)} of {len(variants)} variants are in "
-            f"{args.out / 'sweep.csv'}",
+            f"{args.out / 'sweep.partial.csv'}",
             file=sys.stderr,
         )
         return 130
@@ -373,6 +383,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         except SmcError as exc:
             print(f"smc-sim: error: {exc}", file=sys.stderr)
             return 2
+        except (OSError, TimeoutError) as exc:
+            print(
+                f"smc-sim: error: {exc.strerror if isinstance(exc, OSError) and exc.strerror else exc}",
+                file=sys.stderr,
+            )
+            return 2
         except KeyboardInterrupt:
             print("smc-sim: interrupted", file=sys.stderr)
             return 130
@@ -388,10 +404,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                 r.write_csv(out / f"{r.name}.csv")
             metrics = {r.name: r.metrics for r in results}
             write_atomic(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+            written = [f"{r.name}.csv" for r in results] + ["metrics.json"]
+            stale = [n for n in ("smc", "usosmo") if n not in names and (out / f"{n}.csv").exists()]
+            for n in stale:  # metrics.json no longer describes it: do not leave it looking current
+                (out / f"{n}.csv").unlink()
         else:
             from .figures import write_figures
 
-            write_figures(results, out)
+            written = [p.name for p in write_figures(results, out)]
     except SmcError as exc:
         print(f"smc-sim: error: {exc}", file=sys.stderr)
         return 2
@@ -399,7 +419,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"smc-sim: error: cannot write to {args.out}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     print(_table(results))
-    print(f"wrote {', '.join(sorted(p.name for p in out.iterdir() if not p.name.startswith('.')))} in {out}")
+    print(f"wrote {', '.join(written)} in {out}")
     return 0
 
 

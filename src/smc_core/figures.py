@@ -207,6 +207,9 @@ def sweep_figure(
         ax.set_xlabel(PARAMETERS[names[0]].label)
         ax.set_ylabel(label)
         ax.set_title(title)
+        if mark is not None and names[0] in mark:
+            ax.axvline(mark[names[0]], color="#ff4136", ls="--", label="the letter")
+            ax.legend()
     else:
         xs = sorted({r[names[1]] for r in sweep.rows})
         ys = sorted({r[names[0]] for r in sweep.rows})

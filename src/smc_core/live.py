@@ -50,8 +50,8 @@ class LiveSettings:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ConfigError(f"LiveSettings.mode must be one of {', '.join(MODES)}, got {self.mode!r}")
-        if not (self.speed > 0):
-            raise ConfigError(f"LiveSettings.speed must be > 0, got {self.speed!r}")
+        if isinstance(self.speed, bool) or not isinstance(self.speed, (int, float)) or not self.speed > 0:
+            raise ConfigError(f"LiveSettings.speed must be a number > 0, got {self.speed!r}")
 
 
 # Commands: frozen, applied by the simulation thread in the order submitted.
@@ -84,7 +84,18 @@ class Reset:
     """Back to t = 0 with the current settings (also clears a divergence); keeps playing if it was."""
 
 
-Command = Apply | Play | Pause | Step | Reset
+@dataclass(frozen=True)
+class ChangeRobot:
+    """Simulate another arm from now on, with these settings (sized for it); restarts the run.
+
+    The submitting thread hands `model` over and must not use it afterwards.
+    """
+
+    model: RobotModel
+    settings: LiveSettings
+
+
+Command = Apply | Play | Pause | Step | Reset | ChangeRobot
 
 Status = Literal["preparing", "running", "paused", "finished", "diverged", "error"]
 
@@ -125,6 +136,10 @@ class LiveSnapshot:
     runs: tuple[RunView, ...]
     path: np.ndarray
     """The desired end-effector path over the whole run, (M, 3) [m], for drawing."""
+    robot: str
+    """Which arm: the URDF path and the locked joints (changes when the robot does)."""
+    joint_names: tuple[str, ...]
+    """The simulated joints, in the order of every joint vector here."""
 
 
 class LiveEvent(NamedTuple):
@@ -298,7 +313,20 @@ class LiveRun:
                 return got
 
     def _apply(self, cmd: Command) -> None:
-        if isinstance(cmd, Apply):
+        if isinstance(cmd, ChangeRobot):
+            with self._lock:
+                self._model = cmd.model
+                self._export_model = cmd.model.copy()
+            self._references.clear()
+            self._settings = cmd.settings
+            self._rebuild()
+        elif isinstance(cmd, Apply):
+            if len(cmd.settings.config.initial_offset) != self._model.n:
+                log.info(
+                    "ignored settings sized for another arm (%d joints)",
+                    len(cmd.settings.config.initial_offset),
+                )
+                return
             old, new = self._settings, cmd.settings
             self._settings = new
             grid = ("dt", "duration", "substeps", "task", "posture", "initial_offset")
@@ -456,6 +484,8 @@ class LiveRun:
             self._rtf() if self._running() else 0.0,
             runs,
             self._path,
+            f"{self._model.path}{sorted(self._model.lock.items())}",
+            self._model.joint_names,
         )
 
     def _window(self, sim: Simulation) -> dict[str, np.ndarray]:

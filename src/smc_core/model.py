@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Mapping
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
@@ -17,6 +18,28 @@ from .errors import ModelError
 
 DEFAULT_URDF = Path(__file__).resolve().parents[2] / "assets" / "urdf" / "arm3.urdf"
 """The letter's 3-DOF arm (paper-notes section 5), shipped in `assets/urdf/`."""
+
+
+def _check_urdf(path: Path) -> None:
+    """The faults pinocchio's parser would only print to stderr, as a ModelError with the reason."""
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError as exc:
+        raise ModelError(f"cannot parse URDF {path}: not well-formed XML ({exc})") from None
+    if root.tag != "robot":
+        raise ModelError(f"cannot parse URDF {path}: the root element is <{root.tag}>, not <robot>")
+    links = {link.get("name") for link in root.findall("link")}
+    if not links:
+        raise ModelError(f"cannot parse URDF {path}: it has no <link>")
+    for joint in root.findall("joint"):
+        for end in ("parent", "child"):
+            element = joint.find(end)
+            name = element.get("link") if element is not None else None
+            if name not in links:
+                raise ModelError(
+                    f"cannot parse URDF {path}: joint {joint.get('name')!r} names {end} link {name!r}, "
+                    "which is not defined"
+                )
 
 
 class RobotModel:
@@ -37,6 +60,7 @@ class RobotModel:
         path = Path(urdf)
         if not path.is_file():
             raise ModelError(f"URDF file not found: {path}")
+        _check_urdf(path)
         try:
             model = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as exc:

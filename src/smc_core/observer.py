@@ -29,7 +29,7 @@ class ObserverGains:
     pi1: float = 10.0
     """Gain on Psi1(eps), the velocity-error injection [(rad/s)^0.5 / s]."""
     pi2: float = 60.0
-    """Gain on Psi2(eps), the uncertainty estimate's rate [1/s^2]."""
+    """Gain on Psi2(eps): delta_hat' = pi2 Psi2(eps) [rad/s^3 per unit of Psi2]."""
     alpha: float = 2.0 * math.sqrt(30.0)
     """Weight of the high-order terms that make convergence uniform [(rad/s)^-1]."""
 

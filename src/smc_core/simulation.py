@@ -40,6 +40,9 @@ from .trajectory import CartesianTask, JointTask
 
 ControllerName = Literal["smc", "usosmo"]
 
+MAX_STEPS = 10_000_000
+"""Longest run, in plant sub-steps: 20 s at 2 us; beyond it a run would not fit in memory."""
+
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -73,6 +76,13 @@ class SimConfig:
             raise ConfigError(
                 f"SimConfig.controller must be one of {', '.join(CONTROLLERS)}, got {self.controller!r}"
             )
+        for name, kind in (("smc", SmcGains), ("observer", ObserverGains), ("plant", PlantSettings)):
+            if not isinstance(getattr(self, name), kind):
+                raise ConfigError(f"SimConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
+        if not isinstance(self.initial_offset, tuple):
+            raise ConfigError(
+                f"SimConfig.initial_offset must be a tuple of angles, got {self.initial_offset!r}"
+            )
         check.positive("SimConfig", "dt", self.dt)
         check.positive("SimConfig", "duration", self.duration)
         if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or self.substeps < 1:
@@ -82,6 +92,11 @@ class SimConfig:
         check.positive("SimConfig", "max_speed", self.max_speed)
         if self.dt > self.duration:
             raise ConfigError(f"SimConfig.dt ({self.dt} s) is longer than the run ({self.duration} s)")
+        if self.duration / self.dt * self.substeps > MAX_STEPS:
+            raise ConfigError(
+                f"SimConfig: {self.duration:g} s at dt = {self.dt:g} s is {self.duration / self.dt:.3g} "
+                f"steps; at most {MAX_STEPS:.0e} (plant sub-steps included) are allowed"
+            )
 
     @property
     def steps(self) -> int:
@@ -111,9 +126,9 @@ class Snapshot(NamedTuple):
     delta: tuple[float, ...]
     """True lumped uncertainty of the last step [rad/s^2]."""
     delta_hat: tuple[float, ...]
-    """Observer estimate [rad/s^2]."""
+    """Observer estimate the last step used [rad/s^2]."""
     s: tuple[float, ...]
-    """Sliding variable [rad/s]."""
+    """Sliding variable of the last step [rad/s]."""
 
 
 def make_reference(model: RobotModel, config: SimConfig, q_seed=None) -> Reference:

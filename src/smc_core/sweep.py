@@ -2,9 +2,10 @@
 
 A sweep is a list of variants (parameter values applied to a base SimConfig), cut into chunks;
 each chunk is one BatchSimulation, run through any `concurrent.futures.Executor`: local processes
-by default, or Dask's (`distributed.Client(address).get_executor()`). Rows reach the CSV as chunks
-finish, so an interrupted sweep leaves every finished row; a finished sweep rewrites the file in
-variant order.
+by default, or Dask's (`distributed.Client(address).get_executor()`). Rows reach a partial CSV as
+chunks finish, so an interrupted sweep leaves every finished row; a finished sweep writes the CSV
+whole, in variant order. rms_estimation_error is reported for the SMC too: there it is the error of
+the observer that runs beside the loop without feeding it.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from ._files import write_atomic
 from .batch import METRIC_NAMES, BatchSimulation
 from .errors import ConfigError
 from .ik import Reference
+from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .simulation import SimConfig, make_reference
 
@@ -88,10 +90,20 @@ def parse_range(text: str) -> tuple[str, float, float, int | None]:
     return name, lo, hi, n
 
 
+def _distinct(names: list[str]) -> None:
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ConfigError(f"each parameter can be varied once; repeated: {', '.join(repeated)}")
+
+
 def grid(ranges: Sequence[tuple[str, float, float, int]]) -> list[dict[str, float]]:
     """The full grid over one or two (name, lo, hi, n) ranges, first name varying slowest."""
     if not 1 <= len(ranges) <= 2:
         raise ConfigError("a grid sweep varies one or two parameters")
+    _distinct([r[0] for r in ranges])
+    for name, _, _, n in ranges:
+        if n < 1:
+            raise ConfigError(f"{name}: a grid needs N >= 1 points, got {n}")
     axes = [np.linspace(lo, hi, n) if n > 1 else np.array([lo]) for _, lo, hi, n in ranges]
     names = [r[0] for r in ranges]
     if len(axes) == 1:
@@ -105,6 +117,7 @@ def monte_carlo(
     """`samples` variants drawn uniformly in the ranges, reproducibly from `seed`."""
     if samples < 1:
         raise ConfigError(f"--samples must be >= 1, got {samples}")
+    _distinct([r[0] for r in ranges])
     rng = np.random.default_rng(seed)
     draws = {name: rng.uniform(lo, hi, samples) for name, lo, hi in ranges}
     return [{name: float(d[i]) for name, d in draws.items()} for i in range(samples)]
@@ -162,12 +175,18 @@ def run_sweep(
     chunk_size: int = 64,
     progress: Callable[[int, int], None] | None = None,
 ) -> Sweep:
-    """Run every variant and write `out_csv`; rows appear as chunks finish.
+    """Run every variant and write `out_csv`; rows appear in `<stem>.partial.csv` as chunks finish.
 
     Without an executor, chunks run in `workers` local processes (in this process if workers == 1).
-    KeyboardInterrupt cancels what has not started, leaves the CSV with the finished rows, and returns
-    with complete=False.
+    When all are done, `out_csv` is written whole (in variant order) and the partial file removed.
+    KeyboardInterrupt cancels what has not started, leaves the partial file with every finished row
+    (and an earlier `out_csv` untouched), and returns with complete=False.
     """
+    if base.duration <= STEADY_STATE_FROM:
+        raise ConfigError(
+            f"the run has no samples at t >= {STEADY_STATE_FROM} s, where steady-state metrics start "
+            f"(duration {base.duration:g} s)"
+        )
     model = model if model is not None else RobotModel()
     configs = [apply(base, v) for v in variants]  # validates every variant before anything runs
     reference = make_reference(model, base)
@@ -184,7 +203,8 @@ def run_sweep(
     if own_executor:
         executor = ProcessPoolExecutor(max_workers=workers)
     complete = False
-    with open(out_csv, "w", newline="") as f:
+    partial = out_csv.with_name(out_csv.stem + ".partial.csv")
+    with open(partial, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=header)
         writer.writeheader()
         f.flush()
@@ -228,6 +248,7 @@ def run_sweep(
         writer.writeheader()
         writer.writerows(rows)
         write_atomic(out_csv, buf.getvalue())
+        partial.unlink(missing_ok=True)
     return Sweep(variants, rows, complete)
 
 
@@ -264,4 +285,7 @@ def variants_from(
     if not ranges:
         raise ConfigError("--samples needs at least one --range NAME=LO:HI")
     parsed = [parse_range(r) for r in ranges]
+    with_n = [r for r in ranges if r.count(":") == 2]
+    if with_n:
+        raise ConfigError(f"--range takes NAME=LO:HI (no number of points): {', '.join(with_n)}")
     return monte_carlo([(name, lo, hi) for name, lo, hi, _ in parsed], samples, seed), "monte-carlo"

@@ -1,0 +1,42 @@
+"""Benchmark: cost of one control step against the number of joints (3, 6, 7).
+
+    .venv/bin/python bench/bench_joints.py [--steps 5000]
+
+Times Simulation.advance on the letter's arm (3 joints), the UR5 (6) and the Panda (7), USOSMO-SMC,
+best of three, after the reference is built (the reference's IK cost is reported apart).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+from smc_core import Simulation, make_reference
+from smc_core.robots import get, load_model, robot_config
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--steps", type=int, default=5000, help="control steps per timing (default: 5000)")
+    args = ap.parse_args()
+    print("| robot | joints | us per step | IK reference [us per sample] |")
+    print("|---|---|---|---|")
+    for name in ("arm3", "ur5", "panda"):
+        spec = get(name)
+        model = load_model(spec)
+        config = dataclasses.replace(robot_config(spec, model), duration=args.steps * 1e-3)
+        start = time.perf_counter()
+        ref = make_reference(model, config)
+        ik = (time.perf_counter() - start) / len(ref.t) * 1e6
+        best = float("inf")
+        for _ in range(3):
+            sim = Simulation(config, model, ref)
+            start = time.perf_counter()
+            sim.advance(args.steps)
+            best = min(best, time.perf_counter() - start)
+        print(f"| {name} | {model.n} | {best / args.steps * 1e6:.1f} | {ik:.0f} |")
+
+
+if __name__ == "__main__":
+    main()
