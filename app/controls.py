@@ -37,7 +37,7 @@ SLIDERS: tuple[SliderSpec, ...] = (
     SliderSpec("smc", "beta", "β slope", 0.5, 50.0, 0.5, "sliding surface s = ė + β e [1/s]"),
     SliderSpec("smc", "gamma", "Γ reaching", 0.0, 100.0, 0.5, "reaching gain Γ = diag(Γ, Γ, Γ) [1/s]"),
     SliderSpec("smc", "rho", "ρ switching", 0.0, 40.0, 0.1, "switching gain ρ of both laws [rad/s²]"),
-    SliderSpec("smc", "delta_bound", "δ bound (SMC)", 0.0, 40.0, 0.5, "SMC's assumed bound on |δ| [rad/s²]"),
+    SliderSpec("smc", "delta_bound", "δ bound (SMC)", 0.0, 200.0, 0.5, "SMC's assumed bound on |δ| [rad/s²]"),
     SliderSpec(
         "smc",
         "boundary_layer",
@@ -166,6 +166,22 @@ class Controls:
             speed=SPEEDS[self.speed.value],
             loop=bool(self.loop.value),
         )
+
+    def use_robot(self, base: SimConfig) -> LiveSettings:
+        """Take another arm's defaults (its task, plant sizing and gains); returns the settings to run.
+
+        The controls show the arm's gains afterwards; nothing is submitted (the caller sends them
+        with the robot, so that they cannot reach the old arm).
+        """
+        values = {f"{s.section}.{s.name}": getattr(getattr(base, s.section), s.name) for s in SLIDERS}
+        values["friction"] = base.plant.friction
+        self._loading.active = True
+        try:
+            self._base = base
+            self._set_values(values, {v: k for k, v in MODES.items()})
+        finally:
+            self._loading.active = False
+        return self.settings()
 
     def _changed(self, event: viser.GuiEvent) -> None:
         if getattr(self._loading, "active", False):

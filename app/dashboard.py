@@ -9,21 +9,23 @@ recovers.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import viser
 
-from smc_core import DEFAULT_URDF, RobotModel, SimConfig
-from smc_core.live import LiveRun, LiveSettings
+from smc_core import DEFAULT_URDF, RobotModel, SmcError, robots
+from smc_core.live import ChangeRobot, LiveRun, LiveSettings, robot_key
 
 from .controls import Controls
 from .landscape import Landscape
 from .panels import equations_markdown, metrics_markdown, status_markdown
 from .plots import Plots
-from .scene import Scene, load_urdf
+from .scene import Drawing, Scene, load_urdf
 
 log = logging.getLogger(__name__)
 
@@ -45,9 +47,12 @@ class Dashboard:
         playing: bool = True,
         verbose: bool = True,
     ) -> None:
-        model = RobotModel(urdf, ee_frame=ee_frame)
-        drawing = load_urdf(urdf)
-        base = SimConfig()
+        if urdf == DEFAULT_URDF and ee_frame == "ee":
+            spec, model = robots.get("arm3"), RobotModel()
+        else:
+            spec, model = robots.custom(Path(urdf), ee_frame)
+        drawing = load_urdf(model.path)
+        base = robots.robot_config(spec, model)
         self.live = LiveRun(
             LiveSettings(config=base), model, metrics_window=METRICS_WINDOW, plot_hz=PLOT_HZ, playing=playing
         )
@@ -55,9 +60,15 @@ class Dashboard:
         self.server.gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
         gui = self.server.gui
         self.status = gui.add_markdown(status_markdown(None))
+        choices = tuple(robots.ROBOTS) if spec.name != "custom" else ("custom", *robots.ROBOTS)
+        self.robot = gui.add_dropdown(
+            "Robot", choices, initial_value=spec.name, hint="rebuilds the scene and plots"
+        )
+        self._model = model
+        self._robot_lock = threading.Lock()
         self.controls = Controls(self.server, self.live, base)
         with self.controls.tabs.add_tab("Landscape"):
-            self.landscape = Landscape(self.server, self.controls)
+            self.landscape = Landscape(self.server, self.controls, model.copy())
         self.plots_folder = gui.add_folder("Live plots")
         self.plots = Plots(self.server, self.plots_folder)
         with gui.add_folder("Live metrics"):
@@ -69,7 +80,9 @@ class Dashboard:
                 "Download CSV", icon=viser.Icon.DOWNLOAD, hint="same columns as smc-sim run"
             )
         self.download.on_click(self._download)
-        self.scene = Scene(self.server, drawing, model.joint_names)
+        self.scene = Scene(self.server)
+        self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
+        self.robot.on_update(self._robot_changed)
         self._stop = threading.Event()
         self._render_thread = threading.Thread(target=self._render, name="smc-render", daemon=True)
         self.live.start()
@@ -88,6 +101,45 @@ class Dashboard:
         self._render_thread.join(5.0)
         self.live.stop()
         self.server.stop()
+
+    def _robot_changed(self, event: viser.GuiEvent) -> None:
+        """Load the chosen arm here (a pool thread), then hand it to the simulation thread."""
+        name = self.robot.value
+        if name == "custom":
+            return
+        with self._robot_lock:
+            try:
+                spec = robots.get(name)
+                model = robots.load_model(spec)
+                base = dataclasses.replace(
+                    robots.robot_config(spec, model), dt=self.controls.settings().config.dt
+                )
+                self.scene.drawings[robot_key(model)] = Drawing(
+                    load_urdf(model.path), model.joint_names, model.lock
+                )
+            except SmcError as exc:
+                log.error("%s", exc)
+                if event.client is not None:
+                    event.client.add_notification("Cannot load that robot", str(exc), color="red")
+                return
+            self._model = model.copy()
+            self.landscape.model = self._model
+            self.live.submit(ChangeRobot(model, self.controls.use_robot(base)))
+            self._frame_camera(base)
+
+    def _frame_camera(self, config) -> None:
+        """Point every camera at both arms, scaled to this arm's path."""
+        path = config.task.position(config.times()[::50]) if hasattr(config.task, "position") else None
+        reach = float(np.max(np.linalg.norm(path[:, :2], axis=1))) if path is not None else 1.0
+        height = float(np.mean(path[:, 2])) if path is not None else 0.7
+        scale = max(0.25, reach / 0.9)
+        look_at = (0.35 * scale, -0.725 * scale, 0.8 * height)
+        position = (look_at[0] + 2.25 * scale, look_at[1] - 1.9 * scale, look_at[2] + 0.85 * scale)
+        self.server.initial_camera.position = position
+        self.server.initial_camera.look_at = look_at
+        for client in self.server.get_clients().values():
+            client.camera.position = position
+            client.camera.look_at = look_at
 
     def _download(self, event: viser.GuiEvent) -> None:
         if event.client is None:

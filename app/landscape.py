@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from smc_core import SmcError
+from smc_core import RobotModel, SmcError
 from smc_core.batch import METRIC_NAMES
 from smc_core.sweep import PARAMETERS, apply, grid, run_sweep, scalar
 
@@ -37,9 +37,11 @@ CHOICES = {
 class Landscape:
     """Widgets of the Landscape tab and its background job."""
 
-    def __init__(self, server: viser.ViserServer, controls: Controls) -> None:
+    def __init__(self, server: viser.ViserServer, controls: Controls, model: RobotModel) -> None:
         self._server = server
         self._controls = controls
+        self.model = model
+        """The arm the sweep runs on (the dashboard replaces it when the robot changes)."""
         self._lock = threading.Lock()
         self._job: threading.Thread | None = None
         self._points: dict[str, dict[str, float]] = {}
@@ -125,6 +127,7 @@ class Landscape:
                     base,
                     variants,
                     Path(tmp) / "sweep.csv",
+                    model=self.model,
                     executor=pool,
                     chunk_size=chunk,
                     progress=lambda done, total: setattr(self.progress, "value", 100.0 * done / total),

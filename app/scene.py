@@ -13,36 +13,74 @@ from viser.extras import ViserUrdf
 from smc_core import ModelError
 from smc_core.live import LiveSnapshot
 
-# Where each controller's arm stands, and its colour in the scene and the plots.
-OFFSETS = {"usosmo": np.zeros(3), "smc": np.array([0.0, -1.3, 0.0])}
+# Which side each controller's arm stands on (times the arm's spacing), and its colour.
+SIDES = {"usosmo": 0.0, "smc": -1.0}
 TITLES = {"usosmo": "USOSMO-SMC (eq. 9)", "smc": "Conventional SMC (eq. 12)"}
 TRAIL_COLORS = {"usosmo": (31, 119, 180), "smc": (214, 39, 40)}
 TRAIL_POINTS = 100
 """End-effector positions kept in the trail (one per scene frame, ~4 s)."""
 
 
+def _mesh_path(urdf: Path):
+    """A yourdfpy filename handler: package:// paths resolve in example-robot-data's share folder
+    (where its URDFs point), else next to the URDF; plain paths resolve next to the URDF."""
+
+    def resolve(fname: str) -> str:
+        name = fname
+        if name.startswith("package://"):
+            rest = name[len("package://") :]
+            try:
+                from smc_core.robots import erd_robots_dir
+
+                candidate = erd_robots_dir().parents[1] / rest
+                if candidate.exists():
+                    return str(candidate)
+            except ModelError:
+                pass
+            return str(urdf.parent / rest.split("/", 1)[-1])
+        return name if Path(name).is_absolute() else str(urdf.parent / name)
+
+    return resolve
+
+
 def load_urdf(path: Path) -> yourdfpy.URDF:
-    """The URDF for drawing (yourdfpy); ModelError if it does not load."""
+    """The URDF for drawing, with its meshes (yourdfpy); ModelError if it does not load."""
+    path = Path(path)
     try:
-        return yourdfpy.URDF.load(str(path), build_collision_scene_graph=False, load_collision_meshes=False)
+        return yourdfpy.URDF.load(
+            str(path),
+            filename_handler=_mesh_path(path),
+            build_collision_scene_graph=False,
+            load_collision_meshes=False,
+        )
     except Exception as exc:  # yourdfpy raises many types for a bad file
         raise ModelError(f"cannot load URDF {path} for drawing: {exc}") from exc
 
 
+class Drawing:
+    """What the scene needs to draw an arm: its URDF, simulated joints and locked joints."""
+
+    def __init__(self, urdf: yourdfpy.URDF, joint_names: tuple[str, ...], lock: dict[str, float]) -> None:
+        self.urdf = urdf
+        self.joint_names = joint_names
+        self.lock = lock
+
+
 class _Arm:
-    def __init__(
-        self, server: viser.ViserServer, urdf: yourdfpy.URDF, name: str, joint_names: tuple[str, ...]
-    ):
-        offset = OFFSETS[name]
-        self.root = server.scene.add_frame(f"/{name}", show_axes=False, position=tuple(offset))
-        self.urdf = ViserUrdf(server, urdf, root_node_name=f"/{name}")
+    def __init__(self, server: viser.ViserServer, drawing: Drawing, name: str, spacing: float, height: float):
+        self.root = server.scene.add_frame(
+            f"/{name}", show_axes=False, position=(0.0, SIDES[name] * spacing, 0.0)
+        )
+        self.urdf = ViserUrdf(server, drawing.urdf, root_node_name=f"/{name}")
         order = self.urdf.get_actuated_joint_names()
-        missing = set(order) - set(joint_names)
+        missing = set(order) - set(drawing.joint_names) - set(drawing.lock)
         if missing:
-            raise ModelError(f"joints {sorted(missing)} are drawn but not simulated")
-        self.index = [joint_names.index(j) for j in order]
+            raise ModelError(f"joints {sorted(missing)} are drawn but neither simulated nor locked")
+        # For each drawn joint: its index in the simulated q, or its locked value.
+        self.index = [drawing.joint_names.index(j) if j in drawing.joint_names else None for j in order]
+        self.locked = [drawing.lock.get(j, 0.0) for j in order]
         self.label = server.scene.add_label(
-            f"/{name}/title", TITLES[name], position=(0.0, 0.0, 1.45), anchor="bottom-center"
+            f"/{name}/title", TITLES[name], position=(0.0, 0.0, height), anchor="bottom-center"
         )
         self.path = server.scene.add_spline_catmull_rom(
             f"/{name}/path", points=np.zeros((2, 3)), color=(60, 60, 60), thickness=0.006
@@ -69,10 +107,11 @@ class _Arm:
 class Scene:
     """Draws a LiveSnapshot; called from the render thread only."""
 
-    def __init__(self, server: viser.ViserServer, urdf: yourdfpy.URDF, joint_names: tuple[str, ...]) -> None:
+    def __init__(self, server: viser.ViserServer) -> None:
         self._server = server
-        self._urdf = urdf
-        self._joint_names = joint_names
+        self.drawings: dict[str, Drawing] = {}
+        """Drawings by robot key (LiveSnapshot.robot); filled before the run switches to a robot."""
+        self._robot: str | None = None
         self._arms: dict[str, _Arm] = {}
         server.scene.set_up_direction("+z")
         server.scene.configure_default_lights(cast_shadow=False)
@@ -84,14 +123,22 @@ class Scene:
 
     def update(self, snap: LiveSnapshot, *, send_trails: bool = True) -> None:
         """Pose the arms and the targets; resend the trails only when `send_trails` (they are bulky)."""
+        drawing = self.drawings.get(snap.robot)
+        if drawing is None:
+            return  # the drawing of a new robot is on its way
         names = [r.name for r in snap.runs]
         for name in list(self._arms):
-            if name not in names:
+            if name not in names or snap.robot != self._robot:
                 self._arms.pop(name).remove()
+        self._robot = snap.robot
+        # Arms side by side, far enough apart for this arm's path; labels above the path.
+        reach = float(np.max(np.linalg.norm(snap.path[:, :2], axis=1))) if len(snap.path) else 1.0
+        spacing = max(0.5, 1.45 * reach)
+        height = float(np.max(snap.path[:, 2])) + 0.55 * reach if len(snap.path) else 1.45
         for run in snap.runs:
             arm = self._arms.get(run.name)
             if arm is None:
-                arm = self._arms[run.name] = _Arm(self._server, self._urdf, run.name, self._joint_names)
+                arm = self._arms[run.name] = _Arm(self._server, drawing, run.name, spacing, height)
             if arm.path_id != id(snap.path):
                 arm.path.remove()
                 arm.path = self._server.scene.add_spline_catmull_rom(
@@ -103,7 +150,9 @@ class Scene:
                 arm.trail_points.clear()
             arm.last_t = t
             if run.state.q != arm.last_q:
-                arm.urdf.update_cfg(np.array([run.state.q[i] for i in arm.index]))
+                arm.urdf.update_cfg(
+                    np.array([run.state.q[i] if i is not None else x for i, x in zip(arm.index, arm.locked)])
+                )
                 arm.last_q = run.state.q
                 arm.target.position = run.ee_des
                 arm.trail_points.append(run.ee)

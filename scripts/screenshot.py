@@ -35,8 +35,11 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=8.0, help="simulated time before the picture")
     ap.add_argument("--width", type=int, default=1600)
     ap.add_argument("--height", type=int, default=1000)
+    ap.add_argument("--robot", default="arm3", help="a named arm (default: arm3)")
     args = ap.parse_args()
     dash = Dashboard(port=0, verbose=False)
+    if args.robot != "arm3":
+        dash.robot.value = args.robot  # loads it like the dropdown does
     try:
         with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
             browser = p.chromium.launch_persistent_context(

@@ -4,6 +4,7 @@
 >>> smc, usosmo = run_controllers(SimConfig(duration=5.0))
 """
 
+from . import robots as robots
 from .controllers import CONTROLLERS as CONTROLLERS
 from .controllers import ConventionalSMC as ConventionalSMC
 from .controllers import ObserverSMC as ObserverSMC
@@ -38,6 +39,7 @@ from .simulation import Snapshot as Snapshot
 from .simulation import make_reference as make_reference
 from .sliding import sliding_surface as sliding_surface
 from .trajectory import CartesianTask as CartesianTask
+from .trajectory import JointTask as JointTask
 
 __all__ = [
     "CONTROLLERS",
@@ -47,6 +49,7 @@ __all__ = [
     "ConventionalSMC",
     "Disturbance",
     "IkResult",
+    "JointTask",
     "ModelError",
     "ObserverGains",
     "ObserverSMC",
@@ -70,6 +73,7 @@ __all__ = [
     "observer_step",
     "psi1",
     "psi2",
+    "robots",
     "run_controllers",
     "sliding_surface",
     "solve_position_ik",

@@ -142,6 +142,11 @@ class LiveSnapshot:
     """The simulated joints, in the order of every joint vector here."""
 
 
+def robot_key(model: RobotModel) -> str:
+    """Names an arm (its URDF and locked joints) in snapshots, so that a view sees when it changes."""
+    return f"{model.path}{sorted(model.lock.items())}"
+
+
 class LiveEvent(NamedTuple):
     """Something every viewer should be told once (ordered, never dropped)."""
 
@@ -315,6 +320,7 @@ class LiveRun:
     def _apply(self, cmd: Command) -> None:
         if isinstance(cmd, ChangeRobot):
             with self._lock:
+                self._sims = []  # they belong to the old arm
                 self._model = cmd.model
                 self._export_model = cmd.model.copy()
             self._references.clear()
@@ -379,6 +385,8 @@ class LiveRun:
         key = (cfg.dt, cfg.duration, cfg.task, cfg.posture)
         if key not in self._references:
             self._set_status("preparing", f"computing the joint reference for dt = {cfg.dt * 1e3:g} ms")
+            with self._lock:
+                self._sims = []  # built for another grid or arm: nothing to show meanwhile
             self._publish()
         ref = self._reference(cfg)
         sims = [
@@ -461,7 +469,13 @@ class LiveRun:
             log.exception("simulation thread")
         self._set_status("error", message + " Press Reset to try again.")
         self._events.append(LiveEvent("error", message))
-        self._publish()
+        try:
+            self._publish()
+        except Exception:  # the state may be what failed: the status still reaches the views
+            log.exception("publishing after an error")
+            with self._lock:
+                self._sims = []
+            self._publish()
 
     def _publish(self) -> None:
         now = time.perf_counter()
@@ -484,7 +498,7 @@ class LiveRun:
             self._rtf() if self._running() else 0.0,
             runs,
             self._path,
-            f"{self._model.path}{sorted(self._model.lock.items())}",
+            robot_key(self._model),
             self._model.joint_names,
         )
 

@@ -29,7 +29,7 @@ TABS = {
     "Presets": ("Preset",),
     "Landscape": ("x parameter", "x points", "y parameter", "y points", "Metric", "Run length [s]"),
 }
-MAIN_LABELS = ("Run", "Controller", "Speed", "dt (control period)", "Loop the 20 s task")
+MAIN_LABELS = ("Robot", "Run", "Controller", "Speed", "dt (control period)", "Loop the 20 s task")
 DROPDOWNS = {
     "Controller": ["Compare both", "USOSMO-SMC (eq. 9)", "Conventional SMC (eq. 12)"],
     "Speed": ["0.25×", "0.5×", "1×", "2×", "as fast as possible"],
@@ -264,3 +264,23 @@ def test_landscape_runs_in_the_background_and_loads_a_point(restore):
     ui.click_button("Reset to defaults")
     ui.wait_snapshot(lambda s: s.settings.config.observer.pi1 == 10.0, 5.0, "defaults back")
     ui.select_tab("Controller (eq. 9, 12)")
+
+
+def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
+    """Choosing the UR5 loads its meshes and six joints: more triangles, plots with 2 series per joint."""
+    ui = restore
+    triangles = ui.js("() => window.__viserTestpoints.rendererInfo.render.triangles")
+    ui.select_option("Robot", "ur5")
+    snap = ui.wait_snapshot(lambda s: len(s.joint_names) == 6 and s.status == "running", 60.0, "UR5 running")
+    assert snap.joint_names[0] == "shoulder_pan_joint"
+    ui.wait_js(
+        "(H, n) => window.__viserTestpoints.rendererInfo.render.triangles > n", triangles * 3, timeout=60.0
+    )
+    series = ui.wait_js(
+        "(H, title) => { const e = H.chart(title); return e && e.chart.series.length === 13 && 13; }",
+        DELTA_TITLE,
+        timeout=30.0,
+    )
+    assert series == 13  # t, then delta and delta_hat for each of the 6 joints
+    ui.select_option("Robot", "arm3")
+    ui.wait_snapshot(lambda s: len(s.joint_names) == 3 and s.status == "running", 60.0, "back to arm3")
