@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from smc_core.live import LiveSnapshot
 
 TITLES = {"usosmo": "USOSMO-SMC", "smc": "SMC"}
@@ -49,26 +51,35 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
     return "\n".join(rows)
 
 
+def _g(value) -> str:
+    """A gain for reading: one number, or the per-joint values."""
+    if isinstance(value, tuple):
+        return "(" + ", ".join(f"{x:.3g}" for x in value) + ")"
+    return f"{value:.3g}"
+
+
 def equations_markdown(snap: LiveSnapshot | None) -> str:
     """The laws being simulated, in the letter's notation, with the current gains filled in."""
     if snap is None:
         return ""
     c = snap.settings.config
     g, o, p = c.smc, c.observer, c.plant
-    sw = "sign(s)" if g.boundary_layer == 0 else f"sat(s / {g.boundary_layer:g})"
+    k = np.add(g.delta_bound, g.rho)
+    k_smc = tuple(k.tolist()) if k.ndim else float(k)
+    sw = "sign(s)" if g.boundary_layer == 0 else f"sat(s / {_g(g.boundary_layer)})"
     return f"""\
-**Surface (eq. 7)**  s = ė + β e, with e = φ − φ_d, β = {g.beta:g}
+**Surface (eq. 7)**  s = ė + β e, with e = φ − φ_d, β = {_g(g.beta)}
 
 **USOSMO-SMC (eq. 9)**  τ = H₀ (φ̈_d − β ė − Γ s − ρ {sw} − δ̂) + V₀ φ̇ + G₀
- with Γ = {g.gamma:g}, ρ = {g.rho:g}
+ with Γ = {_g(g.gamma)}, ρ = {_g(g.rho)}
 
 **Conventional SMC (eq. 12)**  τ = H₀ (φ̈_d − β ė − Γ s − (δ + ρ) {sw}) + V₀ φ̇ + G₀
- with δ + ρ = {g.delta_bound + g.rho:g}
+ with δ + ρ = {_g(k_smc)}
 
 **Observer (eq. 4–5)**  ε = φ̇ − x̂₂
  x̂₂′ = Θ + J τ + δ̂ + π₁ Ψ₁(ε),  δ̂′ = + π₂ Ψ₂(ε)  (the letter prints −π₂: it diverges)
  Ψ₁ = [ε]^½ + α [ε]^³ᐟ²,  Ψ₂ = ½ [ε]⁰ + 2α ε + (3/2) α² [ε]²
- with π₁ = {o.pi1:g}, π₂ = {o.pi2:g}, α = {o.alpha:.3g}
+ with π₁ = {_g(o.pi1)}, π₂ = {_g(o.pi2)}, α = {_g(o.alpha)}
 
 **Plant (eq. 1)**  (1 + u)(H₀ φ̈ + V₀ φ̇ + G₀) + f_r + k_d τ_d = τ
  with u = {p.uncertainty:g}, k_d = {p.disturbance_scale:g}, friction {"on" if p.friction else "off"}

@@ -37,6 +37,11 @@ VARIANTS = [
         plant=PlantSettings(uncertainty=0.1, disturbance_scale=2.0, friction=False),
         initial_offset=(0.0, 0.05, -0.05),
     ),
+    dataclasses.replace(
+        BASE,
+        smc=SmcGains(beta=(8.0, 10.0, 12.0), rho=(0.1, 0.3, 0.2), boundary_layer=(0.0, 0.02, 0.0)),
+        observer=ObserverGains(pi1=(10.0, 12.0, 8.0), alpha=(10.0, 5.0, 11.0)),
+    ),
 ]
 
 

@@ -72,4 +72,8 @@ def test_negative_gain_is_refused_with_its_name():
         SmcGains(beta=0)
     with pytest.raises(ConfigError, match=r"SmcGains.rho must be a number, got '1'"):
         SmcGains(rho="1")
+    with pytest.raises(ConfigError, match=r"SmcGains.gamma\[1\] must be >= 0, got -2.0"):
+        SmcGains(gamma=(1.0, -2.0, 3.0))
+    with pytest.raises(ConfigError, match=r"SmcGains\.beta has 2 values, the arm has 3 joints"):
+        SmcGains(beta=(1.0, 2.0)).per_joint(3)
     assert dataclasses.replace(SmcGains(), rho=2.0).rho == 2.0

@@ -40,13 +40,16 @@ def arm_case(request, model, default_reference):
 @pytest.mark.parametrize("controller", ["smc", "usosmo"])
 @pytest.mark.parametrize("substeps", [1, 3])
 def test_step_equals_the_composition_of_the_vectorised_laws(arm_case, controller, substeps):
-    """Fifty fused steps equal controller -> plant sub-steps -> observer built from the public functions."""
+    """Fifty unrolled steps equal controller -> plant sub-steps -> observer from the public functions."""
     model, base, ref = arm_case
-    cfg = dataclasses.replace(
-        base, controller=controller, substeps=substeps, smc=SmcGains(boundary_layer=0.05)
-    )
-    sim = Simulation(cfg, model, ref)
     n = model.n
+    # Per-joint gains, with the boundary layer on every other joint, exercise every branch.
+    gains = SmcGains(
+        beta=tuple(10.0 - j for j in range(n)), boundary_layer=tuple(0.05 * (j % 2) for j in range(n))
+    )
+    observer = ObserverGains(pi1=tuple(10.0 + j for j in range(n)))
+    cfg = dataclasses.replace(base, controller=controller, substeps=substeps, smc=gains, observer=observer)
+    sim = Simulation(cfg, model, ref)
     q = ref.q[0] + np.array(cfg.initial_offset)
     v = np.zeros(n)
     x2, dh = np.zeros(n), np.zeros(n)

@@ -18,8 +18,8 @@ TEMPLATE = """
 def advance(sim, count):
     if sim.diverged is not None:
         raise sim.diverged
-    (dt, beta, gamma, width, K, uses_observer, inv_1u, n_sub, h,
-     alpha, c2, c3, k1, k2, max_speed) = sim._constants
+    dt, uses_observer, inv_1u, n_sub, h, max_speed = sim._constants
+    {all:(beta{j}, gamma{j}, width{j}, K{j}, alpha{j}, c2_{j}, c3_{j}, k1_{j}, k2_{j})} = sim._gains
     kds, p, pos_gains, cs, bs = sim._plant_constants
     {all:g{j}} = pos_gains
     {all:kd{j}} = kds
@@ -48,13 +48,15 @@ def advance(sim, count):
 
             # 1. Controller (eq. 9 or 12): s = e_dot + beta e, a_cmd, then tau = rnea(q, v, a_cmd).
             ed{j} = v{j} - vd{j}
-            s{j} = ed{j} + beta * (q{j} - qd{j})
-            if width > 0.0:
-                sw{j} = s{j} / width
+            s{j} = ed{j} + beta{j} * (q{j} - qd{j})
+            # {block}
+            if width{j} > 0.0:
+                sw{j} = s{j} / width{j}
                 sw{j} = 1.0 if sw{j} > 1.0 else (-1.0 if sw{j} < -1.0 else sw{j})
             else:
                 sw{j} = 1.0 if s{j} > 0.0 else (-1.0 if s{j} < 0.0 else 0.0)
-            ac{j} = ad{j} - beta * ed{j} - gamma * s{j} - K * sw{j} - u{j}
+            # {end}
+            ac{j} = ad{j} - beta{j} * ed{j} - gamma{j} * s{j} - K{j} * sw{j} - u{j}
             q_arr = array(({all:q{j}}))
             v_arr = array(({all:v{j}}))
             tau = rnea(q_arr, v_arr, array(({all:ac{j}}))).tolist()
@@ -84,12 +86,12 @@ def advance(sim, count):
             xn{j} = x{j} + dt * (ac{j} + d{j})
             # {block}
             if e{j} > 0.0:
-                xn{j} += k1 * sqrt(e{j}) * (1.0 + alpha * e{j})
-                dn{j} = d{j} + k2 * (0.5 + e{j} * (c2 + c3 * e{j}))
+                xn{j} += k1_{j} * sqrt(e{j}) * (1.0 + alpha{j} * e{j})
+                dn{j} = d{j} + k2_{j} * (0.5 + e{j} * (c2_{j} + c3_{j} * e{j}))
             elif e{j} < 0.0:
                 m{j} = -e{j}
-                xn{j} -= k1 * sqrt(m{j}) * (1.0 + alpha * m{j})
-                dn{j} = d{j} - k2 * (0.5 + m{j} * (c2 + c3 * m{j}))
+                xn{j} -= k1_{j} * sqrt(m{j}) * (1.0 + alpha{j} * m{j})
+                dn{j} = d{j} - k2_{j} * (0.5 + m{j} * (c2_{j} + c3_{j} * m{j}))
             else:
                 dn{j} = d{j}
             # {end}

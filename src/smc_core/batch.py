@@ -50,7 +50,13 @@ class BatchResult(NamedTuple):
 
 
 def _column(values: Sequence[float]) -> np.ndarray:
+    """(1, B): one value per variant."""
     return np.asarray(values, dtype=float)[None, :]
+
+
+def _matrix(values: Sequence[Sequence[float]]) -> np.ndarray:
+    """(n, B): one value per joint and variant."""
+    return np.asarray(values, dtype=float).T
 
 
 class BatchSimulation:
@@ -92,22 +98,23 @@ class BatchSimulation:
         self.t_from = t_from
         dt, n_sub = first.dt, first.substeps
         self.dt, self.n_sub, self.steps_total = dt, n_sub, first.steps
-        g = [c.smc for c in configs]
         o = [c.observer for c in configs]
         pl = [c.plant for c in configs]
-        self._beta = _column([x.beta for x in g])
-        self._gamma = _column([x.gamma for x in g])
-        self._width = _column([x.boundary_layer for x in g])
-        self._K = _column([switching_gain(c.controller, c.smc) for c in configs])
+        per = [c.smc.per_joint(n) for c in configs]
+        self._beta = _matrix([p["beta"] for p in per])
+        self._gamma = _matrix([p["gamma"] for p in per])
+        self._width = _matrix([p["boundary_layer"] for p in per])
+        self._K = _matrix([np.broadcast_to(switching_gain(c.controller, c.smc), (n,)) for c in configs])
         self._mask = _column([1.0 if CONTROLLERS[c.controller].uses_observer else 0.0 for c in configs])
         self._inv_1u = _column([1.0 / (1.0 + x.uncertainty) for x in pl])
         scale = np.array([x.scale() for x in pl]).T  # (n, B)
         self._kd = _column([x.disturbance_scale for x in pl]) * scale
         self._coulomb = _column([x.coulomb if x.friction else 0.0 for x in pl]) * scale
         self._viscous = _column([x.viscous if x.friction else 0.0 for x in pl]) * scale
-        self._alpha = _column([x.alpha for x in o])
-        self._k1 = _column([dt * x.pi1 for x in o])
-        self._k2 = _column([dt * x.pi2 for x in o])
+        obs = [x.per_joint(n) for x in o]
+        self._alpha = _matrix([p["alpha"] for p in obs])
+        self._k1 = dt * _matrix([p["pi1"] for p in obs])
+        self._k2 = dt * _matrix([p["pi2"] for p in obs])
         dist = first.plant.disturbance
         self._pos_gains = np.asarray(dist.position_gains, dtype=float)[:, None]
         self._exponent = dist.exponent

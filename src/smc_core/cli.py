@@ -56,6 +56,11 @@ def _vector(text: str) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r} ({exc})") from None
 
 
+def _gain(text: str) -> float | tuple[float, ...]:
+    """One number for every joint, or comma-separated values, one per joint."""
+    return _vector(text) if "," in text else _float(text)
+
+
 def _locks(text: str) -> dict[str, float]:
     out = {}
     for item in text.split(","):
@@ -111,26 +116,29 @@ def _common(p: argparse.ArgumentParser) -> None:
         help="multiplies the letter's disturbance tau_d (default: 1)",
     )
     plant.add_argument("--no-friction", action="store_true", help="turn the friction f_r off")
-    gains = p.add_argument_group("controller and observer gains (defaults: the letter's Table 1)")
-    gains.add_argument("--beta", type=_float, default=None, help="surface slope beta [1/s]")
-    gains.add_argument("--gamma", type=_float, default=None, help="reaching gain Gamma [1/s]")
-    gains.add_argument("--rho", type=_float, default=None, help="switching gain rho [rad/s^2]")
+    gains = p.add_argument_group(
+        "controller and observer gains (defaults: the letter's Table 1, or the arm's; "
+        "each takes one value or one per joint, comma-separated)"
+    )
+    gains.add_argument("--beta", type=_gain, default=None, help="surface slope beta [1/s]")
+    gains.add_argument("--gamma", type=_gain, default=None, help="reaching gain Gamma [1/s]")
+    gains.add_argument("--rho", type=_gain, default=None, help="switching gain rho [rad/s^2]")
     gains.add_argument(
         "--delta-bound",
-        type=_float,
+        type=_gain,
         default=None,
         help="SMC's uncertainty bound delta [rad/s^2]",
     )
     gains.add_argument(
         "--boundary-layer",
-        type=_float,
+        type=_gain,
         default=None,
         metavar="WIDTH",
         help="replace sign(s) by sat(s/WIDTH) [rad/s] (default: 0, sign)",
     )
-    gains.add_argument("--pi1", type=_float, default=None, help="observer gain pi1")
-    gains.add_argument("--pi2", type=_float, default=None, help="observer gain pi2")
-    gains.add_argument("--alpha", type=_float, default=None, help="observer weight alpha")
+    gains.add_argument("--pi1", type=_gain, default=None, help="observer gain pi1")
+    gains.add_argument("--pi2", type=_gain, default=None, help="observer gain pi2")
+    gains.add_argument("--alpha", type=_gain, default=None, help="observer weight alpha")
     robot = p.add_argument_group("robot and task")
     robot.add_argument(
         "--robot",

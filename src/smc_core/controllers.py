@@ -13,7 +13,7 @@ are vectorised (any leading batch shape); `Simulation` runs the same laws on Pyt
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import ClassVar, NamedTuple, Protocol
 
 import numpy as np
@@ -25,25 +25,30 @@ from .sliding import sliding_surface
 
 @dataclass(frozen=True)
 class SmcGains:
-    """Gains of both sliding-mode laws (letter Table 1). Gamma = diag(gamma, ..., gamma)."""
+    """Gains of both sliding-mode laws (letter Table 1). Gamma = diag(gamma).
 
-    beta: float = 10.0
+    Each is one number for every joint, or a tuple with one value per joint.
+    """
+
+    beta: float | tuple[float, ...] = 10.0
     """Slope of the sliding surface s = e_dot + beta e [1/s]."""
-    gamma: float = 10.0
+    gamma: float | tuple[float, ...] = 10.0
     """Reaching gain, the diagonal of Gamma [1/s]."""
-    rho: float = 0.1
+    rho: float | tuple[float, ...] = 0.1
     """Switching gain rho (both laws) [rad/s^2]."""
-    delta_bound: float = 16.0
+    delta_bound: float | tuple[float, ...] = 16.0
     """Conventional SMC only: the assumed bound delta on |delta| that sign(s) must dominate [rad/s^2]."""
-    boundary_layer: float = 0.0
+    boundary_layer: float | tuple[float, ...] = 0.0
     """Width phi_b of the boundary layer sat(s / phi_b); 0 keeps sign(s), the letter's choice [rad/s]."""
 
     def __post_init__(self) -> None:
-        check.positive("SmcGains", "beta", self.beta)
-        check.non_negative("SmcGains", "gamma", self.gamma)
-        check.non_negative("SmcGains", "rho", self.rho)
-        check.non_negative("SmcGains", "delta_bound", self.delta_bound)
-        check.non_negative("SmcGains", "boundary_layer", self.boundary_layer)
+        check.gain("SmcGains", "beta", self.beta, strictly_positive=True)
+        for name in ("gamma", "rho", "delta_bound", "boundary_layer"):
+            check.gain("SmcGains", name, getattr(self, name))
+
+    def per_joint(self, n: int) -> dict[str, tuple[float, ...]]:
+        """Every gain as n values, by field name (ConfigError if a tuple has another length)."""
+        return {f.name: check.per_joint("SmcGains", f.name, getattr(self, f.name), n) for f in fields(self)}
 
 
 class ControlOutput(NamedTuple):
@@ -75,15 +80,17 @@ class Controller(Protocol):
     ) -> ControlOutput: ...
 
 
-def switch(s: np.ndarray, width: float) -> np.ndarray:
-    """sign(s) when width == 0 (the letter's choice), else the boundary layer sat(s / width)."""
+def switch(s: np.ndarray, width) -> np.ndarray:
+    """sign(s) where width == 0 (the letter's choice), else the boundary layer sat(s / width)."""
     s = np.asarray(s, dtype=float)
-    return np.clip(s / width, -1.0, 1.0) if width > 0.0 else np.sign(s)
+    w = np.asarray(width, dtype=float)
+    return np.where(w > 0.0, np.clip(s / np.where(w > 0.0, w, 1.0), -1.0, 1.0), np.sign(s))
 
 
-def switching_gain(name: str, gains: SmcGains) -> float:
+def switching_gain(name: str, gains: SmcGains) -> np.ndarray:
     """K in K switch(s): delta + rho for the conventional SMC (eq. 12), rho for the USOSMO-SMC (eq. 9)."""
-    return gains.delta_bound + gains.rho if name == "smc" else gains.rho
+    rho = np.asarray(gains.rho, dtype=float)
+    return np.asarray(gains.delta_bound, dtype=float) + rho if name == "smc" else rho
 
 
 def commanded_acceleration(
@@ -96,9 +103,10 @@ def commanded_acceleration(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(a_cmd, s) with a_cmd = a_des - beta e_dot - Gamma s - K switch(s) [- delta_hat], elementwise."""
     q_des, v_des, a_des = (np.asarray(x, dtype=float) for x in ref)
+    beta, gamma = np.asarray(gains.beta, dtype=float), np.asarray(gains.gamma, dtype=float)
     e_dot = np.asarray(v, dtype=float) - v_des
-    s = sliding_surface(np.asarray(q, dtype=float) - q_des, e_dot, gains.beta)
-    a_cmd = a_des - gains.beta * e_dot - gains.gamma * s - switch_gain * switch(s, gains.boundary_layer)
+    s = sliding_surface(np.asarray(q, dtype=float) - q_des, e_dot, beta)
+    a_cmd = a_des - beta * e_dot - gamma * s - switch_gain * switch(s, gains.boundary_layer)
     if delta_hat is not None:
         a_cmd = a_cmd - delta_hat
     return a_cmd, s
@@ -128,7 +136,9 @@ class ObserverSMC:
     uses_observer: ClassVar[bool] = True
 
     def __call__(self, q, v, ref, delta_hat) -> ControlOutput:
-        a_cmd, s = commanded_acceleration(q, v, ref, delta_hat, self.gains, self.gains.rho)
+        a_cmd, s = commanded_acceleration(
+            q, v, ref, delta_hat, self.gains, switching_gain("usosmo", self.gains)
+        )
         return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
 
 

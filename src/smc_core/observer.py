@@ -15,7 +15,7 @@ Vectorised (any leading batch shape); `Simulation` runs the same step on Python 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -28,15 +28,21 @@ class ObserverGains:
 
     pi1: float = 10.0
     """Gain on Psi1(eps), the velocity-error injection [(rad/s)^0.5 / s]."""
-    pi2: float = 60.0
+    pi2: float | tuple[float, ...] = 60.0
     """Gain on Psi2(eps): delta_hat' = pi2 Psi2(eps) [rad/s^3 per unit of Psi2]."""
-    alpha: float = 2.0 * math.sqrt(30.0)
+    alpha: float | tuple[float, ...] = 2.0 * math.sqrt(30.0)
     """Weight of the high-order terms that make convergence uniform [(rad/s)^-1]."""
 
     def __post_init__(self) -> None:
-        check.positive("ObserverGains", "pi1", self.pi1)
-        check.positive("ObserverGains", "pi2", self.pi2)
-        check.non_negative("ObserverGains", "alpha", self.alpha)
+        check.gain("ObserverGains", "pi1", self.pi1, strictly_positive=True)
+        check.gain("ObserverGains", "pi2", self.pi2, strictly_positive=True)
+        check.gain("ObserverGains", "alpha", self.alpha)
+
+    def per_joint(self, n: int) -> dict[str, tuple[float, ...]]:
+        """Every gain as n values, by field name (ConfigError if a tuple has another length)."""
+        return {
+            f.name: check.per_joint("ObserverGains", f.name, getattr(self, f.name), n) for f in fields(self)
+        }
 
 
 def psi1(eps: np.ndarray, alpha: float) -> np.ndarray:
@@ -66,8 +72,7 @@ def observer_step(
     `v` is the measured joint velocity [rad/s]; `a_nominal` = Theta + J tau, the acceleration the
     nominal model predicts for the applied torque [rad/s^2].
     """
+    pi1, pi2, alpha = (np.asarray(x, dtype=float) for x in (gains.pi1, gains.pi2, gains.alpha))
     eps = np.asarray(v, dtype=float) - x2_hat
-    x2_next = x2_hat + dt * (
-        np.asarray(a_nominal, dtype=float) + delta_hat + gains.pi1 * psi1(eps, gains.alpha)
-    )
-    return x2_next, delta_hat + dt * gains.pi2 * psi2(eps, gains.alpha)
+    x2_next = x2_hat + dt * (np.asarray(a_nominal, dtype=float) + delta_hat + pi1 * psi1(eps, alpha))
+    return x2_next, delta_hat + dt * pi2 * psi2(eps, alpha)

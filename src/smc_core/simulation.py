@@ -235,14 +235,26 @@ class Simulation:
         """Keep config and the constants the step derives from it (computed once, not per step)."""
         self.config = config
         g, pl, ob = config.smc, config.plant, config.observer
+        n = self.model.n
         c, b = (pl.coulomb, pl.viscous) if pl.friction else (0.0, 0.0)
-        alpha = ob.alpha
-        self._constants = (
-            config.dt, g.beta, g.gamma, g.boundary_layer, switching_gain(config.controller, g),
-            self.uses_observer, 1.0 / (1.0 + pl.uncertainty), config.substeps,
-            config.dt / config.substeps, alpha, 2.0 * alpha, 1.5 * alpha * alpha,
-            config.dt * ob.pi1, config.dt * ob.pi2, config.max_speed,
+        smc, obs = g.per_joint(n), ob.per_joint(n)
+        dt = config.dt
+        K = np.broadcast_to(switching_gain(config.controller, g), (n,))
+        alpha = obs["alpha"]
+        # Per joint: beta, gamma, width, K, alpha, 2 alpha, 1.5 alpha^2, dt pi1, dt pi2.
+        self._gains = tuple(
+            zip(smc["beta"], smc["gamma"], smc["boundary_layer"], K.tolist(), alpha,
+                [2.0 * a for a in alpha], [1.5 * a * a for a in alpha],
+                [dt * x for x in obs["pi1"]], [dt * x for x in obs["pi2"]])
         )  # fmt: skip
+        self._constants = (
+            dt,
+            self.uses_observer,
+            1.0 / (1.0 + pl.uncertainty),
+            config.substeps,
+            dt / config.substeps,
+            config.max_speed,
+        )
         scale = pl.scale().tolist()
         self._plant_constants = (
             [pl.disturbance_scale * x for x in scale],
