@@ -104,10 +104,15 @@ class Controls:
         self.dt = gui.add_dropdown("dt (control period)", tuple(DTS), initial_value="1 ms")
         self.loop = gui.add_checkbox("Loop the 20 s task", True)
         self.sliders: dict[str, viser.GuiInputHandle] = {}
+        self._tabs: dict[str, viser.GuiTabHandle] = {}
+        self.per_joint: dict[str, list[viser.GuiInputHandle]] = {}
+        """Per-joint sliders of each gain (key "smc.beta", ...), in each tab's "Per joint" folder."""
+        self._per_joint_folders: list[viser.GuiFolderHandle] = []
         self.tabs = tabs = gui.add_tab_group()
         titles = {"smc": "Controller (eq. 9, 12)", "observer": "Observer (eq. 4–5)", "plant": "Plant"}
         for section, title in titles.items():
-            with tabs.add_tab(title):
+            self._tabs[section] = tab = tabs.add_tab(title)
+            with tab:
                 for spec in (s for s in SLIDERS if s.section == section):
                     self.sliders[f"{section}.{spec.name}"] = gui.add_slider(
                         spec.label,
@@ -126,6 +131,7 @@ class Controls:
 
         for handle in (self.mode, self.speed, self.dt, self.loop, self.friction, *self.sliders.values()):
             handle.on_update(self._changed)
+        self.build_per_joint(len(base.initial_offset))
         self.run_buttons.on_click(self._run_clicked)
         self.apply_preset.on_click(lambda _: self.load(PRESETS[self.preset.value]()))
         self.defaults.on_click(lambda _: self.load(PRESETS["Letter, Table 1"]()))
@@ -146,12 +152,37 @@ class Controls:
         commands = {"Play": Play(), "Pause": Pause(), "Step": Step(), "Reset": Reset()}
         self._live.submit(commands[self.run_buttons.value])
 
+    def build_per_joint(self, n: int) -> None:
+        """(Re)make the "Per joint" folders: one slider per joint for each gain, set to the gain's value."""
+        gui = self._server.gui
+        for folder in self._per_joint_folders:
+            folder.remove()
+        self._per_joint_folders = []
+        self.per_joint = {}
+        for section in ("smc", "observer"):
+            with self._tabs[section]:
+                folder = gui.add_folder("Per joint", expand_by_default=False)
+            self._per_joint_folders.append(folder)
+            with folder:
+                for spec in (s for s in SLIDERS if s.section == section):
+                    key = f"{section}.{spec.name}"
+                    value = float(self.sliders[key].value)
+                    handles = [
+                        gui.add_slider(f"{spec.label} {j + 1}", min=spec.lo, max=spec.hi, step=spec.step,
+                                       initial_value=value, hint=f"{spec.hint}, joint {j + 1}")
+                        for j in range(n)
+                    ]  # fmt: skip
+                    for h in handles:
+                        h.on_update(self._changed)
+                    self.per_joint[key] = handles
+
     def settings(self) -> LiveSettings:
         """The settings the controls show now (raises ConfigError if they are inconsistent)."""
         by_section: dict[str, dict[str, float]] = {"smc": {}, "observer": {}, "plant": {}}
         for key, handle in self.sliders.items():
             section, name = key.split(".")
-            by_section[section][name] = float(handle.value)
+            values = [float(h.value) for h in self.per_joint.get(key, [])] or [float(handle.value)]
+            by_section[section][name] = values[0] if len(set(values)) == 1 else tuple(values)
         base = self._base
         config = dataclasses.replace(
             base,
@@ -179,6 +210,7 @@ class Controls:
         try:
             self._base = base
             self._set_values(values, {v: k for k, v in MODES.items()})
+            self.build_per_joint(len(base.initial_offset))
         finally:
             self._loading.active = False
         return self.settings()
@@ -186,6 +218,14 @@ class Controls:
     def _changed(self, event: viser.GuiEvent) -> None:
         if getattr(self._loading, "active", False):
             return  # load() submits once, when every control is set
+        key = next((k for k, h in self.sliders.items() if h is event.target), None)
+        if key in self.per_joint:  # a gain's main slider sets it on every joint
+            self._loading.active = True
+            try:
+                for h in self.per_joint[key]:
+                    h.value = float(event.target.value)
+            finally:
+                self._loading.active = False
         try:
             self._live.submit(Apply(self.settings()))
         except ConfigError as exc:  # cannot happen with the slider ranges, but never crash a callback
@@ -214,3 +254,5 @@ class Controls:
                     self.dt.value = str(value)
                 else:
                     self.sliders[key].value = float(value)  # type: ignore[arg-type]
+                    for h in self.per_joint.get(key, []):
+                        h.value = float(value)  # type: ignore[arg-type]

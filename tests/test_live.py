@@ -150,3 +150,27 @@ def test_export_is_the_current_run_as_csv(paused):
     assert set(files) == {"smc", "usosmo"}
     lines = files["usosmo"].strip().split("\n")
     assert lines[0].startswith("t,q1,q2,q3,q_des1") and len(lines) == 21
+
+
+def test_change_robot_swaps_the_arm_and_restarts(model):
+    """ChangeRobot hands the simulation a 6-joint arm: snapshots then carry its joints and key."""
+    from smc_core.live import ChangeRobot, robot_key
+    from smc_core.robots import get, load_model, robot_config
+
+    run = LiveRun(LiveSettings(config=SHORT), model.copy(), playing=False).start()
+    try:
+        wait_for(lambda: run.snapshot() is not None and run.snapshot().status == "paused")
+        spec = get("ur5")
+        ur5 = load_model(spec)
+        key = robot_key(ur5)
+        config = dataclasses.replace(robot_config(spec, ur5), duration=3.0)
+        run.submit(Apply(LiveSettings(config=SHORT)))  # stale settings for the old arm are harmless
+        run.submit(ChangeRobot(ur5, LiveSettings(config=config)))
+        run.submit(Apply(LiveSettings(config=SHORT)))  # sized for 3 joints: ignored, not an error
+        run.submit(Step(3))
+        snap = wait_for(lambda: run.snapshot().robot == key and run.snapshot().runs and run.snapshot())
+        wait_for(lambda: run.snapshot().runs[0].state.step == 3)
+        assert len(run.snapshot().joint_names) == 6 and run.snapshot().status == "paused"
+        assert len(snap.runs[0].state.q) == 6
+    finally:
+        run.stop()
