@@ -14,7 +14,8 @@ not crushed by a disturbance meant for a 26 kg one, and a heavy arm is not left 
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
+import functools
+import importlib.metadata
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,17 +29,21 @@ from .simulation import SimConfig
 from .trajectory import CartesianTask
 
 
+@functools.lru_cache(maxsize=1)
 def erd_robots_dir() -> Path:
-    """example-robot-data's `robots/` folder (found without importing the package) [path]."""
-    spec = importlib.util.find_spec("example_robot_data")
-    if spec is None or spec.origin is None:
-        raise ModelError("example-robot-data is not installed: pip install example-robot-data")
-    # .../cmeel.prefix/lib/pythonX.Y/site-packages/example_robot_data/__init__.py -> .../cmeel.prefix/share
-    prefix = Path(spec.origin).resolve().parents[4]
-    robots = prefix / "share" / "example-robot-data" / "robots"
-    if not robots.is_dir():
-        raise ModelError(f"example-robot-data's robots are not where expected: {robots}")
-    return robots
+    """example-robot-data's `robots/` folder, found from the installed distribution's file list."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        raise ModelError("example-robot-data is not installed: pip install example-robot-data") from None
+    marker = "example-robot-data/robots/"
+    for f in dist.files or ():
+        text = str(f).replace("\\", "/")
+        if marker in text:
+            robots = Path(dist.locate_file(text[: text.index(marker) + len(marker)]))
+            if robots.is_dir():
+                return robots
+    raise ModelError("example-robot-data is installed but its robots/ folder was not found")
 
 
 @dataclass(frozen=True)
