@@ -14,7 +14,8 @@ from typing import NamedTuple
 
 import viser
 
-from smc_core import ConfigError, ObserverGains, PlantSettings, SimConfig, SmcGains
+from smc_core import ConfigError, JointTask, ObserverGains, PlantSettings, SimConfig, SmcGains
+from smc_core.ik import DEFAULT_SEED
 from smc_core.live import Apply, LiveRun, LiveSettings, Pause, Play, Reset, Step
 
 
@@ -59,6 +60,7 @@ SLIDERS: tuple[SliderSpec, ...] = (
 
 MODES = {"Compare both": "compare", "USOSMO-SMC (eq. 9)": "usosmo", "Conventional SMC (eq. 12)": "smc"}
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}
+TASKS = {"Cartesian path (IK)": "cartesian", "Joint sinusoids (no IK)": "joint"}
 DTS = {"0.1 ms": 1e-4, "0.2 ms": 2e-4, "0.5 ms": 5e-4, "1 ms": 1e-3, "2 ms": 2e-3, "5 ms": 5e-3}
 
 
@@ -71,7 +73,7 @@ def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, ob
 
     def build() -> dict[str, object]:
         out: dict[str, object] = {f"{s.section}.{s.name}": _default(s.section, s.name) for s in SLIDERS}
-        out.update({"mode": mode, "friction": True, "dt": "1 ms"})
+        out.update({"mode": mode, "friction": True, "dt": "1 ms", "task": "Cartesian path (IK)"})
         out.update({k.replace("__", "."): v for k, v in values.items()})
         return out
 
@@ -102,6 +104,12 @@ class Controls:
         self.mode = gui.add_dropdown("Controller", tuple(MODES), initial_value="Compare both")
         self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value="1×")
         self.dt = gui.add_dropdown("dt (control period)", tuple(DTS), initial_value="1 ms")
+        self.task = gui.add_dropdown(
+            "Task",
+            tuple(TASKS),
+            initial_value="Cartesian path (IK)",
+            hint="the letter's path, or sinusoids per joint",
+        )
         self.loop = gui.add_checkbox("Loop the 20 s task", True)
         self.sliders: dict[str, viser.GuiInputHandle] = {}
         self._tabs: dict[str, viser.GuiTabHandle] = {}
@@ -129,7 +137,15 @@ class Controls:
             self.apply_preset = gui.add_button("Apply preset")
             self.defaults = gui.add_button("Reset to defaults")
 
-        for handle in (self.mode, self.speed, self.dt, self.loop, self.friction, *self.sliders.values()):
+        for handle in (
+            self.mode,
+            self.speed,
+            self.dt,
+            self.task,
+            self.loop,
+            self.friction,
+            *self.sliders.values(),
+        ):
             handle.on_update(self._changed)
         self.build_per_joint(len(base.initial_offset))
         self.run_buttons.on_click(self._run_clicked)
@@ -184,8 +200,12 @@ class Controls:
             values = [float(h.value) for h in self.per_joint.get(key, [])] or [float(handle.value)]
             by_section[section][name] = values[0] if len(set(values)) == 1 else tuple(values)
         base = self._base
+        task = base.task
+        if TASKS[self.task.value] == "joint":
+            task = JointTask(center=tuple(base.posture if base.posture is not None else DEFAULT_SEED))
         config = dataclasses.replace(
             base,
+            task=task,
             dt=DTS[self.dt.value],
             smc=dataclasses.replace(base.smc, **by_section["smc"]),
             observer=dataclasses.replace(base.observer, **by_section["observer"]),
@@ -252,6 +272,8 @@ class Controls:
                     self.friction.value = bool(value)
                 elif key == "dt":
                     self.dt.value = str(value)
+                elif key == "task":
+                    self.task.value = str(value)
                 else:
                     self.sliders[key].value = float(value)  # type: ignore[arg-type]
                     for h in self.per_joint.get(key, []):

@@ -128,3 +128,23 @@ def test_a_sweep_too_short_for_the_metrics_is_refused(tmp_path):
     with pytest.raises(ConfigError, match=r"no samples at t >= 2\.0 s"):
         run_sweep(short, grid([("rho", 0.1, 0.2, 2)]), tmp_path / "s.csv")
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ["--vary", "rho=0.1:1:3"],
+        ["--samples", "3", "--range", "uncertainty=0:1", "--range", "disturbance_scale=0:2", "--seed", "4"],
+    ],
+    ids=["curve", "monte-carlo"],
+)
+def test_one_parameter_and_monte_carlo_sweeps_draw_their_figure(tmp_path, flags):
+    """A 1-parameter grid draws a curve and a Monte Carlo a histogram; both CSVs have a row per variant."""
+    out = tmp_path / "sw"
+    assert (
+        main(["sweep", *flags, "--duration", "2.2", "--dt", "0.002", "--workers", "1", "--out", str(out)])
+        == 0
+    )
+    assert len(_read(out / "sweep.csv")) == 3
+    assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+    assert not (out / "sweep.partial.csv").exists()

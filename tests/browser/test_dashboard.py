@@ -29,11 +29,12 @@ TABS = {
     "Presets": ("Preset",),
     "Landscape": ("x parameter", "x points", "y parameter", "y points", "Metric", "Run length [s]"),
 }
-MAIN_LABELS = ("Robot", "Run", "Controller", "Speed", "dt (control period)", "Loop the 20 s task")
+MAIN_LABELS = ("Robot", "Run", "Controller", "Speed", "dt (control period)", "Task", "Loop the 20 s task")
 DROPDOWNS = {
     "Controller": ["Compare both", "USOSMO-SMC (eq. 9)", "Conventional SMC (eq. 12)"],
     "Speed": ["0.25×", "0.5×", "1×", "2×", "as fast as possible"],
     "dt (control period)": ["0.1 ms", "0.2 ms", "0.5 ms", "1 ms", "2 ms", "5 ms"],
+    "Task": ["Cartesian path (IK)", "Joint sinusoids (no IK)"],
 }
 BUTTONS = ("Play", "Pause", "Step", "Reset", "Download CSV")
 FOLDERS = ("Live plots", "Live metrics", "Equations being simulated", "Export")
@@ -284,3 +285,32 @@ def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
     assert series == 13  # t, then delta and delta_hat for each of the 6 joints
     ui.select_option("Robot", "arm3")
     ui.wait_snapshot(lambda s: len(s.joint_names) == 3 and s.status == "running", 60.0, "back to arm3")
+
+
+def test_keyboard_shortcuts_pause_and_reset(restore):
+    """Space pauses and plays, R resets to t = 0, with the focus on the page (not in a text box)."""
+    ui = restore
+    ui.js("() => { document.activeElement?.blur(); document.body.focus(); }")
+    ui.page.keyboard.press("Space")
+    snap = ui.wait_snapshot(lambda s: s.status == "paused", 5.0, "paused by Space")
+    time.sleep(0.2)
+    ui.page.keyboard.press("r")
+    ui.wait_snapshot(lambda s: s.t < 1e-9, 5.0, "reset by R")
+    assert snap.t > 0
+    ui.page.keyboard.press("Space")
+    ui.wait_snapshot(lambda s: s.status == "running" and s.t > 0.2, 5.0, "running again")
+
+
+def test_joint_task_runs_without_ik(restore):
+    """Choosing joint sinusoids restarts the run on a joint-space task and keeps it running."""
+    ui = restore
+    ui.select_option("Task", "Joint sinusoids (no IK)")
+    ui.wait_snapshot(
+        lambda s: (
+            type(s.settings.config.task).__name__ == "JointTask" and s.status == "running" and s.t > 0.3
+        ),
+        15.0,
+        "joint task running",
+    )
+    ui.select_option("Task", "Cartesian path (IK)")
+    ui.wait_snapshot(lambda s: type(s.settings.config.task).__name__ == "CartesianTask", 15.0, "path again")
