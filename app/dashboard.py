@@ -51,6 +51,7 @@ class Dashboard:
             spec, model = robots.get("arm3"), RobotModel()
         else:
             spec, model = robots.custom(Path(urdf), ee_frame)
+        self._specs = {**robots.ROBOTS, spec.name: spec}
         drawing = load_urdf(model.path)
         base = robots.robot_config(spec, model)
         self.live = LiveRun(
@@ -105,11 +106,9 @@ class Dashboard:
     def _robot_changed(self, event: viser.GuiEvent) -> None:
         """Load the chosen arm here (a pool thread), then hand it to the simulation thread."""
         name = self.robot.value
-        if name == "custom":
-            return
         with self._robot_lock:
             try:
-                spec = robots.get(name)
+                spec = self._specs[name]
                 model = robots.load_model(spec)
                 base = dataclasses.replace(
                     robots.robot_config(spec, model), dt=self.controls.settings().config.dt
