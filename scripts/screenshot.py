@@ -16,17 +16,7 @@ from pathlib import Path
 from playwright.sync_api import sync_playwright
 
 from app.dashboard import Dashboard
-
-CHROMIUM_ARGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+from app.headless import CHROMIUM, CHROMIUM_ARGS
 
 
 def main() -> None:
@@ -44,8 +34,8 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
             browser = p.chromium.launch_persistent_context(
                 profile,
-                executable_path="/usr/bin/chromium",
-                args=CHROMIUM_ARGS,
+                executable_path=str(CHROMIUM),
+                args=list(CHROMIUM_ARGS),
                 viewport={"width": args.width, "height": args.height},
             )
             try:

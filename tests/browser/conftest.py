@@ -11,22 +11,12 @@ from __future__ import annotations
 import tempfile
 import time
 from collections.abc import Callable, Iterator
-from pathlib import Path
 from typing import Any
 
 import pytest
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = [  # as in scripts/screenshot.py
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+from app.headless import CHROMIUM, CHROMIUM_ARGS
+
 INPUT_GAP = 0.12
 """Pause after each scripted GUI input [s]: more than the client's 50 ms send throttle."""
 
@@ -243,7 +233,7 @@ def ui(dash) -> Iterator[Ui]:
         context = p.chromium.launch_persistent_context(
             profile,
             executable_path=str(CHROMIUM),
-            args=CHROMIUM_ARGS,
+            args=list(CHROMIUM_ARGS),
             viewport={"width": 1400, "height": 1000},
             accept_downloads=True,
         )
