@@ -14,6 +14,7 @@ import csv
 import dataclasses
 import io
 import math
+import threading
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -28,6 +29,7 @@ from .ik import Reference
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .simulation import SimConfig, make_reference
+from .workers import exit_with_parent
 
 
 class Parameter(NamedTuple):
@@ -153,6 +155,10 @@ def run_chunk(
     return rows
 
 
+class _Cancelled(Exception):
+    """The caller set the sweep's cancel event."""
+
+
 class Sweep(NamedTuple):
     """A finished (or interrupted) sweep."""
 
@@ -174,13 +180,15 @@ def run_sweep(
     workers: int = 1,
     chunk_size: int = 64,
     progress: Callable[[int, int], None] | None = None,
+    cancel: threading.Event | None = None,
 ) -> Sweep:
     """Run every variant and write `out_csv`; rows appear in `<stem>.partial.csv` as chunks finish.
 
     Without an executor, chunks run in `workers` local processes (in this process if workers == 1).
     When all are done, `out_csv` is written whole (in variant order) and the partial file removed.
-    KeyboardInterrupt cancels what has not started, leaves the partial file with every finished row
-    (and an earlier `out_csv` untouched), and returns with complete=False.
+    KeyboardInterrupt (or setting `cancel`, checked as each chunk ends) cancels what has not started,
+    leaves the partial file with every finished row (and an earlier `out_csv` untouched), and
+    returns with complete=False. Workers started here end when this process ends.
     """
     if base.duration <= STEADY_STATE_FROM:
         raise ConfigError(
@@ -201,7 +209,7 @@ def run_sweep(
     out_csv = Path(out_csv)
     own_executor = executor is None and workers > 1
     if own_executor:
-        executor = ProcessPoolExecutor(max_workers=workers)
+        executor = ProcessPoolExecutor(max_workers=workers, initializer=exit_with_parent)
     complete = False
     partial = out_csv.with_name(out_csv.stem + ".partial.csv")
     with open(partial, "w", newline="") as f:
@@ -223,6 +231,8 @@ def run_sweep(
         try:
             if executor is None:
                 for start, chunk in chunks:
+                    if cancel is not None and cancel.is_set():
+                        raise _Cancelled
                     emit(run_chunk(str(model.path), model.ee_frame, chunk, reference, start))
             else:
                 futures: list[Future] = [
@@ -232,11 +242,13 @@ def run_sweep(
                 try:
                     for fut in as_completed(futures):
                         emit(fut.result())
+                        if cancel is not None and cancel.is_set():
+                            raise _Cancelled
                 finally:
                     for fut in futures:
                         fut.cancel()
             complete = True
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, _Cancelled):
             complete = False
         finally:
             if own_executor:
