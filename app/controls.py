@@ -73,7 +73,16 @@ def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, ob
 
     def build() -> dict[str, object]:
         out: dict[str, object] = {f"{s.section}.{s.name}": _default(s.section, s.name) for s in SLIDERS}
-        out.update({"mode": mode, "friction": True, "dt": "1 ms", "task": "Cartesian path (IK)"})
+        out.update(
+            {
+                "mode": mode,
+                "friction": True,
+                "dt": "1 ms",
+                "task": "Cartesian path (IK)",
+                "speed": "1×",
+                "loop": True,
+            }
+        )
         out.update({k.replace("__", "."): v for k, v in values.items()})
         return out
 
@@ -99,6 +108,8 @@ class Controls:
         self._live = live
         self._base = base
         self._loading = threading.local()
+        self._applied: LiveSettings | None = None
+        """The settings last accepted by the core (what the run uses)."""
         gui = server.gui
         self.run_buttons = gui.add_button_group("Run", ("Play", "Pause", "Step", "Reset"))
         self.mode = gui.add_dropdown("Controller", tuple(MODES), initial_value="Compare both")
@@ -150,7 +161,7 @@ class Controls:
         self.build_per_joint(len(base.initial_offset))
         self.run_buttons.on_click(self._run_clicked)
         self.apply_preset.on_click(lambda _: self.load(PRESETS[self.preset.value]()))
-        self.defaults.on_click(lambda _: self.load(PRESETS["Letter, Table 1"]()))
+        self.defaults.on_click(lambda _: self._reset_defaults())
         # Keyboard shortcuts (viser commands; they do not fire while a text field has focus).
         for label, key, command in (
             ("Play / pause", "space", None),
@@ -159,6 +170,11 @@ class Controls:
         ):
             handle = gui.add_command(label, hotkey=key, description=f"{label} (key {key})")
             handle.on_trigger(lambda _, c=command: self._live.submit(c if c is not None else self._toggle()))
+        self._applied = self.settings()
+
+    def _reset_defaults(self) -> None:
+        self.preset.value = "Letter, Table 1"
+        self.load(PRESETS["Letter, Table 1"]())
 
     def _toggle(self):
         snap = self._live.snapshot()
@@ -233,7 +249,8 @@ class Controls:
             self.build_per_joint(len(base.initial_offset))
         finally:
             self._loading.active = False
-        return self.settings()
+        self._applied = self.settings()
+        return self._applied
 
     def _changed(self, event: viser.GuiEvent) -> None:
         if getattr(self._loading, "active", False):
@@ -246,11 +263,43 @@ class Controls:
                     h.value = float(event.target.value)
             finally:
                 self._loading.active = False
+        self.submit(event.client)
+
+    def submit(self, client: viser.ClientHandle | None = None) -> bool:
+        """Apply what the controls show; if the core refuses it, show the settings in force again.
+
+        The refusal is told once, to the browser that made the change (`client`).
+        """
         try:
-            self._live.submit(Apply(self.settings()))
-        except ConfigError as exc:  # cannot happen with the slider ranges, but never crash a callback
-            if event.client is not None:
-                event.client.add_notification("Setting refused", str(exc), color="red", auto_close_seconds=8)
+            settings = self.settings()
+        except ConfigError as exc:
+            if self._applied is not None:
+                self.show(self._applied)
+            if client is not None:
+                client.add_notification("Setting refused", str(exc), color="red", auto_close_seconds=8)
+            return False
+        self._applied = settings
+        self._live.submit(Apply(settings))
+        return True
+
+    def show(self, settings: LiveSettings) -> None:
+        """Set every control to `settings` (nothing is submitted)."""
+        config = settings.config
+        values: dict[str, object] = {
+            f"{s.section}.{s.name}": getattr(getattr(config, s.section), s.name) for s in SLIDERS
+        }
+        values["friction"] = config.plant.friction
+        values["mode"] = settings.mode
+        values["speed"] = next(k for k, v in SPEEDS.items() if v == settings.speed)
+        values["dt"] = next((k for k, v in DTS.items() if math.isclose(v, config.dt)), "1 ms")
+        joint = isinstance(config.task, JointTask)
+        values["task"] = "Joint sinusoids (no IK)" if joint else "Cartesian path (IK)"
+        values["loop"] = settings.loop
+        self._loading.active = True
+        try:
+            self._set_values(values, {v: k for k, v in MODES.items()})
+        finally:
+            self._loading.active = False
 
     def load(self, values: dict[str, object]) -> None:
         """Set the controls to a preset's values, then submit the settings once."""
@@ -261,7 +310,7 @@ class Controls:
             self._set_values(values, inverse_modes)
         finally:
             self._loading.active = False
-        self._live.submit(Apply(self.settings()))
+        self.submit()
 
     def _set_values(self, values: dict[str, object], inverse_modes: dict[str, str]) -> None:
         with self._server.atomic():
@@ -274,6 +323,13 @@ class Controls:
                     self.dt.value = str(value)
                 elif key == "task":
                     self.task.value = str(value)
+                elif key == "speed":
+                    self.speed.value = str(value)
+                elif key == "loop":
+                    self.loop.value = bool(value)
+                elif isinstance(value, tuple):  # one value per joint
+                    for h, v in zip(self.per_joint.get(key, []), value):
+                        h.value = float(v)
                 else:
                     self.sliders[key].value = float(value)  # type: ignore[arg-type]
                     for h in self.per_joint.get(key, []):

@@ -9,6 +9,7 @@ recovers.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import logging
 import threading
@@ -22,6 +23,7 @@ from smc_core import DEFAULT_URDF, RobotModel, SmcError, robots
 from smc_core.live import ChangeRobot, LiveRun, LiveSettings, robot_key
 
 from .controls import Controls
+from .guard import GuardLimits, MessageGuard
 from .landscape import Landscape
 from .panels import equations_markdown, metrics_markdown, status_markdown
 from .plots import Plots
@@ -32,6 +34,7 @@ log = logging.getLogger(__name__)
 SCENE_HZ = 20.0
 PLOT_HZ = 6.0
 METRICS_WINDOW = 3.0  # [s]
+DOWNLOAD_TIMEOUT = 120.0  # [s] a download not taken by then no longer blocks the next one
 
 
 class Dashboard:
@@ -46,6 +49,7 @@ class Dashboard:
         ee_frame: str = "ee",
         playing: bool = True,
         verbose: bool = True,
+        limits: GuardLimits | None = None,
     ) -> None:
         if urdf == DEFAULT_URDF and ee_frame == "ee":
             spec, model = robots.get("arm3"), RobotModel()
@@ -58,6 +62,12 @@ class Dashboard:
             LiveSettings(config=base), model, metrics_window=METRICS_WINDOW, plot_hz=PLOT_HZ, playing=playing
         )
         self.server = viser.ViserServer(host=host, port=port, label="smc-lab", verbose=verbose)
+        try:
+            self.guard = MessageGuard.install(self.server, limits)
+        except RuntimeError:
+            self.server.stop()
+            self.live.stop()
+            raise
         self.server.gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
         gui = self.server.gui
         self.status = gui.add_markdown(status_markdown(None))
@@ -84,6 +94,11 @@ class Dashboard:
         self.scene = Scene(self.server)
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
         self.robot.on_update(self._robot_changed)
+        self._sending: set[int] = set()  # clients whose download is on its way
+        self.downloads = collections.Counter()
+        """Downloads "sent" and "refused" (a click while that browser's previous one was on its way)."""
+        self._download_lock = threading.Lock()
+        self._export_lock = threading.Lock()
         self._stop = threading.Event()
         self._render_thread = threading.Thread(target=self._render, name="smc-render", daemon=True)
         self.live.start()
@@ -100,6 +115,7 @@ class Dashboard:
         """Stop the render thread, the simulation thread and the server."""
         self._stop.set()
         self._render_thread.join(5.0)
+        self.landscape.close()
         self.live.stop()
         self.server.stop()
 
@@ -108,7 +124,9 @@ class Dashboard:
         name = self.robot.value
         with self._robot_lock:
             try:
-                spec = self._specs[name]
+                spec = self._specs.get(name)
+                if spec is None:  # the guard lets only the dropdown's options through
+                    raise SmcError(f"unknown robot {name!r}")
                 model = robots.load_model(spec)
                 base = dataclasses.replace(
                     robots.robot_config(spec, model), dt=self.controls.settings().config.dt
@@ -141,10 +159,54 @@ class Dashboard:
             client.camera.look_at = look_at
 
     def _download(self, event: viser.GuiEvent) -> None:
-        if event.client is None:
+        """Send the CSVs to the browser that clicked, one download at a time per browser.
+
+        A click while that browser's previous download is still on its way is refused, so that a
+        client that never reads cannot pile copies up in the server's memory: at most one set of
+        CSVs per browser is held. The CSV text is built by one click at a time.
+        """
+        client = event.client
+        if client is None:
             return
-        for name, text in self.live.export_csv().items():
-            event.client.send_file_download(f"{name}.csv", text.encode(), save_immediately=True)
+        with self._download_lock:
+            busy = client.client_id in self._sending
+            self._sending.add(client.client_id)
+        self.downloads["refused" if busy else "sent"] += 1
+        if busy:
+            client.add_notification(
+                "Download in progress", "The previous download has not arrived yet.", auto_close_seconds=5
+            )
+            return
+        try:
+            with self._export_lock:
+                files = {f"{name}.csv": text.encode() for name, text in self.live.export_csv().items()}
+            for name, data in files.items():
+                client.send_file_download(name, data, save_immediately=True)
+            names = " and ".join(files)
+            del files
+            if not self._wait_sent(client, lambda m: isinstance(m, viser._messages.FileTransferPart)):
+                return  # gone, or it never read: its buffer goes with it
+            # Queued after the parts left the buffer, this leaves it only once they have been sent.
+            done = client.add_notification("Download sent", names, auto_close_seconds=4)
+            uuid = done._impl.uuid
+            self._wait_sent(client, lambda m: getattr(m, "uuid", None) == uuid)
+        finally:
+            with self._download_lock:
+                self._sending.discard(client.client_id)
+
+    def _wait_sent(self, client: viser.ClientHandle, pending) -> bool:
+        """Wait until no message matching `pending` is left in the client's outgoing buffer.
+
+        False if the client left, the server is closing or DOWNLOAD_TIMEOUT passed first.
+        """
+        deadline = time.monotonic() + DOWNLOAD_TIMEOUT
+        while _queued(client, pending):
+            if client.client_id not in self.server.get_clients() or self._stop.is_set():
+                return False
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.1)
+        return True
 
     def _notify(self) -> None:
         for ev in self.live.events():
@@ -186,3 +248,16 @@ class Dashboard:
             except Exception:  # keep drawing: one bad frame must not end the dashboard
                 log.exception("render loop")
             self._stop.wait(max(0.0, 1.0 / SCENE_HZ - (time.perf_counter() - start)))
+
+
+def _queued(client: viser.ClientHandle, pending) -> list:
+    """Messages matching `pending` still waiting in this client's outgoing buffer (viser 1.1)."""
+    buffer = client._websock_connection._state.message_buffer
+    with buffer.buffer_lock:
+        return [m for m in buffer.message_from_id.values() if pending(m)]
+
+
+def queued_download_bytes(client: viser.ClientHandle) -> int:
+    """Bytes of file downloads still waiting in this client's outgoing buffer."""
+    parts = _queued(client, lambda m: isinstance(m, viser._messages.FileTransferPart))
+    return sum(len(m.content) for m in parts)

@@ -18,13 +18,17 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from smc_core import RobotModel, SmcError
+from smc_core import ConfigError, RobotModel, SmcError
 from smc_core.batch import METRIC_NAMES
-from smc_core.sweep import PARAMETERS, apply, grid, run_sweep, scalar
+from smc_core.sweep import PARAMETERS, apply, check_metric, grid, run_sweep, scalar
+from smc_core.workers import exit_with_parent
 
 from .controls import SLIDERS, Controls
 
 log = logging.getLogger(__name__)
+
+MAX_POINTS = 12  # per axis: at most 144 variants
+DURATION = (2.5, 20.0)  # [s] shortest and longest run of a landscape
 
 # Parameters that have a slider (so that a point can be loaded into the live run), with its range.
 CHOICES = {
@@ -44,20 +48,22 @@ class Landscape:
         """The arm the sweep runs on (the dashboard replaces it when the robot changes)."""
         self._lock = threading.Lock()
         self._job: threading.Thread | None = None
+        self._cancel = threading.Event()
         self._points: dict[str, dict[str, float]] = {}
         gui = server.gui
         names = tuple(CHOICES)
         self.x = gui.add_dropdown("x parameter", names, initial_value="pi2")
         self.x_lo = gui.add_number("x from", 10.0)
         self.x_hi = gui.add_number("x to", 300.0)
-        self.x_n = gui.add_slider("x points", min=2, max=12, step=1, initial_value=6)
+        self.x_n = gui.add_slider("x points", min=2, max=MAX_POINTS, step=1, initial_value=6)
         self.y = gui.add_dropdown("y parameter", ("none", *names), initial_value="pi1")
         self.y_lo = gui.add_number("y from", 2.0)
         self.y_hi = gui.add_number("y to", 40.0)
-        self.y_n = gui.add_slider("y points", min=2, max=12, step=1, initial_value=6)
+        self.y_n = gui.add_slider("y points", min=2, max=MAX_POINTS, step=1, initial_value=6)
         self.metric = gui.add_dropdown("Metric", METRIC_NAMES, initial_value="rms_error_joint")
-        self.duration = gui.add_number("Run length [s]", 6.0, min=2.5, max=20.0, step=0.5)
+        self.duration = gui.add_number("Run length [s]", 6.0, min=DURATION[0], max=DURATION[1], step=0.5)
         self.run = gui.add_button("Run landscape", icon=viser.Icon.PLAYER_PLAY)
+        self.cancel = gui.add_button("Cancel landscape", icon=viser.Icon.PLAYER_STOP, disabled=True)
         self.progress = gui.add_progress_bar(0.0, animated=False)
         self.status = gui.add_markdown(
             "_gains, plant and dt are the live run's; the map shows the worst joint_"
@@ -68,6 +74,7 @@ class Landscape:
         self.x.on_update(lambda _: self._default_range(self.x, self.x_lo, self.x_hi))
         self.y.on_update(lambda _: self._default_range(self.y, self.y_lo, self.y_hi))
         self.run.on_click(lambda _: self.start())
+        self.cancel.on_click(lambda _: self._cancel.set())
         self.load.on_click(lambda _: self._load())
 
     def _default_range(self, which, lo, hi) -> None:
@@ -81,6 +88,13 @@ class Landscape:
             if self._job is not None and self._job.is_alive():
                 return False
             try:
+                counts = (int(self.x_n.value), int(self.y_n.value))
+                duration = float(self.duration.value)
+                if not all(2 <= n <= MAX_POINTS for n in counts):
+                    raise ConfigError(f"a landscape has 2 to {MAX_POINTS} points per axis")
+                if not DURATION[0] <= duration <= DURATION[1]:
+                    raise ConfigError(f"a landscape's run length is {DURATION[0]:g} to {DURATION[1]:g} s")
+                check_metric(self.metric.value)
                 ranges = [(self.x.value, float(self.x_lo.value), float(self.x_hi.value), int(self.x_n.value))]
                 if self.y.value != "none":
                     if self.y.value == self.x.value:
@@ -91,15 +105,15 @@ class Landscape:
                 variants = grid(ranges)
                 settings = self._controls.settings()
                 controller = "smc" if settings.mode == "smc" else "usosmo"
-                base = dataclasses.replace(
-                    settings.config, controller=controller, duration=float(self.duration.value)
-                )
+                base = dataclasses.replace(settings.config, controller=controller, duration=duration)
                 for corner in (variants[0], variants[-1]):
                     apply(base, corner)  # a bad range (say a negative gain) is refused here, in words
             except SmcError as exc:
                 self.status.content = f"<span style='color:#c0392b'>⚠ {exc}</span>"
                 return False
             self.run.disabled = True
+            self.cancel.disabled = False
+            self._cancel.clear()
             self.progress.value = 0.0
             self.status.content = f"running {len(variants)} variants of the {controller} run…"
             self._controller = controller
@@ -108,6 +122,11 @@ class Landscape:
             )
             self._job.start()
             return True
+
+    def close(self) -> None:
+        """Cancel a running landscape and wait for its worker to end (the dashboard is closing)."""
+        self._cancel.set()
+        self.wait(10.0)
 
     def wait(self, timeout: float | None = None) -> None:
         """Block until the current sweep (if any) ends."""
@@ -120,9 +139,13 @@ class Landscape:
         try:
             with (
                 tempfile.TemporaryDirectory() as tmp,
-                ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool,
+                ProcessPoolExecutor(
+                    max_workers=1,
+                    mp_context=multiprocessing.get_context("spawn"),
+                    initializer=exit_with_parent,
+                ) as pool,
             ):
-                chunk = max(1, math.ceil(len(variants) / 12))
+                chunk = max(1, math.ceil(len(variants) / 24))  # a cancel waits for one chunk at most
                 result = run_sweep(
                     base,
                     variants,
@@ -131,7 +154,11 @@ class Landscape:
                     executor=pool,
                     chunk_size=chunk,
                     progress=lambda done, total: setattr(self.progress, "value", 100.0 * done / total),
+                    cancel=self._cancel,
                 )
+                if not result.complete:
+                    self.status.content = f"cancelled after {len(result.rows)} of {len(variants)} variants"
+                    return
                 from matplotlib.image import imread
 
                 from smc_core.figures import sweep_figure
@@ -171,6 +198,7 @@ class Landscape:
         finally:
             self.progress.value = 100.0
             self.run.disabled = False
+            self.cancel.disabled = True
 
     def _load(self) -> None:
         point = self._points.get(self.point.value)

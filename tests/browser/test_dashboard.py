@@ -314,3 +314,52 @@ def test_joint_task_runs_without_ik(restore):
     )
     ui.select_option("Task", "Cartesian path (IK)")
     ui.wait_snapshot(lambda s: type(s.settings.config.task).__name__ == "CartesianTask", 15.0, "path again")
+
+
+def test_a_number_past_the_slider_range_is_clamped_in_every_view(restore):
+    """Typing 1000 into β's box gives β = 50 (the slider's max) in the run and in the page."""
+    ui = restore
+    ui.set_number("β slope", 1000)
+    ui.wait_snapshot(lambda s: s.settings.config.smc.beta == 50.0, what="β clamped to 50")
+    ui.wait_js("(H) => H.numberInput('β slope')?.value === '50'", timeout=10.0)
+
+
+def test_a_page_from_another_origin_cannot_open_the_websocket(ui, tmp_path):
+    """A web page served from elsewhere (here another port of this machine) gets its socket closed
+    with 1008 before any message; the dashboard's own page is unaffected."""
+    import http.server
+    import threading
+
+    port = ui.dash.server.get_port()
+    (tmp_path / "evil.html").write_text(
+        "<script>window.result = new Promise((done) => {"
+        f"const ws = new WebSocket('ws://127.0.0.1:{port}', ['viser-v' + {json.dumps(_viser_version())}]);"
+        "let got = 0; ws.onmessage = () => got++;"
+        "ws.onclose = (e) => done({code: e.code, got}); setTimeout(() => done({code: -1, got}), 8000);"
+        "});</script>"
+    )
+    handler = lambda *a: http.server.SimpleHTTPRequestHandler(*a, directory=str(tmp_path))  # noqa: E731
+    evil = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=evil.serve_forever, daemon=True).start()
+    page = ui.page.context.new_page()
+    try:
+        page.goto(f"http://127.0.0.1:{evil.server_address[1]}/evil.html")
+        result = page.evaluate("window.result")
+    finally:
+        page.close()
+        evil.shutdown()
+    assert result == {"code": 1008, "got": 0}, result
+    assert ui.dash.live.snapshot().status in ("running", "paused")
+
+
+def _viser_version() -> str:
+    import viser
+
+    return viser.__version__
+
+
+def test_the_page_sends_nothing_the_guard_refuses(ui):
+    """Every message the real page sent in this module (every control, keys, tabs) passed the guard.
+
+    Last in the module on purpose: it reads the count the tests above left."""
+    assert ui.dash.guard.refused == 0

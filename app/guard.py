@@ -1,0 +1,412 @@
+"""The message boundary: a browser can do only what the page's controls allow.
+
+viser 1.1's server trusts what a client sends: `_handle_gui_updates` casts the value with
+`type(current)(new)` and then sets *any* attribute the message names (`update_cb`, `removed`,
+`sync_cb`, ...), without checking min/max or options, and `_handle_file_transfer_start` takes any
+input's uuid as an upload target. Its websocket also accepts any `Origin` and any `Host`, so a web
+page open in the user's own browser can reach a server bound to 127.0.0.1.
+
+`MessageGuard.install(server)` puts one check in front of viser's dispatcher (the websocket server's
+`_handle_incoming_message`, a single, version-checked hook; no viser code is copied):
+
+- `GuiUpdateMessage`: only `value`, only on an input that exists, is visible and enabled, of the
+  input's type; numbers finite and **clamped** to the input's min/max (as the browser's own widget
+  would), integers rounded; a dropdown's or button group's value one of its options; a checkbox a
+  bool; a button only `True`; text at most `MAX_TEXT` characters. Progress bars, upload buttons and
+  unknown inputs take no value from a client. A clamped value is echoed back so that the sender's
+  widget shows the value in force.
+- uploads: only to an upload button, at most `upload_cap` bytes, finished within `upload_timeout`
+  seconds, parts consistent with the declared size; anything else is dropped with its buffers.
+- form messages for forms that do not exist are dropped.
+- the websocket handshake: a browser's `Origin` must be the page's own origin (`http(s)://` + the
+  request's `Host`), and that host must be an IP address, `localhost`, this machine's name, or one
+  of `allowed_hosts`; `allowed_origins` admits a reverse proxy's origin. A client that sends no
+  Origin is not a browser (a web page cannot omit it) and is let through.
+
+A refused message changes nothing on the server; it is logged in one line (at most `LOG_BURST` lines
+per client per `LOG_PERIOD` seconds, then a count), the sender's widget is reset to the value in
+force, and the sender gets one notification per `LOG_PERIOD`. Written against viser 1.1.x; `install`
+refuses other versions rather than run unguarded.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import ipaddress
+import logging
+import math
+import socket
+import threading
+import time
+from collections.abc import Iterable
+from typing import Any
+from urllib.parse import urlsplit
+
+import viser
+from viser import _messages
+
+log = logging.getLogger(__name__)
+
+SUPPORTED_VISER = "1.1."
+MAX_TEXT = 10_000  # [characters] longest text a client may put in a text input
+LOG_BURST = 5  # refusal lines per client per period; the rest are counted
+LOG_PERIOD = 10.0  # [s]
+
+
+class Refused(Exception):
+    """A client message that no control of the page can produce; the text says why."""
+
+
+@dataclasses.dataclass(frozen=True)
+class GuardLimits:
+    """What a client may send besides control values."""
+
+    upload_cap: int = 2 * 1024 * 1024
+    """Largest upload accepted [bytes]."""
+    upload_timeout: float = 30.0
+    """An upload not finished this long after it started is dropped [s]."""
+    allowed_hosts: tuple[str, ...] = ()
+    """Host names (besides IP addresses, localhost and this machine's names) the page may be served as."""
+    allowed_origins: tuple[str, ...] = ()
+    """Origins besides the page's own (a reverse proxy's public URL, say https://lab.example.org)."""
+
+
+def _number(raw: Any, what: str) -> float:
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+        raise Refused(f"{what} must be a number, got {type(raw).__name__}")
+    if not math.isfinite(raw):
+        raise Refused(f"{what} must be finite, got {raw!r}")
+    return float(raw)
+
+
+def _clamp(x: float, lo: Any, hi: Any) -> float:
+    if lo is not None:
+        x = max(x, float(lo))
+    if hi is not None:
+        x = min(x, float(hi))
+    return x
+
+
+def _as_type_of(current: Any, x: float) -> int | float:
+    return round(x) if isinstance(current, int) and not isinstance(current, bool) else x
+
+
+def sanitize(handle: Any, updates: Any) -> Any:
+    """The value a client may set on `handle` from a message's `updates`; raises Refused otherwise.
+
+    Pure: reads the handle's type, current value and props, changes nothing.
+    """
+    if not isinstance(updates, dict) or set(updates) != {"value"}:
+        keys = sorted(map(str, updates)) if isinstance(updates, dict) else type(updates).__name__
+        raise Refused(f"a client may set only 'value', not {keys}")
+    raw = updates["value"]
+    props = handle._impl.props
+    if getattr(props, "disabled", False):
+        raise Refused("the control is disabled")
+    if not getattr(props, "visible", True):
+        raise Refused("the control is hidden")
+    current = handle._impl.value
+    label = getattr(props, "label", "?")
+    if isinstance(handle, viser.GuiButtonHandle):
+        if raw is not True:
+            raise Refused(f"a button click is True, got {raw!r}")
+        return True
+    if isinstance(handle, viser.GuiCheckboxHandle):
+        if not isinstance(raw, bool):
+            raise Refused(f"checkbox {label!r} takes true or false, got {raw!r}")
+        return raw
+    if isinstance(handle, (viser.GuiDropdownHandle, viser.GuiButtonGroupHandle)):
+        options = tuple(props.options)
+        if not isinstance(raw, str) or raw not in options:
+            raise Refused(f"{label!r} has no option {raw!r}")
+        return raw
+    if isinstance(handle, (viser.GuiSliderHandle, viser.GuiNumberHandle)):
+        x = _clamp(_number(raw, repr(label)), getattr(props, "min", None), getattr(props, "max", None))
+        return _as_type_of(current, x)
+    if isinstance(handle, viser.GuiTextHandle):
+        if not isinstance(raw, str) or len(raw) > MAX_TEXT:
+            raise Refused(f"text {label!r} takes a string of at most {MAX_TEXT} characters")
+        return raw
+    vectors = (
+        viser.GuiVector2Handle,
+        viser.GuiVector3Handle,
+        viser.GuiRgbHandle,
+        viser.GuiRgbaHandle,
+        viser.GuiMultiSliderHandle,
+    )
+    if isinstance(handle, vectors):
+        if not isinstance(raw, (list, tuple)) or len(raw) != len(current):
+            raise Refused(f"{label!r} takes {len(current)} numbers")
+        lo = getattr(props, "min", None)
+        hi = getattr(props, "max", None)
+        if isinstance(handle, (viser.GuiRgbHandle, viser.GuiRgbaHandle)):
+            lo, hi = 0, 255
+        out = []
+        for i, (c, r) in enumerate(zip(current, raw)):
+            lo_i = lo[i] if isinstance(lo, (list, tuple)) else lo
+            hi_i = hi[i] if isinstance(hi, (list, tuple)) else hi
+            out.append(_as_type_of(c, _clamp(_number(r, f"{label!r}[{i}]"), lo_i, hi_i)))
+        return tuple(out)
+    raise Refused(f"a {type(handle).__name__} takes no value from a client")
+
+
+def _host_name(host_header: str) -> str:
+    """The host part of a Host header or of an origin's netloc ('[::1]:8080' -> '::1')."""
+    return (urlsplit("//" + host_header).hostname or "").lower()
+
+
+def _is_ip(name: str) -> bool:
+    try:
+        ipaddress.ip_address(name)
+    except ValueError:
+        return False
+    return True
+
+
+def local_names() -> set[str]:
+    """Names this machine answers to without a DNS lookup."""
+    return {"localhost", socket.gethostname().lower()}
+
+
+def check_handshake(headers: Any, limits: GuardLimits, names: Iterable[str]) -> str | None:
+    """Why the websocket handshake with these headers is refused, or None if it is accepted."""
+    host = headers.get("Host")
+    if host is None:
+        return "no Host header"
+    hostname = _host_name(host)
+    extra = {_host_name(urlsplit(o).netloc) for o in limits.allowed_origins}
+    known = set(names) | {h.lower() for h in limits.allowed_hosts} | extra
+    if not (_is_ip(hostname) or hostname in known):
+        return f"Host {host!r} is not a name this server was started for"
+    origin = headers.get("Origin")
+    if origin is None:
+        return None  # not a browser: web pages cannot omit the Origin
+    if origin.rstrip("/") in {o.rstrip("/") for o in limits.allowed_origins}:
+        return None
+    parts = urlsplit(origin)
+    if parts.scheme not in ("http", "https") or parts.netloc.lower() != host.lower():
+        return f"Origin {origin!r} is not this page's ({host})"
+    return None
+
+
+class _Upload:
+    __slots__ = ("client_id", "expires", "received", "size")
+
+    def __init__(self, client_id: int, size: int, expires: float) -> None:
+        self.client_id, self.size, self.expires, self.received = client_id, size, expires, 0
+
+
+class MessageGuard:
+    """The check in front of viser's message dispatcher; see the module docstring."""
+
+    def __init__(self, server: viser.ViserServer, limits: GuardLimits) -> None:
+        self._server = server
+        self.limits = limits
+        self._names = local_names() | {server.get_host().lower()}
+        self._uploads: dict[str, _Upload] = {}
+        self._lock = threading.Lock()
+        self._log_window: dict[int, tuple[float, int, int]] = {}  # client -> (start, logged, suppressed)
+        self._notified: dict[int, float] = {}
+        self.refused = 0
+        """Messages refused so far (for tests and the log)."""
+
+    @classmethod
+    def install(cls, server: viser.ViserServer, limits: GuardLimits | None = None) -> MessageGuard:
+        """Guard `server`'s incoming messages and handshakes; raises RuntimeError on another viser."""
+        ws = getattr(server, "_websock_server", None)
+        hooks = ("_handle_incoming_message", "_client_connect_cb", "_live_connections")
+        if (
+            not viser.__version__.startswith(SUPPORTED_VISER)
+            or ws is None
+            or not all(hasattr(ws, h) for h in hooks)
+        ):
+            raise RuntimeError(
+                f"smc-lab's message guard is written for viser {SUPPORTED_VISER}x; this is viser "
+                f"{viser.__version__}: install viser>=1.1,<1.2"
+            )
+        guard = cls(server, limits or GuardLimits())
+        dispatch = ws._handle_incoming_message
+
+        async def guarded(client_id: int, message: _messages.Message) -> None:
+            checked = guard.check(client_id, message)
+            if checked is not None:
+                await dispatch(client_id, checked)
+
+        ws._handle_incoming_message = guarded
+
+        async def on_connect(conn: Any) -> None:
+            connection = ws._live_connections.get(conn.client_id)
+            if connection is None:
+                return
+            try:
+                why = check_handshake(connection.request.headers, guard.limits, guard._names)
+            except Exception as exc:  # several Host or Origin headers, say
+                why = f"malformed handshake ({type(exc).__name__})"
+            if why is not None:
+                log.warning("refused a websocket from %s: %s", connection.remote_address, why)
+                await connection.close(1008, why[:120])
+
+        ws._client_connect_cb.insert(0, on_connect)  # before viser's own: nothing is sent or read
+        ws.on_client_disconnect(lambda conn: guard._forget(conn.client_id))
+        loop = server.get_event_loop()
+        loop.call_soon_threadsafe(loop.set_exception_handler, _one_line_exception)
+        _quiet_websockets_logs()
+        return guard
+
+    # The check itself ------------------------------------------------------------------------
+    def check(self, client_id: int, message: _messages.Message) -> _messages.Message | None:
+        """The message to dispatch (maybe with a clamped value), or None if it is refused."""
+        try:
+            if isinstance(message, _messages.GuiUpdateMessage):
+                return self._check_update(client_id, message)
+            if isinstance(message, _messages.FileTransferStartUpload):
+                return self._check_upload_start(client_id, message)
+            if isinstance(message, _messages.FileTransferPart):
+                return self._check_upload_part(client_id, message)
+            if isinstance(message, (_messages.GuiFormSubmitMessage, _messages.GuiFormDirtyMessage)):
+                handle = self._server.gui._container_handle_from_uuid.get(message.uuid)
+                if not isinstance(handle, viser.GuiFormHandle):
+                    raise Refused("no such form")
+            return message
+        except Refused as exc:
+            self._refuse(client_id, message, str(exc))
+            return None
+        except Exception as exc:  # a message shaped unlike any control's (wrong field types)
+            self._refuse(client_id, message, f"malformed ({type(exc).__name__})")
+            return None
+
+    def _check_update(self, client_id: int, message: _messages.GuiUpdateMessage) -> _messages.Message:
+        handle = self._server.gui._gui_input_handle_from_uuid.get(message.uuid)
+        if handle is None or handle._impl.removed:
+            raise Refused("no such control")
+        try:
+            value = sanitize(handle, message.updates)
+        except Refused:
+            self._echo(handle)  # the sender's widget goes back to the value in force
+            raise
+        raw = message.updates["value"]
+        if value != raw or type(value) is not type(raw):
+            # Clamped or rounded: the others get the new value from viser; the sender must see it too.
+            self._server.get_event_loop().call_soon(self._echo, handle)
+        return _messages.GuiUpdateMessage(message.uuid, {"value": value})
+
+    def _check_upload_start(self, client_id: int, message: _messages.FileTransferStartUpload):
+        handle = self._server.gui._gui_input_handle_from_uuid.get(message.source_component_uuid)
+        if not isinstance(handle, viser.GuiUploadButtonHandle) or handle._impl.removed:
+            raise Refused("uploads go only to an upload button")
+        if handle._impl.props.disabled or not handle._impl.props.visible:
+            raise Refused("the upload button is disabled")
+        size, parts = message.size_bytes, message.part_count
+        if not (isinstance(size, int) and isinstance(parts, int)) or not 0 <= size <= self.limits.upload_cap:
+            raise Refused(f"uploads are limited to {self.limits.upload_cap} bytes (declared {size!r})")
+        if parts < 0 or parts > max(1, size) or (size > 0) != (parts > 0):
+            raise Refused(f"{parts} parts cannot carry {size} bytes")
+        with self._lock:
+            self._drop_expired()
+            if sum(1 for u in self._uploads.values() if u.client_id == client_id) >= 2:
+                raise Refused("at most two uploads at a time")
+            self._uploads[message.transfer_uuid] = _Upload(
+                client_id, size, time.monotonic() + self.limits.upload_timeout
+            )
+        self._server.get_event_loop().call_later(
+            self.limits.upload_timeout + 0.1, self._expire, message.transfer_uuid
+        )
+        return message
+
+    def _check_upload_part(self, client_id: int, message: _messages.FileTransferPart):
+        with self._lock:
+            upload = self._uploads.get(message.transfer_uuid)
+            if upload is None or upload.client_id != client_id:
+                raise Refused("no such upload")
+            upload.received += len(message.content)
+            if upload.received > upload.size:
+                self._drop(message.transfer_uuid)
+                raise Refused("more bytes than the upload declared")
+            if upload.received == upload.size:
+                del self._uploads[message.transfer_uuid]  # viser finishes it with this part
+        return message
+
+    # Uploads that never finish -----------------------------------------------------------------
+    def _drop(self, transfer_uuid: str) -> None:
+        self._uploads.pop(transfer_uuid, None)
+        self._server.gui._current_file_upload_states.pop(transfer_uuid, None)
+
+    def _drop_expired(self) -> None:
+        now = time.monotonic()
+        for tid in [t for t, u in self._uploads.items() if u.expires <= now]:
+            client_id = self._uploads[tid].client_id
+            log.warning("dropped an upload from client %d: not finished in time", client_id)
+            self._drop(tid)
+
+    def _expire(self, transfer_uuid: str) -> None:
+        with self._lock:
+            self._drop_expired()
+
+    def _forget(self, client_id: int) -> None:
+        with self._lock:
+            for tid in [t for t, u in self._uploads.items() if u.client_id == client_id]:
+                self._drop(tid)
+            self._log_window.pop(client_id, None)
+            self._notified.pop(client_id, None)
+
+    # Telling people ----------------------------------------------------------------------------
+    def _echo(self, handle: Any) -> None:
+        """Send the value in force to every browser (the sender's widget snaps back to it)."""
+        if not handle._impl.removed:
+            ws = self._server._websock_server
+            ws.queue_message(_messages.GuiUpdateMessage(handle._impl.uuid, {"value": handle._impl.value}))
+
+    def _refuse(self, client_id: int, message: _messages.Message, why: str) -> None:
+        self.refused += 1
+        now = time.monotonic()
+        with self._lock:
+            start, logged, suppressed = self._log_window.get(client_id, (now, 0, 0))
+            if now - start > LOG_PERIOD:
+                if suppressed:
+                    log.warning("client %d: %d more refused messages not logged", client_id, suppressed)
+                start, logged, suppressed = now, 0, 0
+            if logged < LOG_BURST:
+                log.warning("refused %s from client %d: %s", type(message).__name__, client_id, why)
+                logged += 1
+            else:
+                suppressed += 1
+            self._log_window[client_id] = (start, logged, suppressed)
+            notify = now - self._notified.get(client_id, -math.inf) > LOG_PERIOD
+            if notify:
+                self._notified[client_id] = now
+        client = self._server.get_clients().get(client_id) if notify else None
+        if client is not None:
+            client.add_notification("Change refused", why[:200], color="red", auto_close_seconds=6.0)
+
+
+def _one_line_exception(loop: asyncio.AbstractEventLoop, context: dict) -> None:
+    """The event loop's exception handler: one line in the log instead of a traceback."""
+    exc = context.get("exception")
+    detail = f"{type(exc).__name__}: {exc}" if exc is not None else context.get("message", "")
+    log.warning("websocket task failed: %s", str(detail)[:300])
+
+
+class _OneLine(logging.Filter):
+    """websockets logs a traceback for a bad handshake or frame; keep one line of it."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.exc_info and record.exc_info[1] is not None:
+            exc = record.exc_info[1]
+            cause = exc.__cause__ or exc
+            record.msg = f"{record.getMessage()}: {type(cause).__name__}: {cause}"[:300]
+            record.args = ()
+            record.exc_info = None
+            record.exc_text = None
+            record.levelno, record.levelname = logging.INFO, "INFO"
+        return True
+
+
+_FILTER = _OneLine()
+
+
+def _quiet_websockets_logs() -> None:
+    for name in ("websockets.server", "websockets.asyncio.server"):
+        logger = logging.getLogger(name)
+        if _FILTER not in logger.filters:
+            logger.addFilter(_FILTER)

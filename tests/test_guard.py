@@ -1,0 +1,149 @@
+"""The message guard on its own: what each kind of control accepts, the handshake rule, uploads."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterator
+
+import pytest
+import viser
+from viser import _messages
+from wsclient import WsClient
+
+from app.guard import GuardLimits, MessageGuard, Refused, check_handshake, sanitize
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[viser.ViserServer]:
+    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield s
+    s.stop()
+
+
+def value(v):
+    return {"value": v}
+
+
+def test_sliders_and_numbers_clamp_to_their_range_and_refuse_non_numbers(server):
+    """Numbers outside min/max are clamped (as the widget would); NaN, inf, bools, strings are refused."""
+    slider = server.gui.add_slider("s", min=0.5, max=50.0, step=0.5, initial_value=10.0)
+    count = server.gui.add_slider("n", min=2, max=12, step=1, initial_value=6)
+    number = server.gui.add_number("x", 6.0, min=2.5, max=20.0)
+    free = server.gui.add_number("free", 1.0)
+    assert sanitize(slider, value(1e308)) == 50.0
+    assert sanitize(slider, value(2**63)) == 50.0
+    assert sanitize(slider, value(-1)) == 0.5
+    assert sanitize(slider, value(12.25)) == 12.25
+    assert sanitize(count, value(400)) == 12 and isinstance(sanitize(count, value(6.6)), int)
+    assert sanitize(number, value(3000.0)) == 20.0
+    assert sanitize(free, value(-1e9)) == -1e9
+    for bad in (math.nan, math.inf, -math.inf, True, "12", None, [1.0]):
+        with pytest.raises(Refused):
+            sanitize(slider, value(bad))
+
+
+def test_choices_take_only_their_options_and_checkboxes_only_bools(server):
+    """Dropdowns and button groups take one of their options; a checkbox true or false; a button True."""
+    dropdown = server.gui.add_dropdown("d", ("a", "b"), initial_value="a")
+    group = server.gui.add_button_group("g", ("Play", "Pause"))
+    box = server.gui.add_checkbox("c", True)
+    button = server.gui.add_button("b")
+    text = server.gui.add_text("t", "")
+    assert sanitize(dropdown, value("b")) == "b" and sanitize(group, value("Pause")) == "Pause"
+    assert sanitize(box, value(False)) is False and sanitize(button, value(True)) is True
+    assert sanitize(text, value("hello")) == "hello"
+    for handle, bad in (
+        (dropdown, "bogus"),
+        (dropdown, 1),
+        (group, "Explode"),
+        (box, "false"),
+        (box, 0),
+        (button, False),
+        (text, "x" * 20_000),
+    ):
+        with pytest.raises(Refused):
+            sanitize(handle, value(bad))
+
+
+def test_only_value_may_be_set_and_only_on_live_enabled_inputs(server):
+    """Any other property, a disabled or hidden control, a progress bar or an upload button: refused."""
+    slider = server.gui.add_slider("s2", min=0.0, max=1.0, step=0.1, initial_value=0.5)
+    for updates in ({"update_cb": []}, {"removed": True}, {"sync_cb": None}, {"value": 0.2, "min": -5}, []):
+        with pytest.raises(Refused, match="only 'value'"):
+            sanitize(slider, updates)
+    off = server.gui.add_slider("off", min=0.0, max=1.0, step=0.1, initial_value=0.5, disabled=True)
+    hidden = server.gui.add_slider("hid", min=0.0, max=1.0, step=0.1, initial_value=0.5, visible=False)
+    bar = server.gui.add_progress_bar(10.0)
+    upload = server.gui.add_upload_button("u")
+    for handle, match in (
+        (off, "disabled"),
+        (hidden, "hidden"),
+        (bar, "takes no value"),
+        (upload, "takes no"),
+    ):
+        with pytest.raises(Refused, match=match):
+            sanitize(handle, value(0.3))
+
+
+@pytest.mark.parametrize(
+    ("host", "origin", "ok"),
+    [
+        ("127.0.0.1:8080", "http://127.0.0.1:8080", True),
+        ("localhost:8080", "http://localhost:8080", True),
+        ("[::1]:8080", "http://[::1]:8080", True),
+        ("192.168.1.5:8080", "http://192.168.1.5:8080", True),  # a classroom, by IP
+        ("127.0.0.1:8080", None, True),  # not a browser
+        ("127.0.0.1:8080", "http://evil.example", False),
+        ("127.0.0.1:8080", "null", False),
+        ("127.0.0.1:8080", "http://127.0.0.1:9999", False),  # another local page
+        ("127.0.0.1:8080", "file://", False),
+        ("evil.example:8080", "http://evil.example:8080", False),  # DNS rebinding
+        ("lab.example.org", "https://lab.example.org", True),  # allowed by the proxy flag
+    ],
+)
+def test_handshake_accepts_only_the_pages_own_origin_on_a_known_host(host, origin, ok):
+    """A browser's Origin must be the page's own, and the page's Host an IP, a local name or allowed."""
+    headers = {"Host": host} if origin is None else {"Host": host, "Origin": origin}
+    limits = GuardLimits(allowed_origins=("https://lab.example.org",))
+    assert (check_handshake(headers, limits, {"localhost"}) is None) is ok
+
+
+def test_install_refuses_a_viser_it_was_not_written_for(server, monkeypatch):
+    """On another viser the guard does not silently run without its hook: it says which to install."""
+    monkeypatch.setattr(viser, "__version__", "9.0.0")
+    with pytest.raises(RuntimeError, match=r"viser>=1\.1,<1\.2"):
+        MessageGuard.install(server)
+
+
+def test_uploads_are_capped_timed_out_and_go_only_to_upload_buttons():
+    """Oversized, overfull, misdirected or unfinished uploads leave nothing behind; a proper one arrives."""
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        guard = MessageGuard.install(server, GuardLimits(upload_cap=1000, upload_timeout=0.5))
+        button = server.gui.add_upload_button("Load")
+        slider = server.gui.add_slider("s", min=0.0, max=1.0, step=0.1, initial_value=0.5)
+        got: list[bytes] = []
+        button.on_upload(lambda _: got.append(button.value.content))
+        c = WsClient(f"ws://127.0.0.1:{server.get_port()}")
+        uuid = button._impl.uuid
+        start = _messages.FileTransferStartUpload
+        part = _messages.FileTransferPart
+        c.send(start(slider._impl.uuid, "t0", "x", "a/b", 0, 0))  # into a slider
+        c.send(start(uuid, "t1", "big", "a/b", 1, 10_000))  # over the cap
+        c.send(start(uuid, "t2", "slow", "a/b", 2, 800))  # never finished
+        c.send(part(uuid, "t2", 0, b"x" * 400))
+        c.send(start(uuid, "t3", "liar", "a/b", 1, 10))  # more bytes than declared
+        c.send(part(uuid, "t3", 0, b"y" * 500))
+        c.send(start(uuid, "t4", "good", "a/b", 1, 5))
+        c.send(part(uuid, "t4", 0, b"hello"))
+        deadline = time.monotonic() + 5.0
+        while (server.gui._current_file_upload_states or not got) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        c.close()
+        assert got == [b"hello"]
+        assert isinstance(slider.value, float)
+        assert not server.gui._current_file_upload_states and not guard._uploads
+        assert guard.refused == 3  # slider target, over the cap, the liar's part
+    finally:
+        server.stop()

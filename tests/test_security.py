@@ -1,0 +1,298 @@
+"""The dashboard against a hostile client: each attack a tester found, then an honest client's checks.
+
+A protocol-level client (tests/wsclient.py) on 127.0.0.1 sends what no control of the page can
+produce; after each attack a second, honest client must still pause, play, reset and move every
+control, and what the attack tried to leave in the server's memory must be gone.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Iterator
+
+import pytest
+from viser import _messages
+from wsclient import WsClient
+
+from app.dashboard import Dashboard, queued_download_bytes
+from app.landscape import DURATION, MAX_POINTS
+from smc_core.live import Pause, Play, Reset
+
+
+def wait_for(predicate, timeout: float = 10.0, what: str = ""):
+    """Poll until predicate() is truthy; return its value (fail the test on timeout)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.02)
+    pytest.fail(f"{what or 'condition'} not met within {timeout} s")
+
+
+@pytest.fixture(scope="module")
+def dash() -> Iterator[Dashboard]:
+    d = Dashboard(port=0, verbose=False, playing=False)
+    wait_for(lambda: d.live.snapshot() is not None, 30.0, "first snapshot")
+    yield d
+    d.close()
+
+
+@pytest.fixture(scope="module")
+def url(dash) -> str:
+    return f"ws://127.0.0.1:{dash.server.get_port()}"
+
+
+@pytest.fixture
+def attacker(url, dash) -> Iterator[WsClient]:
+    c = WsClient(url)
+    wait_for(lambda: c.closed is not None or len(dash.server.get_clients()) > 0, what="attacker connected")
+    yield c
+    c.close()
+
+
+def update(handle, value) -> _messages.GuiUpdateMessage:
+    return _messages.GuiUpdateMessage(handle._impl.uuid, {"value": value})
+
+
+def applied(dash: Dashboard):
+    """The settings the simulation thread runs with now."""
+    return dash.live.snapshot().settings
+
+
+def _first(value):
+    return value[0] if isinstance(value, tuple) else value
+
+
+def honest_client_drives_everything(dash: Dashboard, url: str) -> None:
+    """A second client pauses, plays, resets and moves every slider, and the run follows each."""
+    c = WsClient(url)
+    try:
+        buttons = dash.controls.run_buttons
+        c.send(update(buttons, "Play"))
+        wait_for(lambda: dash.live.snapshot().playing, what="Play")
+        c.send(update(buttons, "Pause"))
+        wait_for(lambda: not dash.live.snapshot().playing, what="Pause")
+        c.send(update(buttons, "Reset"))
+        wait_for(lambda: dash.live.snapshot().t == 0.0, what="Reset")
+        for key, handle in dash.controls.sliders.items():
+            section, name = key.split(".")
+            props = handle._impl.props
+            target = props.min + 0.5 * (props.max - props.min) if handle.value != props.min else props.max
+            c.send(update(handle, target))
+            wait_for(
+                lambda s=section, n=name, t=target: math.isclose(
+                    getattr(getattr(applied(dash).config, s), n), t, rel_tol=1e-9
+                ),
+                what=f"{key} = {target}",
+            )
+        for key, handles in dash.controls.per_joint.items():
+            section, name = key.split(".")
+            props = handles[0]._impl.props
+            value = float(props.max if handles[0].value != props.max else props.min)
+            c.send(update(handles[0], value))
+            wait_for(
+                lambda s=section, n=name, v=value: _first(getattr(getattr(applied(dash).config, s), n)) == v,
+                what=f"{key} joint 1 = {value}",
+            )
+        ctl = dash.controls
+        for handle, choice, check in (
+            (ctl.mode, "Conventional SMC (eq. 12)", lambda s: s.mode == "smc"),
+            (ctl.speed, "2×", lambda s: s.speed == 2.0),
+            (ctl.loop, False, lambda s: s.loop is False),
+            (ctl.friction, False, lambda s: s.config.plant.friction is False),
+            (ctl.dt, "2 ms", lambda s: s.config.dt == 2e-3),
+        ):
+            c.send(update(handle, choice))
+            wait_for(lambda f=check: f(applied(dash)), what=f"{handle.label} = {choice}")
+        # Reset to defaults puts every control back, speed and loop included.
+        c.send(update(ctl.defaults, True))
+        wait_for(
+            lambda: applied(dash) == ctl._applied and applied(dash).config.smc == ctl._base.smc,
+            what="defaults",
+        )
+        s = applied(dash)
+        assert (s.mode, s.speed, s.loop, s.config.dt, s.config.plant.friction) == (
+            "compare",
+            1.0,
+            True,
+            1e-3,
+            True,
+        )
+    finally:
+        c.close()
+
+
+def test_property_injection_changes_nothing(dash, url, attacker):
+    """A message that sets update_cb, removed or sync_cb is refused, and every control still works."""
+    run = dash.controls.run_buttons
+    beta = dash.controls.sliders["smc.beta"]
+    before = dash.guard.refused
+    attacker.send(_messages.GuiUpdateMessage(run._impl.uuid, {"update_cb": []}))
+    attacker.send(_messages.GuiUpdateMessage(beta._impl.uuid, {"removed": True}))
+    attacker.send(_messages.GuiUpdateMessage(beta._impl.uuid, {"sync_cb": None}))
+    attacker.send(_messages.GuiUpdateMessage(beta._impl.uuid, {"value": 3.0, "disabled": True}))
+    wait_for(lambda: dash.guard.refused == before + 4, what="four refusals")
+    assert run._impl.update_cb and beta._impl.sync_cb is not None
+    assert not beta._impl.removed and not beta.disabled
+    honest_client_drives_everything(dash, url)
+
+
+def test_an_upload_into_a_control_is_refused(dash, url, attacker):
+    """A zero-byte upload aimed at a slider leaves it a number that every browser can still move."""
+    for handle in (dash.controls.sliders["smc.beta"], dash.controls.per_joint["smc.beta"][1]):
+        attacker.send(
+            _messages.FileTransferStartUpload(handle._impl.uuid, "t-" + handle._impl.uuid, "x", "a/b", 0, 0)
+        )
+    wait_for(lambda: not dash.server.gui._current_file_upload_states, what="no upload state")
+    time.sleep(0.3)
+    assert isinstance(dash.controls.sliders["smc.beta"].value, float)
+    assert isinstance(dash.controls.per_joint["smc.beta"][1].value, float)
+    honest_client_drives_everything(dash, url)
+
+
+def test_values_no_widget_can_produce_are_refused_or_clamped(dash, url, attacker):
+    """NaN and inf are refused and snap back; out-of-range numbers are clamped; unknown options refused."""
+    c = dash.controls
+    beta = c.sliders["smc.beta"]
+    attacker.send(update(c.defaults, True))
+    wait_for(lambda: applied(dash).config.smc == c._base.smc, what="defaults")
+    start = float(beta.value)
+    for bad in (math.nan, math.inf, -math.inf, "12", [1.0], True):
+        attacker.send(update(beta, bad))
+    time.sleep(0.3)
+    assert beta.value == start and applied(dash).config.smc.beta == start
+    # The sender's widget is told the value in force (it had shown its own).
+    wait_for(
+        lambda: any(
+            m.get("type") == "GuiUpdateMessage" and m.get("uuid") == beta._impl.uuid
+            and m["updates"].get("value") == start
+            for m in attacker.messages()
+        ),
+        what="snap-back message",
+    )  # fmt: skip
+    for huge, expected in ((1e308, beta._impl.props.max), (2**63, beta._impl.props.max), (-1.0, 0.5)):
+        attacker.send(update(beta, huge))
+        wait_for(lambda e=expected: applied(dash).config.smc.beta == e, what=f"beta clamped to {expected}")
+    for handle in (c.mode, c.speed, c.dt, c.task, dash.robot, dash.landscape.metric):
+        attacker.send(update(handle, "bogus"))
+    attacker.send(update(c.loop, "false"))
+    attacker.send(update(c.run_buttons, "Explode"))
+    time.sleep(0.3)
+    assert c.mode.value == "Compare both" and c.loop.value is True and dash.robot.value == "arm3"
+    assert dash.landscape.metric.value in dash.landscape.metric.options
+    honest_client_drives_everything(dash, url)
+
+
+def test_landscape_sizes_are_bounded_on_the_server(dash, attacker):
+    """A 400-point axis and a 3000 s run length arrive as the widgets' own limits."""
+    ls = dash.landscape
+    attacker.send(update(ls.x_n, 400))
+    attacker.send(update(ls.y_n, 400))
+    attacker.send(update(ls.duration, 3000.0))
+    wait_for(lambda: ls.x_n.value == MAX_POINTS and ls.y_n.value == MAX_POINTS, what="points clamped")
+    wait_for(lambda: ls.duration.value == DURATION[1], what="duration clamped")
+    assert isinstance(ls.x_n.value, int)
+
+
+def test_a_stalled_client_cannot_pile_up_downloads(dash, url):
+    """Ten clicks of Download CSV from a client that never reads send one set of files, not ten."""
+    dash.controls.speed.value = "as fast as possible"
+    dash.live.submit(Play())
+    wait_for(lambda: dash.live.snapshot().t > 15.0, 60.0, "15 s of log")
+    dash.live.submit(Pause())
+    one_set = sum(len(t.encode()) for t in dash.live.export_csv().values())
+    stalled = WsClient(url, read=False)
+    try:
+        clients = dash.server.get_clients
+        client = wait_for(lambda: clients().get(max(clients(), default=-1)), what="the stalled client")
+        before = dict(dash.downloads)
+        for _ in range(10):
+            stalled.send(update(dash.download, True))
+            time.sleep(0.2)
+        wait_for(lambda: dash.downloads["refused"] == before.get("refused", 0) + 9, what="nine refused")
+        assert dash.downloads["sent"] == before.get("sent", 0) + 1
+        assert queued_download_bytes(client) <= one_set
+    finally:
+        stalled.close()
+        dash.controls.speed.value = "1×"
+        dash.live.submit(Reset())
+
+
+def test_cross_site_origins_and_foreign_hosts_are_refused(dash, url):
+    """A page from another origin (or none, or a rebound DNS name) gets no session; its own page does."""
+    port = dash.server.get_port()
+    for origin, host in (
+        ("http://evil.example", None),
+        ("null", None),
+        (f"http://localhost:{port}", None),  # the page's host is 127.0.0.1:port, not localhost
+        (f"http://evil.example:{port}", f"evil.example:{port}"),  # DNS rebinding
+    ):
+        c = WsClient(url, origin=origin, host=host)
+        closed = c.wait_closed()
+        c.close()
+        assert closed is not None and closed[0] == 1008, (origin, host, closed)
+    ok = WsClient(url, origin=f"http://127.0.0.1:{port}")
+    try:
+        wait_for(lambda: len(ok.received) > 0, what="the page's own origin is served")
+        assert ok.closed is None
+    finally:
+        ok.close()
+
+
+def test_a_malformed_frame_closes_only_that_connection(dash, url, caplog):
+    """Garbage bytes, a text frame or a message of the wrong shape: one log line, the server goes on."""
+    for junk in (b"\x00garbage", {"type": "GuiUpdateMessage", "uuid": 5, "updates": [1, 2]}):
+        c = WsClient(url)
+        c.send(junk)
+        c.wait_closed(2.0)
+        c.close()
+    assert not [r for r in caplog.records if r.exc_info], "a traceback reached the log"
+    honest_client_drives_everything(dash, url)
+
+
+def test_a_value_the_core_refuses_snaps_back_to_the_value_in_force(dash):
+    """β = 0 (which no slider allows but code can set) is refused by the core; the slider shows β again."""
+    beta = dash.controls.sliders["smc.beta"]
+    in_force = applied(dash).config.smc.beta
+    beta.value = 0.0  # runs the callback in this thread, as a browser's change would in the pool
+    assert beta.value == in_force and applied(dash).config.smc.beta == in_force
+
+
+def _children() -> list[int]:
+    """Pids of this process's live pool workers (multiprocessing's resource tracker is not one)."""
+    me, out = os.getpid(), []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                with open(f"/proc/{entry}/cmdline", "rb") as f:
+                    cmdline = f.read()
+            except OSError:
+                continue
+            if int(fields[1]) == me and fields[0] != "Z" and b"resource_tracker" not in cmdline:
+                out.append(int(entry))
+    return out
+
+
+def test_a_landscape_can_be_cancelled_and_its_worker_ends(dash, url):
+    """The largest landscape the page allows starts, Cancel stops it, and no worker process is left."""
+    ls = dash.landscape
+    c = WsClient(url)
+    try:
+        c.send(update(ls.x_n, MAX_POINTS))
+        c.send(update(ls.y_n, MAX_POINTS))
+        c.send(update(ls.duration, DURATION[1]))
+        wait_for(lambda: ls.duration.value == DURATION[1] and ls.y_n.value == MAX_POINTS, what="sizes")
+        c.send(update(ls.run, True))
+        wait_for(lambda: not ls.cancel.disabled, what="the landscape to start")
+        wait_for(lambda: _children(), 30.0, "its worker process")
+        c.send(update(ls.cancel, True))
+        ls.wait(120.0)
+        assert "cancelled" in ls.status.content
+        wait_for(lambda: not _children(), 10.0, "the worker to end")
+    finally:
+        c.close()
