@@ -3,46 +3,142 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import logging
+import signal
+import socket
 import sys
-import time
+import threading
 from pathlib import Path
 
 from smc_core import DEFAULT_URDF, SmcError
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+DEFAULT_PORT = 8080
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Parse the flags, serve until Ctrl-C; returns the exit code."""
+class StartError(Exception):
+    """The server cannot start as asked; the text says why in one line."""
+
+
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a port number: {text!r}") from None
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"a port is 0 to 65535, got {port}")
+    return port
+
+
+def _free(host: str, port: int) -> bool:
+    """Whether `port` can be bound on `host`; StartError if `host` is not an address of this machine."""
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except socket.gaierror as exc:
+        raise StartError(f"cannot resolve --host {host!r}: {exc.strerror}") from None
+    family, kind, proto, _, address = infos[0]
+    with socket.socket(family, kind, proto) as sock:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind(address)
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                return False
+            if exc.errno == errno.EADDRNOTAVAIL:
+                raise StartError(f"--host {host} is not an address of this machine") from None
+            raise StartError(f"cannot bind {host}:{port}: {exc.strerror or exc}") from None
+    return True
+
+
+def choose_port(host: str, port: int | None, fallback: bool) -> tuple[int, str | None]:
+    """The port to serve on and a note to print, or StartError.
+
+    Without --port the default's next free port is taken (and said); with --port a taken port is
+    refused unless `fallback`.
+    """
+    wanted = DEFAULT_PORT if port is None else port
+    if wanted == 0 or _free(host, wanted):
+        return wanted, None
+    if port is not None and not fallback:
+        raise StartError(f"port {wanted} is in use (choose another --port, or add --port-fallback)")
+    for candidate in range(wanted + 1, min(wanted + 100, 65536)):
+        if _free(host, candidate):
+            return candidate, f"port {wanted} is in use: serving on port {candidate} instead"
+    raise StartError(f"ports {wanted} to {wanted + 99} are all in use")
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line of `python -m app` (and `make run`)."""
     ap = argparse.ArgumentParser(prog="python -m app", description="smc-lab's live dashboard (viser).")
     ap.add_argument(
         "--host", default="127.0.0.1", help="address to bind (default: 127.0.0.1, this machine only)"
     )
-    ap.add_argument("--port", type=int, default=8080, help="port (default: 8080; the next free one if busy)")
+    ap.add_argument(
+        "--port", type=_port, default=None, help=f"port (default: {DEFAULT_PORT}, or the next free one)"
+    )
+    ap.add_argument(
+        "--port-fallback", action="store_true", help="if --port is in use, take the next free port"
+    )
+    ap.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="also accept pages served from this origin (a reverse proxy's https://host); repeatable",
+    )
+    ap.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="also accept this host name in the page's URL (a DNS name of this machine); repeatable",
+    )
     ap.add_argument(
         "--urdf", type=Path, default=DEFAULT_URDF, help="robot description (default: the letter's arm)"
     )
     ap.add_argument("--ee", default="ee", help="end-effector frame (default: ee)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the flags, serve until Ctrl-C or SIGTERM; returns the exit code."""
+    ap = parser()
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed its one-line usage error
+        return 0 if exc.code == 0 else 2
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        port, note = choose_port(args.host, args.port, args.port_fallback)
+    except StartError as exc:
+        print(f"smc-lab: error: {exc}", file=sys.stderr)
+        return 2
+    if note:
+        print(f"smc-lab: {note}", file=sys.stderr)
     if args.host not in LOOPBACK:
         print(
             f"WARNING: serving on {args.host}: anyone who can reach this machine can open the page "
             "and change the run.",
             file=sys.stderr,
         )
-    from .dashboard import Dashboard  # after the warning: importing viser takes a moment
+    from .dashboard import Dashboard  # after the checks: importing viser takes a moment
+    from .guard import GuardLimits
 
+    limits = GuardLimits(allowed_hosts=tuple(args.allow_host), allowed_origins=tuple(args.allow_origin))
     try:
-        dash = Dashboard(host=args.host, port=args.port, urdf=args.urdf, ee_frame=args.ee, verbose=False)
-    except SmcError as exc:
+        dash = Dashboard(
+            host=args.host, port=port, urdf=args.urdf, ee_frame=args.ee, verbose=False, limits=limits
+        )
+    except (SmcError, RuntimeError) as exc:
         print(f"smc-lab: error: {exc}", file=sys.stderr)
         return 2
     print(f"smc-lab dashboard: {dash.url}  (Ctrl-C to stop)", flush=True)
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
     try:
-        while True:
-            time.sleep(1.0)
+        while not stop.wait(1.0):
+            pass
     except KeyboardInterrupt:
         pass
     finally:
