@@ -14,6 +14,9 @@ import math
 
 import numpy as np
 
+OBSERVER_BOUND = 1e100
+"""An estimate beyond this [rad/s^2] means the observer diverged (its gains are far too high)."""
+
 TEMPLATE = """
 def advance(sim, count):
     if sim.diverged is not None:
@@ -63,7 +66,7 @@ def advance(sim, count):
             {all:t{j}} = tau
 
             # 2. True plant, semi-implicit Euler sub-steps with tau held:
-            #    tau_eff = (tau - tau_d - f_r) / (1 + u) through the nominal aba (paper-notes 1).
+            #    tau_eff = (tau - tau_d - f_r) / (1 + u) through the nominal aba (docs/letter.md §1).
             pq{j} = q{j}
             pv{j} = v{j}
             for i in range(n_sub):
@@ -96,8 +99,15 @@ def advance(sim, count):
                 dn{j} = d{j}
             # {end}
 
+            if not ({and:-BIG < dn{j} < BIG}):  # the observer blew up (False for nan too)
+                if uses_observer:
+                    sim._diverge_observer((k + 1) * dt, [{all:dn{j}}])
+                # It only runs beside the SMC: restart it from the measured state, keep the run.
+                {all:xn{j}} = {all:pv{j}}
+                {all:dn{j}} = {zeros}
+                sim.observer_restarts += 1
             last = (tau, ({all:dl{j}}), ({all:d{j}}), ({all:s{j}}))
-            append((k * dt, ({all:q{j}}), q_des, tau, last[1], last[2], last[3]))
+            append((k * dt, {list:q{j}}, {list:qd{j}}, {list:t{j}}, {list:dl{j}}, {list:d{j}}, {list:s{j}}))
             {all:q{j}} = {all:pq{j}}
             {all:v{j}} = {all:pv{j}}
             {all:x{j}} = {all:xn{j}}
@@ -117,7 +127,8 @@ def _expand(template: str, n: int) -> str:
     """Write the template out for n joints.
 
     `{all:EXPR}` becomes "EXPR0, EXPR1, ..." (with a trailing comma when n == 1, so that it stays a
-    tuple) and `{and:EXPR}` "EXPR0 and EXPR1 and ..."; a line with a bare `{j}` is repeated once per
+    tuple), `{list:EXPR}` the same without the trailing comma, and `{and:EXPR}` "EXPR0 and EXPR1
+    and ..."; a line with a bare `{j}` is repeated once per
     joint, at its indentation; `{zeros}` becomes n zeros. Lines between `# {block}` and `# {end}` are
     repeated as a whole, once per joint (for per-joint if/else).
     """
@@ -133,17 +144,19 @@ def _expand(template: str, n: int) -> str:
             block = None
             continue
         line = line.replace("{zeros}", ", ".join(["0.0"] * n) + ("," if n == 1 else ""))
-        while "{all:" in line or "{and:" in line:
-            key = "{all:" if "{all:" in line else "{and:"
+        while "{all:" in line or "{and:" in line or "{list:" in line:
+            key = next(k for k in ("{all:", "{and:", "{list:") if k in line)
             start = line.index(key)
             depth, end = 0, start
             for end in range(start, len(line)):
                 depth += {"{": 1, "}": -1}.get(line[end], 0)
                 if depth == 0:
                     break
-            expr = line[start + 5 : end]
+            expr = line[start + len(key) : end]
             if key == "{and:":
                 items = " and ".join(expr.replace("{j}", str(j)) for j in range(n))
+            elif key == "{list:":
+                items = ", ".join(expr.replace("{j}", str(j)) for j in range(n))
             else:
                 items = ", ".join(expr.replace("{j}", str(j)) for j in range(n)) + ("," if n == 1 else "")
             line = line[:start] + items + line[end + 1 :]
@@ -160,6 +173,6 @@ def _expand(template: str, n: int) -> str:
 def advance_for(n: int):
     """The hot loop `advance(sim, count)` for an arm of n joints (built once per n)."""
     source = _expand(TEMPLATE, n)
-    namespace = {"array": np.array, "copysign": math.copysign, "sqrt": math.sqrt}
+    namespace = {"array": np.array, "copysign": math.copysign, "sqrt": math.sqrt, "BIG": OBSERVER_BOUND}
     exec(compile(source, f"<smc_core._kernel advance n={n}>", "exec"), namespace)
     return namespace["advance"]

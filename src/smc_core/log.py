@@ -1,10 +1,17 @@
-"""RunLog: the append-only record of a run, one row per control step, and its CSV form."""
+"""RunLog: the append-only record of a run, one row per control step, and its CSV form.
+
+A row is one flat tuple of 1 + 6n floats: (t, q1..qn, q_des1..n, tau1..n, delta1..n, delta_hat1..n,
+s1..n). Rows are appended as tuples (cheap for the simulation's hot loop) and packed into float64
+blocks of `CHUNK` rows as they fill, so that a run holds (1 + 6n) x 8 bytes per step (152 B for three
+joints) instead of a few kilobytes of Python objects. Another thread may read (`tail`, `copy`,
+`array`) while the simulation appends: the packed blocks and the open list are published together.
+"""
 
 from __future__ import annotations
 
-import csv
 import io
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
@@ -12,6 +19,11 @@ from ._files import write_atomic
 
 _BLOCKS = ("q", "q_des", "tau", "delta", "delta_hat", "s")
 """Per-joint column blocks, in the order of a row after t."""
+
+CHUNK = 4096
+"""Rows per packed block."""
+CSV_ROWS = 50_000
+"""Rows formatted at a time when writing CSV."""
 
 
 class RunLog:
@@ -29,55 +41,77 @@ class RunLog:
         """Short name of the controller that produced it."""
         self.has_estimate = has_estimate
         """Whether delta_hat fed the controller (the CSV leaves it empty otherwise)."""
-        self._rows: list[tuple] = []
-        self._arrays: dict[str, np.ndarray] | None = None
+        self.width = 1 + 6 * n
+        """Floats per row."""
+        self._open: list[tuple] = []
+        self._state: tuple[tuple[np.ndarray, ...], list[tuple]] = ((), self._open)
+        self._cache: tuple[int, np.ndarray] | None = None
 
     def append(self, row: tuple) -> None:
-        """Add one row: (t, q, q_des, tau, delta, delta_hat, s), each block a sequence of n floats.
-
-        The log keeps the blocks as given: the caller must not mutate them afterwards.
-        """
-        self._rows.append(row)
-        self._arrays = None
+        """Add one row: a flat tuple of 1 + 6n floats (t, then each block's n values)."""
+        rows = self._open
+        rows.append(row)
+        if len(rows) >= CHUNK:
+            blocks = (*self._state[0], np.array(rows, dtype=float))
+            self._open = []
+            self._state = (blocks, self._open)  # one assignment: readers see old or new, whole
 
     def copy(self) -> RunLog:
         """A log with the rows appended so far (safe while another thread appends)."""
+        blocks, rows = self._state
         out = RunLog(self.n, self.controller, has_estimate=self.has_estimate)
-        out._rows = self._rows[:]
+        out._open = rows[:]
+        out._state = (blocks, out._open)
         return out
 
     def __len__(self) -> int:
-        return len(self._rows)
+        blocks, rows = self._state
+        return len(blocks) * CHUNK + len(rows)
 
-    @staticmethod
-    def _to_arrays(rows: list[tuple], n: int, blocks: tuple[str, ...] = _BLOCKS) -> dict[str, np.ndarray]:
-        out = {"t": np.array([r[0] for r in rows], dtype=float)}
-        for name in blocks:
-            b = _BLOCKS.index(name) + 1
-            out[name] = np.array([r[b] for r in rows], dtype=float).reshape(len(rows), n)
-        return out
+    def matrix(self) -> np.ndarray:
+        """Every row as one (N, 1 + 6n) float64 array (cached until the next append)."""
+        blocks, rows = self._state
+        count = len(blocks) * CHUNK + len(rows)
+        if self._cache is None or self._cache[0] != count:
+            open_rows = np.array(rows[: count - len(blocks) * CHUNK], dtype=float).reshape(-1, self.width)
+            parts = [*blocks, open_rows]
+            self._cache = (count, np.concatenate(parts).reshape(count, self.width))
+        return self._cache[1]
 
-    def _build(self) -> dict[str, np.ndarray]:
-        if self._arrays is None:
-            self._arrays = self._to_arrays(self._rows, self.n)
-        return self._arrays
+    def _columns(self, name: str) -> slice:
+        if name == "t":
+            return slice(0, 1)
+        b = _BLOCKS.index(name)
+        return slice(1 + b * self.n, 1 + (b + 1) * self.n)
 
     def array(self, name: str) -> np.ndarray:
-        """Column block `name` ("t", "q", "q_des", "tau", "delta", "delta_hat", "s") as an array."""
-        return self._build()[name]
+        """Column block `name` ("t", "q", "q_des", "tau", "delta", "delta_hat", "s") as an array.
+
+        "t" is (N,), the others (N, n).
+        """
+        cols = self.matrix()[:, self._columns(name)]
+        return cols[:, 0] if name == "t" else cols
 
     def tail(
         self, count: int, *, stride: int = 1, blocks: tuple[str, ...] = _BLOCKS
     ) -> dict[str, np.ndarray]:
         """Every `stride`-th of the last `count` rows (ending with the newest), as arrays by block name.
 
-        Cheap for a short window: only those rows and blocks are converted. Safe to call from another
-        thread while the simulation appends (the row list is copied by slicing).
+        Cheap for a short window: only the packed blocks that hold those rows are touched. Safe to
+        call from another thread while the simulation appends.
         """
-        rows = self._rows[-count:] if count > 0 else []
+        packed, rows = self._state
+        rows = rows[:]
+        need = max(0, count - len(rows))
+        parts = list(packed[max(0, len(packed) - -(-need // CHUNK)) :]) if need else []
+        tail = np.concatenate([*parts, np.array(rows, dtype=float).reshape(len(rows), self.width)])
+        tail = tail[len(tail) - min(count, len(tail)) :] if count > 0 else tail[:0]
         if stride > 1:
-            rows = rows[(len(rows) - 1) % stride :: stride]
-        return self._to_arrays(rows, self.n, blocks)
+            tail = tail[(len(tail) - 1) % stride :: stride]
+        out = {"t": tail[:, 0]}
+        for name in blocks:
+            out[name] = tail[:, self._columns(name)]
+        return out
 
     def csv_header(self) -> list[str]:
         """CSV column names: t, q1..qn, q_des1.., tau1.., delta1.., delta_hat1.., s1.., x..z_des."""
@@ -89,16 +123,32 @@ class RunLog:
     def to_csv_text(self, ee: np.ndarray, ee_des: np.ndarray) -> str:
         """The CSV text, given the end-effector positions of q and of q_des, each (N, 3) [m]."""
         buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(self.csv_header())
-        blank = [""] * self.n
-        for (t, *blocks), p, pd in zip(self._rows, ee.tolist(), ee_des.tolist()):
-            cells = [repr(t)]
-            for b, block in enumerate(blocks):
-                cells += blank if (b == 4 and not self.has_estimate) else [repr(x) for x in block]
-            writer.writerow(cells + [repr(x) for x in p] + [repr(x) for x in pd])
+        self.write_csv_to(buf, ee, ee_des)
         return buf.getvalue()
+
+    def write_csv_to(self, f: IO[str], ee: np.ndarray, ee_des: np.ndarray) -> None:
+        """Write the CSV to a text stream, `CSV_ROWS` rows at a time (bounded memory for long runs).
+
+        Every float is written as `repr` writes it (the shortest text that reads back to the same
+        float); delta_hat is left empty when it did not feed the controller. One `%` operation
+        formats each slice of rows, several times quicker than the csv module.
+        """
+        data = self.matrix()
+        ee, ee_des = np.asarray(ee, dtype=float), np.asarray(ee_des, dtype=float)
+        keep = np.arange(self.width)
+        cells = ["%r"] * (self.width + 6)
+        if not self.has_estimate:
+            hat = self._columns("delta_hat")
+            keep = np.delete(keep, np.arange(hat.start, hat.stop))
+            for c in range(hat.start, hat.stop):
+                cells[c] = ""
+        row = ",".join(cells) + "\n"
+        f.write(",".join(self.csv_header()) + "\n")
+        for start in range(0, len(data), CSV_ROWS):
+            stop = min(start + CSV_ROWS, len(data))
+            block = np.hstack([data[start:stop, keep], ee[start:stop], ee_des[start:stop]])
+            f.write((row * (stop - start)) % tuple(block.ravel().tolist()))
 
     def write_csv(self, path: str | Path, ee: np.ndarray, ee_des: np.ndarray) -> None:
         """Write the CSV atomically: the file appears whole or not at all."""
-        write_atomic(path, self.to_csv_text(ee, ee_des))
+        write_atomic(path, lambda f: self.write_csv_to(f, ee, ee_des))
