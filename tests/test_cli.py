@@ -34,7 +34,7 @@ def test_run_writes_csv_and_metrics(tmp_path, capsys):
     assert len(metrics["usosmo"]["rms_error_joint"]) == 3
     assert "rms_estimation_error" in metrics["usosmo"] and "rms_estimation_error" not in metrics["smc"]
     assert metrics["smc"]["steps"] == 1250
-    assert "real time" in capsys.readouterr().out
+    assert "real time" in capsys.readouterr().out  # timing is printed, not written
 
 
 def test_single_controller_run(tmp_path):
@@ -50,7 +50,7 @@ def test_single_controller_run(tmp_path):
         (["--gamma", "-3"], "smc-sim: error: SmcGains.gamma must be >= 0, got -3.0"),
         (["--urdf", "missing.urdf"], "smc-sim: error: URDF file not found: missing.urdf"),
         (["--initial-offset", "0.1,0.2"], "smc-sim: error: SimConfig.initial_offset has 2 entries"),
-        (["--duration", "1.0"], "smc-sim: error: the run has no samples at t >= 2.0 s"),
+        (["--metrics-from", "-1"], "smc-sim: error: --metrics-from must be >= 0"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, args, message):
@@ -64,12 +64,42 @@ def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, args, messa
     assert not out.exists() or not any(out.iterdir())
 
 
-def test_divergence_is_a_clean_error(tmp_path, capsys):
-    """A run that blows up (a reaching gain too high for a 10 ms step) says where; exit 2, no files."""
-    code = main(["run", "--out", str(tmp_path / "o"), "--duration", "3", "--gamma", "300", "--dt", "0.01"])
+def test_a_diverging_run_keeps_every_log_and_exits_3(tmp_path, capsys):
+    """One controller blows up (pi1 = 100 at 5 ms): both CSVs are written (the diverged one up to where
+    it stopped), metrics.json says when, on which joint and with what speed; one line, exit code 3."""
+    out = tmp_path / "o"
+    code = main(["run", "--out", str(out), "--duration", "3", "--pi1", "100", "--dt", "0.005"])
     err = capsys.readouterr().err
-    assert code == 2 and "diverged at t =" in err and "joint" in err
-    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+    assert code == 3
+    assert err.count("\n") == 1 and "usosmo diverged at t =" in err and "joint" in err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["smc"]["diverged"] is None and metrics["smc"]["steps"] == 600
+    d = metrics["usosmo"]["diverged"]
+    assert 0 < d["t"] < 3 and d["joint"] in (1, 2, 3) and abs(d["value"]) > 100
+    with open(out / "usosmo.csv") as f:
+        rows = list(csv.reader(f))
+    assert len(rows) - 1 == metrics["usosmo"]["steps"] and float(rows[-1][0]) < d["t"]
+    assert (out / "smc.csv").stat().st_size > 0
+
+
+def test_a_short_run_writes_its_files_and_says_the_metrics_are_empty(tmp_path):
+    """--duration 1 (shorter than the 2 s where steady state starts) writes the CSVs; metrics are
+    empty with a note, and --metrics-from 0.5 gives them."""
+    out = tmp_path / "o"
+    assert main(["run", "--out", str(out), "--duration", "1"]) == 0
+    m = json.loads((out / "metrics.json").read_text())["usosmo"]
+    assert m["rms_error_joint"] == [] and "before 2 s" in m["note"] and m["steps"] == 1000
+    assert main(["run", "--out", str(out), "--duration", "1", "--metrics-from", "0.5"]) == 0
+    m = json.loads((out / "metrics.json").read_text())["usosmo"]
+    assert len(m["rms_error_joint"]) == 3 and "note" not in m and m["metrics_from_s"] == 0.5
+
+
+def test_the_same_flags_give_the_same_files(tmp_path):
+    """No timing in the result files: two runs with the same flags write byte-identical files."""
+    for name in ("a", "b"):
+        assert main(["run", "--out", str(tmp_path / name), "--duration", "2.5"]) == 0
+    for f in ("smc.csv", "usosmo.csv", "metrics.json"):
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
 
 
 @pytest.mark.parametrize(
@@ -118,3 +148,37 @@ def test_figures_are_drawn(tmp_path):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
     table = (out / "metrics.md").read_text()
     assert table.startswith("| metric (t >= 2 s) | SMC (eq. 12) | USOSMO-SMC (eq. 9) |")
+
+
+def _file_set(folder) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.mark.parametrize(
+    ("sig", "after", "code"), [("TERM", 0.0, 143), ("TERM", 0.3, 143), ("INT", 0.1, 130)]
+)
+def test_a_signal_leaves_the_old_set_or_the_new_one_and_no_temporary_file(tmp_path, sig, after, code):
+    """SIGTERM or Ctrl-C while a run simulates or writes its files: --out holds the previous files
+    or the whole new set (never a mix, never a temporary file); the process says so in one line."""
+    import signal as signals
+    import time
+
+    out = tmp_path / "o"
+    assert main(["run", "--out", str(out), "--duration", "2.1", "--controller", "smc"]) == 0
+    old = _file_set(out)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "smc_core.cli", "run", "--out", str(out), "--duration", "6"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 30.0  # the staging folder appears once the reference is computed
+    while not list(out.glob(".smc-partial-*")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    time.sleep(after)
+    proc.send_signal(getattr(signals, f"SIG{sig}"))
+    _, err = proc.communicate(timeout=60)
+    now = _file_set(out)
+    assert now == old or set(now) == {"smc.csv", "usosmo.csv", "metrics.json"}, sorted(now)
+    if proc.returncode != 0:  # the signal came before the end
+        assert proc.returncode == code and err.count("\n") == 1 and now == old, err

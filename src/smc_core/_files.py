@@ -1,10 +1,17 @@
-"""Atomic file writes (private): a file appears whole or not at all."""
+"""Atomic file writes (private): a file, or a set of files, appears whole or not at all."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
+import shutil
+import signal
 import tempfile
+import threading
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+from typing import IO
 
 
 def _umask() -> int:
@@ -16,16 +23,78 @@ def _umask() -> int:
 _UMASK = _umask()
 
 
-def write_atomic(path: str | Path, content: str | bytes) -> None:
+Content = str | bytes | Callable[[IO[str]], None]
+"""What to write: text, bytes, or a function that writes text to an open file."""
+
+
+def _write(f: IO[bytes], content: Content) -> None:
+    if callable(content):
+        text = io.TextIOWrapper(f, encoding="utf-8", newline="")
+        content(text)
+        text.flush()
+        text.detach()  # leave `f` open: its owner closes it
+    else:
+        f.write(content.encode() if isinstance(content, str) else content)
+
+
+def write_atomic(path: str | Path, content: Content) -> None:
     """Write `content` to a temporary file beside `path`, then rename it over `path`."""
     path = Path(path)
-    data = content.encode() if isinstance(content, str) else content
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
     try:
         with os.fdopen(fd, "wb") as f:
-            f.write(data)
+            _write(f, content)
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the file the usual permissions
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM (in this thread) for the block; they are delivered after it."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+@contextlib.contextmanager
+def staged(folder: str | Path, remove: Iterable[str] = ()) -> Iterator[Path]:
+    """A temporary folder inside `folder` whose files replace their namesakes in `folder` together.
+
+    Write the new set of files into the folder this yields. When the block ends normally, with
+    SIGINT and SIGTERM held, each file is renamed into `folder` and the files named in `remove`
+    are deleted: `folder` holds the old set or the new one, never a mix. When the block raises (a
+    full disk, a signal, an error), nothing in `folder` changes. The temporary folder is removed
+    either way.
+    """
+    folder = Path(folder)
+    tmp = Path(tempfile.mkdtemp(dir=folder, prefix=".smc-partial-"))
+    try:
+        yield tmp
+        names = sorted(p.name for p in tmp.iterdir())
+        for name in names:
+            os.chmod(tmp / name, 0o666 & ~_UMASK)
+        with _signals_held():
+            for name in names:
+                os.replace(tmp / name, folder / name)
+            for name in remove:
+                if name not in names:
+                    (folder / name).unlink(missing_ok=True)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def write_set(folder: str | Path, files: dict[str, Content], remove: Iterable[str] = ()) -> None:
+    """Replace a set of files in `folder` together (see `staged`)."""
+    with staged(folder, remove) as tmp:
+        for name, content in files.items():
+            with open(tmp / name, "wb") as f:
+                _write(f, content)

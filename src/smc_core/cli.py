@@ -3,8 +3,12 @@
     smc-sim run [--controller smc|usosmo|both] [--duration 20] [--dt 0.001] [--out DIR] ...
     smc-sim figures [--out DIR] ...
 
-Errors in the input (a bad flag, a negative gain, an unusable URDF, an unreachable task) and a run
-that diverges end with one line on stderr and exit code 2; no file is left half-written.
+Exit codes: 0 done; 2 bad input (a bad flag, a negative gain, an unusable URDF, an unreachable
+task), with one line on stderr and no file written; 3 a controller diverged: every log is written
+up to where it stopped, metrics.json records where (time, joint, value), and one line says so;
+130 interrupted (Ctrl-C) and 143 terminated (SIGTERM), with one line and the output folder as it
+was. The files of a run are replaced together: --out holds the old set or the new one, never a mix.
+Nothing here is random and the files hold no timing: the same flags give the same files.
 """
 
 from __future__ import annotations
@@ -14,17 +18,20 @@ import dataclasses
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
 from . import robots
-from ._files import write_atomic
+from ._files import staged
 from .batch import METRIC_NAMES
 from .controllers import SmcGains
 from .errors import ConfigError, SmcError
 from .experiment import RunResult, run_controllers
+from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .observer import ObserverGains
 from .plant import PlantSettings
@@ -49,6 +56,12 @@ def _float(text: str) -> float:
     return value
 
 
+def _out_dir(text: str) -> Path:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("--out needs a folder name")
+    return Path(text)
+
+
 def _vector(text: str) -> tuple[float, ...]:
     try:
         return tuple(_float(x) for x in text.split(","))
@@ -67,6 +80,8 @@ def _locks(text: str) -> dict[str, float]:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             raise argparse.ArgumentTypeError(f"expected JOINT=VALUE, got {item!r}")
+        if name.strip() in out:
+            raise argparse.ArgumentTypeError(f"joint {name.strip()!r} is locked twice")
         out[name.strip()] = _float(value)
     return out
 
@@ -95,6 +110,13 @@ def _common(p: argparse.ArgumentParser) -> None:
         default=None,
         metavar="Q1,Q2,..",
         help="q(0) - q_des(0) [rad] (default: 0.1,-0.1,0.1,... alternating)",
+    )
+    sim.add_argument(
+        "--metrics-from",
+        type=_float,
+        default=STEADY_STATE_FROM,
+        metavar="T",
+        help=f"steady-state metrics use t >= T [s] (default: {STEADY_STATE_FROM:g})",
     )
     sim.add_argument(
         "--max-speed",
@@ -180,10 +202,12 @@ def parser() -> argparse.ArgumentParser:
     sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="simulate and write <controller>.csv and metrics.json")
     _common(run)
-    run.add_argument("--out", type=Path, default=Path("out"), help="output folder (default: ./out)")
+    run.add_argument("--out", type=_out_dir, default=Path("out"), help="output folder (default: ./out)")
     fig = sub.add_parser("figures", help="draw the letter's Figures 2-6 and a metrics table")
     _common(fig)
-    fig.add_argument("--out", type=Path, default=Path("figures"), help="output folder (default: ./figures)")
+    fig.add_argument(
+        "--out", type=_out_dir, default=Path("figures"), help="output folder (default: ./figures)"
+    )
     sw = sub.add_parser(
         "sweep",
         help="many variants at once: a grid over one or two parameters, or a Monte Carlo",
@@ -224,7 +248,7 @@ def parser() -> argparse.ArgumentParser:
         metavar="ADDRESS",
         help="run the chunks on a Dask distributed scheduler (needs the 'dask' extra)",
     )
-    sw.add_argument("--out", type=Path, default=Path("sweep"), help="output folder (default: ./sweep)")
+    sw.add_argument("--out", type=_out_dir, default=Path("sweep"), help="output folder (default: ./sweep)")
     return top
 
 
@@ -283,15 +307,16 @@ def config_from_args(
 
 def _table(results: list[RunResult]) -> str:
     def vec(values: list[float]) -> str:
-        return " ".join(f"{v:9.2e}" for v in values)
+        return " ".join(f"{v:9.2e}" for v in values) if values else "–"
 
     lines = []
     for r in results:
         m = r.metrics
-        lines.append(
-            f"{r.name}: {m['steps']} steps in {m['wall_time_s']:.2f} s "
-            f"({r.config.duration / m['wall_time_s']:.0f}x real time)"
-        )
+        wall = max(r.wall_time_s, 1e-9)
+        t_end = m["steps"] * r.config.dt
+        lines.append(f"{r.name}: {m['steps']} steps in {wall:.2f} s ({t_end / wall:.0f}x real time)")
+        if m.get("note"):
+            lines.append(f"  {m['note']}")
         lines.append(f"  RMS joint error [rad]      {vec(m['rms_error_joint'])}")
         lines.append(f"  RMS Cartesian error [m]    {vec(m['rms_error_cartesian'])}")
         lines.append(f"  torque variation [N m/s]   {vec(m['torque_tv_per_s'])}")
@@ -326,14 +351,17 @@ def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> in
     if args.workers < 1 or args.chunk < 1:
         raise ConfigError("--workers and --chunk must be >= 1")
     variants, kind = variants_from(args.vary, args.ranges, args.samples, args.seed)
-    args.out.mkdir(parents=True, exist_ok=True)
+    _make_folder(args.out)
     executor = client = None
     if args.scheduler:
         try:
             from distributed import Client
         except ImportError:
             raise ConfigError("--scheduler needs Dask: pip install 'smc-lab[dask]'") from None
-        client = Client(args.scheduler)
+        try:
+            client = Client(args.scheduler, timeout=10)
+        except Exception as exc:  # Dask raises ValueError, OSError, TimeoutError... for a bad address
+            raise ConfigError(f"cannot use the Dask scheduler {args.scheduler!r}: {exc}") from None
         executor = client.get_executor()
     try:
         result = run_sweep(
@@ -380,55 +408,98 @@ def _letter_point() -> dict[str, float]:
     }
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the smc-sim console script; returns the exit code."""
-    args = parser().parse_args(argv)
-    if args.command == "sweep":
-        try:
-            spec, model = robot_from_args(args)
-            config = config_from_args(args, spec, model)
-            return _sweep(args, config, model)
-        except SmcError as exc:
-            print(f"smc-sim: error: {exc}", file=sys.stderr)
-            return 2
-        except (OSError, TimeoutError) as exc:
-            print(
-                f"smc-sim: error: {exc.strerror if isinstance(exc, OSError) and exc.strerror else exc}",
-                file=sys.stderr,
-            )
-            return 2
-        except KeyboardInterrupt:
-            print("smc-sim: interrupted", file=sys.stderr)
-            return 130
-    names = ("smc", "usosmo") if args.controller == "both" else (args.controller,)
-    try:
-        spec, model = robot_from_args(args)
-        config = config_from_args(args, spec, model)
-        results = run_controllers(config, names, model)
-        out: Path = args.out
-        out.mkdir(parents=True, exist_ok=True)
-        if args.command == "run":
-            for r in results:
-                r.write_csv(out / f"{r.name}.csv")
-            metrics = {r.name: r.metrics for r in results}
-            write_atomic(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
-            written = [f"{r.name}.csv" for r in results] + ["metrics.json"]
-            stale = [n for n in ("smc", "usosmo") if n not in names and (out / f"{n}.csv").exists()]
-            for n in stale:  # metrics.json no longer describes it: do not leave it looking current
-                (out / f"{n}.csv").unlink()
-        else:
-            from .figures import write_figures
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that every `finally` runs (temporary files removed)."""
 
-            written = [p.name for p in write_figures(results, out)]
+
+def _on_sigterm(signum, frame):
+    raise _Terminated
+
+
+def _error(message: str) -> int:
+    print(f"smc-sim: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _os_error(exc: OSError) -> str:
+    """One line for an OSError: what failed, and on which file."""
+    what = exc.strerror or str(exc)
+    where = exc.filename if exc.filename is not None else None
+    return f"{what}: {where}" if where else what
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the smc-sim console script; returns the exit code (see the module docstring)."""
+    args = parser().parse_args(argv)
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return _dispatch(args)
     except SmcError as exc:
-        print(f"smc-sim: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     except OSError as exc:
-        print(f"smc-sim: error: cannot write to {args.out}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
+        return _error(_os_error(exc))
+    except MemoryError:
+        return _error("out of memory: try a shorter run or a longer --dt")
+    except KeyboardInterrupt:
+        print("smc-sim: interrupted; the output folder is as it was", file=sys.stderr)
+        return 130
+    except _Terminated:
+        print("smc-sim: terminated; the output folder is as it was", file=sys.stderr)
+        return 143
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    spec, model = robot_from_args(args)
+    config = config_from_args(args, spec, model)
+    if args.command == "sweep":
+        return _sweep(args, config, model)
+    if args.metrics_from < 0:
+        raise ConfigError(f"--metrics-from must be >= 0, got {args.metrics_from:g}")
+    names = ("smc", "usosmo") if args.controller == "both" else (args.controller,)
+    out: Path = args.out
+    _make_folder(out)
+    if args.command == "run":
+        # metrics.json no longer describes another controller's CSV: do not leave it looking current.
+        stale = [f"{n}.csv" for n in ("smc", "usosmo") if n not in names]
+        with staged(out, remove=stale) as stage:
+            results = run_controllers(
+                config,
+                names,
+                model,
+                metrics_from=args.metrics_from,
+                csv_dir=stage,
+                workers=os.cpu_count() or 1,
+            )
+            metrics = {r.name: r.metrics for r in results}
+            (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        written = [f"{n}.csv" for n in names] + ["metrics.json"]
+    else:
+        from .figures import write_figures
+
+        results = run_controllers(config, names, model, metrics_from=args.metrics_from)
+        written = [p.name for p in write_figures(results, out)]
     print(_table(results))
     print(f"wrote {', '.join(written)} in {out}")
-    return 0
+    diverged = [r.diverged for r in results if r.diverged is not None]
+    for d in diverged:
+        print(f"smc-sim: {d}; its log ends there", file=sys.stderr)
+    return 3 if diverged else 0
+
+
+def _make_folder(out: Path) -> None:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ConfigError(f"--out {out} exists and is not a folder") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot create the output folder {out}: {exc.strerror or exc}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ConfigError(f"cannot write to the output folder {out}: permission denied")
 
 
 if __name__ == "__main__":

@@ -37,3 +37,10 @@ class SimulationDiverged(SmcError):
         """Index of the first offending joint (0-based)."""
         self.value = value
         """The offending joint velocity [rad/s] (may be nan or inf)."""
+
+    def __reduce__(self):  # picklable (keyword-only arguments): it crosses process boundaries
+        return (_diverged, (str(self), self.t, self.joint, self.value))
+
+
+def _diverged(message: str, t: float, joint: int, value: float) -> SimulationDiverged:
+    return SimulationDiverged(message, t=t, joint=joint, value=value)

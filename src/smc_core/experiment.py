@@ -1,69 +1,163 @@
-"""Headless experiments: run one or both controllers on the same task and summarise them."""
+"""Headless experiments: run one or both controllers on the same task and summarise them.
+
+A run that diverges keeps its log up to the step where it stopped; its result says where
+(`diverged`), and its metrics cover what was simulated. Results hold no timing: the same settings
+give the same metrics, to the bit (the wall time is a separate field, for printing).
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
 import time
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
+from .errors import SimulationDiverged
+from .ik import Reference
 from .log import RunLog
-from .metrics import summarize
+from .metrics import STEADY_STATE_FROM, summarize
 from .model import RobotModel
 from .simulation import SimConfig, Simulation, make_reference
+from .workers import exit_with_parent
 
 
 class RunResult(NamedTuple):
-    """One finished run."""
+    """One finished (or diverged) run."""
 
     name: str
     """Controller short name ("smc", "usosmo")."""
     config: SimConfig
     """The settings it ran with."""
     log: RunLog
-    """Every control step."""
+    """Every control step taken."""
     ee: np.ndarray
     """End-effector positions of the logged q, (N, 3) [m]."""
     ee_des: np.ndarray
     """End-effector positions of q_des, (N, 3) [m]."""
     metrics: dict
-    """Steady-state metrics (metrics.summarize) plus steps and wall_time_s."""
+    """metrics.json's entry: steps, metrics_from_s, diverged, the steady-state metrics (empty lists,
+    with a note, when no sample is at t >= metrics_from_s)."""
+    wall_time_s: float
+    """How long the simulation took [s] (varies from run to run: not part of the metrics)."""
+    diverged: SimulationDiverged | None
+    """Where the run blew up, or None."""
 
     def write_csv(self, path) -> None:
         """The log as CSV, written atomically (columns of `smc-sim run`)."""
         self.log.write_csv(path, self.ee, self.ee_des)
+
+    def write_csv_to(self, f) -> None:
+        """Write the log as CSV to a text stream (columns of `smc-sim run`)."""
+        self.log.write_csv_to(f, self.ee, self.ee_des)
+
+
+METRIC_KEYS = ("rms_error_joint", "max_error_joint", "rms_error_cartesian", "torque_tv_per_s")
+
+
+def run_metrics(
+    log: RunLog,
+    ee: np.ndarray,
+    ee_des: np.ndarray,
+    *,
+    uses_observer: bool,
+    metrics_from: float = STEADY_STATE_FROM,
+    diverged: SimulationDiverged | None = None,
+) -> dict:
+    """metrics.json's entry for one run (see RunResult.metrics)."""
+    out: dict = {"steps": len(log), "metrics_from_s": metrics_from}
+    out["diverged"] = (
+        None
+        if diverged is None
+        else {"t": diverged.t, "joint": diverged.joint + 1, "value": _json_float(diverged.value)}
+    )
+    t = log.array("t")
+    keys = (*METRIC_KEYS, "rms_estimation_error") if uses_observer else METRIC_KEYS
+    if not np.any(t >= metrics_from):
+        out.update({k: [] for k in keys})
+        last = float(t[-1]) if len(t) else 0.0
+        out["note"] = f"no steady-state metrics: the log ends at t = {last:g} s, before {metrics_from:g} s"
+        return out
+    out.update(
+        summarize(
+            t,
+            log.array("q"),
+            log.array("q_des"),
+            log.array("tau"),
+            ee,
+            ee_des,
+            log.array("delta") if uses_observer else None,
+            log.array("delta_hat") if uses_observer else None,
+            t_from=metrics_from,
+        )
+    )
+    return out
+
+
+def _json_float(x: float) -> float | str:
+    """JSON has no inf or nan: write those as text."""
+    return x if np.isfinite(x) else str(x)
 
 
 def run_controllers(
     config: SimConfig,
     controllers: Sequence[str] = ("smc", "usosmo"),
     model: RobotModel | None = None,
+    *,
+    metrics_from: float = STEADY_STATE_FROM,
+    csv_dir: Path | None = None,
+    workers: int = 1,
 ) -> list[RunResult]:
-    """Run each controller from the same start on the same reference (computed once)."""
+    """Run each controller from the same start on the same reference (computed once).
+
+    A controller that diverges stops there; the others still run to the end. With `csv_dir`, each
+    run's log is also written there as `<name>.csv`. With `workers` > 1 (and a platform that can
+    fork), the controllers run in that many processes at once, each simulating and writing its CSV;
+    the results are the same to the bit.
+    """
     model = model if model is not None else RobotModel()
     reference = make_reference(model, config)
-    ee_des = model.ee_positions(reference.q[: config.steps])
-    results = []
-    for name in controllers:
-        cfg = dataclasses.replace(config, controller=name)
-        sim = Simulation(cfg, model, reference)
-        start = time.perf_counter()
+    jobs = [
+        (dataclasses.replace(config, controller=name), reference, metrics_from, csv_dir)
+        for name in controllers
+    ]
+    if workers > 1 and len(jobs) > 1 and "fork" in multiprocessing.get_all_start_methods():
+        spec = (str(model.path), model.ee_frame, dict(model.lock))
+        with ProcessPoolExecutor(
+            max_workers=min(workers, len(jobs)),
+            mp_context=multiprocessing.get_context("fork"),
+            initializer=exit_with_parent,
+        ) as pool:
+            return list(pool.map(_run_in_worker, [spec] * len(jobs), jobs))
+    return [_run_one(model, *job) for job in jobs]
+
+
+def _run_in_worker(spec: tuple[str, str, dict], job: tuple) -> RunResult:
+    path, ee_frame, lock = spec
+    return _run_one(RobotModel(path, ee_frame=ee_frame, lock=lock), *job)
+
+
+def _run_one(
+    model: RobotModel, cfg: SimConfig, reference: Reference, metrics_from: float, csv_dir: Path | None
+) -> RunResult:
+    sim = Simulation(cfg, model, reference)
+    start = time.perf_counter()
+    try:
         log = sim.run()
-        wall = time.perf_counter() - start
-        ee = model.ee_positions(log.array("q"))
-        metrics = summarize(
-            log.array("t"),
-            log.array("q"),
-            log.array("q_des"),
-            log.array("tau"),
-            ee,
-            ee_des,
-            log.array("delta") if sim.uses_observer else None,
-            log.array("delta_hat") if sim.uses_observer else None,
-        )
-        metrics["steps"] = len(log)
-        metrics["wall_time_s"] = wall
-        results.append(RunResult(name, cfg, log, ee, ee_des, metrics))
-    return results
+    except SimulationDiverged:
+        log = sim.log
+    wall = time.perf_counter() - start
+    ee = model.ee_positions(log.array("q"))
+    ee_des = model.ee_positions(reference.q[: len(log)])
+    metrics = run_metrics(
+        log, ee, ee_des, uses_observer=sim.uses_observer, metrics_from=metrics_from, diverged=sim.diverged
+    )
+    result = RunResult(cfg.controller, cfg, log, ee, ee_des, metrics, wall, sim.diverged)
+    if csv_dir is not None:
+        with open(Path(csv_dir) / f"{cfg.controller}.csv", "w", newline="", encoding="utf-8") as f:
+            result.write_csv_to(f)
+    return result

@@ -126,13 +126,16 @@ def metrics_table(results: list[RunResult]) -> str:
         ("torque total variation [N m/s]", "torque_tv_per_s"),
         ("RMS estimation error [rad/s^2]", "rms_estimation_error"),
     ]
-    lines = ["| metric (t >= 2 s) | " + " | ".join(LABELS[n] for n in names) + " |"]
+    t_from = results[0].metrics.get("metrics_from_s", 2.0) if results else 2.0
+    lines = [f"| metric (t >= {t_from:g} s) | " + " | ".join(LABELS[n] for n in names) + " |"]
     lines.append("|---" * (len(names) + 1) + "|")
     for label, key in rows:
-        cells = [fmt(r.metrics[key]) if key in r.metrics else "–" for r in results]
+        cells = [fmt(r.metrics[key]) if r.metrics.get(key) else "–" for r in results]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    rtf = [f"{r.config.duration / r.metrics['wall_time_s']:.0f}x" for r in results]
-    lines.append("| real-time factor | " + " | ".join(rtf) + " |")
+    # No timing here: the same flags give the same file (speed is in bench/ and the README).
+    for r in results:
+        if r.diverged is not None:
+            lines.append(f"\n{LABELS[r.name]}: {r.diverged}; its metrics cover the run up to there.")
     return "\n".join(lines) + "\n"
 
 
