@@ -174,3 +174,57 @@ def test_change_robot_swaps_the_arm_and_restarts(model):
         assert len(snap.runs[0].state.q) == 6
     finally:
         run.stop()
+
+
+def test_references_are_computed_once_per_arm_task_and_grid(model, monkeypatch):
+    """Reset, a gain change, a controller change and coming back to a dt reuse the cached reference."""
+    import smc_core.live as live
+
+    calls = []
+    real = live.make_reference
+    monkeypatch.setattr(live, "make_reference", lambda m, c: calls.append(c.dt) or real(m, c))
+    run = LiveRun(LiveSettings(config=SHORT), model.copy(), playing=False).start()
+    try:
+        ready = lambda: run.snapshot() is not None and run.snapshot().status == "paused"  # noqa: E731
+        wait_for(ready)
+        coarse = dataclasses.replace(SHORT, dt=2e-3)
+        for settings in (
+            LiveSettings(config=coarse),
+            LiveSettings(config=SHORT),
+            LiveSettings(config=dataclasses.replace(SHORT, smc=SmcGains(beta=5.0))),
+            LiveSettings(mode="smc", config=SHORT),
+            LiveSettings(config=coarse),
+        ):
+            run.submit(Apply(settings))
+            wait_for(lambda s=settings: ready() and run.snapshot().settings == s)
+        run.submit(Reset())
+        wait_for(ready)
+        assert calls == [1e-3, 2e-3]
+    finally:
+        run.stop()
+
+
+def test_a_slow_reference_does_not_block_the_simulation_thread(model, monkeypatch):
+    """While a reference is being computed (here held back on purpose), commands still apply and
+    snapshots still come; the run starts when the reference is there, with a Step sent meanwhile."""
+    import threading
+
+    import smc_core.live as live
+
+    release = threading.Event()
+    real = live.make_reference
+    monkeypatch.setattr(live, "make_reference", lambda m, c: release.wait(20.0) and real(m, c))
+    run = LiveRun(LiveSettings(config=SHORT), model.copy(), playing=False).start()
+    try:
+        wait_for(lambda: run.snapshot() is not None and run.snapshot().status == "preparing")
+        changed = LiveSettings(config=dataclasses.replace(SHORT, smc=SmcGains(rho=0.5)), speed=2.0)
+        run.submit(Apply(changed))
+        run.submit(Step(5))
+        wait_for(lambda: run.snapshot().settings == changed)  # applied while preparing
+        assert run.snapshot().status == "preparing" and not run.snapshot().runs
+        release.set()
+        wait_for(lambda: run.snapshot().runs and run.snapshot().runs[0].state.step == 5)
+        assert run.snapshot().status == "paused"
+    finally:
+        release.set()
+        run.stop()

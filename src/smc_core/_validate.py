@@ -8,11 +8,30 @@ from .errors import ConfigError
 
 
 def finite(owner: str, name: str, value: float) -> None:
-    """Raise ConfigError unless `value` is a finite real number."""
+    """Raise ConfigError unless `value` is a finite real number (an int too large for a float is not)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{owner}.{name} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ConfigError(f"{owner}.{name} must be finite, got {value!r}")
+    try:
+        ok = math.isfinite(value) and math.isfinite(float(value))
+    except OverflowError:
+        ok = False
+    if not ok:
+        shown = (
+            f"{value!r}"
+            if isinstance(value, float) or abs(value) < 10**30
+            else "an integer beyond float range"
+        )
+        raise ConfigError(f"{owner}.{name} must be finite, got {shown}")
+
+
+def numbers(owner: str, name: str, value, *, length: int | None = None) -> None:
+    """Raise ConfigError unless `value` is a tuple of finite numbers (of `length` entries, if given)."""
+    if not isinstance(value, tuple):
+        raise ConfigError(f"{owner}.{name} must be a tuple of numbers, got {value!r}")
+    if length is not None and len(value) != length:
+        raise ConfigError(f"{owner}.{name} must have {length} entries, got {len(value)}")
+    for i, x in enumerate(value):
+        finite(owner, f"{name}[{i}]", x)
 
 
 def positive(owner: str, name: str, value: float) -> None:

@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import TaskUnreachable
+from .errors import ConfigError, TaskUnreachable
 from .model import RobotModel
 from .trajectory import CartesianTask
 
@@ -181,6 +181,11 @@ def joint_reference(
     if guess.shape != (n,):
         raise _unreachable(
             t[0], P_des[0], f"cannot be solved from an IK seed of {guess.size} joints (the arm has {n})"
+        )
+    if n < 3:
+        raise ConfigError(
+            f"the Cartesian task moves the end effector in 3-D: it needs at least 3 joints, the arm has "
+            f"{n} (use the joint task: --task joint)"
         )
     if n > 3:
         return _redundant_reference(model, task, t, guess, tol)

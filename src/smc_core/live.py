@@ -16,6 +16,7 @@ import queue
 import threading
 import time
 from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Literal, NamedTuple
 
@@ -48,7 +49,7 @@ class LiveSettings:
     """Start over when the run reaches its duration (else pause at the end)."""
 
     def __post_init__(self) -> None:
-        if self.mode not in MODES:
+        if not isinstance(self.mode, str) or self.mode not in MODES:
             raise ConfigError(f"LiveSettings.mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         if isinstance(self.speed, bool) or not isinstance(self.speed, (int, float)) or not self.speed > 0:
             raise ConfigError(f"LiveSettings.speed must be a number > 0, got {self.speed!r}")
@@ -96,6 +97,9 @@ class ChangeRobot:
 
 
 Command = Apply | Play | Pause | Step | Reset | ChangeRobot
+
+REFERENCE_CACHE = 8
+"""Joint references kept by a LiveRun (each is 9 floats per control step)."""
 
 Status = Literal["preparing", "running", "paused", "finished", "diverged", "error"]
 
@@ -205,7 +209,10 @@ class LiveRun:
         self._status: Status = "preparing"
         self._message = "computing the joint reference (inverse kinematics)"
         self._sims: list[Simulation] = []
-        self._references: dict[tuple, Reference] = {}
+        self._references: dict[tuple, Reference] = {}  # by reference_key, newest last
+        self._building: tuple[tuple, Future] | None = None  # the reference being computed, if any
+        self._builder = ThreadPoolExecutor(max_workers=1, thread_name_prefix="smc-reference")
+        self._deferred: list[Command] = []  # Step commands that came while preparing
         self._path = np.zeros((0, 3))
         self._seq = 0
         self._published_status: Status | None = None
@@ -228,6 +235,7 @@ class LiveRun:
         self._commands.put(Pause())
         if self._thread.is_alive():
             self._thread.join(timeout)
+        self._builder.shutdown(wait=False, cancel_futures=True)
 
     @property
     def alive(self) -> bool:
@@ -273,7 +281,8 @@ class LiveRun:
         last_publish = -math.inf
         while not self._stop.is_set():
             try:
-                changed = self._drain(block=not self._running())
+                changed = self._collect_reference()
+                changed = self._drain(block=not self._running()) or changed
                 if changed:
                     anchor_wall, anchor_sim = time.perf_counter(), self._t()
                 if self._running():
@@ -323,7 +332,6 @@ class LiveRun:
                 self._sims = []  # they belong to the old arm
                 self._model = cmd.model
                 self._export_model = cmd.model.copy()
-            self._references.clear()
             self._settings = cmd.settings
             self._rebuild()
         elif isinstance(cmd, Apply):
@@ -355,7 +363,9 @@ class LiveRun:
             if self._status == "running":
                 self._set_status("paused", "paused")
         elif isinstance(cmd, Step):
-            if self._status in ("paused", "finished") and not self._playing:
+            if self._status == "preparing" and self._building is not None:
+                self._deferred.append(cmd)  # applied once the reference is there
+            elif self._status in ("paused", "finished") and not self._playing:
                 if self._status == "finished":
                     self._reset()
                     self._set_status("paused", "paused")
@@ -371,24 +381,52 @@ class LiveRun:
         self._status = status
         self._message = message
 
-    def _reference(self, config: SimConfig) -> Reference:
-        key = (config.dt, config.duration, config.task, config.posture)
-        if key not in self._references:
-            if len(self._references) >= 4:
-                self._references.pop(next(iter(self._references)))
-            self._references[key] = make_reference(self._model, config)
-        return self._references[key]
+    def _reference_key(self, config: SimConfig) -> tuple:
+        """What a reference depends on: the arm, the task and the time grid."""
+        return (robot_key(self._model), config.dt, config.duration, config.task, config.posture)
+
+    def _collect_reference(self) -> bool:
+        """Take a reference the builder thread finished; True if the run was rebuilt on it."""
+        if self._building is None or not self._building[1].done():
+            return False
+        key, future = self._building
+        self._building = None
+        try:
+            reference = future.result()
+        except Exception as exc:  # an unreachable task, say: shown like any error, Reset retries
+            if key == self._reference_key(self._settings.config):
+                self._fail(exc)
+            return True
+        self._references[key] = reference
+        while len(self._references) > REFERENCE_CACHE:
+            self._references.pop(next(iter(self._references)))
+        if key == self._reference_key(self._settings.config):
+            self._rebuild()
+            deferred, self._deferred = self._deferred, []
+            for cmd in deferred:
+                self._apply(cmd)
+        return True
 
     def _rebuild(self) -> None:
-        """New simulations for the current settings (computes the reference if this grid is new)."""
+        """New simulations for the current settings.
+
+        A reference this arm, task and grid have not had yet is computed on the builder thread (at
+        dt = 0.1 ms it takes seconds): meanwhile the status is "preparing" and commands still apply.
+        A computed reference is kept (the last REFERENCE_CACHE of them), so that Reset, a gain or a
+        controller change, or coming back to an arm or a dt, never computes it again.
+        """
         cfg = self._settings.config
-        key = (cfg.dt, cfg.duration, cfg.task, cfg.posture)
-        if key not in self._references:
+        key = self._reference_key(cfg)
+        ref = self._references.get(key)
+        if ref is None:
             self._set_status("preparing", f"computing the joint reference for dt = {cfg.dt * 1e3:g} ms")
             with self._lock:
                 self._sims = []  # built for another grid or arm: nothing to show meanwhile
+            if self._building is None or self._building[0] != key:
+                self._building = (key, self._builder.submit(make_reference, self._model.copy(), cfg))
             self._publish()
-        ref = self._reference(cfg)
+            return
+        self._references[key] = self._references.pop(key)  # the newest, for the cache's order
         sims = [
             Simulation(dataclasses.replace(cfg, controller=name), self._model, ref)
             for name in MODES[self._settings.mode]

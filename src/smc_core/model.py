@@ -7,7 +7,8 @@ vectors in pinocchio's joint order (`joint_names`) as float arrays of shape (n,)
 from __future__ import annotations
 
 import functools
-from collections.abc import Mapping
+import math
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -17,29 +18,79 @@ import pinocchio as pin
 from .errors import ModelError
 
 DEFAULT_URDF = Path(__file__).resolve().parents[2] / "assets" / "urdf" / "arm3.urdf"
-"""The letter's 3-DOF arm (paper-notes section 5), shipped in `assets/urdf/`."""
+"""The letter's 3-DOF arm (docs/letter.md §5), shipped in `assets/urdf/`."""
 
 
-def _check_urdf(path: Path) -> None:
-    """The faults pinocchio's parser would only print to stderr, as a ModelError with the reason."""
+_NUMBERS = {
+    # element path under <link> or <joint>: the attributes that must be finite numbers
+    "inertial/mass": ("value",),
+    "inertial/inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+    "inertial/origin": ("xyz", "rpy"),
+    "origin": ("xyz", "rpy"),
+    "axis": ("xyz",),
+    "limit": ("lower", "upper", "effort", "velocity"),
+}
+
+
+def _numbers(text: str) -> list[float] | None:
+    try:
+        values = [float(x) for x in text.split()]
+    except ValueError:
+        return None
+    return values if values and all(math.isfinite(v) for v in values) else None
+
+
+def _check_urdf(path: Path, locked: Iterable[str] = ()) -> None:
+    """The faults pinocchio's parser would only print to stderr, or would guess at, as a ModelError.
+
+    Refused: XML that is not well-formed, joints naming undefined links, numbers that are not finite
+    numbers (`<mass value="ten"/>` would be read as a massless link), negative masses, revolute or
+    prismatic joints without `<limit>`, and mimic joints that are not `locked` (they would be simulated
+    as independent joints).
+    """
     try:
         root = ElementTree.parse(path).getroot()
     except ElementTree.ParseError as exc:
         raise ModelError(f"cannot parse URDF {path}: not well-formed XML ({exc})") from None
+    except OSError as exc:
+        raise ModelError(f"cannot read URDF {path}: {exc.strerror or exc}") from None
     if root.tag != "robot":
         raise ModelError(f"cannot parse URDF {path}: the root element is <{root.tag}>, not <robot>")
     links = {link.get("name") for link in root.findall("link")}
     if not links:
         raise ModelError(f"cannot parse URDF {path}: it has no <link>")
+    for kind in ("link", "joint"):
+        for element in root.findall(kind):
+            name = element.get("name")
+            for where, attributes in _NUMBERS.items():
+                for sub in element.findall(where):
+                    for attribute in attributes:
+                        text = sub.get(attribute)
+                        if text is not None and _numbers(text) is None:
+                            raise ModelError(
+                                f"URDF {path}: {kind} {name!r} has <{where.split('/')[-1]} "
+                                f"{attribute}={text!r}>, which is not a finite number"
+                            )
+            mass = element.find("inertial/mass")
+            if mass is not None and float(mass.get("value", "0")) < 0:
+                raise ModelError(f"URDF {path}: link {name!r} has a negative mass ({mass.get('value')})")
     for joint in root.findall("joint"):
+        name = joint.get("name")
         for end in ("parent", "child"):
             element = joint.find(end)
-            name = element.get("link") if element is not None else None
-            if name not in links:
+            link = element.get("link") if element is not None else None
+            if link not in links:
                 raise ModelError(
-                    f"cannot parse URDF {path}: joint {joint.get('name')!r} names {end} link {name!r}, "
+                    f"cannot parse URDF {path}: joint {name!r} names {end} link {link!r}, "
                     "which is not defined"
                 )
+        if joint.find("mimic") is not None and name not in set(locked):
+            raise ModelError(
+                f"URDF {path}: joint {name!r} mimics {joint.find('mimic').get('joint')!r}; mimic joints "
+                "are not supported (lock one of them with --lock)"
+            )
+        if joint.get("type") in ("revolute", "prismatic") and joint.find("limit") is None:
+            raise ModelError(f"URDF {path}: {joint.get('type')} joint {name!r} has no <limit>")
 
 
 class RobotModel:
@@ -58,9 +109,11 @@ class RobotModel:
         lock: Mapping[str, float] | None = None,
     ) -> None:
         path = Path(urdf)
-        if not path.is_file():
+        if not path.exists():
             raise ModelError(f"URDF file not found: {path}")
-        _check_urdf(path)
+        if not path.is_file():
+            raise ModelError(f"URDF {path} is not a file")
+        _check_urdf(path, (lock or {}).keys())
         try:
             model = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as exc:

@@ -4,7 +4,7 @@
 
 so that q'' = aba0(q, v, (tau - f_r - tau_d) / (1 + u)): one nominal forward-dynamics call.
 Friction f_r = s_j (coulomb sign(v) + viscous v) per joint; the disturbance is the letter's
-(paper-notes 1),
+(docs/letter.md §1),
 
     tau_d,j = k_d s_j ( sum_m A_jm sin(w_m t) + c_j [q_j]^0.8 ),
 
@@ -40,11 +40,19 @@ class Disturbance:
     """Exponent of the position term (signed power)."""
 
     def __post_init__(self) -> None:
+        check.numbers("Disturbance", "position_gains", self.position_gains)
+        check.numbers("Disturbance", "frequencies", self.frequencies)
+        if not isinstance(self.amplitudes, tuple):
+            raise ConfigError(f"Disturbance.amplitudes must be a tuple of rows, got {self.amplitudes!r}")
+        for j, row in enumerate(self.amplitudes):
+            check.numbers("Disturbance", f"amplitudes[{j}]", row)
         n = len(self.position_gains)
         if len(self.amplitudes) != n or any(len(r) != len(self.frequencies) for r in self.amplitudes):
             raise ConfigError(
                 "Disturbance.amplitudes must have one row per joint and one column per frequency"
             )
+        # [q]^p with p <= 0 is infinite at q = 0 (the arm passes through it): only p > 0 is a torque.
+        check.positive("Disturbance", "exponent", self.exponent)
 
     @classmethod
     def cycled(cls, n: int) -> Disturbance:
@@ -74,7 +82,7 @@ LETTER_DISTURBANCE = Disturbance()
 
 @dataclass(frozen=True)
 class PlantSettings:
-    """How the true robot departs from its nominal model (paper-notes 1)."""
+    """How the true robot departs from its nominal model (docs/letter.md §1)."""
 
     uncertainty: float = 0.3
     """u: the true H, V, G are (1 + u) times the nominal ones [-]."""
@@ -92,11 +100,16 @@ class PlantSettings:
     """Per-joint factor on tau_d and f_r, to size them for another arm; None is 1 everywhere [-]."""
 
     def __post_init__(self) -> None:
+        if not isinstance(self.friction, bool):
+            raise ConfigError(f"PlantSettings.friction must be True or False, got {self.friction!r}")
+        if not isinstance(self.disturbance, Disturbance):
+            raise ConfigError(f"PlantSettings.disturbance must be a Disturbance, got {self.disturbance!r}")
         check.non_negative("PlantSettings", "uncertainty", self.uncertainty)
         check.non_negative("PlantSettings", "disturbance_scale", self.disturbance_scale)
         check.non_negative("PlantSettings", "coulomb", self.coulomb)
         check.non_negative("PlantSettings", "viscous", self.viscous)
         if self.joint_scale is not None:
+            check.numbers("PlantSettings", "joint_scale", self.joint_scale)
             if len(self.joint_scale) != self.disturbance.n:
                 raise ConfigError(
                     f"PlantSettings.joint_scale has {len(self.joint_scale)} entries, "

@@ -7,7 +7,7 @@ One control step of length dt, from t_k = k dt:
 2. the true plant is integrated over [t_k, t_k + dt] with `substeps` semi-implicit Euler sub-steps
    (v += h q''(t, q, v, tau_k), then q += h v, with h = dt / substeps);
 3. the true lumped uncertainty of the step is delta_k = (v_{k+1} - v_k) / dt - a_nom_k, the mean
-   true acceleration minus the nominal prediction (paper-notes 1: from the true acceleration);
+   true acceleration minus the nominal prediction (docs/letter.md §1: from the true acceleration);
 4. the observer takes one explicit-Euler step with the measured v_k and a_nom_k.
 
 The observer runs under both controllers (so SMC's plots can show what it would have estimated);
@@ -28,7 +28,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from . import _validate as check
-from ._kernel import advance_for
+from ._kernel import OBSERVER_BOUND, advance_for
 from .controllers import CONTROLLERS, SmcGains, switching_gain
 from .errors import ConfigError, SimulationDiverged
 from .ik import DEFAULT_SEED, Reference, joint_reference
@@ -40,13 +40,17 @@ from .trajectory import CartesianTask, JointTask
 
 ControllerName = Literal["smc", "usosmo"]
 
-MAX_STEPS = 10_000_000
-"""Longest run, in plant sub-steps: 20 s at 2 us; beyond it a run would not fit in memory."""
+MAX_STEPS = 2_000_000
+"""Longest run, in control steps (2000 s at 1 ms, 200 s at 0.1 ms). A run holds about 1.5 kB per
+control step at its peak (the reference, the logs, the IK's work arrays: measured 430 MB for 2e5
+steps), so the longest takes about 3 GB."""
+MAX_SUBSTEPS = 10_000_000
+"""Longest run, in plant sub-steps (`substeps` per control step)."""
 
 
 @dataclass(frozen=True)
 class SimConfig:
-    """Everything a run depends on. Defaults are the letter's (Table 1, section 5, paper-notes)."""
+    """Everything a run depends on. Defaults are the letter's (Table 1, section 5, docs/letter.md)."""
 
     controller: ControllerName = "usosmo"
     """Which law closes the loop: "smc" (eq. 12) or "usosmo" (eq. 9)."""
@@ -72,10 +76,14 @@ class SimConfig:
     """The end-effector path, or a joint-space task."""
 
     def __post_init__(self) -> None:
-        if self.controller not in CONTROLLERS:
+        if not isinstance(self.controller, str) or self.controller not in CONTROLLERS:
             raise ConfigError(
                 f"SimConfig.controller must be one of {', '.join(CONTROLLERS)}, got {self.controller!r}"
             )
+        if not isinstance(self.task, (CartesianTask, JointTask)):
+            raise ConfigError(f"SimConfig.task must be a CartesianTask or a JointTask, got {self.task!r}")
+        if self.posture is not None:
+            check.numbers("SimConfig", "posture", self.posture)
         for name, kind in (("smc", SmcGains), ("observer", ObserverGains), ("plant", PlantSettings)):
             if not isinstance(getattr(self, name), kind):
                 raise ConfigError(f"SimConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
@@ -92,10 +100,16 @@ class SimConfig:
         check.positive("SimConfig", "max_speed", self.max_speed)
         if self.dt > self.duration:
             raise ConfigError(f"SimConfig.dt ({self.dt} s) is longer than the run ({self.duration} s)")
-        if self.duration / self.dt * self.substeps > MAX_STEPS:
+        steps = self.duration / self.dt
+        if steps > MAX_STEPS:
             raise ConfigError(
-                f"SimConfig: {self.duration:g} s at dt = {self.dt:g} s is {self.duration / self.dt:.3g} "
-                f"steps; at most {MAX_STEPS:.0e} (plant sub-steps included) are allowed"
+                f"SimConfig: {self.duration:g} s at dt = {self.dt:g} s is {steps:.3g} control steps; at most "
+                f"{MAX_STEPS:.0e} are allowed (about 1.5 kB of memory each): shorten the run or lengthen dt"
+            )
+        if self.substeps > MAX_SUBSTEPS or steps * self.substeps > MAX_SUBSTEPS:
+            raise ConfigError(
+                f"SimConfig: {steps:.3g} steps of {self.substeps} sub-steps is more than the "
+                f"{MAX_SUBSTEPS:.0e} plant sub-steps allowed"
             )
 
     @property
@@ -197,6 +211,8 @@ class Simulation:
         """Observer's lumped-uncertainty estimate [rad/s^2]."""
         self.log = RunLog(n, self.config.controller, has_estimate=self.uses_observer)
         """Everything logged since the last reset."""
+        self.observer_restarts = 0
+        """Times the observer beside the SMC blew up and was restarted (its estimate is unused)."""
         self.diverged: SimulationDiverged | None = None
         """Set once the loop has diverged; every later step raises it again."""
         self._last: tuple[list[float], ...] = ([0.0] * n,) * 4
@@ -285,6 +301,18 @@ class Simulation:
         )
         self.diverged = SimulationDiverged(
             f"{self.config.controller} diverged at t = {t:.4f} s: joint {joint + 1} reached {what}",
+            t=t,
+            joint=joint,
+            value=value,
+        )
+        raise self.diverged
+
+    def _diverge_observer(self, t: float, delta_hat: list[float]) -> None:
+        joint = next(j for j, x in enumerate(delta_hat) if not abs(x) < OBSERVER_BOUND)
+        value = delta_hat[joint]
+        self.diverged = SimulationDiverged(
+            f"the observer of the {self.config.controller} run diverged at t = {t:.4f} s: joint "
+            f"{joint + 1}'s estimate reached {value:.3g} rad/s^2 (lower pi1, pi2)",
             t=t,
             joint=joint,
             value=value,

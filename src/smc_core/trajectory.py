@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate as check
+from .errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -26,8 +27,7 @@ class CartesianTask:
     """Speed of the centre along x [m/s]."""
 
     def __post_init__(self) -> None:
-        for i, c in enumerate(self.center):
-            check.finite("CartesianTask", f"center[{i}]", c)
+        check.numbers("CartesianTask", "center", self.center, length=3)
         check.non_negative("CartesianTask", "radius", self.radius)
         check.finite("CartesianTask", "omega", self.omega)
         check.finite("CartesianTask", "drift", self.drift)
@@ -73,8 +73,9 @@ class JointTask:
     """Phase of joint j is j times this [rad]."""
 
     def __post_init__(self) -> None:
-        for i, c in enumerate(self.center):
-            check.finite("JointTask", f"center[{i}]", c)
+        check.numbers("JointTask", "center", self.center)
+        if not self.center:
+            raise ConfigError("JointTask.center must have one entry per joint, got ()")
         check.non_negative("JointTask", "amplitude", self.amplitude)
         check.finite("JointTask", "omega", self.omega)
         check.finite("JointTask", "phase_step", self.phase_step)
