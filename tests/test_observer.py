@@ -1,4 +1,4 @@
-"""USOSMO (letter eq. 4-5, sign fixed per paper-notes 2) on a plant whose uncertainty is known."""
+"""USOSMO (letter eq. 4-5, sign fixed per docs/letter.md §2) on a plant whose uncertainty is known."""
 
 from __future__ import annotations
 
@@ -70,7 +70,7 @@ def test_observer_tracks_a_sinusoidal_uncertainty():
 
 
 def test_the_letters_printed_sign_makes_the_observer_diverge():
-    """With the letter's delta_hat' = -pi2 Psi2(eps) the estimate runs away (why paper-notes fixes it)."""
+    """With the letter's delta_hat' = -pi2 Psi2(eps) the estimate runs away (docs/letter.md §2 fixes it)."""
     _, d, dh = _observe(lambda t: 5.0, sign=-1.0)
     assert np.abs(dh - d).max() > 100.0
 

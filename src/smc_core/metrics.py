@@ -10,7 +10,7 @@ import numpy as np
 from .errors import ConfigError
 
 STEADY_STATE_FROM = 2.0
-"""Steady-state metrics use t >= this [s] (paper-notes 4)."""
+"""Steady-state metrics use t >= this [s] (docs/letter.md §4)."""
 
 
 def rms(x: np.ndarray) -> np.ndarray:

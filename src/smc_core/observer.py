@@ -3,7 +3,7 @@
 Per joint, with eps = v - x2_hat (the velocity estimation error):
 
     x2_hat' = J tau + Theta + delta_hat + pi1 Psi1(eps)
-    delta_hat' = + pi2 Psi2(eps)          (the letter prints -pi2; that sign diverges, paper-notes 2)
+    delta_hat' = + pi2 Psi2(eps)          (the letter prints -pi2; that sign diverges, docs/letter.md §2)
     Psi1(eps) = [eps]^0.5 + alpha [eps]^1.5
     Psi2(eps) = 0.5 [eps]^0 + 2 alpha eps + 1.5 alpha^2 [eps]^2     (= Psi1' Psi1)
 
