@@ -182,3 +182,24 @@ def test_a_signal_leaves_the_old_set_or_the_new_one_and_no_temporary_file(tmp_pa
     assert now == old or set(now) == {"smc.csv", "usosmo.csv", "metrics.json"}, sorted(now)
     if proc.returncode != 0:  # the signal came before the end
         assert proc.returncode == code and err.count("\n") == 1 and now == old, err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["sweep", "--samples", "3", "--range", "pi1=1:2", "--seed", "-1"], "--seed must be >= 0"),
+        (["sweep", "--vary", "pi1=1:2:3", "--scheduler", "not a url"], "cannot use the Dask scheduler"),
+        (["sweep", "--vary", "pi1=1:2:1000000000"], "at most 100000 are allowed"),
+        (["sweep", "--samples", "1000000000", "--range", "pi1=1:2"], "at most 100000 variants"),
+        (["sweep", "--vary", "pi1=1:2:3", "--range", "pi2=1:2"], "--range is for a Monte Carlo"),
+        (["run", "--lock", "j=0,j=1"], "locked twice"),
+        (["run", "--out", ""], "--out needs a folder name"),
+        (["run", "--duration", "1e9"], "control steps; at most 2e+06"),
+    ],
+)
+def test_what_a_tester_found_is_one_line_and_exit_2(tmp_path, capsys, args, message):
+    """Cases that ended in a traceback, a MemoryError or a silent choice: one line and code 2."""
+    argv = [*args, "--out", str(tmp_path / "o")] if "--out" not in args else args
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1, err

@@ -1,4 +1,4 @@
-"""The true plant: the letter's disturbance, friction and model error (paper-notes 1)."""
+"""The true plant: the letter's disturbance, friction and model error (docs/letter.md §1)."""
 
 from __future__ import annotations
 

@@ -156,7 +156,7 @@ def test_observer_smc_has_ten_times_smaller_error_on_every_joint(letter_runs):
     smc = np.array(letter_runs["smc"].metrics["rms_error_joint"])
     usosmo = np.array(letter_runs["usosmo"].metrics["rms_error_joint"])
     assert (usosmo * 10 <= smc).all()
-    assert (smc > 1e-5).all() and (smc < 5e-3).all()  # paper-notes 6: SMC near 1e-4 .. 5e-4 rad
+    assert (smc > 1e-5).all() and (smc < 5e-3).all()  # docs/letter.md §6: SMC near 1e-4 .. 5e-4 rad
 
 
 def test_observer_smc_chatters_ten_times_less(letter_runs):

@@ -98,6 +98,10 @@ def _distinct(names: list[str]) -> None:
         raise ConfigError(f"each parameter can be varied once; repeated: {', '.join(repeated)}")
 
 
+MAX_VARIANTS = 100_000
+"""Most variants in one sweep (each keeps a row of metrics; a million would not fit in memory)."""
+
+
 def grid(ranges: Sequence[tuple[str, float, float, int]]) -> list[dict[str, float]]:
     """The full grid over one or two (name, lo, hi, n) ranges, first name varying slowest."""
     if not 1 <= len(ranges) <= 2:
@@ -106,6 +110,9 @@ def grid(ranges: Sequence[tuple[str, float, float, int]]) -> list[dict[str, floa
     for name, _, _, n in ranges:
         if n < 1:
             raise ConfigError(f"{name}: a grid needs N >= 1 points, got {n}")
+    total = math.prod(n for *_, n in ranges)
+    if total > MAX_VARIANTS:
+        raise ConfigError(f"the grid has {total} variants; at most {MAX_VARIANTS} are allowed")
     axes = [np.linspace(lo, hi, n) if n > 1 else np.array([lo]) for _, lo, hi, n in ranges]
     names = [r[0] for r in ranges]
     if len(axes) == 1:
@@ -119,6 +126,10 @@ def monte_carlo(
     """`samples` variants drawn uniformly in the ranges, reproducibly from `seed`."""
     if samples < 1:
         raise ConfigError(f"--samples must be >= 1, got {samples}")
+    if samples > MAX_VARIANTS:
+        raise ConfigError(f"--samples {samples}: at most {MAX_VARIANTS} variants are allowed")
+    if seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {seed}")
     _distinct([r[0] for r in ranges])
     rng = np.random.default_rng(seed)
     draws = {name: rng.uniform(lo, hi, samples) for name, lo, hi in ranges}
@@ -288,6 +299,8 @@ def variants_from(
             raise ConfigError(
                 "give --vary NAME=LO:HI:N (once or twice) or --samples N with --range NAME=LO:HI"
             )
+        if ranges:
+            raise ConfigError("--range is for a Monte Carlo (--samples); a grid takes only --vary")
         parsed = [parse_range(v) for v in vary]
         if any(n is None for *_, n in parsed):
             raise ConfigError("--vary needs NAME=LO:HI:N (the number of points)")
