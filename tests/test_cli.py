@@ -180,7 +180,9 @@ def test_a_signal_leaves_the_old_set_or_the_new_one_and_no_temporary_file(tmp_pa
     _, err = proc.communicate(timeout=60)
     now = _file_set(out)
     assert now == old or set(now) == {"smc.csv", "usosmo.csv", "metrics.json"}, sorted(now)
-    if proc.returncode != 0:  # the signal came before the end
+    if proc.returncode == -signals.SIGTERM:  # it came after the work, as the process exited
+        assert set(now) == {"smc.csv", "usosmo.csv", "metrics.json"} and "Traceback" not in err
+    elif proc.returncode != 0:  # it came before the end
         assert proc.returncode == code and err.count("\n") == 1 and now == old, err
 
 

@@ -412,8 +412,13 @@ class _Terminated(BaseException):
     """SIGTERM, raised in the main thread so that every `finally` runs (temporary files removed)."""
 
 
+_working = threading.Event()  # set while main() has work that a SIGTERM should interrupt
+
+
 def _on_sigterm(signum, frame):
-    raise _Terminated
+    if _working.is_set():  # after the work is done, a late SIGTERM changes nothing: ignore it
+        _working.clear()
+        raise _Terminated
 
 
 def _error(message: str) -> int:
@@ -437,8 +442,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    _working.set()
     try:
-        return _dispatch(args)
+        code = _dispatch(args)
+        _working.clear()
+        return code
     except SmcError as exc:
         return _error(str(exc))
     except OSError as exc:
@@ -452,6 +460,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("smc-sim: terminated; the output folder is as it was", file=sys.stderr)
         return 143
     finally:
+        _working.clear()
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
 
