@@ -205,7 +205,7 @@ def joint_reference(
         if not res.converged:
             raise _unreachable(t[i], P_des[i], f"is out of reach (IK stopped {res.error:.3g} m away)")
         Qc[j] = res.q
-        Vc[j] = np.linalg.pinv(model.ee_jacobian(res.q)) @ Pd[i]
+        Vc[j] = np.linalg.solve(model.ee_jacobian(res.q), Pd[i])  # square: the arm has 3 joints
 
     # 2. Hermite guesses between the coarse solutions, then batched Newton.
     Q = np.empty((N, n))
@@ -242,10 +242,9 @@ def joint_reference(
         raise _unreachable(
             t[i], P_des[i], f"is at a singularity (smallest singular value of J {sigma_min[i]:.2e} m/rad)"
         )
-    J_pinv = np.linalg.pinv(J)
-    V = np.einsum("nij,nj->ni", J_pinv, Pd)
+    V = np.linalg.solve(J, Pd[..., None])[..., 0]  # J is square (3 joints) and regular here
     drift = np.empty((N, 3))
     for i in range(N):
         drift[i] = model.ee_jdot_v(Q[i], V[i])
-    A = np.einsum("nij,nj->ni", J_pinv, Pdd - drift)
+    A = np.linalg.solve(J, (Pdd - drift)[..., None])[..., 0]
     return Reference(t, Q, V, A)

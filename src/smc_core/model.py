@@ -257,7 +257,14 @@ class RobotModel:
         return self.data.oMf[self.ee_id].translation.copy()
 
     def ee_positions(self, qs: np.ndarray) -> np.ndarray:
-        """End-effector origins for a sequence of configurations, shape (N, 3) [m]."""
+        """End-effector origins for a sequence of configurations, shape (N, 3) [m].
+
+        Long sequences go through the vectorised forward kinematics (`ee_positions_batch`, ~10x
+        quicker than one pinocchio call per row; equal to it to rounding).
+        """
+        qs = np.asarray(qs, dtype=float).reshape(-1, self.n)
+        if len(qs) > 64:
+            return self.ee_positions_batch(qs.T)
         out = np.empty((len(qs), 3))
         for i, q in enumerate(qs):
             pin.framesForwardKinematics(self.model, self.data, q)

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import importlib.metadata
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +31,8 @@ from .trajectory import CartesianTask
 @functools.lru_cache(maxsize=1)
 def erd_robots_dir() -> Path:
     """example-robot-data's `robots/` folder, found from the installed distribution's file list."""
+    import importlib.metadata  # here, not at import: it costs 40 ms that the letter's arm never needs
+
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError:
