@@ -1,11 +1,16 @@
 """Benchmark: the letter's 20 s run per controller, against a straightforward numpy loop.
 
-    .venv/bin/python bench/bench_core.py [--repeat 3]
+    .venv/bin/python bench/bench_core.py [--repeat 3] [--baseline SRC]
 
 Reports real-time factor (simulated seconds per wall second) and microseconds per control step for
 smc_core's Simulation and for a plain loop that builds H with crba and solves a linear system each
 step (what one writes first). Both run the same laws on the same reference; the script checks that
 they agree. Then the cost at dt = 0.1 ms. Timing excludes the reference (IK), reported separately.
+
+Last, the whole `smc-sim run` process as a user runs it (interpreter start, import, IK, both
+simulations, metrics and the files), median of `--repeat` runs; with `--baseline SRC` (the `src/`
+folder of another checkout, say an earlier commit's) the same command from that tree is timed in
+turn with ours, so that both see the same machine load.
 """
 
 from __future__ import annotations
@@ -14,6 +19,10 @@ import argparse
 import dataclasses
 import os
 import platform
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -67,6 +76,7 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3, help="best of N runs (default: 3)")
+    ap.add_argument("--baseline", default=None, metavar="SRC", help="time smc-sim run from this src/ too")
     args = ap.parse_args()
     model = RobotModel()
     print(
@@ -103,6 +113,37 @@ def main() -> None:
     for name in ("smc", "usosmo"):
         ratio = by[(name, 1e-3, "straightforward (crba + solve)")] / by[(name, 1e-3, "smc_core.Simulation")]
         print(f"\n{name}: smc_core is {ratio:.1f}x faster than the straightforward loop at dt = 1 ms")
+    whole_process(max(args.repeat, 5), args.baseline)
+
+
+def _time_run(pythonpath: str | None, out: str) -> float:
+    env = dict(os.environ)
+    if pythonpath is not None:
+        env["PYTHONPATH"] = pythonpath
+    start = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "smc_core.cli", "run", "--out", out],
+        env=env,
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
+    return time.perf_counter() - start
+
+
+def whole_process(repeat: int, baseline: str | None) -> None:
+    """`smc-sim run` (the letter's 20 s, both controllers) as a whole process, median of `repeat`."""
+    ours, theirs = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeat):
+            ours.append(_time_run(None, f"{tmp}/ours"))
+            if baseline is not None:
+                theirs.append(_time_run(baseline, f"{tmp}/theirs"))
+    print("\n| `smc-sim run` (20 s, both controllers, whole process) | median [s] | min [s] |")
+    print("|---|---|---|")
+    print(f"| this tree | {statistics.median(ours):.2f} | {min(ours):.2f} |")
+    if baseline is not None:
+        print(f"| {baseline} | {statistics.median(theirs):.2f} | {min(theirs):.2f} |")
+        print(f"\nthis tree is {statistics.median(theirs) / statistics.median(ours):.2f}x quicker (medians)")
 
 
 if __name__ == "__main__":
