@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -36,7 +38,7 @@ def test_rnea_is_inertia_times_acceleration_plus_nonlinear_effects(model, q, v, 
     assert np.allclose(model.rnea(q, v, a), model.inertia(q) @ a + model.nonlinear_effects(q, v), atol=1e-9)
 
 
-def test_default_arm_matches_the_paper_notes(model):
+def test_default_arm_matches_docs_letter(model):
     """At q = 0 the upper arm points up and the forearm forward: ee at (0.55, 0, 1.25) m; 26 kg moved."""
     assert model.n == 3
     assert model.joint_names == ("joint1", "joint2", "joint3")
@@ -84,3 +86,61 @@ def test_urdf_without_joints_is_refused(tmp_path):
     f.write_text("<robot name='r'><link name='base'/></robot>")
     with pytest.raises(ModelError, match="has no movable joint"):
         RobotModel(f, ee_frame="base")
+
+
+ONE_JOINT = """<robot name="one">
+  <link name="base"/>
+  <link name="l1"><inertial><mass value="{mass}"/><origin xyz="0.25 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="ee"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>{limit}</joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="100" velocity="10"/>{mimic}</joint>
+  <joint name="jee" type="fixed"><parent link="l2"/><child link="ee"/><origin xyz="{origin} 0 0"/></joint>
+</robot>"""
+LIMIT = '<limit lower="-3" upper="3" effort="100" velocity="10"/>'
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"mass": "ten"}, "link 'l1' has <mass value='ten'>, which is not a finite number"),
+        ({"mass": "-1"}, "link 'l1' has a negative mass (-1)"),
+        ({"origin": "nan"}, "joint 'jee' has <origin xyz='nan 0 0'>, which is not a finite number"),
+        ({"limit": ""}, "revolute joint 'j1' has no <limit>"),
+        ({"mimic": '<mimic joint="j1"/>'}, "joint 'j2' mimics 'j1'; mimic joints are not supported"),
+    ],
+)
+def test_a_urdf_that_would_be_guessed_at_is_refused_with_its_cause(tmp_path, fields, message):
+    """A massless link from <mass value="ten"/>, a mimic joint simulated as free, a NaN: refused, said."""
+    values = {"mass": "1", "origin": "0.5", "limit": LIMIT, "mimic": "", **fields}
+    path = tmp_path / "arm.urdf"
+    path.write_text(ONE_JOINT.format(**values))
+    with pytest.raises(ModelError, match=re.escape(message)):
+        RobotModel(path)
+
+
+def test_a_locked_mimic_joint_is_accepted(tmp_path):
+    """Locking the mimicking joint leaves no joint that would be simulated wrongly."""
+    path = tmp_path / "arm.urdf"
+    path.write_text(ONE_JOINT.format(mass="1", origin="0.5", limit=LIMIT, mimic='<mimic joint="j1"/>'))
+    assert RobotModel(path, lock={"j2": 0.0}).n == 1
+
+
+def test_a_path_that_is_not_a_file_says_so():
+    """/dev/null exists but is not a URDF file: said as such, not as 'not found'."""
+    with pytest.raises(ModelError, match="is not a file"):
+        RobotModel("/dev/null")
+
+
+def test_a_cartesian_task_on_fewer_than_three_joints_says_why(tmp_path):
+    """A 1-joint arm cannot follow a 3-D path: a ConfigError pointing to the joint task, no LinAlgError."""
+    from smc_core import ConfigError, SimConfig, make_reference
+
+    path = tmp_path / "arm.urdf"
+    path.write_text(ONE_JOINT.format(mass="1", origin="0.5", limit=LIMIT, mimic=""))
+    model = RobotModel(path, lock={"j2": 0.0})
+    with pytest.raises(ConfigError, match="needs at least 3 joints"):
+        make_reference(model, SimConfig(initial_offset=(0.1,), posture=(0.0,), duration=1.0))
