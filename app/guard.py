@@ -17,16 +17,20 @@ page open in the user's own browser can reach a server bound to 127.0.0.1.
   widget shows the value in force.
 - uploads: only to an upload button, at most `upload_cap` bytes, finished within `upload_timeout`
   seconds, parts consistent with the declared size; anything else is dropped with its buffers.
-- form messages for forms that do not exist are dropped.
+- form messages for forms that do not exist are dropped; camera messages must hold finite numbers;
+  requests to open or close viser's public share tunnel are refused (the Share button is hidden).
+- the same check runs on the server's handlers and on each connection's own; a client frame is at
+  most `max_frame` bytes (viser would decode up to 50 MiB before any check).
 - the websocket handshake: a browser's `Origin` must be the page's own origin (`http(s)://` + the
   request's `Host`), and that host must be an IP address, `localhost`, this machine's name, or one
   of `allowed_hosts`; `allowed_origins` admits a reverse proxy's origin. A client that sends no
   Origin is not a browser (a web page cannot omit it) and is let through.
 
 A refused message changes nothing on the server; it is logged in one line (at most `LOG_BURST` lines
-per client per `LOG_PERIOD` seconds, then a count), the sender's widget is reset to the value in
-force, and the sender gets one notification per `LOG_PERIOD`. Written against viser 1.1.x; `install`
-refuses other versions rather than run unguarded.
+per remote address per `LOG_PERIOD` seconds, then a count), the sender's widget is reset to the
+value in force, and the sender gets one notification per `LOG_PERIOD`. A connection whose handshake
+is refused is marked before its close is awaited, so that frames it sent meanwhile are dropped too.
+Written against viser 1.1.x; `install` refuses other versions rather than run unguarded.
 """
 
 from __future__ import annotations
@@ -70,6 +74,8 @@ class GuardLimits:
     """Host names (besides IP addresses, localhost and this machine's names) the page may be served as."""
     allowed_origins: tuple[str, ...] = ()
     """Origins besides the page's own (a reverse proxy's public URL, say https://lab.example.org)."""
+    max_frame: int = 4 * 1024 * 1024
+    """Largest websocket frame a client may send [bytes] (viser takes 50 MiB; the page sends < 1 MiB)."""
 
 
 def _number(raw: Any, what: str) -> float:
@@ -151,6 +157,21 @@ def sanitize(handle: Any, updates: Any) -> Any:
     raise Refused(f"a {type(handle).__name__} takes no value from a client")
 
 
+def _check_camera(message: _messages.ViewerCameraMessage) -> None:
+    """A camera message's numbers must be finite, of the right lengths, with position != look_at."""
+    vectors = {"wxyz": 4, "position": 3, "look_at": 3, "up_direction": 3}
+    for name, size in vectors.items():
+        value = getattr(message, name)
+        if not isinstance(value, (list, tuple)) or len(value) != size:
+            raise Refused(f"camera {name} must have {size} numbers")
+        for x in value:
+            _number(x, f"camera {name}")
+    for name in ("fov", "near", "far", "image_height", "image_width"):
+        _number(getattr(message, name), f"camera {name}")
+    if tuple(message.position) == tuple(message.look_at):
+        raise Refused("camera position equals its look-at point")
+
+
 def _host_name(host_header: str) -> str:
     """The host part of a Host header or of an origin's netloc ('[::1]:8080' -> '::1')."""
     return (urlsplit("//" + host_header).hostname or "").lower()
@@ -206,8 +227,10 @@ class MessageGuard:
         self._names = local_names() | {server.get_host().lower()}
         self._uploads: dict[str, _Upload] = {}
         self._lock = threading.Lock()
-        self._log_window: dict[int, tuple[float, int, int]] = {}  # client -> (start, logged, suppressed)
+        self._log_window: dict[str, tuple[float, int, int]] = {}  # address -> (start, logged, suppressed)
         self._notified: dict[int, float] = {}
+        self._address: dict[int, str] = {}  # client id -> remote address
+        self._refused_clients: set[int] = set()
         self.refused = 0
         """Messages refused so far (for tests and the log)."""
 
@@ -226,25 +249,26 @@ class MessageGuard:
                 f"{viser.__version__}: install viser>=1.1,<1.2"
             )
         guard = cls(server, limits or GuardLimits())
-        dispatch = ws._handle_incoming_message
-
-        async def guarded(client_id: int, message: _messages.Message) -> None:
-            checked = guard.check(client_id, message)
-            if checked is not None:
-                await dispatch(client_id, checked)
-
-        ws._handle_incoming_message = guarded
+        ws._handle_incoming_message = guard._wrap(ws._handle_incoming_message)
 
         async def on_connect(conn: Any) -> None:
             connection = ws._live_connections.get(conn.client_id)
             if connection is None:
                 return
+            # viser hands each message to the server's handlers and to this connection's own: both
+            # go through the check.
+            conn._handle_incoming_message = guard._wrap(conn._handle_incoming_message, connection=True)
+            connection.protocol.max_message_size = guard.limits.max_frame
+            address = connection.remote_address[0] if connection.remote_address else "?"
+            guard._address[conn.client_id] = address
             try:
                 why = check_handshake(connection.request.headers, guard.limits, guard._names)
             except Exception as exc:  # several Host or Origin headers, say
                 why = f"malformed handshake ({type(exc).__name__})"
             if why is not None:
-                log.warning("refused a websocket from %s: %s", connection.remote_address, why)
+                # Refused before the close is awaited: frames already on their way are dropped too.
+                guard._refused_clients.add(conn.client_id)
+                guard._log(address, "refused a websocket from %s: %s", address, why)
                 await connection.close(1008, why[:120])
 
         ws._client_connect_cb.insert(0, on_connect)  # before viser's own: nothing is sent or read
@@ -254,10 +278,40 @@ class MessageGuard:
         _quiet_websockets_logs()
         return guard
 
+    def _wrap(self, dispatch, *, connection: bool = False):
+        """`dispatch` behind the check. viser gives every message to the server's handlers and to
+        the connection's own (the camera's): the first path gets the whole check, the second only
+        the parts that concern it, so that nothing is refused (or counted) twice."""
+
+        async def guarded(client_id: int, message: _messages.Message) -> None:
+            checked = (
+                self.check_connection(client_id, message) if connection else self.check(client_id, message)
+            )
+            if checked is not None:
+                await dispatch(client_id, checked)
+
+        return guarded
+
+    def check_connection(self, client_id: int, message: _messages.Message) -> _messages.Message | None:
+        """The check on a connection's own handlers: camera messages, and refused handshakes."""
+        if client_id in self._refused_clients:
+            return None
+        if isinstance(message, _messages.ViewerCameraMessage):
+            try:
+                _check_camera(message)
+            except Exception as exc:
+                self._refuse(client_id, message, str(exc) if isinstance(exc, Refused) else "malformed camera")
+                return None
+        return message
+
     # The check itself ------------------------------------------------------------------------
     def check(self, client_id: int, message: _messages.Message) -> _messages.Message | None:
         """The message to dispatch (maybe with a clamped value), or None if it is refused."""
+        if client_id in self._refused_clients:
+            return None  # its handshake was refused: nothing it sent counts
         try:
+            if isinstance(message, (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect)):
+                raise Refused("sharing through viser's public tunnel is off")
             if isinstance(message, _messages.GuiUpdateMessage):
                 return self._check_update(client_id, message)
             if isinstance(message, _messages.FileTransferStartUpload):
@@ -270,7 +324,9 @@ class MessageGuard:
                     raise Refused("no such form")
             return message
         except Refused as exc:
-            self._refuse(client_id, message, str(exc))
+            # A click on a control that was just disabled (Cancel before the page knew) is not an
+            # attack: logged, but nobody is told off.
+            self._refuse(client_id, message, str(exc), tell="disabled" not in str(exc))
             return None
         except Exception as exc:  # a message shaped unlike any control's (wrong field types)
             self._refuse(client_id, message, f"malformed ({type(exc).__name__})")
@@ -286,7 +342,9 @@ class MessageGuard:
             self._echo(handle)  # the sender's widget goes back to the value in force
             raise
         raw = message.updates["value"]
-        if value != raw or type(value) is not type(raw):
+        if isinstance(handle, viser.GuiNumberHandle):
+            pass  # a number box sends every keystroke ("1" on the way to "12"): it clamps on blur itself
+        elif value != raw or type(value) is not type(raw):
             # Clamped or rounded: the others get the new value from viser; the sender must see it too.
             self._server.get_event_loop().call_soon(self._echo, handle)
         return _messages.GuiUpdateMessage(message.uuid, {"value": value})
@@ -347,8 +405,9 @@ class MessageGuard:
         with self._lock:
             for tid in [t for t, u in self._uploads.items() if u.client_id == client_id]:
                 self._drop(tid)
-            self._log_window.pop(client_id, None)
             self._notified.pop(client_id, None)
+            self._address.pop(client_id, None)
+            self._refused_clients.discard(client_id)
 
     # Telling people ----------------------------------------------------------------------------
     def _echo(self, handle: Any) -> None:
@@ -357,22 +416,31 @@ class MessageGuard:
             ws = self._server._websock_server
             ws.queue_message(_messages.GuiUpdateMessage(handle._impl.uuid, {"value": handle._impl.value}))
 
-    def _refuse(self, client_id: int, message: _messages.Message, why: str) -> None:
-        self.refused += 1
+    def _log(self, address: str, text: str, *args: Any) -> None:
+        """One warning line, at most LOG_BURST per remote address per LOG_PERIOD (then a count)."""
         now = time.monotonic()
         with self._lock:
-            start, logged, suppressed = self._log_window.get(client_id, (now, 0, 0))
+            start, logged, suppressed = self._log_window.get(address, (now, 0, 0))
             if now - start > LOG_PERIOD:
                 if suppressed:
-                    log.warning("client %d: %d more refused messages not logged", client_id, suppressed)
+                    log.warning("%s: %d more refusals not logged", address, suppressed)
                 start, logged, suppressed = now, 0, 0
             if logged < LOG_BURST:
-                log.warning("refused %s from client %d: %s", type(message).__name__, client_id, why)
+                log.warning(text, *args)
                 logged += 1
             else:
                 suppressed += 1
-            self._log_window[client_id] = (start, logged, suppressed)
-            notify = now - self._notified.get(client_id, -math.inf) > LOG_PERIOD
+            self._log_window[address] = (start, logged, suppressed)
+
+    def _refuse(self, client_id: int, message: _messages.Message, why: str, *, tell: bool = True) -> None:
+        self.refused += 1
+        address = self._address.get(client_id, "?")
+        self._log(
+            address, "refused %s from client %d (%s): %s", type(message).__name__, client_id, address, why
+        )
+        now = time.monotonic()
+        with self._lock:
+            notify = tell and now - self._notified.get(client_id, -math.inf) > LOG_PERIOD
             if notify:
                 self._notified[client_id] = now
         client = self._server.get_clients().get(client_id) if notify else None

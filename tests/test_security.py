@@ -296,3 +296,88 @@ def test_a_landscape_can_be_cancelled_and_its_worker_ends(dash, url):
         wait_for(lambda: not _children(), 10.0, "the worker to end")
     finally:
         c.close()
+
+
+def test_a_refused_origin_gets_not_even_its_first_message_through(dash, url):
+    """Frames sent the moment a cross-site socket opens (before the close) change nothing."""
+    kd = dash.controls.sliders["plant.disturbance_scale"]
+    before = applied(dash).config.plant.disturbance_scale
+    for _ in range(10):
+        c = WsClient(url, origin="http://evil.example", first=(update(kd, 4.5), _messages.ShareUrlRequest()))
+        c.wait_closed()
+        c.close()
+    time.sleep(0.5)
+    assert kd.value == before and applied(dash).config.plant.disturbance_scale == before
+
+
+def test_sharing_odd_cameras_and_huge_frames_are_refused(dash, url, attacker, monkeypatch):
+    """No client opens viser's public share tunnel; a NaN camera is dropped and framing the cameras
+    still works; a frame over the 4 MiB cap closes that connection only."""
+    shared = []
+    monkeypatch.setattr(dash.server, "request_share_url", lambda *a, **k: shared.append(1))
+    attacker.send(_messages.ShareUrlRequest())
+    nan = float("nan")
+    odd = _messages.ViewerCameraMessage(
+        (1.0, 0.0, 0.0, 0.0), (3.0, -2.0, 1.7), 1.0, 0.01, 100.0, 720, 1280, (0.3, -0.6, 0.7), (nan, nan, nan)
+    )
+    attacker.send(odd)
+    time.sleep(0.5)
+    assert not shared
+    client = dash.server.get_clients()[max(dash.server.get_clients())]
+    assert all(map(math.isfinite, client.camera.up_direction))
+    dash._frame_camera(dash.controls._base)  # the robot switch's framing: no exception
+    big = WsClient(url)
+    big.send(_messages.GuiUpdateMessage("x", {"value": "y" * (5 * 1024 * 1024)}))
+    closed = big.wait_closed()
+    big.close()
+    assert closed is not None and closed[0] == 1009
+    honest_client_drives_everything(dash, url)
+
+
+def test_many_stalled_downloads_do_not_block_the_controls(dash, url):
+    """Ten non-reading browsers click Download CSV: at most MAX_DOWNLOADS are sent, and an honest
+    slider change still applies at once (the downloads wait off viser's callback pool)."""
+    from app.dashboard import MAX_DOWNLOADS
+
+    dash.controls.speed.value = "as fast as possible"
+    dash.live.submit(Play())
+    wait_for(lambda: dash.live.snapshot().t > 15.0, 60.0, "15 s of log")
+    dash.live.submit(Pause())
+    before = dict(dash.downloads)
+    stalled = [WsClient(url, read=False) for _ in range(10)]
+    try:
+        time.sleep(0.5)
+        for c in stalled:
+            c.send(update(dash.download, True))
+        wait_for(lambda: sum(dash.downloads.values()) == sum(before.values()) + 10, what="ten clicks")
+        assert dash.downloads["sent"] - before.get("sent", 0) <= MAX_DOWNLOADS
+        honest = WsClient(url)
+        beta = dash.controls.sliders["smc.beta"]
+        target = 7.5 if beta.value != 7.5 else 8.0
+        start = time.monotonic()
+        honest.send(update(beta, target))
+        wait_for(lambda: applied(dash).config.smc.beta == target, 5.0, "the honest change")
+        assert time.monotonic() - start < 2.0
+        honest.close()
+    finally:
+        for c in stalled:
+            c.close()
+        dash.controls.speed.value = "1×"
+        dash.live.submit(Reset())
+
+
+def test_two_browsers_moving_gains_at_once_leave_the_run_on_what_the_panel_shows(dash, url):
+    """Concurrent moves of β and of β's per-joint sliders: afterwards the run uses what the sliders show."""
+    a, b = WsClient(url), WsClient(url)
+    try:
+        beta = dash.controls.sliders["smc.beta"]
+        joint = dash.controls.per_joint["smc.beta"][0]
+        for i in range(20):
+            a.send(update(beta, 5.0 + (i % 7)))
+            b.send(update(joint, 20.0 + (i % 5)))
+        time.sleep(0.5)
+        wait_for(lambda: applied(dash) == dash.controls.settings(), what="run == panel")
+    finally:
+        a.close()
+        b.close()
+        dash.controls.load(__import__("app.controls", fromlist=["PRESETS"]).PRESETS["Letter, Table 1"]())

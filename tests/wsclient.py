@@ -49,9 +49,17 @@ class WsClient:
     """One websocket connection to a viser server; `read=False` never reads (a stalled client)."""
 
     def __init__(
-        self, url: str, *, origin: str | None = None, host: str | None = None, read: bool = True
+        self,
+        url: str,
+        *,
+        origin: str | None = None,
+        host: str | None = None,
+        read: bool = True,
+        first: tuple = (),
     ) -> None:
-        self.url, self.origin, self.host, self.read = url, origin, host, read
+        """`first`: messages sent the moment the socket opens, before the camera (a race with the
+        server's handshake checks)."""
+        self.url, self.origin, self.host, self.read, self.first = url, origin, host, read, first
         self.received: list[bytes] = []
         self.closed: tuple[int, str] | None = None
         self._loop = asyncio.new_event_loop()
@@ -94,6 +102,8 @@ class WsClient:
             return
         try:
             try:
+                for message in self.first:
+                    await self._ws.send(encode(message))
                 await self._ws.send(encode(camera_message()))
             finally:
                 self._ready.set()
@@ -131,6 +141,11 @@ class WsClient:
     def close(self) -> None:
         """Close the connection and end the thread."""
         if self._ws is not None and self.closed is None:
-            with contextlib.suppress(Exception):  # already closed by the server
-                asyncio.run_coroutine_threadsafe(self._ws.close(), self._loop).result(5.0)
+            # A closing handshake can wait behind what the server still has queued: after a short
+            # try, drop the socket (the server sees a closed connection either way).
+            if self.read:
+                with contextlib.suppress(Exception):
+                    asyncio.run_coroutine_threadsafe(self._ws.close(), self._loop).result(0.5)
+            if self.closed is None:
+                self._loop.call_soon_threadsafe(self._ws.transport.abort)
         self._thread.join(5.0)
