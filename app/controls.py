@@ -61,6 +61,7 @@ SLIDERS: tuple[SliderSpec, ...] = (
 MODES = {"Compare both": "compare", "USOSMO-SMC (eq. 9)": "usosmo", "Conventional SMC (eq. 12)": "smc"}
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}
 TASKS = {"Cartesian path (IK)": "cartesian", "Joint sinusoids (no IK)": "joint"}
+WINDOWS = {"0.1 s (every sample)": 0.1, "1 s": 1.0, "5 s": 5.0, "20 s": 20.0}
 DTS = {"0.1 ms": 1e-4, "0.2 ms": 2e-4, "0.5 ms": 5e-4, "1 ms": 1e-3, "2 ms": 2e-3, "5 ms": 5e-3}
 
 
@@ -81,6 +82,7 @@ def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, ob
                 "task": "Cartesian path (IK)",
                 "speed": "1×",
                 "loop": True,
+                "window": "5 s",
             }
         )
         out.update({k.replace("__", "."): v for k, v in values.items()})
@@ -108,6 +110,9 @@ class Controls:
         self._live = live
         self._base = base
         self._loading = threading.local()
+        self._lock = threading.RLock()
+        """Held while the controls are read and submitted or set: viser runs callbacks on a pool, and
+        a read interleaved with another callback's writes would submit values no control shows."""
         self._applied: LiveSettings | None = None
         """The settings last accepted by the core (what the run uses)."""
         gui = server.gui
@@ -122,6 +127,12 @@ class Controls:
             hint="the letter's path, or sinusoids per joint",
         )
         self.loop = gui.add_checkbox("Loop the 20 s task", True)
+        self.window = gui.add_dropdown(
+            "Plot window",
+            tuple(WINDOWS),
+            initial_value="5 s",
+            hint="how many seconds the plots show; longer windows draw each bucket's min and max",
+        )
         self.sliders: dict[str, viser.GuiInputHandle] = {}
         self._tabs: dict[str, viser.GuiTabHandle] = {}
         self.per_joint: dict[str, list[viser.GuiInputHandle]] = {}
@@ -154,6 +165,7 @@ class Controls:
             self.dt,
             self.task,
             self.loop,
+            self.window,
             self.friction,
             *self.sliders.values(),
         ):
@@ -162,19 +174,21 @@ class Controls:
         self.run_buttons.on_click(self._run_clicked)
         self.apply_preset.on_click(lambda _: self.load(PRESETS[self.preset.value]()))
         self.defaults.on_click(lambda _: self._reset_defaults())
-        # Keyboard shortcuts (viser commands; they do not fire while a text field has focus).
-        for label, key, command in (
-            ("Play / pause", "space", None),
-            ("Step", "S", Step()),
-            ("Reset", "R", Reset()),
+        # Keyboard shortcuts (viser commands; they do not fire while a text field has focus). Not W,
+        # A, S, D, Q, E or the arrows: those move viser's camera.
+        for label, key, command, what in (
+            ("Play / pause", "space", None, "run or pause the simulation"),
+            ("Step", "N", Step(), "advance one control step (when paused)"),
+            ("Reset", "R", Reset(), "back to t = 0"),
         ):
-            handle = gui.add_command(label, hotkey=key, description=f"{label} (key {key})")
+            handle = gui.add_command(label, hotkey=key, description=what)
             handle.on_trigger(lambda _, c=command: self._live.submit(c if c is not None else self._toggle()))
         self._applied = self.settings()
 
     def _reset_defaults(self) -> None:
-        self.preset.value = "Letter, Table 1"
-        self.load(PRESETS["Letter, Table 1"]())
+        with self._lock:
+            self.preset.value = "Letter, Table 1"
+            self.load(PRESETS["Letter, Table 1"]())
 
     def _toggle(self):
         snap = self._live.snapshot()
@@ -232,6 +246,7 @@ class Controls:
             config=config,
             speed=SPEEDS[self.speed.value],
             loop=bool(self.loop.value),
+            plot_window=WINDOWS[self.window.value],
         )
 
     def use_robot(self, base: SimConfig) -> LiveSettings:
@@ -240,77 +255,83 @@ class Controls:
         The controls show the arm's gains afterwards; nothing is submitted (the caller sends them
         with the robot, so that they cannot reach the old arm).
         """
-        values = {f"{s.section}.{s.name}": getattr(getattr(base, s.section), s.name) for s in SLIDERS}
-        values["friction"] = base.plant.friction
-        self._loading.active = True
-        try:
-            self._base = base
-            self._set_values(values, {v: k for k, v in MODES.items()})
-            self.build_per_joint(len(base.initial_offset))
-        finally:
-            self._loading.active = False
-        self._applied = self.settings()
-        return self._applied
-
-    def _changed(self, event: viser.GuiEvent) -> None:
-        if getattr(self._loading, "active", False):
-            return  # load() submits once, when every control is set
-        key = next((k for k, h in self.sliders.items() if h is event.target), None)
-        if key in self.per_joint:  # a gain's main slider sets it on every joint
+        with self._lock:
+            values = {f"{s.section}.{s.name}": getattr(getattr(base, s.section), s.name) for s in SLIDERS}
+            values["friction"] = base.plant.friction
             self._loading.active = True
             try:
-                for h in self.per_joint[key]:
-                    h.value = float(event.target.value)
+                self._base = base
+                self._set_values(values, {v: k for k, v in MODES.items()})
+                self.build_per_joint(len(base.initial_offset))
             finally:
                 self._loading.active = False
-        self.submit(event.client)
+            self._applied = self.settings()
+            return self._applied
+
+    def _changed(self, event: viser.GuiEvent) -> None:
+        with self._lock:
+            if getattr(self._loading, "active", False):
+                return  # load() submits once, when every control is set
+            key = next((k for k, h in self.sliders.items() if h is event.target), None)
+            if key in self.per_joint:  # a gain's main slider sets it on every joint
+                self._loading.active = True
+                try:
+                    for h in self.per_joint[key]:
+                        h.value = float(event.target.value)
+                finally:
+                    self._loading.active = False
+            self.submit(event.client)
 
     def submit(self, client: viser.ClientHandle | None = None) -> bool:
         """Apply what the controls show; if the core refuses it, show the settings in force again.
 
         The refusal is told once, to the browser that made the change (`client`).
         """
-        try:
-            settings = self.settings()
-        except ConfigError as exc:
-            if self._applied is not None:
-                self.show(self._applied)
-            if client is not None:
-                client.add_notification("Setting refused", str(exc), color="red", auto_close_seconds=8)
-            return False
-        self._applied = settings
-        self._live.submit(Apply(settings))
-        return True
+        with self._lock:
+            try:
+                settings = self.settings()
+            except ConfigError as exc:
+                if self._applied is not None:
+                    self.show(self._applied)
+                if client is not None:
+                    client.add_notification("Setting refused", str(exc), color="red", auto_close_seconds=8)
+                return False
+            self._applied = settings
+            self._live.submit(Apply(settings))
+            return True
 
     def show(self, settings: LiveSettings) -> None:
         """Set every control to `settings` (nothing is submitted)."""
-        config = settings.config
-        values: dict[str, object] = {
-            f"{s.section}.{s.name}": getattr(getattr(config, s.section), s.name) for s in SLIDERS
-        }
-        values["friction"] = config.plant.friction
-        values["mode"] = settings.mode
-        values["speed"] = next(k for k, v in SPEEDS.items() if v == settings.speed)
-        values["dt"] = next((k for k, v in DTS.items() if math.isclose(v, config.dt)), "1 ms")
-        joint = isinstance(config.task, JointTask)
-        values["task"] = "Joint sinusoids (no IK)" if joint else "Cartesian path (IK)"
-        values["loop"] = settings.loop
-        self._loading.active = True
-        try:
-            self._set_values(values, {v: k for k, v in MODES.items()})
-        finally:
-            self._loading.active = False
+        with self._lock:
+            config = settings.config
+            values: dict[str, object] = {
+                f"{s.section}.{s.name}": getattr(getattr(config, s.section), s.name) for s in SLIDERS
+            }
+            values["friction"] = config.plant.friction
+            values["mode"] = settings.mode
+            values["speed"] = next(k for k, v in SPEEDS.items() if v == settings.speed)
+            values["dt"] = next((k for k, v in DTS.items() if math.isclose(v, config.dt)), "1 ms")
+            joint = isinstance(config.task, JointTask)
+            values["task"] = "Joint sinusoids (no IK)" if joint else "Cartesian path (IK)"
+            values["loop"] = settings.loop
+            values["window"] = next((k for k, v in WINDOWS.items() if v == settings.plot_window), "5 s")
+            self._loading.active = True
+            try:
+                self._set_values(values, {v: k for k, v in MODES.items()})
+            finally:
+                self._loading.active = False
 
     def load(self, values: dict[str, object]) -> None:
         """Set the controls to a preset's values, then submit the settings once."""
-        inverse_modes = {v: k for k, v in MODES.items()}
-        # Assigning .value runs the callbacks in this thread: hold them back until all are set.
-        self._loading.active = True
-        try:
-            self._set_values(values, inverse_modes)
-        finally:
-            self._loading.active = False
-        self.submit()
+        with self._lock:
+            inverse_modes = {v: k for k, v in MODES.items()}
+            # Assigning .value runs the callbacks in this thread: hold them back until all are set.
+            self._loading.active = True
+            try:
+                self._set_values(values, inverse_modes)
+            finally:
+                self._loading.active = False
+            self.submit()
 
     def _set_values(self, values: dict[str, object], inverse_modes: dict[str, str]) -> None:
         with self._server.atomic():
@@ -327,6 +348,8 @@ class Controls:
                     self.speed.value = str(value)
                 elif key == "loop":
                     self.loop.value = bool(value)
+                elif key == "window":
+                    self.window.value = str(value)
                 elif isinstance(value, tuple):  # one value per joint
                     for h, v in zip(self.per_joint.get(key, []), value):
                         h.value = float(v)

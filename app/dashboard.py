@@ -10,8 +10,10 @@ recovers.
 from __future__ import annotations
 
 import collections
+import contextlib
 import dataclasses
 import logging
+import re
 import threading
 import time
 from pathlib import Path
@@ -20,7 +22,7 @@ import numpy as np
 import viser
 
 from smc_core import DEFAULT_URDF, RobotModel, SmcError, robots
-from smc_core.live import ChangeRobot, LiveRun, LiveSettings, robot_key
+from smc_core.live import ChangeRobot, LiveRun, LiveSettings, LiveSnapshot, robot_key
 
 from .controls import Controls
 from .guard import GuardLimits, MessageGuard
@@ -34,7 +36,8 @@ log = logging.getLogger(__name__)
 SCENE_HZ = 20.0
 PLOT_HZ = 6.0
 METRICS_WINDOW = 3.0  # [s]
-DOWNLOAD_TIMEOUT = 120.0  # [s] a download not taken by then no longer blocks the next one
+DOWNLOAD_TIMEOUT = 30.0  # [s] a browser that has not taken a download by then is not reading
+MAX_DOWNLOADS = 4  # downloads on their way at once, over all browsers
 
 
 class Dashboard:
@@ -68,7 +71,9 @@ class Dashboard:
             self.server.stop()
             self.live.stop()
             raise
-        self.server.gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
+        self.server.gui.configure_theme(
+            control_width="large", dark_mode=False, show_logo=False, show_share_button=False
+        )
         gui = self.server.gui
         self.status = gui.add_markdown(status_markdown(None))
         choices = tuple(robots.ROBOTS) if spec.name != "custom" else ("custom", *robots.ROBOTS)
@@ -99,6 +104,9 @@ class Dashboard:
         """Downloads "sent" and "refused" (a click while that browser's previous one was on its way)."""
         self._download_lock = threading.Lock()
         self._export_lock = threading.Lock()
+        self._export_cache: tuple[int, dict[str, bytes]] | None = None
+        self._stalled: set[int] = set()  # clients that did not take a download in time
+        self._alerts: list = []  # divergence notices on screen, taken down once the run recovers
         self._stop = threading.Event()
         self._render_thread = threading.Thread(target=self._render, name="smc-render", daemon=True)
         self.live.start()
@@ -121,8 +129,8 @@ class Dashboard:
 
     def _robot_changed(self, event: viser.GuiEvent) -> None:
         """Load the chosen arm here (a pool thread), then hand it to the simulation thread."""
-        name = self.robot.value
         with self._robot_lock:
+            name = self.robot.value  # read under the lock: another change may be on its way
             try:
                 spec = self._specs.get(name)
                 if spec is None:  # the guard lets only the dropdown's options through
@@ -155,41 +163,67 @@ class Dashboard:
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         for client in self.server.get_clients().values():
-            client.camera.position = position
-            client.camera.look_at = look_at
+            try:
+                client.camera.position = position
+                client.camera.look_at = look_at
+            except Exception:  # one browser's odd camera (or one that just left) must not stop the rest
+                log.warning("could not frame the camera of client %d", client.client_id)
 
     def _download(self, event: viser.GuiEvent) -> None:
-        """Send the CSVs to the browser that clicked, one download at a time per browser.
+        """Send the CSVs to the browser that clicked: one download at a time per browser, at most
+        MAX_DOWNLOADS on their way in all, each on a thread of its own (not viser's callback pool).
 
-        A click while that browser's previous download is still on its way is refused, so that a
-        client that never reads cannot pile copies up in the server's memory: at most one set of
-        CSVs per browser is held. The CSV text is built by one click at a time.
+        A click while that browser's previous download is on its way, or while MAX_DOWNLOADS are,
+        is refused; a browser that has not taken a download within DOWNLOAD_TIMEOUT gets no more
+        (it is not reading). So the server holds at most MAX_DOWNLOADS sets of CSVs for downloads.
         """
         client = event.client
         if client is None:
             return
         with self._download_lock:
-            busy = client.client_id in self._sending
-            self._sending.add(client.client_id)
-        self.downloads["refused" if busy else "sent"] += 1
+            if client.client_id in self._stalled:
+                busy = "Your browser has not taken the last download; reload the page."
+            elif client.client_id in self._sending:
+                busy = "The previous download has not arrived yet."
+            elif len(self._sending) >= MAX_DOWNLOADS:
+                busy = f"{MAX_DOWNLOADS} downloads are on their way to other browsers; try again shortly."
+            else:
+                busy = None
+                self._sending.add(client.client_id)
+            self.downloads["refused" if busy else "sent"] += 1
         if busy:
-            client.add_notification(
-                "Download in progress", "The previous download has not arrived yet.", auto_close_seconds=5
-            )
+            client.add_notification("Download in progress", busy, auto_close_seconds=5)
             return
-        try:
-            with self._export_lock:
+        threading.Thread(target=self._send_download, args=(client,), name="smc-download", daemon=True).start()
+
+    def _csv_files(self) -> dict[str, bytes]:
+        """The current run's CSVs, built once per published snapshot (paused clicks share them)."""
+        with self._export_lock:
+            snap = self.live.snapshot()
+            seq = snap.seq if snap is not None else -1
+            if self._export_cache is None or self._export_cache[0] != seq:
+                self._export_cache = None  # let the old copy go before the new one is built
                 files = {f"{name}.csv": text.encode() for name, text in self.live.export_csv().items()}
+                self._export_cache = (seq, files)
+            return self._export_cache[1]
+
+    def _send_download(self, client: viser.ClientHandle) -> None:
+        try:
+            files = self._csv_files()
             for name, data in files.items():
+                if client.client_id not in self.server.get_clients():
+                    return  # it left while the files were built
                 client.send_file_download(name, data, save_immediately=True)
             names = " and ".join(files)
             del files
             if not self._wait_sent(client, lambda m: isinstance(m, viser._messages.FileTransferPart)):
-                return  # gone, or it never read: its buffer goes with it
+                return
             # Queued after the parts left the buffer, this leaves it only once they have been sent.
             done = client.add_notification("Download sent", names, auto_close_seconds=4)
             uuid = done._impl.uuid
             self._wait_sent(client, lambda m: getattr(m, "uuid", None) == uuid)
+        except Exception:  # a client that left mid-way, say: the dashboard goes on
+            log.warning("download to client %d failed", client.client_id, exc_info=False)
         finally:
             with self._download_lock:
                 self._sending.discard(client.client_id)
@@ -204,17 +238,31 @@ class Dashboard:
             if client.client_id not in self.server.get_clients() or self._stop.is_set():
                 return False
             if time.monotonic() > deadline:
+                with self._download_lock:
+                    self._stalled.add(client.client_id)
                 return False
             time.sleep(0.1)
         return True
 
-    def _notify(self) -> None:
+    def _notify(self, snap: LiveSnapshot | None) -> None:
+        """Tell every browser about a divergence or an error; take the notice down once recovered."""
         for ev in self.live.events():
             title = {"diverged": "Simulation diverged", "error": "Simulation error"}.get(ev.kind, "smc-lab")
+            text = re.sub(r"\busosmo\b", "USOSMO-SMC", re.sub(r"\bsmc\b", "SMC", ev.message)).rstrip(".")
+            both = snap is not None and len(snap.runs) > 1
+            text += ". " + ("Both controllers are paused" if both else "The run is paused") + ": press Reset."
             for client in self.server.get_clients().values():
-                client.add_notification(
-                    title, ev.message + " Paused: press Reset.", color="red", with_close_button=True
-                )
+                try:
+                    self._alerts.append(
+                        client.add_notification(title, text, color="red", with_close_button=True)
+                    )
+                except Exception:  # a browser that just left
+                    log.debug("notification to a closed client")
+        if self._alerts and snap is not None and snap.status in ("running", "paused"):
+            for alert in self._alerts:
+                with contextlib.suppress(Exception):
+                    alert.remove()
+            self._alerts = []
 
     def _render(self) -> None:
         last_seq = -1  # newest snapshot drawn in the scene
@@ -225,7 +273,7 @@ class Dashboard:
             start = time.perf_counter()
             try:
                 snap = self.live.snapshot()
-                self._notify()
+                self._notify(snap)
                 if snap is not None:
                     # A snapshot that arrives between two plot slots is drawn at the next slot: the
                     # last one before a pause or a divergence must not be skipped.

@@ -23,7 +23,7 @@ def status_markdown(snap: LiveSnapshot | None) -> str:
     )
     if snap.status in ("diverged", "error"):
         return head + f"\n\n<span style='color:#c0392b'>⚠ {snap.message}</span>"
-    if snap.message and snap.status != "running":
+    if snap.message and snap.status != "running" and snap.message != snap.status:
         return head + f"\n\n{snap.message}"
     return head
 
@@ -46,6 +46,11 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
     rows.append(
         "| observer RMS δ − δ̂ [rad/s²] | "
         + " | ".join(_fmt(r.metrics["rms_estimation_error"]) for r in runs)
+        + " |"
+    )
+    rows.append(
+        "| switching, sign changes of s [1/s] | "
+        + " | ".join(", ".join(f"{x:.0f}" for x in r.metrics.get("switch_rate", [])) for r in runs)
         + " |"
     )
     return "\n".join(rows)

@@ -29,12 +29,22 @@ TABS = {
     "Presets": ("Preset",),
     "Landscape": ("x parameter", "x points", "y parameter", "y points", "Metric", "Run length [s]"),
 }
-MAIN_LABELS = ("Robot", "Run", "Controller", "Speed", "dt (control period)", "Task", "Loop the 20 s task")
+MAIN_LABELS = (
+    "Robot",
+    "Run",
+    "Controller",
+    "Speed",
+    "dt (control period)",
+    "Task",
+    "Loop the 20 s task",
+    "Plot window",
+)
 DROPDOWNS = {
     "Controller": ["Compare both", "USOSMO-SMC (eq. 9)", "Conventional SMC (eq. 12)"],
     "Speed": ["0.25×", "0.5×", "1×", "2×", "as fast as possible"],
     "dt (control period)": ["0.1 ms", "0.2 ms", "0.5 ms", "1 ms", "2 ms", "5 ms"],
     "Task": ["Cartesian path (IK)", "Joint sinusoids (no IK)"],
+    "Plot window": ["0.1 s (every sample)", "1 s", "5 s", "20 s"],
 }
 BUTTONS = ("Play", "Pause", "Step", "Reset", "Download CSV")
 FOLDERS = ("Live plots", "Live metrics", "Equations being simulated", "Export")
@@ -217,7 +227,11 @@ def test_divergence_is_reported_and_reset_recovers(restore):
     snap = ui.wait_snapshot(lambda s: s.status == "diverged", 15.0, "divergence")
     assert "diverged" in snap.message
     ui.wait_js("(H) => H.status()?.startsWith('diverged')", timeout=10.0)
-    ui.wait_js("(H) => H.notifications().some((n) => n.includes('Simulation diverged'))", timeout=10.0)
+    notice = ui.wait_js(
+        "(H) => H.notifications().find((n) => n.includes('Simulation diverged'))", timeout=10.0
+    )
+    assert "USOSMO-SMC diverged" in notice and "usosmo" not in notice
+    assert "s. Both controllers are paused: press Reset." in notice  # sentences end with a period
     assert ui.dash.live.alive
 
     # A divergence stays until Reset, even once the gain is sane again.
@@ -229,6 +243,8 @@ def test_divergence_is_reported_and_reset_recovers(restore):
     snap = ui.wait_snapshot(lambda s: s.status == "running", 10.0, "running after Reset")
     ui.wait_snapshot(lambda s: s.status == "running" and s.t > snap.t + 0.3, 5.0, "t advancing")
     ui.wait_js("(H) => H.status()?.startsWith('running')", timeout=10.0)
+    # Once recovered, the notice is taken down.
+    ui.wait_js("(H) => !H.notifications().some((n) => n.includes('Simulation diverged'))", timeout=10.0)
 
     ui.select_option("dt (control period)", "1 ms")
     snap = ui.wait_snapshot(lambda s: s.settings.config.dt == 0.001 and s.status == "running", 15.0)
@@ -287,12 +303,21 @@ def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
     ui.wait_snapshot(lambda s: len(s.joint_names) == 3 and s.status == "running", 60.0, "back to arm3")
 
 
-def test_keyboard_shortcuts_pause_and_reset(restore):
-    """Space pauses and plays, R resets to t = 0, with the focus on the page (not in a text box)."""
+def test_keyboard_shortcuts_pause_step_and_reset(restore):
+    """Space pauses and plays, N steps one dt without moving the camera (S would dolly it), R resets
+    to t = 0, with the focus on the page (not in a text box)."""
     ui = restore
     ui.js("() => { document.activeElement?.blur(); document.body.focus(); }")
     ui.page.keyboard.press("Space")
     snap = ui.wait_snapshot(lambda s: s.status == "paused", 5.0, "paused by Space")
+    time.sleep(0.3)
+    snap = ui.dash.live.snapshot()
+    client = next(iter(ui.dash.server.get_clients().values()))
+    camera = tuple(client.camera.position)
+    ui.page.keyboard.press("n")
+    ui.wait_snapshot(lambda s: abs(s.t - snap.t - 1e-3) < 1e-9, 5.0, "one step by N")
+    time.sleep(0.5)  # a camera move would have been reported by now
+    assert tuple(client.camera.position) == camera
     time.sleep(0.2)
     ui.page.keyboard.press("r")
     ui.wait_snapshot(lambda s: s.t < 1e-9, 5.0, "reset by R")
@@ -363,3 +388,34 @@ def test_the_page_sends_nothing_the_guard_refuses(ui):
 
     Last in the module on purpose: it reads the count the tests above left."""
     assert ui.dash.guard.refused == 0
+
+
+def test_the_torque_plot_shows_the_smc_chattering_band_as_logged(restore):
+    """Paused, the plotted SMC torque's min and max per joint equal the log's over the plotted span
+    (the envelope keeps each bucket's extremes: the band does not alias into a slow square wave)."""
+    from smc_core.live import Pause
+
+    ui = restore
+    ui.dash.live.submit(Pause())
+    snap = ui.wait_snapshot(lambda s: s.status == "paused" and s.t > 2.0, timeout=10.0, what="paused")
+    stats = ui.wait_js(
+        """(H, t) => {
+          const e = H.chart("Torques"); if (!e) return null;
+          const d = e.chart.data, x = d[0];
+          if (Math.abs(x[x.length - 1] - t) > 0.0015) return null;  // the log's last row is t - dt
+          const out = {x0: x[0], x1: x[x.length - 1], lo: [], hi: []};
+          for (let i = 1; i < d.length; i++) {
+            if (!e.chart.series[i].label.startsWith("SMC")) continue;
+            out.lo.push(Math.min(...d[i])); out.hi.push(Math.max(...d[i]));
+          }
+          return out;
+        }""",
+        snap.t,
+        timeout=10.0,
+    )
+    sim = next(s for s in ui.dash.live._sims if s.config.controller == "smc")
+    t, tau = sim.log.array("t"), sim.log.array("tau")
+    span = (t >= stats["x0"] - 1e-9) & (t <= stats["x1"] + 1e-9)
+    assert stats["lo"] == tau[span].min(axis=0).tolist()
+    assert stats["hi"] == tau[span].max(axis=0).tolist()
+    assert max(stats["hi"]) - min(stats["lo"]) > 10.0  # the band is wide: the SMC switches every step
