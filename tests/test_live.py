@@ -6,6 +6,7 @@ import dataclasses
 import math
 import time
 
+import numpy as np
 import pytest
 
 from smc_core import SimConfig, SmcGains
@@ -228,3 +229,24 @@ def test_a_slow_reference_does_not_block_the_simulation_thread(model, monkeypatc
     finally:
         release.set()
         run.stop()
+
+
+def test_plot_windows_keep_the_chattering_band_and_the_switching_rate_is_live(paused):
+    """After 2 s of the SMC, the plotted torque window holds the log window's min and max per joint,
+    in at most plot_points rows; a 0.1 s window is every sample; s switches hundreds of times a second."""
+    settings = LiveSettings(mode="smc", config=SHORT)
+    paused.submit(Apply(settings))
+    paused.submit(Step(2000))
+    snap = wait_for(
+        lambda: paused.snapshot().runs and paused.snapshot().runs[0].state.step == 2000 and paused.snapshot()
+    )
+    window = snap.runs[0].window
+    sim_tau = paused._sims[0].log.tail(5000)["tau"]
+    assert np.array_equal(window["tau"].max(axis=0), sim_tau.max(axis=0))
+    assert np.array_equal(window["tau"].min(axis=0), sim_tau.min(axis=0))
+    assert len(window["t"]) <= 152 and np.all(np.diff(window["t"]) > 0)
+    assert min(snap.runs[0].metrics["switch_rate"]) > 100.0
+    short = dataclasses.replace(settings, plot_window=0.1)
+    paused.submit(Apply(short))
+    snap = wait_for(lambda: paused.snapshot().settings == short and paused.snapshot())
+    assert len(snap.runs[0].window["t"]) == 100  # every sample of the last 0.1 s at 1 ms

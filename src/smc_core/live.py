@@ -22,6 +22,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
+from .decimate import envelope, switch_rate
 from .errors import ConfigError, SimulationDiverged, SmcError
 from .ik import Reference
 from .metrics import rms, total_variation_per_second
@@ -47,12 +48,20 @@ class LiveSettings:
     """Simulated seconds per wall second; math.inf runs as fast as the machine allows [-]."""
     loop: bool = True
     """Start over when the run reaches its duration (else pause at the end)."""
+    plot_window: float = 5.0
+    """How many of the last seconds the plots show [s]."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.mode, str) or self.mode not in MODES:
             raise ConfigError(f"LiveSettings.mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         if isinstance(self.speed, bool) or not isinstance(self.speed, (int, float)) or not self.speed > 0:
             raise ConfigError(f"LiveSettings.speed must be a number > 0, got {self.speed!r}")
+        if isinstance(self.plot_window, bool) or not isinstance(self.plot_window, (int, float)):
+            raise ConfigError(f"LiveSettings.plot_window must be a number, got {self.plot_window!r}")
+        if not 0.01 <= self.plot_window <= MAX_PLOT_WINDOW:
+            raise ConfigError(
+                f"LiveSettings.plot_window must be 0.01 to {MAX_PLOT_WINDOW:g} s, got {self.plot_window!r}"
+            )
 
 
 # Commands: frozen, applied by the simulation thread in the order submitted.
@@ -98,6 +107,8 @@ class ChangeRobot:
 
 Command = Apply | Play | Pause | Step | Reset | ChangeRobot
 
+MAX_PLOT_WINDOW = 20.0
+"""Longest plot window [s]."""
 REFERENCE_CACHE = 8
 """Joint references kept by a LiveRun (each is 9 floats per control step)."""
 
@@ -116,9 +127,11 @@ class RunView(NamedTuple):
     ee_des: tuple[float, float, float]
     """Target point on the path [m]."""
     window: dict[str, np.ndarray]
-    """Recent history, decimated for plotting: t, delta, delta_hat, tau, error (q - q_des), ee."""
+    """The last plot_window seconds, envelope-decimated for plotting: t, delta, delta_hat, tau, and
+    error (|q - q_des|)."""
     metrics: dict[str, list[float]]
-    """Over the metrics window: rms_error_joint [rad], torque_tv_per_s [N m/s], rms_estimation_error."""
+    """Over the metrics window: rms_error_joint [rad], torque_tv_per_s [N m/s], rms_estimation_error
+    [rad/s^2], switch_rate (sign changes of s per second) [1/s]."""
 
 
 @dataclass(frozen=True)
@@ -182,7 +195,6 @@ class LiveRun:
         model: RobotModel | None = None,
         *,
         publish_hz: float = 30.0,
-        plot_window: float = 5.0,
         plot_points: int = 150,
         plot_hz: float = 6.0,
         metrics_window: float = 3.0,
@@ -194,7 +206,6 @@ class LiveRun:
         self._export_lock = threading.Lock()
         self._settings = settings if settings is not None else LiveSettings()
         self._publish_period = 1.0 / publish_hz
-        self._plot_window = plot_window
         self._plot_points = plot_points
         self._plot_period = 1.0 / plot_hz
         self._last_windows = -math.inf
@@ -517,7 +528,7 @@ class LiveRun:
 
     def _publish(self) -> None:
         now = time.perf_counter()
-        if now - self._last_metrics >= self._metrics_period:
+        if now - self._last_metrics >= self._metrics_period or self._status != "running":
             self._metrics = {sim.config.controller: self._window_metrics(sim) for sim in self._sims}
             self._last_metrics = now
         if now - self._last_windows >= self._plot_period or self._status != "running":
@@ -541,16 +552,25 @@ class LiveRun:
         )
 
     def _window(self, sim: Simulation) -> dict[str, np.ndarray]:
-        """The last plot_window seconds of the log, decimated to about plot_points rows."""
-        count = max(1, round(self._plot_window / sim.config.dt))
-        stride = max(1, count // self._plot_points)
-        w = sim.log.tail(count, stride=stride, blocks=("q", "q_des", "tau", "delta", "delta_hat"))
+        """The last `plot_window` seconds of the log, in at most about plot_points rows.
+
+        Decimated by envelope (each bucket's min and max, buckets anchored to the step index), so
+        that switching at every step shows as the band it fills; a window of at most plot_points
+        steps is every sample. "error" is |q - q_des|, decimated as such.
+        """
+        dt = sim.config.dt
+        count = max(1, round(self._settings.plot_window / dt))
+        w = sim.log.tail(count, blocks=("q", "q_des", "tau", "delta", "delta_hat"))
+        n = w["tau"].shape[1]
+        columns = np.hstack([w["delta"], w["delta_hat"], w["tau"], np.abs(w["q"] - w["q_des"])])
+        stride = 1 if count <= self._plot_points else -(-count // (self._plot_points // 2))
+        t, columns = envelope(np.rint(w["t"] / dt).astype(np.int64), w["t"], columns, stride)
         return {
-            "t": w["t"],
-            "delta": w["delta"],
-            "delta_hat": w["delta_hat"],
-            "tau": w["tau"],
-            "error": w["q"] - w["q_des"],
+            "t": t,
+            "delta": columns[:, :n],
+            "delta_hat": columns[:, n : 2 * n],
+            "tau": columns[:, 2 * n : 3 * n],
+            "error": columns[:, 3 * n :],
         }
 
     def _view(self, sim: Simulation) -> RunView:
@@ -571,12 +591,13 @@ class LiveRun:
 
     def _window_metrics(self, sim: Simulation) -> dict[str, list[float]]:
         count = min(round(self._metrics_window / sim.config.dt), 20_000)
-        w = sim.log.tail(count, blocks=("q", "q_des", "tau", "delta", "delta_hat"))
+        w = sim.log.tail(count, blocks=("q", "q_des", "tau", "delta", "delta_hat", "s"))
         if len(w["t"]) < 2:
             return {}
         out = {
             "rms_error_joint": rms(w["q"] - w["q_des"]).tolist(),
             "torque_tv_per_s": total_variation_per_second(w["tau"], w["t"]).tolist(),
             "rms_estimation_error": rms(w["delta"] - w["delta_hat"]).tolist(),
+            "switch_rate": switch_rate(w["s"], w["t"]).tolist(),
         }
         return out

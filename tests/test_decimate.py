@@ -1,0 +1,62 @@
+"""Envelope decimation keeps every bucket's extremes, anchored to the step index; switch_rate counts."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from smc_core.decimate import envelope, switch_rate
+
+
+def test_a_switching_signal_keeps_its_band_where_striding_aliases_it():
+    """+-1 every step (the SMC's chattering): every bucket shows both -1 and +1; striding shows one."""
+    k = np.arange(5000)
+    y = np.where(k % 2 == 0, 1.0, -1.0)[:, None] * 19.0
+    t_out, y_out = envelope(k, k * 1e-3, y, stride=34)
+    assert y_out.min() == -19.0 and y_out.max() == 19.0
+    assert np.all(np.diff(t_out) > 0)
+    lows, highs = y_out[0::2, 0], y_out[1::2, 0]
+    assert np.all(lows == -19.0) and np.all(highs == 19.0)
+    assert len(np.unique(y[::34, 0])) == 1  # what the old stride showed: one level only
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(min_value=3, max_value=400),
+    start=st.integers(min_value=0, max_value=10_000),
+    stride=st.integers(min_value=1, max_value=40),
+    seed=st.integers(min_value=0, max_value=2**31),
+)
+def test_the_envelope_holds_each_buckets_extremes_and_nothing_else(n, start, stride, seed):
+    """Per bucket of `stride` steps: its min and max appear, every output value is a sample's value."""
+    k = np.arange(start, start + n)
+    y = np.random.default_rng(seed).standard_normal((n, 2))
+    t_out, y_out = envelope(k, k * 1e-3, y, stride)
+    assert np.all(np.diff(t_out) > 0) and y_out.shape[1] == 2
+    assert y_out.min(axis=0).tolist() == y.min(axis=0).tolist()
+    assert y_out.max(axis=0).tolist() == y.max(axis=0).tolist()
+    assert np.isin(y_out, y).all()
+    if stride > 1:
+        assert len(t_out) <= 2 * (n // stride + 2)
+
+
+def test_buckets_are_anchored_to_the_step_so_a_growing_window_redraws_the_same_points():
+    """Two windows of one log that overlap give the same points for the buckets both hold whole."""
+    k = np.arange(10_000)
+    y = np.sin(k * 0.37)[:, None]
+    a_t, a_y = envelope(k[1000:6000], k[1000:6000] * 1e-3, y[1000:6000], 50)
+    b_t, b_y = envelope(k[1013:6013], k[1013:6013] * 1e-3, y[1013:6013], 50)
+    common = (a_t >= 1.05) & (a_t < 5.95)
+    assert np.array_equal(a_t[common], b_t[np.isin(b_t, a_t[common])])
+    assert np.array_equal(a_y[common], b_y[np.isin(b_t, a_t[common])])
+
+
+def test_switch_rate_counts_sign_changes_per_second():
+    """+-1 every step over 1 s at 1 ms: 999 changes in 0.999 s; a constant sign: none; zeros skipped."""
+    t = np.arange(1000) * 1e-3
+    s = np.column_stack(
+        [np.where(np.arange(1000) % 2, 1.0, -1.0), np.ones(1000), np.r_[1.0, np.zeros(998), -1.0]]
+    )
+    rate = switch_rate(s, t)
+    assert rate[0] == 999 / 0.999 and rate[1] == 0.0 and rate[2] == 1 / 0.999
