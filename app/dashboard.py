@@ -107,6 +107,7 @@ class Dashboard:
         self._export_cache: tuple[int, dict[str, bytes]] | None = None
         self._stalled: set[int] = set()  # clients that did not take a download in time
         self._alerts: list = []  # divergence notices on screen, taken down once the run recovers
+        self._alerts_shown = False
         self._stop = threading.Event()
         self._render_thread = threading.Thread(target=self._render, name="smc-render", daemon=True)
         self.live.start()
@@ -258,11 +259,15 @@ class Dashboard:
                     )
                 except Exception:  # a browser that just left
                     log.debug("notification to a closed client")
-        if self._alerts and snap is not None and snap.status in ("running", "paused"):
+        if not self._alerts or snap is None:
+            return
+        if snap.status in ("diverged", "error"):
+            self._alerts_shown = True  # the views now show the stop the notices are about
+        elif self._alerts_shown and snap.status in ("running", "paused"):
             for alert in self._alerts:
                 with contextlib.suppress(Exception):
                     alert.remove()
-            self._alerts = []
+            self._alerts, self._alerts_shown = [], False
 
     def _render(self) -> None:
         last_seq = -1  # newest snapshot drawn in the scene

@@ -231,7 +231,7 @@ def test_divergence_is_reported_and_reset_recovers(restore):
         "(H) => H.notifications().find((n) => n.includes('Simulation diverged'))", timeout=10.0
     )
     assert "USOSMO-SMC diverged" in notice and "usosmo" not in notice
-    assert "s. Both controllers are paused: press Reset." in notice  # sentences end with a period
+    assert re.search(r"\d\. Both controllers are paused: press Reset\.$", notice)  # one sentence each
     assert ui.dash.live.alive
 
     # A divergence stays until Reset, even once the gain is sane again.
