@@ -28,43 +28,57 @@ def status_markdown(snap: LiveSnapshot | None) -> str:
     return head
 
 
-def _fmt(values: list[float]) -> str:
-    return " / ".join(f"{v:.2e}" for v in values)
+def _worst(values: list[float]) -> str:
+    return f"{max(values):.3g}" if values else "–"
+
+
+def headline(snap: LiveSnapshot) -> str | None:
+    """ "USOSMO-SMC: joint error ×N lower, torque variation ×M lower" when both run, else None."""
+    by = {r.name: r.metrics for r in snap.runs if r.metrics}
+    if not {"smc", "usosmo"} <= set(by):
+        return None
+    words = []
+    for what, key in (("joint error", "rms_error_joint"), ("torque variation", "torque_tv_per_s")):
+        a, b = float(np.linalg.norm(by["smc"][key])), float(np.linalg.norm(by["usosmo"][key]))
+        ratio = a / b if b > 0 else math.inf
+        words.append(f"{what} ×{ratio:.0f} lower" if ratio >= 1 else f"{what} ×{1 / ratio:.0f} higher")
+    return "### USOSMO-SMC: " + ", ".join(words)
 
 
 def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
-    """A table of live metrics over the last `window` seconds, one column per controller."""
+    """The headline ratios, then a table over the last `window` seconds with one value per cell:
+    the worst joint's (every joint's value is in the CSV)."""
     if snap is None or not any(r.metrics for r in snap.runs):
         return f"_metrics appear after a moment (over the last {window:g} s)_"
     runs = [r for r in snap.runs if r.metrics]
-    head = f"| last {window:g} s, per joint | " + " | ".join(TITLES[r.name] for r in runs) + " |"
-    rows = [head, "|---" * (len(runs) + 1) + "|"]
-    rows.append("| RMS error [rad] | " + " | ".join(_fmt(r.metrics["rms_error_joint"]) for r in runs) + " |")
-    rows.append(
-        "| torque variation [N m/s] | " + " | ".join(_fmt(r.metrics["torque_tv_per_s"]) for r in runs) + " |"
-    )
-    rows.append(
-        "| observer RMS δ − δ̂ [rad/s²] | "
-        + " | ".join(_fmt(r.metrics["rms_estimation_error"]) for r in runs)
-        + " |"
-    )
-    rows.append(
-        "| switching, sign changes of s [1/s] | "
-        + " | ".join(", ".join(f"{x:.0f}" for x in r.metrics.get("switch_rate", [])) for r in runs)
-        + " |"
-    )
+    rows = []
+    head = headline(snap)
+    if head:
+        rows += [head, ""]
+    rows.append(f"| last {window:g} s, worst joint | " + " | ".join(TITLES[r.name] for r in runs) + " |")
+    rows.append("|---" * (len(runs) + 1) + "|")
+    for label, key in (
+        ("RMS error [rad]", "rms_error_joint"),
+        ("torque variation [N m/s]", "torque_tv_per_s"),
+        ("observer RMS δ − δ̂ [rad/s²]", "rms_estimation_error"),
+        ("switching, sign changes of s [1/s]", "switch_rate"),
+    ):
+        rows.append(f"| {label} | " + " | ".join(_worst(r.metrics.get(key, [])) for r in runs) + " |")
     return "\n".join(rows)
 
 
 def _g(value) -> str:
-    """A gain for reading: one number, or the per-joint values."""
+    """A gain for reading: one number, or the per-joint values (5 significant digits)."""
     if isinstance(value, tuple):
-        return "(" + ", ".join(f"{x:.3g}" for x in value) + ")"
-    return f"{value:.3g}"
+        return "(" + ", ".join(f"{x:.5g}" for x in value) + ")"
+    return f"{value:.5g}"
 
 
 def equations_markdown(snap: LiveSnapshot | None) -> str:
-    """The laws being simulated, in the letter's notation, with the current gains filled in."""
+    """The laws being simulated, in the letter's notation, with the current gains filled in.
+
+    One law per line (Markdown breaks a line only after two spaces); α = 2√30 shows as 10.954.
+    """
     if snap is None:
         return ""
     c = snap.settings.config
@@ -72,21 +86,23 @@ def equations_markdown(snap: LiveSnapshot | None) -> str:
     k = np.add(g.delta_bound, g.rho)
     k_smc = tuple(k.tolist()) if k.ndim else float(k)
     sw = "sign(s)" if g.boundary_layer == 0 else f"sat(s / {_g(g.boundary_layer)})"
-    return f"""\
-**Surface (eq. 7)**  s = ė + β e, with e = φ − φ_d, β = {_g(g.beta)}
-
-**USOSMO-SMC (eq. 9)**  τ = H₀ (φ̈_d − β ė − Γ s − ρ {sw} − δ̂) + V₀ φ̇ + G₀
- with Γ = {_g(g.gamma)}, ρ = {_g(g.rho)}
-
-**Conventional SMC (eq. 12)**  τ = H₀ (φ̈_d − β ė − Γ s − (δ + ρ) {sw}) + V₀ φ̇ + G₀
- with δ + ρ = {_g(k_smc)}
-
-**Observer (eq. 4–5)**  ε = φ̇ − x̂₂
- x̂₂′ = Θ + J τ + δ̂ + π₁ Ψ₁(ε),  δ̂′ = + π₂ Ψ₂(ε)  (the letter prints −π₂: it diverges)
- Ψ₁ = [ε]^½ + α [ε]^³ᐟ²,  Ψ₂ = ½ [ε]⁰ + 2α ε + (3/2) α² [ε]²
- with π₁ = {_g(o.pi1)}, π₂ = {_g(o.pi2)}, α = {_g(o.alpha)}
-
-**Plant (eq. 1)**  (1 + u)(H₀ φ̈ + V₀ φ̇ + G₀) + f_r + k_d τ_d = τ
- with u = {p.uncertainty:g}, k_d = {p.disturbance_scale:g}, friction {"on" if p.friction else "off"}
- δ = φ̈ − Θ − J τ is what the observer estimates ([x]^p = |x|^p sign x).
-"""
+    friction = "on" if p.friction else "off"
+    lines = [
+        f"**Surface (eq. 7)**  s = ė + β e, with e = φ − φ_d, β = {_g(g.beta)}",
+        "",
+        f"**USOSMO-SMC (eq. 9)**  τ = H₀ (φ̈_d − β ė − Γ s − ρ {sw} − δ̂) + V₀ φ̇ + G₀",
+        f"with Γ = {_g(g.gamma)}, ρ = {_g(g.rho)}",
+        "",
+        f"**Conventional SMC (eq. 12)**  τ = H₀ (φ̈_d − β ė − Γ s − (δ + ρ) {sw}) + V₀ φ̇ + G₀",
+        f"with δ + ρ = {_g(k_smc)}",
+        "",
+        "**Observer (eq. 4–5)**  ε = φ̇ − x̂₂",
+        "x̂₂′ = Θ + J τ + δ̂ + π₁ Ψ₁(ε),  δ̂′ = + π₂ Ψ₂(ε)  (the letter prints −π₂: it diverges)",
+        "Ψ₁ = [ε]¹ᐟ² + α [ε]³ᐟ²,  Ψ₂ = ½ [ε]⁰ + 2α ε + (3/2) α² [ε]²",
+        f"with π₁ = {_g(o.pi1)}, π₂ = {_g(o.pi2)}, α = {_g(o.alpha)}",
+        "",
+        "**Plant (eq. 1)**  (1 + u)(H₀ φ̈ + V₀ φ̇ + G₀) + f_r + k_d τ_d = τ",
+        f"with u = {p.uncertainty:g}, k_d = {p.disturbance_scale:g}, friction {friction}",
+        "δ = φ̈ − Θ − J τ is what the observer estimates ([x]ᵖ = |x|ᵖ sign x).",
+    ]
+    return "".join(line + ("  \n" if line else "\n") for line in lines)

@@ -51,14 +51,19 @@ class Plots:
                 error_series.append(
                     {"label": f"{NAMES[name]} |e{j + 1}|", "stroke": _color(name, j), "width": 1.5}
                 )
-        common = {"aspect": 1.6, "legend": {"show": True}}
+        # One cursor for all three charts (uPlot's cursor sync): the values at one instant, everywhere.
+        common = {"aspect": 1.6, "legend": {"show": True}, "cursor": {"sync": {"key": "smc-lab"}}}
         xscale = {"x": {"time": False, "auto": True}}
         with self._folder:
             self.handles = {
                 "delta": gui.add_uplot(
                     data=(x,) + (x,) * (2 * n),
                     series=tuple(delta_series),
-                    title=f"δ̂ (dashed) against true δ [rad/s²], {NAMES[observer_run]} run",
+                    title=(
+                        f"δ̂ (dashed) against true δ [rad/s²], {NAMES[observer_run]} run"
+                        if observer_run == "usosmo"
+                        else "δ̂ (dashed) against true δ [rad/s²]: the observer runs beside the SMC, unused"
+                    ),
                     scales={**xscale, "y": {"auto": True}},
                     **common,
                 ),

@@ -1,0 +1,64 @@
+"""The dashboard's text panels, as pure functions of a snapshot: headline, table and equations."""
+
+from __future__ import annotations
+
+import re
+import time
+
+import pytest
+
+from app.panels import equations_markdown, metrics_markdown, status_markdown
+from smc_core import SimConfig
+from smc_core.live import LiveRun, LiveSettings, Pause, Step
+
+
+@pytest.fixture(scope="module")
+def compare_snapshot(model):
+    """A compare-mode run paused after 6 s: the last 3 s are past the reaching phase."""
+    run = LiveRun(LiveSettings(config=SimConfig(duration=7.0)), model.copy(), playing=False).start()
+    try:
+        deadline = time.monotonic() + 30
+        while (run.snapshot() is None or run.snapshot().status != "paused") and time.monotonic() < deadline:
+            time.sleep(0.02)
+        run.submit(Step(6000))
+        while time.monotonic() < deadline:
+            snap = run.snapshot()
+            if snap.runs and snap.runs[0].state.step == 6000 and all(r.metrics for r in snap.runs):
+                return snap
+            time.sleep(0.02)
+        pytest.fail("no snapshot after 6000 steps")
+    finally:
+        run.submit(Pause())
+        run.stop()
+
+
+def test_the_headline_says_how_much_better_the_observer_fed_controller_is(compare_snapshot):
+    """Both controllers: "USOSMO-SMC: joint error ×N lower, torque variation ×M lower", N, M >= 10."""
+    text = metrics_markdown(compare_snapshot, 3.0)
+    m = re.search(r"USOSMO-SMC: joint error ×(\d+) lower, torque variation ×(\d+) lower", text)
+    assert m and int(m.group(1)) >= 10 and int(m.group(2)) >= 10, text
+
+
+def test_the_table_has_one_value_per_cell(compare_snapshot):
+    """Each cell holds one number (the worst joint's), not three wrapped e-notation values."""
+    rows = [
+        r
+        for r in metrics_markdown(compare_snapshot, 3.0).splitlines()
+        if r.startswith("| ") and "---" not in r
+    ]
+    for row in rows[1:]:
+        cells = [c.strip() for c in row.strip("|").split("|")][1:]
+        assert all(re.fullmatch(r"[-+0-9.e]+|–", c) for c in cells), row
+
+
+def test_the_equations_break_lines_and_keep_the_gains_digits(compare_snapshot):
+    """One law per line (two trailing spaces), no literal ^½, α = 2√30 shown as 10.954 (not 11)."""
+    text = equations_markdown(compare_snapshot)
+    assert "α = 10.954" in text and "^" not in text
+    laws = [line for line in text.split("\n") if line]
+    assert len(laws) >= 12 and all(line.endswith("  ") for line in laws)
+
+
+def test_the_status_says_paused_once(compare_snapshot):
+    """A paused run's status line says "paused" once."""
+    assert status_markdown(compare_snapshot).count("paused") == 1
