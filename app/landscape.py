@@ -72,10 +72,17 @@ class Landscape:
         self.point = gui.add_dropdown("Point (best first)", ("–",), disabled=True)
         self.load = gui.add_button("Load point into the live run", disabled=True)
         self.x.on_update(lambda _: self._default_range(self.x, self.x_lo, self.x_hi))
-        self.y.on_update(lambda _: self._default_range(self.y, self.y_lo, self.y_hi))
+        self.y.on_update(lambda _: self._y_changed())
         self.run.on_click(lambda _: self.start())
         self.cancel.on_click(lambda _: self._cancel.set())
         self.load.on_click(lambda _: self._load())
+
+    def _y_changed(self) -> None:
+        """With y = none the y range means nothing: its inputs are disabled."""
+        off = self.y.value == "none"
+        for handle in (self.y_lo, self.y_hi, self.y_n):
+            handle.disabled = off
+        self._default_range(self.y, self.y_lo, self.y_hi)
 
     def _default_range(self, which, lo, hi) -> None:
         spec = CHOICES.get(which.value)
@@ -168,7 +175,13 @@ class Landscape:
                     k: getattr(getattr(base, PARAMETERS[k].section), PARAMETERS[k].field) for k in variants[0]
                 }
                 sweep_figure(
-                    result, "grid", metric, png, mark=mark, title=f"{base.controller}, {base.duration:g} s"
+                    result,
+                    "grid",
+                    metric,
+                    png,
+                    mark=mark,
+                    mark_label="the live run's point",
+                    title=f"{base.controller}, {base.duration:g} s",
                 )
                 image = (imread(png)[..., :3] * 255).astype(np.uint8)
             scored = sorted(

@@ -381,3 +381,18 @@ def test_two_browsers_moving_gains_at_once_leave_the_run_on_what_the_panel_shows
         a.close()
         b.close()
         dash.controls.load(__import__("app.controls", fromlist=["PRESETS"]).PRESETS["Letter, Table 1"]())
+
+
+def test_with_y_none_the_y_inputs_are_disabled_and_refuse_changes(dash, attacker):
+    """Landscape y = none: the y range and points are disabled, so a client cannot set them."""
+    ls = dash.landscape
+    ls.y.value = "none"
+    try:
+        assert ls.y_lo.disabled and ls.y_hi.disabled and ls.y_n.disabled
+        before = ls.y_n.value
+        attacker.send(update(ls.y_n, 3))
+        time.sleep(0.3)
+        assert ls.y_n.value == before
+    finally:
+        ls.y.value = "pi1"
+    assert not ls.y_n.disabled

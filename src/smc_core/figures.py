@@ -168,12 +168,14 @@ def sweep_figure(
     path: Path,
     *,
     mark: dict[str, float] | None = None,
+    mark_label: str = "the letter",
     title: str = "",
 ) -> None:
     """sweep.png: a heatmap over two parameters, a curve over one, or a histogram for a Monte Carlo.
 
     The value shown is the largest over joints of `metric`; diverged variants are drawn grey (grid)
-    or counted apart (histogram). `mark` puts a star at one parameter point (e.g. the letter's).
+    or counted apart (histogram). `mark` puts a star at one parameter point, named `mark_label` in
+    the legend (the letter's Table 1, or the live run's point).
     """
     from matplotlib.colors import LogNorm
 
@@ -211,7 +213,7 @@ def sweep_figure(
         ax.set_ylabel(label)
         ax.set_title(title)
         if mark is not None and names[0] in mark:
-            ax.axvline(mark[names[0]], color="#ff4136", ls="--", label="the letter")
+            ax.axvline(mark[names[0]], color="#ff4136", ls="--", label=mark_label)
             ax.legend()
     else:
         xs = sorted({r[names[1]] for r in sweep.rows})
@@ -237,7 +239,7 @@ def sweep_figure(
                 ms=16,
                 color="#ff4136",
                 mec="white",
-                label="the letter",
+                label=mark_label,
             )
             ax.legend(loc="upper right")
     _save(fig, path)
