@@ -33,6 +33,7 @@ from .scene import Drawing, Scene, load_urdf
 
 log = logging.getLogger(__name__)
 
+PLOT_PANEL_WIDTH = 400  # [CSS px] (the user can drag its edge)
 SCENE_HZ = 20.0
 PLOT_HZ = 6.0
 METRICS_WINDOW = 3.0  # [s]
@@ -72,7 +73,7 @@ class Dashboard:
             self.live.stop()
             raise
         self.server.gui.configure_theme(
-            control_width="large", dark_mode=False, show_logo=False, show_share_button=False
+            control_width="medium", dark_mode=False, show_logo=False, show_share_button=False
         )
         gui = self.server.gui
         self.status = gui.add_markdown(status_markdown(None))
@@ -85,8 +86,14 @@ class Dashboard:
         self.controls = Controls(self.server, self.live, base)
         with self.controls.tabs.add_tab("Landscape"):
             self.landscape = Landscape(self.server, self.controls, model.copy())
-        self.plots_folder = gui.add_folder("Live plots")
-        self.plots = Plots(self.server, self.plots_folder)
+        # The plots live in a panel of their own, docked right of the 3-D view (the controls dock
+        # left): on a projector the arms and the plot under discussion are on screen together.
+        gui.main_panel.dock_left()
+        self.plot_panel = gui.add_panel()
+        self.plots_tab = self.plot_panel.add_tab("Live plots")
+        self.plot_panel.dock_right()
+        self.plot_panel.set_width(PLOT_PANEL_WIDTH)
+        self.plots = Plots(self.server, self.plots_tab)
         with gui.add_folder("Live metrics"):
             self.metrics = gui.add_markdown(metrics_markdown(None, METRICS_WINDOW))
         with gui.add_folder("Equations being simulated", expand_by_default=False):
@@ -99,6 +106,7 @@ class Dashboard:
         self.scene = Scene(self.server)
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
         self.robot.on_update(self._robot_changed)
+        self._frame_camera(base)
         self._sending: set[int] = set()  # clients whose download is on its way
         self.downloads = collections.Counter()
         """Downloads "sent" and "refused" (a click while that browser's previous one was on its way)."""
@@ -159,8 +167,10 @@ class Dashboard:
         reach = float(np.max(np.linalg.norm(path[:, :2], axis=1))) if path is not None else 1.0
         height = float(np.mean(path[:, 2])) if path is not None else 0.7
         scale = max(0.25, reach / 0.9)
-        look_at = (0.35 * scale, -0.725 * scale, 0.8 * height)
-        position = (look_at[0] + 2.25 * scale, look_at[1] - 1.9 * scale, look_at[2] + 0.85 * scale)
+        # Framed for the space the two docked panels leave: seen more from the front than from the
+        # side, so that the two arms (and their titles) stand apart, and far enough back for both.
+        look_at = (0.3 * scale, -0.7 * scale, 0.75 * height)
+        position = (look_at[0] + 3.1 * scale, look_at[1] - 1.45 * scale, look_at[2] + 0.95 * scale)
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         for client in self.server.get_clients().values():

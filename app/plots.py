@@ -52,7 +52,8 @@ class Plots:
                     {"label": f"{NAMES[name]} |e{j + 1}|", "stroke": _color(name, j), "width": 1.5}
                 )
         # One cursor for all three charts (uPlot's cursor sync): the values at one instant, everywhere.
-        common = {"aspect": 1.6, "legend": {"show": True}, "cursor": {"sync": {"key": "smc-lab"}}}
+        # Wide and short: three charts stack in the plot panel's height on a 720 px projector.
+        common = {"aspect": 2.9, "legend": {"show": True}, "cursor": {"sync": {"key": "smc-lab"}}}
         xscale = {"x": {"time": False, "auto": True}}
         with self._folder:
             self.handles = {

@@ -25,6 +25,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=8.0, help="simulated time before the picture")
     ap.add_argument("--width", type=int, default=1600)
     ap.add_argument("--height", type=int, default=1000)
+    ap.add_argument("--scale", type=float, default=1.0, help="device scale factor (1.5: projector at 150 %%)")
     ap.add_argument("--robot", default="arm3", help="a named arm (default: arm3)")
     args = ap.parse_args()
     dash = Dashboard(port=0, verbose=False)
@@ -37,6 +38,7 @@ def main() -> None:
                 executable_path=str(CHROMIUM),
                 args=list(CHROMIUM_ARGS),
                 viewport={"width": args.width, "height": args.height},
+                device_scale_factor=args.scale,
             )
             try:
                 page = browser.new_page()

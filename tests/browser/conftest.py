@@ -62,6 +62,9 @@ JS_HELPERS = r"""
 class Ui:
     """Drives the page with JavaScript focus and keyboard input; reads the LiveRun's snapshots."""
 
+    helpers = JS_HELPERS
+    """The page helpers (window.__smcTest), for a test that opens a page of its own."""
+
     def __init__(self, page: Any, dash: Any) -> None:
         self.page = page
         self.dash = dash

@@ -97,7 +97,7 @@ def test_every_control_is_present(ui):
         "(H, want) => want.every((l) => H.labels().includes(l)) && H.labels()", list(MAIN_LABELS), 10.0
     )
     assert set(MAIN_LABELS) <= set(labels)
-    assert ui.js("(H) => H.tabs().map((t) => t.title)") == list(TABS)
+    assert ui.js("(H) => H.tabs().map((t) => t.title)") == [*TABS, "Live plots"]  # the plot panel's tab
     for label, options in DROPDOWNS.items():
         assert ui.dropdown_options(label) == options, label
     assert ui.js("(H) => document.getElementById(H.label('Controller').htmlFor).value") == "Compare both"
@@ -439,3 +439,36 @@ def test_the_plots_share_one_cursor(ui):
         timeout=20.0,
     )
     assert len(set(keys)) == 1 and keys[0]
+
+
+@pytest.mark.parametrize(("width", "height"), [(1280, 720), (1600, 1000)])
+def test_the_plots_and_the_arms_share_the_screen(ui, width, height):
+    """At 1280x720 CSS px (a 1080p projector at 150 %) and at 1600x1000, the three plot canvases lie
+    wholly inside the viewport beside the 3-D view, which keeps at least 480 px between the panels."""
+    page = ui.page.context.new_page()
+    try:
+        page.set_viewport_size({"width": width, "height": height})
+        page.goto(ui.dash.url)
+        page.evaluate(ui.helpers)
+        boxes = page.wait_for_function(
+            """() => {
+              const c = window.__smcTest.charts();
+              if (c.length < 3) return null;
+              const r = c.map((e) => e.chart.root.querySelector("canvas").getBoundingClientRect());
+              if (r.some((b) => b.width < 100)) return null;  // not laid out yet
+              return r.map((b) => [b.left, b.top, b.right, b.bottom]);
+            }""",
+            timeout=30_000,
+            polling=200,
+        ).json_value()
+        for left, top, right, bottom in boxes:
+            assert left >= 0 and top >= 0 and right <= width and bottom <= height, (boxes, width, height)
+        scene = page.evaluate(
+            """() => { const plots = Math.min(...window.__smcTest.charts().map(
+                         (e) => e.chart.root.getBoundingClientRect().left));
+                       const row = window.__smcTest.row('Robot').getBoundingClientRect();
+                       return plots - row.right; }"""
+        )
+        assert scene >= 480, scene
+    finally:
+        page.close()
