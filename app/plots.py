@@ -11,7 +11,8 @@ JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2"
 SMC_COLORS = ("#d62728", "#ff9896", "#bcbd22", "#e7969c", "#ad494a", "#843c39", "#7f7f7f")
 NAMES = {"smc": "SMC", "usosmo": "USOSMO"}
 ERROR_FLOOR = 1e-9
-"""|e| is drawn on a log scale; smaller values are drawn at this floor [rad]."""
+"""|e| is drawn as log10 |e|; smaller values are drawn at this floor [rad]."""
+ERROR_TITLE = "Tracking error log₁₀|φ − φ_d| (−6 = 1e-6 rad)"
 
 
 def _color(name: str, j: int) -> str:
@@ -49,7 +50,7 @@ class Plots:
                     {"label": f"{NAMES[name]} τ{j + 1}", "stroke": _color(name, j), "width": 1}
                 )
                 error_series.append(
-                    {"label": f"{NAMES[name]} |e{j + 1}|", "stroke": _color(name, j), "width": 1.5}
+                    {"label": f"{NAMES[name]} log₁₀|e{j + 1}|", "stroke": _color(name, j), "width": 1.5}
                 )
         # One cursor for all three charts (uPlot's cursor sync): the values at one instant, everywhere.
         # Wide and short: three charts stack in the plot panel's height on a 720 px projector.
@@ -75,11 +76,15 @@ class Plots:
                     scales={**xscale, "y": {"auto": True}},
                     **common,
                 ),
+                # uPlot's own log axis labels 1e-6 and 1e-4 both "0" (its number format keeps three
+                # decimals, and viser passes no formatter function): the chart plots the exponent
+                # instead, so each tick names its decade (-6 is 1e-6 rad).
                 "error": gui.add_uplot(
-                    data=(x,) + (np.ones(2),) * (len(names) * n),
+                    data=(x,) + (np.zeros(2),) * (len(names) * n),
                     series=tuple(error_series),
-                    title="Tracking error |φ − φ_d| [rad], log scale",
-                    scales={**xscale, "y": {"distr": 3, "log": 10}},
+                    title=ERROR_TITLE,
+                    scales={**xscale, "y": {"auto": True}},
+                    axes=({}, {"incrs": [1, 2, 3]}),  # ticks on whole decades
                     **common,
                 ),
             }
@@ -107,7 +112,9 @@ class Plots:
             r = by_name.get(name)
             for j in range(n):
                 tau.append(r.window["tau"][-m:, j] if r else np.zeros(m))
-                err.append(np.maximum(np.abs(r.window["error"][-m:, j]), ERROR_FLOOR) if r else np.ones(m))
+                err.append(
+                    np.log10(np.maximum(np.abs(r.window["error"][-m:, j]), ERROR_FLOOR)) if r else np.zeros(m)
+                )
         with self._server.atomic():
             self.handles["delta"].data = (t, *delta)
             self.handles["tau"].data = (t, *tau)

@@ -21,7 +21,7 @@ pytest.importorskip("playwright.sync_api")
 pytestmark = pytest.mark.browser
 
 DELTA_TITLE = "δ̂ (dashed) against true δ"
-CHART_TITLES = (DELTA_TITLE, "Torques τ [N m]", "Tracking error |φ − φ_d| [rad], log scale")
+CHART_TITLES = (DELTA_TITLE, "Torques τ [N m]", "Tracking error log₁₀|φ − φ_d| (−6 = 1e-6 rad)")
 TABS = {
     "Controller (eq. 9, 12)": ("β slope", "Γ reaching", "ρ switching", "δ bound (SMC)", "φ_b layer"),
     "Observer (eq. 4–5)": ("π₁ observer", "π₂ observer", "α observer"),
@@ -472,3 +472,24 @@ def test_the_plots_and_the_arms_share_the_screen(ui, width, height):
         assert scene >= 480, scene
     finally:
         page.close()
+
+
+def test_the_error_axis_names_its_decades(ui):
+    """The tracking-error chart's y ticks are distinct decade exponents (uPlot's log axis had shown
+    1e-6 and 1e-4 both as "0"); its data are log10 |e| between the 1e-9 floor and 1."""
+    got = ui.wait_js(
+        """(H) => {
+          const e = H.chart("Tracking error");
+          if (!e || e.chart.data[0].length < 10 || !e.chart.axes[1]._values) return null;
+          let lo = Infinity, hi = -Infinity;
+          for (const s of e.chart.data.slice(1)) {
+            for (const v of s) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+          }
+          return {ticks: e.chart.axes[1]._values, lo, hi};
+        }""",
+        timeout=20.0,
+    )
+    assert got["lo"] >= -9.0 and got["hi"] <= 0.5, got
+    ticks = [t for t in got["ticks"] if t not in (None, "")]
+    assert ticks and all(float(t) == int(float(t)) for t in ticks), got  # whole decades only
+    assert len(set(ticks)) == len(ticks), got
