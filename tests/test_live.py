@@ -8,23 +8,13 @@ import time
 
 import numpy as np
 import pytest
+from waiting import wait_for
 
 from smc_core import SimConfig, SmcGains
 from smc_core.live import Apply, LiveRun, LiveSettings, Pause, Play, Reset, Step, steps_due
 from smc_core.simulation import Simulation
 
 SHORT = SimConfig(duration=3.0)
-
-
-def wait_for(predicate, timeout: float = 20.0):
-    """Poll until predicate() is truthy; return its value (fail the test on timeout)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.01)
-    pytest.fail(f"condition not met within {timeout} s")
 
 
 @pytest.fixture

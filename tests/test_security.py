@@ -14,22 +14,12 @@ from collections.abc import Iterator
 
 import pytest
 from viser import _messages
+from waiting import wait_for
 from wsclient import WsClient
 
 from app.dashboard import Dashboard, queued_download_bytes
 from app.landscape import DURATION, MAX_POINTS
 from smc_core.live import Pause, Play, Reset
-
-
-def wait_for(predicate, timeout: float = 10.0, what: str = ""):
-    """Poll until predicate() is truthy; return its value (fail the test on timeout)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.02)
-    pytest.fail(f"{what or 'condition'} not met within {timeout} s")
 
 
 @pytest.fixture(scope="module")
