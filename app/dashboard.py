@@ -160,6 +160,14 @@ class Dashboard:
             self.landscape.model = self._model
             self.live.submit(ChangeRobot(model, self.controls.use_robot(base)))
             self._frame_camera(base)
+        # The gains, plant sizing and task are the new arm's: say so, since the sliders just moved.
+        for client in self.server.get_clients().values():
+            with contextlib.suppress(Exception):  # a browser that just left
+                client.add_notification(
+                    f"Robot: {spec.title}",
+                    "Gains, disturbance sizing and task are now this arm's defaults.",
+                    auto_close_seconds=6,
+                )
 
     def _frame_camera(self, config) -> None:
         """Point every camera at both arms, scaled to this arm's path."""

@@ -290,6 +290,7 @@ def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
     ui.select_option("Robot", "ur5")
     snap = ui.wait_snapshot(lambda s: len(s.joint_names) == 6 and s.status == "running", 60.0, "UR5 running")
     assert snap.joint_names[0] == "shoulder_pan_joint"
+    ui.wait_js("(H) => H.notifications().some((n) => n.includes('now this arm'))", timeout=10.0)
     ui.wait_js(
         "(H, n) => window.__viserTestpoints.rendererInfo.render.triangles > n", triangles * 3, timeout=60.0
     )
