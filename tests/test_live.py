@@ -222,7 +222,7 @@ def test_a_slow_reference_does_not_block_the_simulation_thread(model, monkeypatc
 
 
 def test_plot_windows_keep_the_chattering_band_and_the_switching_rate_is_live(paused):
-    """After 2 s of the SMC, the plotted torque window holds the log window's min and max per joint,
+    """After 2 s of the SMC, the plotted torque window holds the log's min and max over its span,
     in at most plot_points rows; a 0.1 s window is every sample; s switches hundreds of times a second."""
     settings = LiveSettings(mode="smc", config=SHORT)
     paused.submit(Apply(settings))
@@ -231,7 +231,9 @@ def test_plot_windows_keep_the_chattering_band_and_the_switching_rate_is_live(pa
         lambda: paused.snapshot().runs and paused.snapshot().runs[0].state.step == 2000 and paused.snapshot()
     )
     window = snap.runs[0].window
-    sim_tau = paused._sims[0].log.tail(5000)["tau"]
+    log = paused._sims[0].log
+    span = (log.array("t") >= window["t"][0]) & (log.array("t") <= window["t"][-1])  # whole buckets
+    sim_tau = log.array("tau")[span]
     assert np.array_equal(window["tau"].max(axis=0), sim_tau.max(axis=0))
     assert np.array_equal(window["tau"].min(axis=0), sim_tau.min(axis=0))
     assert len(window["t"]) <= 152 and np.all(np.diff(window["t"]) > 0)
@@ -240,3 +242,26 @@ def test_plot_windows_keep_the_chattering_band_and_the_switching_rate_is_live(pa
     paused.submit(Apply(short))
     snap = wait_for(lambda: paused.snapshot().settings == short and paused.snapshot())
     assert len(snap.runs[0].window["t"]) == 100  # every sample of the last 0.1 s at 1 ms
+
+
+def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
+    """The window built from cached per-block buckets equals the envelope of the rows it covers,
+    as the log grows across block boundaries (each redraw reduces only the open rows)."""
+    from smc_core.decimate import envelope
+
+    config = SimConfig(duration=20.0, dt=1e-3)
+    run = LiveRun(LiveSettings(config=config, plot_window=20.0), model.copy(), playing=False)
+    sim = Simulation(config, model)
+    stride = -(-20_000 // 75)  # 20 s at 1 ms in buckets for 150 points
+    for steps in (3000, 5000, 4100, 7000):
+        sim.advance(steps)
+        window = run._window(sim)
+        rows = sim.log.matrix()
+        start = round(window["t"][0] / config.dt)
+        t, columns = envelope(
+            np.arange(start, len(rows)), rows[start:, 0], run._plot_columns(sim.log, rows[start:]), stride
+        )
+        assert np.array_equal(window["t"], t)
+        assert np.array_equal(window["tau"], columns[:, 6:9]) and np.array_equal(
+            window["error"], columns[:, 9:]
+        )

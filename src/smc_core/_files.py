@@ -90,11 +90,3 @@ def staged(folder: str | Path, remove: Iterable[str] = ()) -> Iterator[Path]:
                     (folder / name).unlink(missing_ok=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-
-
-def write_set(folder: str | Path, files: dict[str, Content], remove: Iterable[str] = ()) -> None:
-    """Replace a set of files in `folder` together (see `staged`)."""
-    with staged(folder, remove) as tmp:
-        for name, content in files.items():
-            with open(tmp / name, "wb") as f:
-                _write(f, content)

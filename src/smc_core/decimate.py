@@ -11,7 +11,65 @@ signal. With few samples (at most two per bucket) every sample is kept.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
+
+
+class Fragments(NamedTuple):
+    """Per bucket met in one stretch of samples: its id, first and last instant, min and max.
+
+    A bucket cut by the stretch's ends appears in two stretches; `merge` joins them. Fragments of a
+    stretch that no longer changes (a packed block of the log) can be kept and reused.
+    """
+
+    bucket: np.ndarray
+    t_first: np.ndarray
+    t_last: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+def fragments(step: np.ndarray, t: np.ndarray, Y: np.ndarray, stride: int) -> Fragments:
+    """The buckets (bucket = step // stride) of one stretch of ascending steps, with their extremes."""
+    step = np.asarray(step)
+    t = np.asarray(t, dtype=float)
+    Y = np.asarray(Y, dtype=float)
+    if len(t) == 0:
+        empty = np.empty((0, Y.shape[1] if Y.ndim == 2 else 0))
+        return Fragments(np.empty(0, np.int64), np.empty(0), np.empty(0), empty, empty)
+    bucket = step // stride
+    starts = np.flatnonzero(np.r_[True, bucket[1:] != bucket[:-1]])
+    ends = np.r_[starts[1:], len(t)] - 1
+    return Fragments(
+        bucket[starts],
+        t[starts],
+        t[ends],
+        np.minimum.reduceat(Y, starts, axis=0),
+        np.maximum.reduceat(Y, starts, axis=0),
+    )
+
+
+def merge(parts: list[Fragments]) -> tuple[np.ndarray, np.ndarray]:
+    """Join the fragments of consecutive stretches into the envelope (see `envelope`)."""
+    f = Fragments(*(np.concatenate(x) for x in zip(*parts)))
+    if len(f.bucket) == 0:
+        return f.t_first, f.lo
+    starts = np.flatnonzero(np.r_[True, f.bucket[1:] != f.bucket[:-1]])
+    ends = np.r_[starts[1:], len(f.bucket)] - 1
+    t0, t1 = f.t_first[starts], f.t_last[ends]
+    lo = np.minimum.reduceat(f.lo, starts, axis=0)
+    hi = np.maximum.reduceat(f.hi, starts, axis=0)
+    pair = t1 > t0  # buckets with two or more samples give two points
+    count = len(starts) + int(pair.sum())
+    t_out = np.empty(count)
+    Y_out = np.empty((count, lo.shape[1]))
+    first = np.arange(len(starts)) + np.r_[0, np.cumsum(pair)[:-1]]  # where each bucket's points go
+    t_out[first] = t0
+    Y_out[first] = lo  # a bucket of one sample: lo == hi == the sample
+    t_out[first[pair] + 1] = t1[pair]
+    Y_out[first[pair] + 1] = hi[pair]
+    return t_out, Y_out
 
 
 def envelope(step: np.ndarray, t: np.ndarray, Y: np.ndarray, stride: int) -> tuple[np.ndarray, np.ndarray]:
@@ -22,26 +80,11 @@ def envelope(step: np.ndarray, t: np.ndarray, Y: np.ndarray, stride: int) -> tup
     bucket of one sample gives that sample. t_out is strictly ascending, so that it can be a
     plot's x axis shared by every column.
     """
-    step = np.asarray(step)
     t = np.asarray(t, dtype=float)
     Y = np.asarray(Y, dtype=float)
     if stride <= 1 or len(t) < 3:
         return t, Y
-    bucket = step // stride
-    starts = np.flatnonzero(np.r_[True, bucket[1:] != bucket[:-1]])
-    ends = np.r_[starts[1:], len(t)] - 1  # last index of each bucket
-    lo = np.minimum.reduceat(Y, starts, axis=0)
-    hi = np.maximum.reduceat(Y, starts, axis=0)
-    pair = ends > starts  # buckets with two or more samples give two points
-    count = len(starts) + int(pair.sum())
-    t_out = np.empty(count)
-    Y_out = np.empty((count, Y.shape[1]))
-    first = np.arange(len(starts)) + np.r_[0, np.cumsum(pair)[:-1]]  # where each bucket's points go
-    t_out[first] = t[starts]
-    Y_out[first] = np.where(pair[:, None], lo, Y[starts])
-    t_out[first[pair] + 1] = t[ends[pair]]
-    Y_out[first[pair] + 1] = hi[pair]
-    return t_out, Y_out
+    return merge([fragments(step, t, Y, stride)])
 
 
 def switch_rate(s: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -22,9 +22,10 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from .decimate import envelope, switch_rate
+from .decimate import Fragments, fragments, merge, switch_rate
 from .errors import ConfigError, SimulationDiverged, SmcError
 from .ik import Reference
+from .log import CHUNK, RunLog
 from .metrics import rms, total_variation_per_second
 from .model import RobotModel
 from .simulation import SimConfig, Simulation, Snapshot, make_reference
@@ -224,6 +225,8 @@ class LiveRun:
         self._building: tuple[tuple, Future] | None = None  # the reference being computed, if any
         self._builder = ThreadPoolExecutor(max_workers=1, thread_name_prefix="smc-reference")
         self._deferred: list[Command] = []  # Step commands that came while preparing
+        # Plot buckets of each packed log block, per controller, for one (log, stride).
+        self._fragment_cache: dict[str, tuple[tuple, dict[int, Fragments]]] = {}
         self._path = np.zeros((0, 3))
         self._seq = 0
         self._published_status: Status | None = None
@@ -556,15 +559,38 @@ class LiveRun:
 
         Decimated by envelope (each bucket's min and max, buckets anchored to the step index), so
         that switching at every step shows as the band it fills; a window of at most plot_points
-        steps is every sample. "error" is |q - q_des|, decimated as such.
+        steps is every sample. "error" is |q - q_des|, decimated as such. The buckets of the log's
+        packed blocks are computed once and kept (a 20 s window at 0.1 ms is 200 000 rows: only the
+        open rows are reduced at each redraw); the window starts at a whole bucket.
         """
-        dt = sim.config.dt
-        count = max(1, round(self._settings.plot_window / dt))
-        w = sim.log.tail(count, blocks=("q", "q_des", "tau", "delta", "delta_hat"))
-        n = w["tau"].shape[1]
-        columns = np.hstack([w["delta"], w["delta_hat"], w["tau"], np.abs(w["q"] - w["q_des"])])
+        log = sim.log
+        n = log.n
+        count = max(1, round(self._settings.plot_window / sim.config.dt))
         stride = 1 if count <= self._plot_points else -(-count // (self._plot_points // 2))
-        t, columns = envelope(np.rint(w["t"] / dt).astype(np.int64), w["t"], columns, stride)
+        if stride == 1:
+            rows = log.tail_matrix(count)
+            t, columns = rows[:, 0], self._plot_columns(log, rows)
+        else:
+            blocks, open_rows = log.pieces()
+            total = len(blocks) * CHUNK + len(open_rows)
+            first_bucket = max(0, total - count) // stride
+            key = (id(log), stride)
+            owner, cache = self._fragment_cache.get(sim.config.controller, (None, {}))
+            if owner != key:  # a new log (reset, restart) or another bucket size
+                cache = {}
+                self._fragment_cache[sim.config.controller] = (key, cache)
+            parts = []
+            for i, block in enumerate(blocks):
+                if (i + 1) * CHUNK <= first_bucket * stride:
+                    continue  # wholly before the window
+                if i not in cache:
+                    cache[i] = self._fragments(log, block, i * CHUNK, stride)
+                parts.append(cache[i])
+            parts.append(self._fragments(log, open_rows, len(blocks) * CHUNK, stride))
+            keep = [
+                p._replace(**{f: getattr(p, f)[p.bucket >= first_bucket] for f in p._fields}) for p in parts
+            ]
+            t, columns = merge(keep)
         return {
             "t": t,
             "delta": columns[:, :n],
@@ -572,6 +598,24 @@ class LiveRun:
             "tau": columns[:, 2 * n : 3 * n],
             "error": columns[:, 3 * n :],
         }
+
+    @staticmethod
+    def _plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
+        """delta, delta_hat, tau and |q - q_des| of log rows, side by side (N, 4n)."""
+        c = log.columns
+        return np.hstack(
+            [
+                rows[:, c("delta")],
+                rows[:, c("delta_hat")],
+                rows[:, c("tau")],
+                np.abs(rows[:, c("q")] - rows[:, c("q_des")]),
+            ]
+        )
+
+    def _fragments(self, log: RunLog, rows: np.ndarray, first_row: int, stride: int) -> Fragments:
+        """Bucket extremes of `rows`, the log's rows from `first_row` on (row k is step k)."""
+        steps = np.arange(first_row, first_row + len(rows))
+        return fragments(steps, rows[:, 0], self._plot_columns(log, rows), stride)
 
     def _view(self, sim: Simulation) -> RunView:
         state = sim.snapshot()

@@ -92,20 +92,35 @@ class RunLog:
         cols = self.matrix()[:, self._columns(name)]
         return cols[:, 0] if name == "t" else cols
 
-    def tail(
-        self, count: int, *, stride: int = 1, blocks: tuple[str, ...] = _BLOCKS
-    ) -> dict[str, np.ndarray]:
-        """Every `stride`-th of the last `count` rows (ending with the newest), as arrays by block name.
+    def pieces(self) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+        """Every row as (packed blocks, the open rows): block i holds rows i CHUNK .. (i+1) CHUNK - 1.
 
-        Cheap for a short window: only the packed blocks that hold those rows are touched. Safe to
-        call from another thread while the simulation appends.
+        Packed blocks never change (a caller may cache what it derives from one); the open rows
+        are a fresh (m, 1 + 6n) array. Safe while another thread appends.
         """
+        blocks, rows = self._state
+        rows = rows[:]
+        return blocks, np.array(rows, dtype=float).reshape(len(rows), self.width)
+
+    def columns(self, name: str) -> slice:
+        """Where block `name` ("t", "q", "q_des", ...) sits in a row."""
+        return self._columns(name)
+
+    def tail_matrix(self, count: int) -> np.ndarray:
+        """The last `count` rows as one (m, 1 + 6n) array, m <= count (only the blocks that hold
+        them are touched). Safe while another thread appends."""
         packed, rows = self._state
         rows = rows[:]
         need = max(0, count - len(rows))
         parts = list(packed[max(0, len(packed) - -(-need // CHUNK)) :]) if need else []
         tail = np.concatenate([*parts, np.array(rows, dtype=float).reshape(len(rows), self.width)])
-        tail = tail[len(tail) - min(count, len(tail)) :] if count > 0 else tail[:0]
+        return tail[len(tail) - min(count, len(tail)) :] if count > 0 else tail[:0]
+
+    def tail(
+        self, count: int, *, stride: int = 1, blocks: tuple[str, ...] = _BLOCKS
+    ) -> dict[str, np.ndarray]:
+        """Every `stride`-th of the last `count` rows (ending with the newest), as arrays by block name."""
+        tail = self.tail_matrix(count)
         if stride > 1:
             tail = tail[(len(tail) - 1) % stride :: stride]
         out = {"t": tail[:, 0]}
