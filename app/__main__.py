@@ -98,6 +98,11 @@ def parser() -> argparse.ArgumentParser:
         "--urdf", type=Path, default=DEFAULT_URDF, help="robot description (default: the letter's arm)"
     )
     ap.add_argument("--ee", default="ee", help="end-effector frame (default: ee)")
+    ap.add_argument(
+        "--presenter",
+        action="store_true",
+        help="start in presenter view: larger plots and type, for a projector (a switch on the page too)",
+    )
     return ap
 
 
@@ -128,7 +133,13 @@ def main(argv: list[str] | None = None) -> int:
     limits = GuardLimits(allowed_hosts=tuple(args.allow_host), allowed_origins=tuple(args.allow_origin))
     try:
         dash = Dashboard(
-            host=args.host, port=port, urdf=args.urdf, ee_frame=args.ee, verbose=False, limits=limits
+            host=args.host,
+            port=port,
+            urdf=args.urdf,
+            ee_frame=args.ee,
+            verbose=False,
+            limits=limits,
+            presenter=args.presenter,
         )
     except (SmcError, RuntimeError) as exc:
         print(f"smc-lab: error: {exc}", file=sys.stderr)

@@ -6,6 +6,7 @@ submits it (idempotent, so several callbacks at once are harmless).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import threading
@@ -62,6 +63,8 @@ MODES = {"Compare both": "compare", "USOSMO-SMC (eq. 9)": "usosmo", "Conventiona
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}
 TASKS = {"Cartesian path (IK)": "cartesian", "Joint sinusoids (no IK)": "joint"}
 WINDOWS = {"0.1 s (every sample)": 0.1, "1 s": 1.0, "5 s": 5.0, "20 s": 20.0}
+STEPS = {"1 control step": None, "10 ms": 0.01, "100 ms": 0.1}
+"""What Step advances: one control step, or this many seconds of simulation [s]."""
 DTS = {"0.1 ms": 1e-4, "0.2 ms": 2e-4, "0.5 ms": 5e-4, "1 ms": 1e-3, "2 ms": 2e-3, "5 ms": 5e-3}
 
 
@@ -105,7 +108,10 @@ PRESETS: dict[str, Callable[[], dict[str, object]]] = {
 class Controls:
     """The shared control panel (every browser sees and drives the same run)."""
 
-    def __init__(self, server: viser.ViserServer, live: LiveRun, base: SimConfig) -> None:
+    def __init__(
+        self, server: viser.ViserServer, live: LiveRun, base: SimConfig, plot_container=None
+    ) -> None:
+        """`plot_container` (a tab or folder) holds the plot-window choice; the panel itself if None."""
         self._server = server
         self._live = live
         self._base = base
@@ -117,6 +123,9 @@ class Controls:
         """The settings last accepted by the core (what the run uses)."""
         gui = server.gui
         self.run_buttons = gui.add_button_group("Run", ("Play", "Pause", "Step", "Reset"))
+        self.step_size = gui.add_dropdown(
+            "Step by", tuple(STEPS), initial_value="1 control step", hint="what Step (and the N key) advances"
+        )
         self.mode = gui.add_dropdown("Controller", tuple(MODES), initial_value="Compare both")
         self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value="1×")
         self.dt = gui.add_dropdown("dt (control period)", tuple(DTS), initial_value="1 ms")
@@ -127,19 +136,20 @@ class Controls:
             hint="the letter's path, or sinusoids per joint",
         )
         self.loop = gui.add_checkbox("Loop the 20 s task", True)
-        self.window = gui.add_dropdown(
-            "Plot window",
-            tuple(WINDOWS),
-            initial_value="5 s",
-            hint="how many seconds the plots show; longer windows draw each bucket's min and max",
-        )
+        with plot_container if plot_container is not None else contextlib.nullcontext():
+            self.window = gui.add_dropdown(
+                "Plot window",
+                tuple(WINDOWS),
+                initial_value="5 s",
+                hint="how many seconds the plots show; longer windows draw each bucket's min and max",
+            )
         self.sliders: dict[str, viser.GuiInputHandle] = {}
         self._tabs: dict[str, viser.GuiTabHandle] = {}
         self.per_joint: dict[str, list[viser.GuiInputHandle]] = {}
         """Per-joint sliders of each gain (key "smc.beta", ...), in each tab's "Per joint" folder."""
         self._per_joint_folders: list[viser.GuiFolderHandle] = []
         self.tabs = tabs = gui.add_tab_group()
-        titles = {"smc": "Controller (eq. 9, 12)", "observer": "Observer (eq. 4–5)", "plant": "Plant"}
+        titles = {"smc": "Controller", "observer": "Observer", "plant": "Plant"}  # one row of tabs
         for section, title in titles.items():
             self._tabs[section] = tab = tabs.add_tab(title)
             with tab:
@@ -178,25 +188,43 @@ class Controls:
         # A, S, D, Q, E or the arrows: those move viser's camera.
         for label, key, command, what in (
             ("Play / pause", "space", None, "run or pause the simulation"),
-            ("Step", "N", Step(), "advance one control step (when paused)"),
+            ("Step", "N", "step", "advance by the chosen step (when paused)"),
             ("Reset", "R", Reset(), "back to t = 0"),
         ):
             handle = gui.add_command(label, hotkey=key, description=what)
-            handle.on_trigger(lambda _, c=command: self._live.submit(c if c is not None else self._toggle()))
+            handle.on_trigger(lambda _, c=command: self._live.submit(self._command(c)))
         self._applied = self.settings()
+
+    @property
+    def applied(self) -> LiveSettings:
+        """The settings last accepted by the core (what the run uses)."""
+        assert self._applied is not None
+        return self._applied
 
     def _reset_defaults(self) -> None:
         with self._lock:
             self.preset.value = "Letter, Table 1"
             self.load(PRESETS["Letter, Table 1"]())
 
-    def _toggle(self):
-        snap = self._live.snapshot()
-        return Pause() if snap is not None and snap.playing else Play()
+    def _command(self, command):
+        """The command a hotkey stands for now (Play or Pause; a Step of the chosen size)."""
+        if command is None:
+            snap = self._live.snapshot()
+            return Pause() if snap is not None and snap.playing else Play()
+        if command == "step":
+            return self.step()
+        return command
+
+    def step(self) -> Step:
+        """A Step of the size chosen in "Step by" (at least one control step)."""
+        seconds = STEPS[self.step_size.value]
+        dt = self._applied.config.dt if self._applied is not None else self._base.dt
+        return Step(1 if seconds is None else max(1, round(seconds / dt)))
 
     def _run_clicked(self, event: viser.GuiEvent) -> None:
-        commands = {"Play": Play(), "Pause": Pause(), "Step": Step(), "Reset": Reset()}
-        self._live.submit(commands[self.run_buttons.value])
+        commands = {"Play": Play(), "Pause": Pause(), "Reset": Reset()}
+        value = self.run_buttons.value
+        self._live.submit(self.step() if value == "Step" else commands[value])
 
     def build_per_joint(self, n: int) -> None:
         """(Re)make the "Per joint" folders: one slider per joint for each gain, set to the gain's value."""

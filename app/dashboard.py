@@ -28,12 +28,12 @@ from .controls import Controls
 from .guard import GuardLimits, MessageGuard
 from .landscape import Landscape
 from .panels import equations_markdown, metrics_markdown, status_markdown
-from .plots import Plots
-from .scene import Drawing, Scene, load_urdf
+from .plots import Plots, PlotView
+from .scene import Drawing, Scene, camera_pose, load_urdf
 
 log = logging.getLogger(__name__)
 
-PLOT_PANEL_WIDTH = 400  # [CSS px] (the user can drag its edge)
+PLOT_PANEL_WIDTH = {False: 500, True: 660}  # [CSS px], normal and presenter view (the user can drag its edge)
 SCENE_HZ = 20.0
 PLOT_HZ = 6.0
 METRICS_WINDOW = 3.0  # [s]
@@ -54,6 +54,7 @@ class Dashboard:
         playing: bool = True,
         verbose: bool = True,
         limits: GuardLimits | None = None,
+        presenter: bool = False,
     ) -> None:
         if urdf == DEFAULT_URDF and ee_frame == "ee":
             spec, model = robots.get("arm3"), RobotModel()
@@ -81,19 +82,36 @@ class Dashboard:
         self.robot = gui.add_dropdown(
             "Robot", choices, initial_value=spec.name, hint="rebuilds the scene and plots"
         )
+        self.presenter = gui.add_checkbox(
+            "Presenter view", presenter, hint="larger plots and type for a projector (every page)"
+        )
         self._model = model
         self._robot_lock = threading.Lock()
-        self.controls = Controls(self.server, self.live, base)
-        with self.controls.tabs.add_tab("Landscape"):
-            self.landscape = Landscape(self.server, self.controls, model.copy())
         # The plots live in a panel of their own, docked right of the 3-D view (the controls dock
         # left): on a projector the arms and the plot under discussion are on screen together.
         gui.main_panel.dock_left()
         self.plot_panel = gui.add_panel()
         self.plots_tab = self.plot_panel.add_tab("Live plots")
+        landscape_tab = self.plot_panel.add_tab("Landscape")
         self.plot_panel.dock_right()
-        self.plot_panel.set_width(PLOT_PANEL_WIDTH)
-        self.plots = Plots(self.server, self.plots_tab)
+        self.plot_panel.set_width(PLOT_PANEL_WIDTH[presenter])
+        with self.plots_tab:
+            options = gui.add_folder("Plot options", expand_by_default=False)
+        self.controls = Controls(self.server, self.live, base, plot_container=options)
+        with options:
+            self.joint = gui.add_dropdown(
+                "Joints", ("all",), initial_value="all", hint="which joints the plots show"
+            )
+            self.hold = gui.add_checkbox(
+                "Hold y scales", False, hint="keep the δ and τ plots' ranges (a spike does not rescale them)"
+            )
+        self.plots = Plots(self.server, self.plots_tab, PlotView(presenter=presenter))
+        self._joint_options(model)
+        self.joint.on_update(lambda _: self.plots.set_view(joint=self._joint_index()))
+        self.hold.on_update(lambda _: self.plots.set_view(hold=bool(self.hold.value)))
+        self.presenter.on_update(lambda _: self._set_presenter(bool(self.presenter.value)))
+        with landscape_tab:
+            self.landscape = Landscape(self.server, self.controls, model.copy())
         with gui.add_folder("Live metrics"):
             self.metrics = gui.add_markdown(metrics_markdown(None, METRICS_WINDOW))
         with gui.add_folder("Equations being simulated", expand_by_default=False):
@@ -107,6 +125,9 @@ class Dashboard:
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
         self.robot.on_update(self._robot_changed)
         self._frame_camera(base)
+        self._framed_aspect: dict[int, float] = {}  # per client: the canvas aspect its camera was framed for
+        self.server.on_client_connect(self._client_connected)
+        self.server.on_client_disconnect(lambda client: self._framed_aspect.pop(client.client_id, None))
         self._sending: set[int] = set()  # clients whose download is on its way
         self.downloads = collections.Counter()
         """Downloads "sent" and "refused" (a click while that browser's previous one was on its way)."""
@@ -136,6 +157,22 @@ class Dashboard:
         self.live.stop()
         self.server.stop()
 
+    def _joint_options(self, model: RobotModel) -> None:
+        """The joint choices of this arm ("all", then "1 shoulder", ...)."""
+        options = ("all", *(f"{j + 1} {name}" for j, name in enumerate(model.joint_names)))
+        self.joint.options = options
+        self.joint.value = "all"
+
+    def _joint_index(self) -> int | None:
+        value = self.joint.value
+        return None if value == "all" else int(value.split()[0]) - 1
+
+    def _set_presenter(self, on: bool) -> None:
+        """Presenter view on every page: a wider plot panel, larger type, taller charts."""
+        self.plot_panel.set_width(PLOT_PANEL_WIDTH[on])
+        self.plots.set_view(presenter=on)
+        self._frame_camera(self.controls.applied.config)
+
     def _robot_changed(self, event: viser.GuiEvent) -> None:
         """Load the chosen arm here (a pool thread), then hand it to the simulation thread."""
         with self._robot_lock:
@@ -159,6 +196,7 @@ class Dashboard:
             self._model = model.copy()
             self.landscape.model = self._model
             self.live.submit(ChangeRobot(model, self.controls.use_robot(base)))
+            self._joint_options(model)
             self._frame_camera(base)
         # The gains, plant sizing and task are the new arm's: say so, since the sliders just moved.
         for client in self.server.get_clients().values():
@@ -169,22 +207,37 @@ class Dashboard:
                     auto_close_seconds=6,
                 )
 
-    def _frame_camera(self, config) -> None:
-        """Point every camera at both arms, scaled to this arm's path."""
+    def _client_connected(self, client: viser.ClientHandle) -> None:
+        """Frame a new page's camera for its canvas, and again whenever the canvas changes shape (the
+        page is resized, a panel is docked or dragged): the camera messages tell its size."""
+
+        def reframe(camera: viser.CameraHandle) -> None:
+            framed = self._framed_aspect.get(client.client_id)
+            if camera.image_width > 0 and (framed is None or abs(camera.aspect / framed - 1.0) > 0.05):
+                self._frame_camera(self.controls.applied.config, {client.client_id: client})
+
+        client.camera.on_update(reframe)
+        reframe(client.camera)
+
+    def _frame_camera(self, config, clients=None) -> None:
+        """Point the cameras at both arms, framed for each browser's 3-D canvas (the space the docked
+        panels leave: a narrow one gets a camera further back)."""
         path = config.task.position(config.times()[::50]) if hasattr(config.task, "position") else None
-        reach = float(np.max(np.linalg.norm(path[:, :2], axis=1))) if path is not None else 1.0
-        height = float(np.mean(path[:, 2])) if path is not None else 0.7
-        scale = max(0.25, reach / 0.9)
-        # Framed for the space the two docked panels leave: seen more from the front than from the
-        # side, so that the two arms (and their titles) stand apart, and far enough back for both.
-        look_at = (0.3 * scale, -0.7 * scale, 0.75 * height)
-        position = (look_at[0] + 3.1 * scale, look_at[1] - 1.45 * scale, look_at[2] + 0.95 * scale)
+        if path is None:  # a joint-space task: frame the arm's reach
+            path = np.array([[0.9, 0.0, 0.7]])
+        self._framed_path = path
+        position, look_at = camera_pose(path, 1.4, np.radians(50.0))
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
-        for client in self.server.get_clients().values():
+        for client in (self.server.get_clients() if clients is None else clients).values():
             try:
-                client.camera.position = position
-                client.camera.look_at = look_at
+                camera = client.camera
+                aspect = camera.aspect if camera.image_width > 0 else 1.4
+                position, look_at = camera_pose(path, aspect, camera.fov)
+                self._framed_aspect[client.client_id] = aspect
+                with self.server.atomic():
+                    camera.position = position
+                    camera.look_at = look_at
             except Exception:  # one browser's odd camera (or one that just left) must not stop the rest
                 log.warning("could not frame the camera of client %d", client.client_id)
 
@@ -301,8 +354,9 @@ class Dashboard:
                     # A snapshot that arrives between two plot slots is drawn at the next slot: the
                     # last one before a pause or a divergence must not be skipped.
                     # A new setting is drawn at once, so that a slider answers without waiting a slot.
-                    plot_now = snap.seq != drawn_seq and (
-                        start - last_plot >= 1.0 / PLOT_HZ or snap.settings.config != last_equations
+                    plot_now = self.plots.stale or (
+                        snap.seq != drawn_seq
+                        and (start - last_plot >= 1.0 / PLOT_HZ or snap.settings.config != last_equations)
                     )
                     if snap.seq != last_seq:
                         last_seq = snap.seq

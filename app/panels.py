@@ -17,8 +17,11 @@ def status_markdown(snap: LiveSnapshot | None) -> str:
     if snap is None:
         return "**starting…**"
     speed = "max" if snap.settings.speed == math.inf else f"{snap.settings.speed:g}×"
+    dt = snap.settings.config.dt
+    # Running, t to 10 ms; otherwise to the control step, so that a Step shows (t = 12.345 s).
+    digits = 2 if snap.status == "running" else max(3, math.ceil(-math.log10(dt) - 1e-9))
     head = (
-        f"**{snap.status}** · t = {snap.t:6.2f} s · {snap.rtf:4.2f}× real time (speed {speed}) · "
+        f"**{snap.status}** · t = {snap.t:.{digits}f} s · {snap.rtf:4.2f}× real time (speed {speed}) · "
         f"{MODE_TEXT[snap.settings.mode]} · dt = {snap.settings.config.dt * 1e3:g} ms"
     )
     if snap.status in ("diverged", "error"):

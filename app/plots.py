@@ -1,121 +1,303 @@
-"""Live uPlot charts: δ̂ against δ (the letter's Fig. 2), torques (Fig. 6) and tracking errors."""
+"""Live uPlot charts: δ̂ against δ (the letter's Fig. 2), the observer's error, torques (Fig. 6) and
+tracking errors.
+
+One colour per joint and one line style per controller in every chart (SMC dashed, USOSMO-SMC
+solid); the two error charts are log-scaled on fixed decades, so that a spike cannot flatten them
+and every tick names its decade. The charts are rebuilt when what they show changes (the running
+controllers, the arm, the chosen joint, presenter view, a held scale); otherwise only their data
+is sent.
+"""
 
 from __future__ import annotations
+
+import dataclasses
+import threading
+from typing import NamedTuple
 
 import numpy as np
 import viser
 
 from smc_core.live import LiveSnapshot
 
-JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
-SMC_COLORS = ("#d62728", "#ff9896", "#bcbd22", "#e7969c", "#ad494a", "#843c39", "#7f7f7f")
+JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
 NAMES = {"smc": "SMC", "usosmo": "USOSMO"}
-ERROR_FLOOR = 1e-9
-"""|e| is drawn as log10 |e|; smaller values are drawn at this floor [rad]."""
-ERROR_TITLE = "Tracking error log₁₀|φ − φ_d| (−6 = 1e-6 rad)"
+DASH = {"smc": [7, 4], "usosmo": None}
+"""Line style per controller: SMC dashed, USOSMO-SMC solid."""
+SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+FONT_PX = {False: 14, True: 20}
+"""Tick, legend and title size [CSS px], normal and presenter view."""
+ERROR_DECADES = (-9, 1)
+"""The tracking-error axis, log₁₀ [rad]: 1 nrad to 10 rad (values outside are drawn at its edges)."""
+ESTIMATE_DECADES = (-6, 3)
+"""The observer-error axis, log₁₀ [rad/s²]."""
 
 
-def _color(name: str, j: int) -> str:
-    return (SMC_COLORS if name == "smc" else JOINT_COLORS)[j % 7]
+class PlotView(NamedTuple):
+    """How the charts are drawn: the same on every page."""
+
+    joint: int | None = None
+    """The joint shown (0-based), or None for all."""
+    hold: bool = False
+    """Keep the linear charts' y ranges as they were when set (a divergence spike does not rescale them)."""
+    presenter: bool = False
+    """Larger type and taller charts, for a projector."""
+
+
+def decade_label(exponent: int) -> str:
+    """10⁻⁶ for -6; 1 for 0; 10 for 1."""
+    if exponent == 0:
+        return "1"
+    if exponent == 1:
+        return "10"
+    return "10" + str(exponent).translate(SUPERSCRIPTS)
+
+
+def log_axis(decades: tuple[int, int], font: str, size: int) -> tuple[dict, dict]:
+    """A y scale on log₁₀ values over whole decades, and its axis with a label on every decade (or on
+    every third one when there are many): uPlot's own log axis prints 1e-6 and 1e-4 as "0"."""
+    lo, hi = decades
+    every = 1 if hi - lo <= 6 else 3
+    ticks = [e for e in range(lo, hi + 1) if e % every == 0]
+    scale = {"auto": False, "range": [lo - 0.2, hi + 0.2]}  # the end ticks inside the plot
+    axis = {
+        "splits": ticks,
+        "values": [decade_label(e) for e in ticks],
+        "font": font,
+        "size": size,
+        "ticks": {"size": 4},
+    }
+    return scale, axis
+
+
+def log10_clipped(values: np.ndarray, decades: tuple[int, int]) -> np.ndarray:
+    """log₁₀ |values|, kept inside the axis's decades (0 and tiny values sit on the bottom edge)."""
+    with np.errstate(divide="ignore"):
+        return np.clip(np.log10(np.abs(values)), decades[0], decades[1])
+
+
+def style_html(presenter: bool) -> str:
+    """CSS for the charts' DOM text (titles and legends; the ticks are drawn on the canvas)."""
+    px = FONT_PX[presenter]
+    return (
+        "<style>"
+        f".uplot .u-title{{font-size:{px + 1}px !important;line-height:1.25}}"
+        f".uplot .u-legend{{font-size:{px}px !important;margin:0 !important}}"
+        ".uplot .u-legend .u-series{margin-right:0.45em !important}"
+        # The time at the cursor is on the x axis already: the legend keeps its row for the series.
+        ".uplot .u-legend.u-live .u-series:first-child{display:none !important}"
+        "</style>"
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class _Layout:
+    names: tuple[str, ...]
+    n: int
+    view: PlotView
+    held: tuple | None
 
 
 class Plots:
-    """Three charts; rebuilt when the set of running controllers or the joint count changes."""
+    """Four charts in `container`, drawn from snapshots by the dashboard's render thread."""
 
-    def __init__(self, server: viser.ViserServer, folder: viser.GuiFolderHandle) -> None:
+    def __init__(self, server: viser.ViserServer, container, view: PlotView | None = None) -> None:
         self._server = server
-        self._folder = folder
-        self._layout: tuple | None = None
+        self._container = container
+        self._lock = threading.Lock()
+        self._view = view = view or PlotView()
+        self._layout: _Layout | None = None
+        self._held: tuple | None = None
+        self._ranges: tuple | None = None  # the linear charts' y ranges as last drawn
+        self._robot: str | None = None
+        self.stale = True
+        """True when the view changed and the charts must be drawn again (even while paused)."""
         self.handles: dict[str, viser.GuiUplotHandle] = {}
+        with container:
+            self.style = server.gui.add_html(style_html(view.presenter))
+            self.note = server.gui.add_markdown("_the plots appear once the run starts_")
 
-    def _build(self, names: tuple[str, ...], n: int) -> None:
+    @property
+    def view(self) -> PlotView:
+        return self._view
+
+    def set_view(self, **changes) -> None:
+        """Change what the charts show (from any thread); the next update redraws them."""
+        with self._lock:
+            self._view = self._view._replace(**changes)
+            if not self._view.hold:
+                self._held = None
+            self.stale = True
+        if "presenter" in changes:
+            self.style.content = style_html(self._view.presenter)
+
+    def clear(self, message: str) -> None:
+        """Hide the charts and say why (say, while another arm loads)."""
         for h in self.handles.values():
-            h.remove()
-        gui = self._server.gui
-        x = np.zeros(2)
+            h.visible = False
+        self._layout = None
+        self.note.content = message
+        self.note.visible = True
+
+    def _build(self, layout: _Layout) -> None:
+        names, n, view = layout.names, layout.n, layout.view
+        joints = range(n) if view.joint is None else [view.joint]
+        px = FONT_PX[view.presenter]
+        font = f"{px}px Inter, system-ui, sans-serif"
+        ticks = {"size": 4}
+        x_axis = {"font": font, "size": round(2.0 * px), "ticks": ticks}
+        y_axis = {"font": font, "size": round(3.6 * px), "ticks": ticks}
         observer_run = "usosmo" if "usosmo" in names else names[0]
-        delta_series = [{"label": "t [s]"}]
-        for j in range(n):
-            delta_series.append(
-                {"label": f"δ{j + 1}", "stroke": JOINT_COLORS[j % 7], "width": 3, "alpha": 0.35}
-            )
-            delta_series.append(
-                {"label": f"δ̂{j + 1}", "stroke": JOINT_COLORS[j % 7], "width": 1.5, "dash": [6, 3]}
-            )
-        torque_series = [{"label": "t [s]"}]
-        error_series = [{"label": "t [s]"}]
+        passive = "" if observer_run == "usosmo" else ": the observer runs passively, not used by the SMC"
+
+        def series(label, color, **style):
+            return {"label": label, "stroke": color, "width": 1.5, **style}
+
+        def sub(j: int) -> str:
+            return str(j + 1).translate(SUBSCRIPTS)
+
+        t = {"label": "t [s]"}
+        delta = [t]
+        estimate = [t]
+        for j in joints:
+            c = JOINT_COLORS[j % 7]
+            delta += [series(f"δ{sub(j)}", c, width=4, alpha=0.35), series(f"δ̂{sub(j)}", c, dash=[6, 3])]
+            estimate.append(series(f"joint {j + 1}", c))
+        tau, error = [t], [t]
         for name in names:
-            for j in range(n):
-                torque_series.append(
-                    {"label": f"{NAMES[name]} τ{j + 1}", "stroke": _color(name, j), "width": 1}
-                )
-                error_series.append(
-                    {"label": f"{NAMES[name]} log₁₀|e{j + 1}|", "stroke": _color(name, j), "width": 1.5}
-                )
-        # One cursor for all three charts (uPlot's cursor sync): the values at one instant, everywhere.
-        # Wide and short: three charts stack in the plot panel's height on a 720 px projector.
-        common = {"aspect": 2.9, "legend": {"show": True}, "cursor": {"sync": {"key": "smc-lab"}}}
+            for i, j in enumerate(joints):
+                # The controller is named once, at the first of its series: "SMC τ₁ τ₂ τ₃ USOSMO τ₁ …".
+                who = f"{NAMES[name]} " if i == 0 else ""
+                style = {"dash": DASH[name]} if DASH[name] else {}
+                tau.append(series(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **style))
+                error.append(series(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], **style))
+        # One cursor for all the charts (uPlot's cursor sync): the values at one instant, everywhere.
+        # Values at the cursor, unless that would wrap the legend: with every joint of both
+        # controllers the τ and e legends only name their series (choose a joint for values).
+        crowded = len(names) > 1 and len(joints) > 1
+        common = {
+            "aspect": 2.6 if view.presenter else 3.6,
+            "legend": {"show": True},
+            "cursor": {"sync": {"key": "smc-lab"}},
+            # [top, right, bottom, left] CSS px: the top tick's label stays clear of the title.
+            "padding": (px // 2 + 2, 16, 0, 0),
+        }
         xscale = {"x": {"time": False, "auto": True}}
-        with self._folder:
-            self.handles = {
-                "delta": gui.add_uplot(
-                    data=(x,) + (x,) * (2 * n),
-                    series=tuple(delta_series),
-                    title=(
-                        f"δ̂ (dashed) against true δ [rad/s²], {NAMES[observer_run]} run"
-                        if observer_run == "usosmo"
-                        else "δ̂ (dashed) against true δ [rad/s²]: the observer runs beside the SMC, unused"
-                    ),
-                    scales={**xscale, "y": {"auto": True}},
-                    **common,
-                ),
-                "tau": gui.add_uplot(
-                    data=(x,) + (x,) * (len(names) * n),
-                    series=tuple(torque_series),
-                    title="Torques τ [N m]",
-                    scales={**xscale, "y": {"auto": True}},
-                    **common,
-                ),
-                # uPlot's own log axis labels 1e-6 and 1e-4 both "0" (its number format keeps three
-                # decimals, and viser passes no formatter function): the chart plots the exponent
-                # instead, so each tick names its decade (-6 is 1e-6 rad).
-                "error": gui.add_uplot(
-                    data=(x,) + (np.zeros(2),) * (len(names) * n),
-                    series=tuple(error_series),
-                    title=ERROR_TITLE,
-                    scales={**xscale, "y": {"auto": True}},
-                    axes=({}, {"incrs": [1, 2, 3]}),  # ticks on whole decades
-                    **common,
-                ),
-            }
+        held = layout.held or (None, None)
+
+        def linear(i):
+            if held[i] is None:
+                return {"auto": True}
+            return {"auto": False, "range": list(held[i])}
+
+        est_scale, est_axis = log_axis(ESTIMATE_DECADES, font, y_axis["size"])
+        err_scale, err_axis = log_axis(ERROR_DECADES, font, y_axis["size"])
+        x = np.zeros(2)
+        charts = {
+            "delta": dict(
+                data=(x,) * len(delta),
+                series=tuple(delta),
+                title=f"δ̂ (dashed) against true δ [rad/s²]{passive or ', USOSMO-SMC run'}",
+                scales={**xscale, "y": linear(0)},
+                axes=(x_axis, y_axis),
+                **common,
+            ),
+            "estimate": dict(
+                data=(x,) * len(estimate),
+                series=tuple(estimate),
+                title=f"Observer error |δ − δ̂| [rad/s²], log scale{passive}",
+                scales={**xscale, "y": est_scale},
+                axes=(x_axis, est_axis),
+                **common,
+            ),
+            "tau": dict(
+                data=(x,) * len(tau),
+                series=tuple(tau),
+                title="Torques τ [N m]" + ("  (SMC dashed)" if len(names) > 1 else ""),
+                scales={**xscale, "y": linear(1)},
+                axes=(x_axis, y_axis),
+                **{**common, "legend": {"show": True, "live": not crowded}},
+            ),
+            "error": dict(
+                data=(x,) * len(error),
+                series=tuple(error),
+                title="Tracking error |φ − φ_d| [rad], log scale",
+                scales={**xscale, "y": err_scale},
+                axes=(x_axis, err_axis),
+                **{**common, "legend": {"show": True, "live": not crowded}},
+            ),
+        }
+        # Charts are made once and then reshaped in place: a removed chart can still be sent an
+        # update already on its way, which the page reports as an error.
+        gui = self._server.gui
+        with self._server.atomic():
+            for key, options in charts.items():
+                handle = self.handles.get(key)
+                if handle is None:
+                    with self._container:
+                        self.handles[key] = gui.add_uplot(**options)
+                else:
+                    for name, value in options.items():
+                        setattr(handle, name, value)
+                    handle.visible = True
         self._observer_run = observer_run
 
     def update(self, snap: LiveSnapshot) -> None:
+        """Draw the snapshot's windows (rebuilding the charts first if their layout changed)."""
         runs = [r for r in snap.runs if len(r.window["t"]) >= 2]
+        if snap.robot != self._robot:
+            self._robot = snap.robot
+            self._ranges = self._held = None
+            if self._layout is not None:
+                self.clear("_loading the arm…_")
         if not runs:
+            if snap.status == "preparing" and self._layout is None:
+                self.note.content = f"_{snap.message or 'preparing'}…_"
+            self.stale = False
             return
         names = tuple(r.name for r in snap.runs)
         n = runs[0].window["delta"].shape[1]
-        if self._layout != (names, n):
-            self._build(names, n)
-            self._layout = (names, n)
+        with self._lock:
+            view = self._view
+            if view.joint is not None and view.joint >= n:
+                view = self._view = view._replace(joint=None)
+            if view.hold and self._held is None:
+                self._held = self._ranges
+            layout = _Layout(names, n, view, self._held if view.hold else None)
+            self.stale = False
+        if self._layout != layout:
+            self._build(layout)
+            self._layout = layout
+            self.note.visible = False
+        joints = range(n) if view.joint is None else [view.joint]
         by_name = {r.name: r for r in runs}
         obs = by_name.get(self._observer_run, runs[0])
         # All charts share the time axis of the shortest window, so their series have one length.
         m = min(len(r.window["t"]) for r in runs)
         t = obs.window["t"][-m:]
-        delta = []
-        for j in range(n):
-            delta += [obs.window["delta"][-m:, j], obs.window["delta_hat"][-m:, j]]
+        w = obs.window
+        delta, estimate = [], []
+        for j in joints:
+            delta += [w["delta"][-m:, j], w["delta_hat"][-m:, j]]
+            estimate.append(log10_clipped(w["estimation_error"][-m:, j], ESTIMATE_DECADES))
         tau, err = [], []
         for name in names:
             r = by_name.get(name)
-            for j in range(n):
+            for j in joints:
                 tau.append(r.window["tau"][-m:, j] if r else np.zeros(m))
-                err.append(
-                    np.log10(np.maximum(np.abs(r.window["error"][-m:, j]), ERROR_FLOOR)) if r else np.zeros(m)
-                )
+                err.append(log10_clipped(r.window["error"][-m:, j], ERROR_DECADES) if r else np.zeros(m))
+        self._ranges = (_padded(delta), _padded(tau))
         with self._server.atomic():
             self.handles["delta"].data = (t, *delta)
+            self.handles["estimate"].data = (t, *estimate)
             self.handles["tau"].data = (t, *tau)
             self.handles["error"].data = (t, *err)
+
+
+def _padded(columns: list[np.ndarray]) -> tuple[float, float] | None:
+    """The y range that shows these series with 5 % of room (None if they are not finite)."""
+    lo, hi = float(np.min([c.min() for c in columns])), float(np.max([c.max() for c in columns]))
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return None
+    pad = 0.05 * (hi - lo) or 1.0
+    return (lo - pad, hi + pad)

@@ -104,6 +104,34 @@ class _Arm:
         self.root.remove()
 
 
+def arm_layout(path: np.ndarray) -> tuple[float, float, float]:
+    """(reach, spacing, title height) of the two arms for this end-effector path [m]."""
+    reach = float(np.max(np.linalg.norm(path[:, :2], axis=1))) if len(path) else 1.0
+    spacing = max(0.5, 1.45 * reach)
+    height = float(np.max(path[:, 2])) + 0.55 * reach if len(path) else 1.45
+    return reach, spacing, height
+
+
+VIEW_DIRECTION = np.array([3.1, -1.45, 0.95]) / np.linalg.norm([3.1, -1.45, 0.95])
+"""From the scene's centre towards the camera: more from the front than the side, so that the two
+arms (and their titles) stand apart."""
+
+
+def camera_pose(path: np.ndarray, aspect: float, fov: float) -> tuple[tuple, tuple]:
+    """Camera (position, look_at) that shows both arms, their paths and titles whole in a canvas of
+    this aspect (width / height) and vertical field of view [rad]: a narrow canvas (the panels
+    leave little room) moves the camera back until the arms fit its width."""
+    reach, spacing, height = arm_layout(path)
+    look_at = np.array([0.0, -0.5 * spacing, 0.5 * height])
+    half_width = 0.5 * spacing + 1.3 * reach  # both arms side by side, with their paths and titles
+    half_height = 0.5 * height + 0.15
+    aspect = min(max(aspect, 0.1), 10.0)
+    tan_v = np.tan(0.5 * fov)
+    distance = max(1.35 * half_height / tan_v, 1.15 * half_width / (tan_v * aspect))
+    position = look_at + distance * VIEW_DIRECTION
+    return tuple(position.tolist()), tuple(look_at.tolist())
+
+
 class Scene:
     """Draws a LiveSnapshot; called from the render thread only."""
 
@@ -132,9 +160,7 @@ class Scene:
                 self._arms.pop(name).remove()
         self._robot = snap.robot
         # Arms side by side, far enough apart for this arm's path; labels above the path.
-        reach = float(np.max(np.linalg.norm(snap.path[:, :2], axis=1))) if len(snap.path) else 1.0
-        spacing = max(0.5, 1.45 * reach)
-        height = float(np.max(snap.path[:, 2])) + 0.55 * reach if len(snap.path) else 1.45
+        _, spacing, height = arm_layout(snap.path)
         for run in snap.runs:
             arm = self._arms.get(run.name)
             if arm is None:

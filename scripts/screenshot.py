@@ -27,10 +27,14 @@ def main() -> None:
     ap.add_argument("--height", type=int, default=1000)
     ap.add_argument("--scale", type=float, default=1.0, help="device scale factor (1.5: projector at 150 %%)")
     ap.add_argument("--robot", default="arm3", help="a named arm (default: arm3)")
+    ap.add_argument("--presenter", action="store_true", help="presenter view (larger plots and type)")
+    ap.add_argument("--joint", type=int, help="show this joint only (1-based)")
     args = ap.parse_args()
-    dash = Dashboard(port=0, verbose=False)
+    dash = Dashboard(port=0, verbose=False, presenter=args.presenter)
     if args.robot != "arm3":
         dash.robot.value = args.robot  # loads it like the dropdown does
+    if args.joint is not None:
+        dash.joint.value = dash.joint.options[args.joint]
     try:
         with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
             browser = p.chromium.launch_persistent_context(

@@ -236,6 +236,10 @@ def test_plot_windows_keep_the_chattering_band_and_the_switching_rate_is_live(pa
     sim_tau = log.array("tau")[span]
     assert np.array_equal(window["tau"].max(axis=0), sim_tau.max(axis=0))
     assert np.array_equal(window["tau"].min(axis=0), sim_tau.min(axis=0))
+    # The observer's error is decimated as a distance: its peak is the log's, not one of the
+    # decimated δ and δ̂ (whose buckets keep their own extremes, not their difference's).
+    sim_miss = np.abs(log.array("delta") - log.array("delta_hat"))[span]
+    assert np.array_equal(window["estimation_error"].max(axis=0), sim_miss.max(axis=0))
     assert len(window["t"]) <= 152 and np.all(np.diff(window["t"]) > 0)
     assert min(snap.runs[0].metrics["switch_rate"]) > 100.0
     short = dataclasses.replace(settings, plot_window=0.1)
@@ -262,6 +266,6 @@ def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
             np.arange(start, len(rows)), rows[start:, 0], run._plot_columns(sim.log, rows[start:]), stride
         )
         assert np.array_equal(window["t"], t)
-        assert np.array_equal(window["tau"], columns[:, 6:9]) and np.array_equal(
-            window["error"], columns[:, 9:]
-        )
+        assert np.array_equal(window["tau"], columns[:, 6:9])
+        assert np.array_equal(window["error"], columns[:, 9:12])
+        assert np.array_equal(window["estimation_error"], columns[:, 12:])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import time
 
@@ -62,3 +63,13 @@ def test_the_equations_break_lines_and_keep_the_gains_digits(compare_snapshot):
 def test_the_status_says_paused_once(compare_snapshot):
     """A paused run's status line says "paused" once."""
     assert status_markdown(compare_snapshot).count("paused") == 1
+
+
+def test_paused_the_status_shows_time_to_the_control_step(compare_snapshot):
+    """Paused after 6000 steps of 1 ms, t is printed to the millisecond, so that one Step shows."""
+    assert "t = 6.000 s" in status_markdown(compare_snapshot)
+    fine = compare_snapshot.settings.config.__class__(dt=1e-4)
+    finer = dataclasses.replace(
+        compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, config=fine), t=0.0123
+    )
+    assert "t = 0.0123 s" in status_markdown(finer)

@@ -128,8 +128,8 @@ class RunView(NamedTuple):
     ee_des: tuple[float, float, float]
     """Target point on the path [m]."""
     window: dict[str, np.ndarray]
-    """The last plot_window seconds, envelope-decimated for plotting: t, delta, delta_hat, tau, and
-    error (|q - q_des|)."""
+    """The last plot_window seconds, envelope-decimated for plotting: t, delta, delta_hat, tau,
+    error (|q - q_des|) and estimation_error (|delta - delta_hat|)."""
     metrics: dict[str, list[float]]
     """Over the metrics window: rms_error_joint [rad], torque_tv_per_s [N m/s], rms_estimation_error
     [rad/s^2], switch_rate (sign changes of s per second) [1/s]."""
@@ -596,19 +596,25 @@ class LiveRun:
             "delta": columns[:, :n],
             "delta_hat": columns[:, n : 2 * n],
             "tau": columns[:, 2 * n : 3 * n],
-            "error": columns[:, 3 * n :],
+            "error": columns[:, 3 * n : 4 * n],
+            "estimation_error": columns[:, 4 * n :],
         }
 
     @staticmethod
     def _plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
-        """delta, delta_hat, tau and |q - q_des| of log rows, side by side (N, 4n)."""
+        """delta, delta_hat, tau, |q - q_des| and |delta - delta_hat| of log rows, side by side (N, 5n).
+
+        The two distances are taken before decimation, so that each bucket keeps their true extremes.
+        """
         c = log.columns
+        delta, delta_hat = rows[:, c("delta")], rows[:, c("delta_hat")]
         return np.hstack(
             [
-                rows[:, c("delta")],
-                rows[:, c("delta_hat")],
+                delta,
+                delta_hat,
                 rows[:, c("tau")],
                 np.abs(rows[:, c("q")] - rows[:, c("q_des")]),
+                np.abs(delta - delta_hat),
             ]
         )
 

@@ -70,6 +70,9 @@ class Ui:
         self.dash = dash
         self.page_errors: list[str] = []
         page.on("pageerror", lambda exc: self.page_errors.append(str(exc)))
+        self.console_errors: list[str] = []
+        """Messages the page logged as errors (viser logs a message about a removed control so)."""
+        page.on("console", lambda m: self.console_errors.append(m.text) if m.type == "error" else None)
 
     # -- reading ----------------------------------------------------------------------------------
     def js(self, expression: str, arg: Any = None) -> Any:
@@ -132,6 +135,23 @@ class Ui:
             title,
             timeout=5.0,
         )
+        time.sleep(INPUT_GAP)
+
+    def open_folder(self, title: str) -> None:
+        """Expand a collapsed folder by clicking its title (no-op if it is open)."""
+        opened = self.js(
+            """(H, t) => {
+              const title = Array.from(document.querySelectorAll("legend, button, div, span")).find(
+                (e) => e.childElementCount <= 1 && e.textContent.trim() === t);
+              if (!title) return false;
+              const folder = title.closest("fieldset") || title.parentElement;
+              const first = folder.querySelector("label[for]");
+              if (!first || !first.getClientRects().length) title.click();
+              return true;
+            }""",
+            title,
+        )
+        assert opened, f"no folder titled {title!r}"
         time.sleep(INPUT_GAP)
 
     def set_number(self, label: str, value: float | str) -> None:
@@ -260,6 +280,10 @@ def restore(ui) -> Iterator[Ui]:
     from smc_core.live import Play, Reset
 
     controls = ui.dash.controls
+    ui.dash.joint.value = "all"
+    ui.dash.hold.value = False
+    ui.dash.presenter.value = False
+    controls.step_size.value = "1 control step"
     controls.dt.value = "1 ms"
     controls.load(PRESETS["Letter, Table 1"]())
     ui.dash.live.submit(Play())

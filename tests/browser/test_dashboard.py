@@ -12,7 +12,9 @@ import re
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+from waiting import wait_for
 
 if not Path("/usr/bin/chromium").exists():
     pytest.skip("needs Debian's chromium at /usr/bin/chromium", allow_module_level=True)
@@ -21,33 +23,44 @@ pytest.importorskip("playwright.sync_api")
 pytestmark = pytest.mark.browser
 
 DELTA_TITLE = "δ̂ (dashed) against true δ"
-CHART_TITLES = (DELTA_TITLE, "Torques τ [N m]", "Tracking error log₁₀|φ − φ_d| (−6 = 1e-6 rad)")
+CHART_TITLES = (
+    DELTA_TITLE,
+    "Observer error |δ − δ̂| [rad/s²], log scale",
+    "Torques τ [N m]",
+    "Tracking error |φ − φ_d| [rad], log scale",
+)
 TABS = {
-    "Controller (eq. 9, 12)": ("β slope", "Γ reaching", "ρ switching", "δ bound (SMC)", "φ_b layer"),
-    "Observer (eq. 4–5)": ("π₁ observer", "π₂ observer", "α observer"),
+    "Controller": ("β slope", "Γ reaching", "ρ switching", "δ bound (SMC)", "φ_b layer"),
+    "Observer": ("π₁ observer", "π₂ observer", "α observer"),
     "Plant": ("k_d disturbance", "u model error", "Friction f_r"),
     "Presets": ("Preset",),
-    "Landscape": ("x parameter", "x points", "y parameter", "y points", "Metric", "Run length [s]"),
 }
+"""The control panel's tabs (one row) and what each shows."""
+PLOT_TABS = {"Live plots": ("Plot window", "Joints", "Hold y scales"), "Landscape": ("x parameter", "Metric")}
+"""The plot panel's tabs."""
 MAIN_LABELS = (
     "Robot",
+    "Presenter view",
     "Run",
+    "Step by",
     "Controller",
     "Speed",
     "dt (control period)",
     "Task",
     "Loop the 20 s task",
     "Plot window",
+    "Joints",
+    "Hold y scales",
 )
 DROPDOWNS = {
     "Controller": ["Compare both", "USOSMO-SMC (eq. 9)", "Conventional SMC (eq. 12)"],
     "Speed": ["0.25×", "0.5×", "1×", "2×", "as fast as possible"],
     "dt (control period)": ["0.1 ms", "0.2 ms", "0.5 ms", "1 ms", "2 ms", "5 ms"],
     "Task": ["Cartesian path (IK)", "Joint sinusoids (no IK)"],
-    "Plot window": ["0.1 s (every sample)", "1 s", "5 s", "20 s"],
+    "Step by": ["1 control step", "10 ms", "100 ms"],
 }
 BUTTONS = ("Play", "Pause", "Step", "Reset", "Download CSV")
-FOLDERS = ("Live plots", "Live metrics", "Equations being simulated", "Export")
+FOLDERS = ("Plot options", "Live metrics", "Equations being simulated", "Export")
 # Max |δ| over the δ chart's true-δ series, on the points at or after simulated time `since`
 # (all points if `since` is null, or if the run looped back to t = 0 after `since`).
 DELTA_STATS = """(H, since) => {
@@ -59,7 +72,7 @@ DELTA_STATS = """(H, since) => {
   const all = since === null || xmax < since;
   let max = 0, n = 0;
   for (let i = 1; i < d.length; i++) {
-    if (!/^δ\\d+$/.test(e.chart.series[i].label)) continue;
+    if (!/^δ[₀-₉]+$/.test(e.chart.series[i].label)) continue;
     for (let k = 0; k < x.length; k++) {
       if (all || x[k] >= since) { max = Math.max(max, Math.abs(d[i][k])); n++; }
     }
@@ -97,7 +110,9 @@ def test_every_control_is_present(ui):
         "(H, want) => want.every((l) => H.labels().includes(l)) && H.labels()", list(MAIN_LABELS), 10.0
     )
     assert set(MAIN_LABELS) <= set(labels)
-    assert ui.js("(H) => H.tabs().map((t) => t.title)") == [*TABS, "Live plots"]  # the plot panel's tab
+    tabs = ui.js("(H) => H.tabs().map((t) => [t.title, Math.round(t.getBoundingClientRect().top)])")
+    assert [title for title, _ in tabs] == [*TABS, *PLOT_TABS]
+    assert len({top for title, top in tabs if title in TABS}) == 1, tabs  # the control tabs on one row
     for label, options in DROPDOWNS.items():
         assert ui.dropdown_options(label) == options, label
     assert ui.js("(H) => document.getElementById(H.label('Controller').htmlFor).value") == "Compare both"
@@ -148,7 +163,14 @@ def test_every_control_is_present(ui):
         assert ui.js("(H, t) => H.buttons(t).length", text) == 1, text
     ui.select_tab("Plant")
     assert ui.js("(H) => document.getElementById(H.label('Friction f_r').htmlFor).checked") is True
-    ui.select_tab("Controller (eq. 9, 12)")
+    ui.select_tab("Controller")
+    ui.select_tab("Landscape")
+    ui.wait_js("(H, want) => want.every((l) => H.visibleLabels().includes(l))", PLOT_TABS["Landscape"])
+    ui.select_tab("Live plots")
+    ui.open_folder("Plot options")
+    ui.wait_js("(H, want) => want.every((l) => H.visibleLabels().includes(l))", PLOT_TABS["Live plots"])
+    assert ui.dropdown_options("Plot window") == ["0.1 s (every sample)", "1 s", "5 s", "20 s"]
+    assert ui.dropdown_options("Joints") == ["all", "1 joint1", "2 joint2", "3 joint3"]
 
 
 def test_slider_changes_simulation_and_plots(restore):
@@ -179,7 +201,7 @@ def test_slider_changes_simulation_and_plots(restore):
     ui.wait_snapshot(lambda s: s.settings.config.plant.disturbance_scale == 1.0, 5.0, "k_d back to 1")
     ui.select_tab("Plant")
     ui.wait_js("(H) => H.numberInput('k_d disturbance')?.value === '1'", timeout=5.0)
-    ui.select_tab("Controller (eq. 9, 12)")
+    ui.select_tab("Controller")
 
 
 def test_pause_step_reset_play(restore):
@@ -222,7 +244,7 @@ def test_divergence_is_reported_and_reset_recovers(restore):
     ui = restore
     ui.select_option("dt (control period)", "5 ms")
     ui.wait_snapshot(lambda s: s.settings.config.dt == 0.005 and s.status == "running", 15.0, "dt = 5 ms")
-    ui.select_tab("Observer (eq. 4–5)")
+    ui.select_tab("Observer")
     ui.set_number("π₁ observer", 100)
     snap = ui.wait_snapshot(lambda s: s.status == "diverged", 15.0, "divergence")
     assert "diverged" in snap.message
@@ -250,7 +272,7 @@ def test_divergence_is_reported_and_reset_recovers(restore):
     snap = ui.wait_snapshot(lambda s: s.settings.config.dt == 0.001 and s.status == "running", 15.0)
     ui.wait_snapshot(lambda s: s.t > snap.t + 0.3, 5.0, "t advancing at dt = 1 ms")
     assert ui.dash.live.alive
-    ui.select_tab("Controller (eq. 9, 12)")
+    ui.select_tab("Controller")
 
 
 def test_landscape_runs_in_the_background_and_loads_a_point(restore):
@@ -280,7 +302,8 @@ def test_landscape_runs_in_the_background_and_loads_a_point(restore):
     ui.select_tab("Presets")
     ui.click_button("Reset to defaults")
     ui.wait_snapshot(lambda s: s.settings.config.observer.pi1 == 10.0, 5.0, "defaults back")
-    ui.select_tab("Controller (eq. 9, 12)")
+    ui.select_tab("Controller")
+    ui.select_tab("Live plots")
 
 
 def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
@@ -300,8 +323,16 @@ def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
         timeout=30.0,
     )
     assert series == 13  # t, then delta and delta_hat for each of the 6 joints
+    assert ui.dash.joint.options[-1] == "6 wrist_3_joint"
     ui.select_option("Robot", "arm3")
     ui.wait_snapshot(lambda s: len(s.joint_names) == 3 and s.status == "running", 60.0, "back to arm3")
+    ui.wait_js(
+        "(H, title) => { const e = H.chart(title); return e && e.chart.series.length === 7; }",
+        DELTA_TITLE,
+        30.0,
+    )
+    # No update reached a control or chart of the old arm after it was taken down.
+    assert not [m for m in ui.console_errors if "non-existent" in m], ui.console_errors
 
 
 def test_keyboard_shortcuts_pause_step_and_reset(restore):
@@ -316,9 +347,14 @@ def test_keyboard_shortcuts_pause_step_and_reset(restore):
     client = next(iter(ui.dash.server.get_clients().values()))
     camera = tuple(client.camera.position)
     ui.page.keyboard.press("n")
-    ui.wait_snapshot(lambda s: abs(s.t - snap.t - 1e-3) < 1e-9, 5.0, "one step by N")
+    stepped = ui.wait_snapshot(lambda s: abs(s.t - snap.t - 1e-3) < 1e-9, 5.0, "one step by N")
     time.sleep(0.5)  # a camera move would have been reported by now
     assert tuple(client.camera.position) == camera
+    ui.wait_js("(H, t) => H.status()?.includes(t)", f"t = {stepped.t:.3f} s", 5.0)  # to the ms, paused
+    ui.select_option("Step by", "10 ms")
+    ui.js("() => { document.activeElement?.blur(); document.body.focus(); }")
+    ui.page.keyboard.press("n")
+    ui.wait_snapshot(lambda s: abs(s.t - stepped.t - 0.01) < 1e-9, 5.0, "ten steps by N")
     time.sleep(0.2)
     ui.page.keyboard.press("r")
     ui.wait_snapshot(lambda s: s.t < 1e-9, 5.0, "reset by R")
@@ -394,13 +430,6 @@ def _viser_version() -> str:
     return viser.__version__
 
 
-def test_the_page_sends_nothing_the_guard_refuses(ui):
-    """Every message the real page sent in this module (every control, keys, tabs) passed the guard.
-
-    Last in the module on purpose: it reads the count the tests above left."""
-    assert ui.dash.guard.refused == 0
-
-
 def test_the_torque_plot_shows_the_smc_chattering_band_as_logged(restore):
     """Paused, the plotted SMC torque's min and max per joint equal the log's over the plotted span
     (the envelope keeps each bucket's extremes: the band does not alias into a slow square wave)."""
@@ -417,7 +446,7 @@ def test_the_torque_plot_shows_the_smc_chattering_band_as_logged(restore):
           if (Math.abs(x[x.length - 1] - t) > 0.0015) return null;  // the log's last row is t - dt
           const out = {x0: x[0], x1: x[x.length - 1], lo: [], hi: []};
           for (let i = 1; i < d.length; i++) {
-            if (!e.chart.series[i].label.startsWith("SMC")) continue;
+            if (!e.chart.series[i].dash) continue;  // SMC's series are the dashed ones
             out.lo.push(Math.min(...d[i])); out.hi.push(Math.max(...d[i]));
           }
           return out;
@@ -442,55 +471,117 @@ def test_the_plots_share_one_cursor(ui):
     assert len(set(keys)) == 1 and keys[0]
 
 
-@pytest.mark.parametrize(("width", "height"), [(1280, 720), (1600, 1000)])
-def test_the_plots_and_the_arms_share_the_screen(ui, width, height):
-    """At 1280x720 CSS px (a 1080p projector at 150 %) and at 1600x1000, the three plot canvases lie
-    wholly inside the viewport beside the 3-D view, which keeps at least 480 px between the panels."""
-    page = ui.page.context.new_page()
-    try:
-        page.set_viewport_size({"width": width, "height": height})
-        page.goto(ui.dash.url)
-        page.evaluate(ui.helpers)
-        boxes = page.wait_for_function(
-            """() => {
-              const c = window.__smcTest.charts();
-              if (c.length < 3) return null;
-              const r = c.map((e) => e.chart.root.querySelector("canvas").getBoundingClientRect());
-              if (r.some((b) => b.width < 100)) return null;  // not laid out yet
-              return r.map((b) => [b.left, b.top, b.right, b.bottom]);
-            }""",
-            timeout=30_000,
-            polling=200,
-        ).json_value()
-        for left, top, right, bottom in boxes:
-            assert left >= 0 and top >= 0 and right <= width and bottom <= height, (boxes, width, height)
-        scene = page.evaluate(
-            """() => { const plots = Math.min(...window.__smcTest.charts().map(
-                         (e) => e.chart.root.getBoundingClientRect().left));
-                       const row = window.__smcTest.row('Robot').getBoundingClientRect();
-                       return plots - row.right; }"""
-        )
-        assert scene >= 480, scene
-    finally:
-        page.close()
-
-
-def test_the_error_axis_names_its_decades(ui):
-    """The tracking-error chart's y ticks are distinct decade exponents (uPlot's log axis had shown
-    1e-6 and 1e-4 both as "0"); its data are log10 |e| between the 1e-9 floor and 1."""
+@pytest.mark.parametrize(
+    ("title", "ticks"),
+    [("Tracking error", ["10⁻⁹", "10⁻⁶", "10⁻³", "1"]), ("Observer error", ["10⁻⁶", "10⁻³", "1", "10³"])],
+)
+def test_the_log_axes_name_their_decades(ui, title, ticks):
+    """The error charts' y ticks, as uPlot drew them, are powers of ten (uPlot's own log axis had
+    printed 1e-6 and 1e-4 both as "0"); the data are log10 values inside the axis."""
     got = ui.wait_js(
-        """(H) => {
-          const e = H.chart("Tracking error");
+        """(H, title) => {
+          const e = H.chart(title);
           if (!e || e.chart.data[0].length < 10 || !e.chart.axes[1]._values) return null;
           let lo = Infinity, hi = -Infinity;
           for (const s of e.chart.data.slice(1)) {
             for (const v of s) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
           }
-          return {ticks: e.chart.axes[1]._values, lo, hi};
+          const y = e.chart.scales.y;
+          return {ticks: e.chart.axes[1]._values, lo, hi, min: y.min, max: y.max};
         }""",
+        title,
         timeout=20.0,
     )
-    assert got["lo"] >= -9.0 and got["hi"] <= 0.5, got
-    ticks = [t for t in got["ticks"] if t not in (None, "")]
-    assert ticks and all(float(t) == int(float(t)) for t in ticks), got  # whole decades only
-    assert len(set(ticks)) == len(ticks), got
+    assert got["ticks"] == ticks, got
+    assert got["min"] <= got["lo"] and got["hi"] <= got["max"], got
+
+
+def test_one_joint_held_scales_and_presenter_view(restore):
+    """Choosing joint 2 leaves one series per controller, with values at the cursor; holding the
+    scales freezes the torque axis while its data move; presenter view enlarges the type (≥ 18 px)
+    and the plot panel."""
+    ui = restore
+    ui.dash.joint.value = "2 joint2"
+    labels = ui.wait_js(
+        """(H) => { const e = H.chart("Torques"); const l = e && e.chart.series.slice(1).map((s) => s.label);
+                    return l && l.length === 2 && l; }""",
+        timeout=20.0,
+    )
+    assert labels == ["SMC τ₂", "USOSMO τ₂"]
+    assert ui.js(
+        "(H) => H.chart('Torques').chart.root.querySelector('.u-legend').classList.contains('u-live')"
+    )
+    ui.dash.hold.value = True
+    wait_for(lambda: ui.dash.plots._held is not None, 10.0)
+    held = list(ui.dash.plots._held[1])  # the torque range when Hold was set
+    ui.wait_js(
+        "(H, r) => { const s = H.chart('Torques').chart.scales.y; return s.min === r[0] && s.max === r[1]; }",
+        held,
+        timeout=20.0,
+    )
+    first = ui.js("(H) => H.chart('Torques').chart.data[0][0]")
+    ui.wait_js("(H, x) => H.chart('Torques').chart.data[0][0] > x + 0.3", first, timeout=10.0)
+    assert ui.js("(H) => { const s = H.chart('Torques').chart.scales.y; return [s.min, s.max]; }") == held
+    width = ui.js("(H) => H.chart('Torques').chart.root.getBoundingClientRect().width")
+    ui.dash.presenter.value = True
+    size = ui.wait_js(
+        """(H, w) => {
+          const e = H.chart('Torques');
+          if (!e || e.chart.root.getBoundingClientRect().width <= w + 50) return null;
+          return parseFloat(getComputedStyle(e.chart.root.querySelector('.u-title')).fontSize);
+        }""",
+        width,
+        timeout=20.0,
+    )
+    assert size >= 18
+
+
+@pytest.mark.parametrize(("width", "height", "plots"), [(1280, 720, 3), (1600, 1000, 4), (1000, 700, 0)])
+def test_the_plots_and_the_arms_share_the_screen(ui, width, height, plots):
+    """At 1280x720 CSS px (a 1080p projector at 150 %) three plots, at 1600x1000 four, lie wholly
+    inside the viewport; at every size the camera is framed for the 3-D canvas the panels leave
+    (tests/test_plot_layout.py shows that such a camera sees both arms whole)."""
+    from app.scene import camera_pose
+
+    page = ui.page.context.new_page()
+    try:
+        page.set_viewport_size({"width": width, "height": height})
+        before = set(ui.dash.server.get_clients())
+        page.goto(ui.dash.url)
+        page.evaluate(ui.helpers)
+        boxes = page.wait_for_function(
+            """(n) => {
+              const c = window.__smcTest.charts();
+              if (c.length < 4) return null;
+              const r = c.map((e) => e.chart.root.querySelector("canvas").getBoundingClientRect());
+              if (r.some((b) => b.width < 100)) return null;  // not laid out yet
+              return r.map((b) => [b.left, b.top, b.right, b.bottom]);
+            }""",
+            arg=plots,
+            timeout=30_000,
+            polling=200,
+        ).json_value()
+        inside = [b for b in boxes if b[0] >= 0 and b[1] >= 0 and b[2] <= width and b[3] <= height]
+        assert len(inside) >= plots, (boxes, width, height)
+        canvas = page.evaluate(
+            """() => { const r = [...document.querySelectorAll('canvas')].filter((c) => !c.closest('.uplot'))
+                         .map((c) => c.getBoundingClientRect()).sort((a, b) => b.width - a.width)[0];
+                       return [r.width, r.height]; }"""
+        )
+        client = next(c for i, c in ui.dash.server.get_clients().items() if i not in before)
+        config = ui.dash.controls.applied.config
+        path = config.task.position(config.times()[::50])
+        want = camera_pose(path, canvas[0] / canvas[1], client.camera.fov)[0]
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and not np.allclose(client.camera.position, want, atol=0.05):
+            time.sleep(0.2)
+        assert np.allclose(client.camera.position, want, atol=0.05), (client.camera.position, want, canvas)
+    finally:
+        page.close()
+
+
+def test_the_page_sends_nothing_the_guard_refuses(ui):
+    """Every message the real page sent in this module (every control, keys, tabs) passed the guard.
+
+    Last in the module on purpose: it reads the count the tests above left."""
+    assert ui.dash.guard.refused == 0
