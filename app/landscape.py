@@ -12,6 +12,7 @@ import math
 import multiprocessing
 import tempfile
 import threading
+import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -19,7 +20,7 @@ import numpy as np
 import viser
 
 from smc_core import ConfigError, RobotModel, SmcError
-from smc_core.batch import METRIC_NAMES
+from smc_core.batch import METRIC_LABELS, METRIC_NAMES
 from smc_core.sweep import PARAMETERS, apply, check_metric, grid, run_sweep, scalar
 from smc_core.workers import exit_with_parent
 
@@ -36,6 +37,11 @@ CHOICES = {
     for name, p in PARAMETERS.items()
     if any((s.section, s.name) == (p.section, p.field) for s in SLIDERS)
 }
+LABELS = {name: PARAMETERS[name].label for name in CHOICES}
+"""What the menus show for each parameter: its symbol and unit ("π₂", "ρ [rad/s²]")."""
+BY_LABEL = {label: name for name, label in LABELS.items()}
+METRICS = {METRIC_LABELS[m]: m for m in METRIC_NAMES}
+MAP_SIZE = (4.6, 3.5)  # [in] at 110 dpi: about the plot panel's width, type at ~14 px
 
 
 class Landscape:
@@ -51,16 +57,18 @@ class Landscape:
         self._cancel = threading.Event()
         self._points: dict[str, dict[str, float]] = {}
         gui = server.gui
-        names = tuple(CHOICES)
-        self.x = gui.add_dropdown("x parameter", names, initial_value="pi2")
+        names = tuple(LABELS.values())
+        self.x = gui.add_dropdown("x parameter", names, initial_value=LABELS["pi2"])
         self.x_lo = gui.add_number("x from", 10.0)
         self.x_hi = gui.add_number("x to", 300.0)
         self.x_n = gui.add_slider("x points", min=2, max=MAX_POINTS, step=1, initial_value=6)
-        self.y = gui.add_dropdown("y parameter", ("none", *names), initial_value="pi1")
+        self.y = gui.add_dropdown("y parameter", ("none", *names), initial_value=LABELS["pi1"])
         self.y_lo = gui.add_number("y from", 2.0)
         self.y_hi = gui.add_number("y to", 40.0)
         self.y_n = gui.add_slider("y points", min=2, max=MAX_POINTS, step=1, initial_value=6)
-        self.metric = gui.add_dropdown("Metric", METRIC_NAMES, initial_value="rms_error_joint")
+        self.metric = gui.add_dropdown(
+            "Metric", tuple(METRICS), initial_value=METRIC_LABELS["rms_error_joint"]
+        )
         self.duration = gui.add_number("Run length [s]", 6.0, min=DURATION[0], max=DURATION[1], step=0.5)
         self.run = gui.add_button("Run landscape", icon=viser.Icon.PLAYER_PLAY)
         self.cancel = gui.add_button("Cancel landscape", icon=viser.Icon.PLAYER_STOP, disabled=True)
@@ -85,7 +93,7 @@ class Landscape:
         self._default_range(self.y, self.y_lo, self.y_hi)
 
     def _default_range(self, which, lo, hi) -> None:
-        spec = CHOICES.get(which.value)
+        spec = CHOICES.get(BY_LABEL.get(which.value, ""))
         if spec is not None:
             lo.value, hi.value = max(spec.lo, spec.step), spec.hi
 
@@ -101,14 +109,14 @@ class Landscape:
                     raise ConfigError(f"a landscape has 2 to {MAX_POINTS} points per axis")
                 if not DURATION[0] <= duration <= DURATION[1]:
                     raise ConfigError(f"a landscape's run length is {DURATION[0]:g} to {DURATION[1]:g} s")
-                check_metric(self.metric.value)
-                ranges = [(self.x.value, float(self.x_lo.value), float(self.x_hi.value), int(self.x_n.value))]
-                if self.y.value != "none":
-                    if self.y.value == self.x.value:
+                metric = METRICS.get(self.metric.value, self.metric.value)
+                check_metric(metric)
+                x, y = BY_LABEL[self.x.value], BY_LABEL.get(self.y.value)
+                ranges = [(x, float(self.x_lo.value), float(self.x_hi.value), int(self.x_n.value))]
+                if y is not None:
+                    if y == x:
                         raise SmcError("choose two different parameters (or y = none)")
-                    ranges.insert(
-                        0, (self.y.value, float(self.y_lo.value), float(self.y_hi.value), int(self.y_n.value))
-                    )
+                    ranges.insert(0, (y, float(self.y_lo.value), float(self.y_hi.value), int(self.y_n.value)))
                 variants = grid(ranges)
                 settings = self._controls.settings()
                 controller = "smc" if settings.mode == "smc" else "usosmo"
@@ -122,10 +130,10 @@ class Landscape:
             self.cancel.disabled = False
             self._cancel.clear()
             self.progress.value = 0.0
-            self.status.content = f"running {len(variants)} variants of the {controller} run…"
-            self._controller = controller
+            self._controller = "USOSMO-SMC" if controller == "usosmo" else "SMC"
+            self.status.content = f"running {len(variants)} variants of the {self._controller} run…"
             self._job = threading.Thread(
-                target=self._work, args=(base, variants), name="landscape", daemon=True
+                target=self._work, args=(base, variants, metric), name="landscape", daemon=True
             )
             self._job.start()
             return True
@@ -141,8 +149,17 @@ class Landscape:
         if job is not None:
             job.join(timeout)
 
-    def _work(self, base, variants: list[dict[str, float]]) -> None:
-        metric = self.metric.value
+    def _progress(self, started: float, done: int, total: int) -> None:
+        """Move the bar and say how long the rest will take (from the pace so far)."""
+        self.progress.value = 100.0 * done / total
+        if 0 < done < total:
+            left = (time.monotonic() - started) / done * (total - done)
+            self.status.content = (
+                f"{done} of {total} variants of the {self._controller} run · about {left:.0f} s left"
+            )
+
+    def _work(self, base, variants: list[dict[str, float]], metric: str) -> None:
+        started = time.monotonic()
         try:
             with (
                 tempfile.TemporaryDirectory() as tmp,
@@ -160,7 +177,7 @@ class Landscape:
                     model=self.model,
                     executor=pool,
                     chunk_size=chunk,
-                    progress=lambda done, total: setattr(self.progress, "value", 100.0 * done / total),
+                    progress=lambda done, total: self._progress(started, done, total),
                     cancel=self._cancel,
                 )
                 if not result.complete:
@@ -181,7 +198,8 @@ class Landscape:
                     png,
                     mark=mark,
                     mark_label="the live run's point",
-                    title=f"{base.controller}, {base.duration:g} s",
+                    title=f"{self._controller}, {base.duration:g} s runs",
+                    size=MAP_SIZE,
                 )
                 image = (imread(png)[..., :3] * 255).astype(np.uint8)
             scored = sorted(
@@ -190,7 +208,7 @@ class Landscape:
             )
             labels = {}
             for value, point in scored:
-                text = ", ".join(f"{k} = {v:.4g}" for k, v in point.items())
+                text = ", ".join(f"{PARAMETERS[k].label.split(' [')[0]} = {v:.4g}" for k, v in point.items())
                 labels[f"{text} → {'diverged' if math.isnan(value) else f'{value:.3g}'}"] = point
             self._points = labels
             diverged = sum(1 for r in result.rows if r["diverged"])

@@ -148,3 +148,12 @@ def test_one_parameter_and_monte_carlo_sweeps_draw_their_figure(tmp_path, flags)
     assert len(_read(out / "sweep.csv")) == 3
     assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
     assert not (out / "sweep.partial.csv").exists()
+
+
+def test_a_landscape_map_has_no_cell_outside_the_swept_range():
+    """The heat map's cells end on the first and last grid values (a gain swept from 10 has no
+    cell reaching down to negative values), and each inner edge lies midway between neighbours."""
+    from smc_core.figures import _edges
+
+    edges = _edges([10.0, 68.0, 126.0, 184.0])
+    assert edges.tolist() == [10.0, 39.0, 97.0, 155.0, 184.0]

@@ -34,6 +34,14 @@ METRIC_NAMES = (
     "rms_estimation_error",
 )
 """Per-variant metrics, as in metrics.json (rms_estimation_error for every variant here)."""
+METRIC_LABELS = {
+    "rms_error_joint": "RMS joint error [rad]",
+    "max_error_joint": "max joint error [rad]",
+    "rms_error_cartesian": "RMS path error [m]",
+    "torque_tv_per_s": "torque variation [N m/s]",
+    "rms_estimation_error": "observer RMS δ − δ̂ [rad/s²]",
+}
+"""Each metric in words, with its unit (for axes and menus)."""
 
 
 class BatchResult(NamedTuple):

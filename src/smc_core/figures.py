@@ -170,23 +170,26 @@ def sweep_figure(
     mark: dict[str, float] | None = None,
     mark_label: str = "the letter",
     title: str = "",
+    size: tuple[float, float] = (7, 5.2),
 ) -> None:
     """sweep.png: a heatmap over two parameters, a curve over one, or a histogram for a Monte Carlo.
 
     The value shown is the largest over joints of `metric`; diverged variants are drawn grey (grid)
     or counted apart (histogram). `mark` puts a star at one parameter point, named `mark_label` in
-    the legend (the letter's Table 1, or the live run's point).
+    the legend (the letter's Table 1, or the live run's point). `size` is in inches (at 110 dpi);
+    a grid's cells span its range, none below its first value or above its last.
     """
     from matplotlib.colors import LogNorm
 
+    from .batch import METRIC_LABELS
     from .sweep import PARAMETERS, scalar
 
     plt = _pyplot()
     names = list(sweep.variants[0]) if sweep.variants else []
     values = np.array([scalar(r, metric) for r in sweep.rows])
     diverged = np.array([bool(r["diverged"]) for r in sweep.rows])
-    fig, ax = plt.subplots(figsize=(7, 5.2))
-    label = f"{metric} (max over joints)"
+    fig, ax = plt.subplots(figsize=size)
+    label = f"{METRIC_LABELS.get(metric, metric)}, worst joint"
     if kind == "monte-carlo":
         finite = values[np.isfinite(values) & (values > 0)]
         if finite.size:
@@ -247,8 +250,10 @@ def sweep_figure(
 
 
 def _edges(centers: list[float]) -> np.ndarray:
+    """Cell edges around grid values: midway between neighbours, the outer ones on the first and
+    last value (a cell never reaches outside the swept range, say below a gain of 0)."""
     c = np.asarray(centers, dtype=float)
     if len(c) == 1:
         return np.array([c[0] - 0.5, c[0] + 0.5])
     mid = (c[1:] + c[:-1]) / 2
-    return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
+    return np.concatenate([[c[0]], mid, [c[-1]]])
