@@ -2,7 +2,7 @@
 
 Threads: viser's (callbacks only enqueue commands), the LiveRun's (simulates and publishes snapshots)
 and one render thread here, which reads the latest snapshot and draws it: the arms at ~20 Hz; the
-plots, trails and text at ~6 Hz (each plot update resends its whole window). Nothing a control can
+plots, trails and text at ~5 Hz (each plot update resends its whole window). Nothing a control can
 do stops the server: a divergence or an error in the simulation is shown on every page, and Reset
 recovers.
 """
@@ -35,7 +35,10 @@ log = logging.getLogger(__name__)
 
 PLOT_PANEL_WIDTH = {False: 500, True: 660}  # [CSS px], normal and presenter view (the user can drag its edge)
 SCENE_HZ = 20.0
-PLOT_HZ = 6.0
+PLOT_HZ = 5.0
+PLOT_POINTS = 128
+"""Points per plotted series (64 min/max buckets; a 0.1 s window at 1 ms is every sample): with four
+charts at PLOT_HZ, about 130 KiB/s of plot data per browser."""
 METRICS_WINDOW = 3.0  # [s]
 DOWNLOAD_TIMEOUT = 30.0  # [s] a browser that has not taken a download by then is not reading
 MAX_DOWNLOADS = 4  # downloads on their way at once, over all browsers
@@ -64,7 +67,12 @@ class Dashboard:
         drawing = load_urdf(model.path)
         base = robots.robot_config(spec, model)
         self.live = LiveRun(
-            LiveSettings(config=base), model, metrics_window=METRICS_WINDOW, plot_hz=PLOT_HZ, playing=playing
+            LiveSettings(config=base),
+            model,
+            metrics_window=METRICS_WINDOW,
+            plot_hz=PLOT_HZ,
+            plot_points=PLOT_POINTS,
+            playing=playing,
         )
         self.server = viser.ViserServer(host=host, port=port, label="smc-lab", verbose=verbose)
         try:

@@ -8,7 +8,10 @@ browsers (software-rendered browsers would load the 2 cores and distort the meas
 reports the server process's CPU (all its threads, as a share of one core), the real-time factor the
 simulation held, and the bytes per second each client received. With one client it then moves the
 k_d slider five times and measures, at the client, the time until the page's data reflect it (the
-first message carrying the re-rendered equations, sent in the same batch as the plots).
+first message carrying the re-rendered equations, sent in the same batch as the plots). Last, if
+Debian's chromium and playwright are there, a real page types k_d values into the slider's box and
+times each from the Enter key to the δ plot's first redraw that shows the new run (software WebGL
+draws the 3-D view on the same 2 cores, so this is an upper bound).
 """
 
 from __future__ import annotations
@@ -128,10 +131,90 @@ def measure(dash, n: int, seconds: float, warmup: float, with_latency: bool) -> 
     return {"clients": n, "cpu": cpu / wall, "rtf": sim_time / wall, **result}
 
 
+# In the page: note when Enter is pressed in the k_d box, and the δ chart's first redraw after
+# which the equations show the new k_d (they come in the same batch as the plots).
+PROBE_JS = """(needle) => {
+  const label = [...document.querySelectorAll("label[for]")].find((l) => l.textContent === "k_d disturbance");
+  let row = label.parentElement;
+  while (!row.querySelector("input:not([type=hidden])")) row = row.parentElement;
+  const input = row.querySelector("input:not([type=hidden])");
+  const chart = Object.values(window.__viserTestpoints.uplots).map((e) => e.chart)
+    .find((c) => c && c.root.querySelector(".u-title").textContent.startsWith("δ̂"));
+  window.__probe = {enter: null, drawn: null};
+  const enter = (e) => {
+    if (e.key === "Enter" && window.__probe.enter === null) window.__probe.enter = performance.now();
+  };
+  document.addEventListener("keydown", enter, {capture: true});  // the box may be re-rendered
+  chart.hooks.draw = chart.hooks.draw || [];
+  chart.hooks.draw.push(() => {
+    const p = window.__probe;
+    if (p.enter === null || p.drawn !== null) return;
+    if (document.body.textContent.includes(needle)) p.drawn = performance.now();
+  });
+  input.focus(); input.select();
+  return true;
+}"""
+
+
+def browser_latency(dash, values=(1.5, 2.0, 2.5, 3.0, 1.0)) -> list[float]:
+    """Enter-to-redraw times [s] in headless Chromium; [] if it is not installed."""
+    from app.headless import CHROMIUM, CHROMIUM_ARGS
+
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        return []
+    if not CHROMIUM.exists():
+        return []
+    import tempfile
+
+    out = []
+    with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
+        context = p.chromium.launch_persistent_context(
+            profile,
+            executable_path=str(CHROMIUM),
+            args=list(CHROMIUM_ARGS),
+            viewport={"width": 1600, "height": 1000},
+        )
+        try:
+            page = context.new_page()
+            page.goto(dash.url)
+            page.wait_for_function(
+                "() => Object.values(window.__viserTestpoints?.uplots || {}).some((e) => e.chart)",
+                timeout=60_000,
+            )
+            # The Plant tab holds the k_d slider: focus its tab and press Enter, as a keyboard user would.
+            page.wait_for_function(
+                "() => { const t = [...document.querySelectorAll('[role=tab][data-dock-tab]')]"
+                ".find((e) => e.title === 'Plant'); t?.focus(); return !!t; }",
+                timeout=30_000,
+            )
+            page.keyboard.press("Enter")
+            page.wait_for_function(
+                "() => [...document.querySelectorAll('label[for]')]"
+                ".some((l) => l.textContent === 'k_d disturbance')",
+                timeout=30_000,
+            )
+            time.sleep(2.0)
+            for value in values:
+                page.evaluate(PROBE_JS, f"k_d = {value:g},")
+                page.keyboard.type(f"{value:g}")
+                page.keyboard.press("Enter")
+                page.wait_for_function("() => window.__probe.drawn !== null", timeout=30_000, polling=20)
+                probe = page.evaluate("() => window.__probe")
+                out.append((probe["drawn"] - probe["enter"]) / 1e3)
+                page.evaluate("() => document.activeElement && document.activeElement.blur()")
+                time.sleep(1.0)
+        finally:
+            context.close()
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=10.0, help="measurement window per client count")
     ap.add_argument("--clients", default="1,5,20", help="comma-separated client counts")
+    ap.add_argument("--no-browser", action="store_true", help="skip the latency measured in Chromium")
     args = ap.parse_args()
 
     from app.dashboard import Dashboard
@@ -155,6 +238,12 @@ def main() -> None:
             print(
                 f"\nslider -> plots latency at the client over {len(lat)} moves: median "
                 f"{1e3 * statistics.median(lat):.0f} ms, max {1e3 * max(lat):.0f} ms"
+            )
+        seen = [] if args.no_browser else browser_latency(dash)
+        if seen:
+            print(
+                f"slider -> redrawn plot in headless Chromium over {len(seen)} moves (Enter to uPlot draw): "
+                f"median {1e3 * statistics.median(seen):.0f} ms, max {1e3 * max(seen):.0f} ms"
             )
     finally:
         dash.close()
