@@ -1,5 +1,5 @@
-# smc-lab: `make run` serves the dashboard, `make test` runs every test. Both bootstrap .venv first,
-# with nothing but python3 and pip.
+# smc-lab: `make run` serves the dashboard, `make test` checks lint, format and types, then runs
+# every test. Both bootstrap .venv first, with nothing but python3 and pip.
 
 PYTHON ?= python3
 VENV   := .venv
@@ -17,12 +17,13 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/python -m app
 
-test: $(STAMP)
+test: lint
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_core.py

@@ -157,5 +157,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":
+def run() -> None:
+    """The `smc-lab` command."""
     raise SystemExit(main())
+
+
+if __name__ == "__main__":
+    run()

@@ -11,13 +11,13 @@ import dataclasses
 import math
 import threading
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import viser
 
 from smc_core import ConfigError, JointTask, ObserverGains, PlantSettings, SimConfig, SmcGains
 from smc_core.ik import DEFAULT_SEED
-from smc_core.live import Apply, LiveRun, LiveSettings, Pause, Play, Reset, Step
+from smc_core.live import Apply, Command, LiveRun, LiveSettings, Mode, Pause, Play, Reset, Step
 
 
 class SliderSpec(NamedTuple):
@@ -59,7 +59,11 @@ SLIDERS: tuple[SliderSpec, ...] = (
 )
 """Every slider; defaults come from the dataclasses (the letter's Table 1)."""
 
-MODES = {"Compare both": "compare", "USOSMO-SMC (eq. 9)": "usosmo", "Conventional SMC (eq. 12)": "smc"}
+MODES: dict[str, Mode] = {
+    "Compare both": "compare",
+    "USOSMO-SMC (eq. 9)": "usosmo",
+    "Conventional SMC (eq. 12)": "smc",
+}
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}
 TASKS = {"Cartesian path (IK)": "cartesian", "Joint sinusoids (no IK)": "joint"}
 WINDOWS = {"0.1 s (every sample)": 0.1, "1 s": 1.0, "5 s": 5.0, "20 s": 20.0}
@@ -145,7 +149,7 @@ class Controls:
             )
         self.sliders: dict[str, viser.GuiInputHandle] = {}
         self._tabs: dict[str, viser.GuiTabHandle] = {}
-        self.per_joint: dict[str, list[viser.GuiInputHandle]] = {}
+        self.per_joint: dict[str, list[viser.GuiSliderHandle[float]]] = {}
         """Per-joint sliders of each gain (key "smc.beta", ...), in each tab's "Per joint" folder."""
         self._per_joint_folders: list[viser.GuiFolderHandle] = []
         self.tabs = tabs = gui.add_tab_group()
@@ -169,7 +173,7 @@ class Controls:
             self.apply_preset = gui.add_button("Apply preset")
             self.defaults = gui.add_button("Reset to defaults")
 
-        for handle in (
+        inputs: list[viser.GuiInputHandle[Any]] = [
             self.mode,
             self.speed,
             self.dt,
@@ -178,7 +182,8 @@ class Controls:
             self.window,
             self.friction,
             *self.sliders.values(),
-        ):
+        ]
+        for handle in inputs:
             handle.on_update(self._changed)
         self.build_per_joint(len(base.initial_offset))
         self.run_buttons.on_click(self._run_clicked)
@@ -186,13 +191,14 @@ class Controls:
         self.defaults.on_click(lambda _: self._reset_defaults())
         # Keyboard shortcuts (viser commands; they do not fire while a text field has focus). Not W,
         # A, S, D, Q, E or the arrows: those move viser's camera.
-        for label, key, command, what in (
+        hotkeys: tuple[tuple[str, Literal["space", "N", "R"], object, str], ...] = (
             ("Play / pause", "space", None, "run or pause the simulation"),
             ("Step", "N", "step", "advance by the chosen step (when paused)"),
             ("Reset", "R", Reset(), "back to t = 0"),
-        ):
-            handle = gui.add_command(label, hotkey=key, description=what)
-            handle.on_trigger(lambda _, c=command: self._live.submit(self._command(c)))
+        )
+        for label, key, command, what in hotkeys:
+            shortcut = gui.add_command(label, hotkey=key, description=what)
+            shortcut.on_trigger(self._hotkey(command))
         self._applied = self.settings()
 
     @property
@@ -206,13 +212,18 @@ class Controls:
             self.preset.value = "Letter, Table 1"
             self.load(PRESETS["Letter, Table 1"]())
 
-    def _command(self, command):
+    def _hotkey(self, command: object) -> Callable[[object], None]:
+        """The callback of a hotkey standing for `command`."""
+        return lambda _: self._live.submit(self._command(command))
+
+    def _command(self, command: object) -> Command:
         """The command a hotkey stands for now (Play or Pause; a Step of the chosen size)."""
         if command is None:
             snap = self._live.snapshot()
             return Pause() if snap is not None and snap.playing else Play()
         if command == "step":
             return self.step()
+        assert isinstance(command, (Play, Pause, Step, Reset))
         return command
 
     def step(self) -> Step:
@@ -222,7 +233,7 @@ class Controls:
         return Step(1 if seconds is None else max(1, round(seconds / dt)))
 
     def _run_clicked(self, event: viser.GuiEvent) -> None:
-        commands = {"Play": Play(), "Pause": Pause(), "Reset": Reset()}
+        commands: dict[str, Command] = {"Play": Play(), "Pause": Pause(), "Reset": Reset()}
         value = self.run_buttons.value
         self._live.submit(self.step() if value == "Step" else commands[value])
 
@@ -252,7 +263,7 @@ class Controls:
 
     def settings(self) -> LiveSettings:
         """The settings the controls show now (raises ConfigError if they are inconsistent)."""
-        by_section: dict[str, dict[str, float]] = {"smc": {}, "observer": {}, "plant": {}}
+        by_section: dict[str, dict[str, Any]] = {"smc": {}, "observer": {}, "plant": {}}
         for key, handle in self.sliders.items():
             section, name = key.split(".")
             values = [float(h.value) for h in self.per_joint.get(key, [])] or [float(handle.value)]
@@ -289,7 +300,7 @@ class Controls:
             self._loading.active = True
             try:
                 self._base = base
-                self._set_values(values, {v: k for k, v in MODES.items()})
+                self._set_values(values, {str(v): k for k, v in MODES.items()})
                 self.build_per_joint(len(base.initial_offset))
             finally:
                 self._loading.active = False
@@ -345,14 +356,14 @@ class Controls:
             values["window"] = next((k for k, v in WINDOWS.items() if v == settings.plot_window), "5 s")
             self._loading.active = True
             try:
-                self._set_values(values, {v: k for k, v in MODES.items()})
+                self._set_values(values, {str(v): k for k, v in MODES.items()})
             finally:
                 self._loading.active = False
 
     def load(self, values: dict[str, object]) -> None:
         """Set the controls to a preset's values, then submit the settings once."""
         with self._lock:
-            inverse_modes = {v: k for k, v in MODES.items()}
+            inverse_modes = {str(v): k for k, v in MODES.items()}
             # Assigning .value runs the callbacks in this thread: hold them back until all are set.
             self._loading.active = True
             try:

@@ -135,9 +135,9 @@ class Dashboard:
         self._frame_camera(base)
         self._framed_aspect: dict[int, float] = {}  # per client: the canvas aspect its camera was framed for
         self.server.on_client_connect(self._client_connected)
-        self.server.on_client_disconnect(lambda client: self._framed_aspect.pop(client.client_id, None))
+        self.server.on_client_disconnect(self._client_left)
         self._sending: set[int] = set()  # clients whose download is on its way
-        self.downloads = collections.Counter()
+        self.downloads: collections.Counter[str] = collections.Counter()
         """Downloads "sent" and "refused" (a click while that browser's previous one was on its way)."""
         self._download_lock = threading.Lock()
         self._export_lock = threading.Lock()
@@ -227,6 +227,9 @@ class Dashboard:
         client.camera.on_update(reframe)
         reframe(client.camera)
 
+    def _client_left(self, client: viser.ClientHandle) -> None:
+        self._framed_aspect.pop(client.client_id, None)
+
     def _frame_camera(self, config, clients=None) -> None:
         """Point the cameras at both arms, framed for each browser's 3-D canvas (the space the docked
         panels leave: a narrow one gets a camera further back)."""
@@ -238,6 +241,8 @@ class Dashboard:
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         for client in (self.server.get_clients() if clients is None else clients).values():
+            if client.client_id not in self.server.get_clients():
+                continue  # it left (or the guard closed it) before its camera could be framed
             try:
                 camera = client.camera
                 aspect = camera.aspect if camera.image_width > 0 else 1.4

@@ -353,7 +353,8 @@ class MessageGuard:
         handle = self._server.gui._gui_input_handle_from_uuid.get(message.source_component_uuid)
         if not isinstance(handle, viser.GuiUploadButtonHandle) or handle._impl.removed:
             raise Refused("uploads go only to an upload button")
-        if handle._impl.props.disabled or not handle._impl.props.visible:
+        props = handle._impl.props
+        if getattr(props, "disabled", False) or not getattr(props, "visible", True):
             raise Refused("the upload button is disabled")
         size, parts = message.size_bytes, message.part_count
         if not (isinstance(size, int) and isinstance(parts, int)) or not 0 <= size <= self.limits.upload_cap:

@@ -21,6 +21,7 @@ import viser
 
 from smc_core import ConfigError, RobotModel, SmcError
 from smc_core.batch import METRIC_LABELS, METRIC_NAMES
+from smc_core.simulation import ControllerName
 from smc_core.sweep import PARAMETERS, apply, check_metric, grid, run_sweep, scalar
 from smc_core.workers import exit_with_parent
 
@@ -81,9 +82,12 @@ class Landscape:
         self.load = gui.add_button("Load point into the live run", disabled=True)
         self.x.on_update(lambda _: self._default_range(self.x, self.x_lo, self.x_hi))
         self.y.on_update(lambda _: self._y_changed())
-        self.run.on_click(lambda _: self.start())
+        self.run.on_click(self._run_clicked)
         self.cancel.on_click(lambda _: self._cancel.set())
         self.load.on_click(lambda _: self._load())
+
+    def _run_clicked(self, _: viser.GuiEvent) -> None:
+        self.start()
 
     def _y_changed(self) -> None:
         """With y = none the y range means nothing: its inputs are disabled."""
@@ -119,7 +123,7 @@ class Landscape:
                     ranges.insert(0, (y, float(self.y_lo.value), float(self.y_hi.value), int(self.y_n.value)))
                 variants = grid(ranges)
                 settings = self._controls.settings()
-                controller = "smc" if settings.mode == "smc" else "usosmo"
+                controller: ControllerName = "smc" if settings.mode == "smc" else "usosmo"
                 base = dataclasses.replace(settings.config, controller=controller, duration=duration)
                 for corner in (variants[0], variants[-1]):
                     apply(base, corner)  # a bad range (say a negative gain) is refused here, in words

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import viser
@@ -146,7 +146,8 @@ class Plots:
         font = f"{px}px Inter, system-ui, sans-serif"
         ticks = {"size": 4}
         x_axis = {"font": font, "size": round(2.0 * px), "ticks": ticks}
-        y_axis = {"font": font, "size": round(3.6 * px), "ticks": ticks}
+        y_size = round(3.6 * px)
+        y_axis = {"font": font, "size": y_size, "ticks": ticks}
         observer_run = "usosmo" if "usosmo" in names else names[0]
         passive = "" if observer_run == "usosmo" else ": the observer runs passively, not used by the SMC"
 
@@ -190,10 +191,10 @@ class Plots:
                 return {"auto": True}
             return {"auto": False, "range": list(held[i])}
 
-        est_scale, est_axis = log_axis(ESTIMATE_DECADES, font, y_axis["size"])
-        err_scale, err_axis = log_axis(ERROR_DECADES, font, y_axis["size"])
+        est_scale, est_axis = log_axis(ESTIMATE_DECADES, font, y_size)
+        err_scale, err_axis = log_axis(ERROR_DECADES, font, y_size)
         x = np.zeros(2)
-        charts = {
+        charts: dict[str, dict[str, Any]] = {
             "delta": dict(
                 data=(x,) * len(delta),
                 series=tuple(delta),

@@ -44,10 +44,71 @@ def test_only_model_imports_pinocchio():
     assert importers == ["model.py"]
 
 
-def test_default_urdf_ships_in_assets():
-    """The default arm's URDF is in assets/urdf and is the one the core loads."""
-    assert smc_core.DEFAULT_URDF == ROOT / "assets" / "urdf" / "arm3.urdf"
+def test_default_urdf_is_package_data_and_in_assets():
+    """The core loads the default arm from its package data; assets/urdf/arm3.urdf is that file."""
     assert smc_core.DEFAULT_URDF.is_file()
+    assert smc_core.DEFAULT_URDF.parent == Path(smc_core.__file__).resolve().parent / "data"
+    assert (ROOT / "assets" / "urdf" / "arm3.urdf").samefile(smc_core.DEFAULT_URDF)
+
+
+def test_the_dashboard_uses_only_public_names_of_the_core():
+    """app/ imports no private module or name of smc_core (the core's internals may change)."""
+    import ast
+
+    private = []
+    for path in (ROOT / "app").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("smc_core"):
+                parts = (node.module or "").split(".") + [a.name for a in node.names]
+                private += [f"{path.name}: {node.module}" for p in parts if p.startswith("_")]
+            elif isinstance(node, ast.Import):
+                private += [
+                    f"{path.name}: {a.name}"
+                    for a in node.names
+                    if a.name.startswith("smc_core") and any(p.startswith("_") for p in a.name.split("."))
+                ]
+    assert private == []
+
+
+def test_a_built_wheel_runs_the_letter_outside_the_repository(tmp_path):
+    """`pip wheel .` gives a wheel with the URDF, py.typed and both commands; installed on its own
+    (dependencies from this environment), its `smc-sim run --duration 3` writes the run's files
+    from a directory outside the repository."""
+    import json
+    import os
+    import zipfile
+
+    wheels = tmp_path / "wheels"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w", str(wheels)],
+        check=True,
+        capture_output=True,
+    )
+    (wheel,) = wheels.glob("smc_lab-*.whl")
+    with zipfile.ZipFile(wheel) as z:
+        names = set(z.namelist())
+        entry_points = next(z.read(n).decode() for n in names if n.endswith("entry_points.txt"))
+    assert {"smc_core/data/arm3.urdf", "smc_core/py.typed"} <= names
+    assert "smc-sim = smc_core.cli:main" in entry_points and "smc-lab = app.__main__:run" in entry_points
+    site = tmp_path / "site"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
+        check=True,
+        capture_output=True,
+    )
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    where = subprocess.run(
+        [sys.executable, "-c", "import smc_core; print(smc_core.DEFAULT_URDF)"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    assert where.stdout.strip().startswith(str(site))  # the wheel's copy, not the repository's
+    run = subprocess.run(
+        [str(site / "bin" / "smc-sim"), "run", "--duration", "3", "--out", "out"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert set(metrics) == {"smc", "usosmo"} and len(metrics["usosmo"]["rms_error_joint"]) == 3
 
 
 def test_readme_opens_with_the_two_commands():

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -57,12 +57,12 @@ class BatchResult(NamedTuple):
     """Control steps simulated."""
 
 
-def _column(values: Sequence[float]) -> np.ndarray:
+def _column(values: Sequence[float] | np.ndarray) -> np.ndarray:
     """(1, B): one value per variant."""
     return np.asarray(values, dtype=float)[None, :]
 
 
-def _matrix(values: Sequence[Sequence[float]]) -> np.ndarray:
+def _matrix(values: Sequence[Sequence[float] | np.ndarray]) -> np.ndarray:
     """(n, B): one value per joint and variant."""
     return np.asarray(values, dtype=float).T
 
@@ -145,7 +145,7 @@ class BatchSimulation:
         self.delta_hat = np.zeros((n, B))
         self.active = np.ones(B, dtype=bool)
         self.diverged_at = np.full(B, np.nan)
-        self._acc = {
+        self._acc: dict[str, Any] = {
             "count": 0,
             "e2": np.zeros((n, B)),
             "emax": np.zeros((n, B)),

@@ -36,7 +36,7 @@ from .model import RobotModel
 from .observer import ObserverGains
 from .plant import PlantSettings
 from .robots import ROBOTS, RobotSpec
-from .simulation import SimConfig
+from .simulation import ControllerName, SimConfig
 from .sweep import PARAMETERS
 from .trajectory import JointTask
 
@@ -472,7 +472,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         return _sweep(args, config, model)
     if args.metrics_from < 0:
         raise ConfigError(f"--metrics-from must be >= 0, got {args.metrics_from:g}")
-    names = ("smc", "usosmo") if args.controller == "both" else (args.controller,)
+    names: tuple[ControllerName, ...] = ("smc", "usosmo") if args.controller == "both" else (args.controller,)
     out: Path = args.out
     _make_folder(out)
     if args.command == "run":

@@ -99,7 +99,7 @@ def commanded_acceleration(
     ref: tuple[np.ndarray, np.ndarray, np.ndarray],
     delta_hat: np.ndarray | None,
     gains: SmcGains,
-    switch_gain: float,
+    switch_gain: float | np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(a_cmd, s) with a_cmd = a_des - beta e_dot - Gamma s - K switch(s) [- delta_hat], elementwise."""
     q_des, v_des, a_des = (np.asarray(x, dtype=float) for x in ref)
@@ -142,5 +142,8 @@ class ObserverSMC:
         return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
 
 
-CONTROLLERS = {"smc": ConventionalSMC, "usosmo": ObserverSMC}
+CONTROLLERS: dict[str, type[ConventionalSMC] | type[ObserverSMC]] = {
+    "smc": ConventionalSMC,
+    "usosmo": ObserverSMC,
+}
 """Controller classes by their short name."""

@@ -22,7 +22,7 @@ from .ik import Reference
 from .log import RunLog
 from .metrics import STEADY_STATE_FROM, summarize
 from .model import RobotModel
-from .simulation import SimConfig, Simulation, make_reference
+from .simulation import ControllerName, SimConfig, Simulation, make_reference
 from .workers import exit_with_parent
 
 
@@ -105,7 +105,7 @@ def _json_float(x: float) -> float | str:
 
 def run_controllers(
     config: SimConfig,
-    controllers: Sequence[str] = ("smc", "usosmo"),
+    controllers: Sequence[ControllerName] = ("smc", "usosmo"),
     model: RobotModel | None = None,
     *,
     metrics_from: float = STEADY_STATE_FROM,

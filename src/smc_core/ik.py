@@ -145,7 +145,7 @@ def _unreachable(t: float, p: np.ndarray, why: str) -> TaskUnreachable:
     return TaskUnreachable(
         f"task point {np.round(p, 4).tolist()} m at t = {t:.3f} s {why}",
         t=float(t),
-        point=tuple(float(x) for x in p),
+        point=(float(p[0]), float(p[1]), float(p[2])),
     )
 
 
@@ -231,20 +231,22 @@ def joint_reference(
         JJt = Jt @ Jt.transpose(0, 2, 1) + 1e-9 * np.eye(3)
         Q[todo] += np.einsum("nji,nj->ni", Jt, np.linalg.solve(JJt, E[todo][..., None])[..., 0])
     else:
-        i = int(np.flatnonzero(todo)[0])
-        raise _unreachable(t[i], P_des[i], f"is out of reach (IK stopped {err[i]:.3g} m away)")
+        far = int(np.flatnonzero(todo)[0])
+        raise _unreachable(t[far], P_des[far], f"is out of reach (IK stopped {err[far]:.3g} m away)")
 
     # 3. Velocities and accelerations.
     sigma_min = np.linalg.svd(J, compute_uv=False)[:, -1]
     bad = np.flatnonzero(sigma_min < 1e-6)
     if bad.size:
-        i = int(bad[0])
+        row = int(bad[0])
         raise _unreachable(
-            t[i], P_des[i], f"is at a singularity (smallest singular value of J {sigma_min[i]:.2e} m/rad)"
+            t[row],
+            P_des[row],
+            f"is at a singularity (smallest singular value of J {sigma_min[row]:.2e} m/rad)",
         )
     V = np.linalg.solve(J, Pd[..., None])[..., 0]  # J is square (3 joints) and regular here
     drift = np.empty((N, 3))
-    for i in range(N):
-        drift[i] = model.ee_jdot_v(Q[i], V[i])
+    for row in range(N):
+        drift[row] = model.ee_jdot_v(Q[row], V[row])
     A = np.linalg.solve(J, (Pdd - drift)[..., None])[..., 0]
     return Reference(t, Q, V, A)

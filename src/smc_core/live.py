@@ -28,12 +28,16 @@ from .ik import Reference
 from .log import CHUNK, RunLog
 from .metrics import rms, total_variation_per_second
 from .model import RobotModel
-from .simulation import SimConfig, Simulation, Snapshot, make_reference
+from .simulation import ControllerName, SimConfig, Simulation, Snapshot, make_reference
 
 log = logging.getLogger(__name__)
 
 Mode = Literal["compare", "smc", "usosmo"]
-MODES: dict[str, tuple[str, ...]] = {"compare": ("smc", "usosmo"), "smc": ("smc",), "usosmo": ("usosmo",)}
+MODES: dict[str, tuple[ControllerName, ...]] = {
+    "compare": ("smc", "usosmo"),
+    "smc": ("smc",),
+    "usosmo": ("usosmo",),
+}
 """Which controllers run in each mode."""
 
 

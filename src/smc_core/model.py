@@ -17,8 +17,9 @@ import pinocchio as pin
 
 from .errors import ModelError
 
-DEFAULT_URDF = Path(__file__).resolve().parents[2] / "assets" / "urdf" / "arm3.urdf"
-"""The letter's 3-DOF arm (docs/letter.md §5), shipped in `assets/urdf/`."""
+DEFAULT_URDF = Path(__file__).resolve().parent / "data" / "arm3.urdf"
+"""The letter's 3-DOF arm (docs/letter.md §5): package data, so that an installed wheel has it too
+(`assets/urdf/arm3.urdf` in the repository links to it)."""
 
 
 _NUMBERS = {
@@ -77,16 +78,17 @@ def _check_urdf(path: Path, locked: Iterable[str] = ()) -> None:
     for joint in root.findall("joint"):
         name = joint.get("name")
         for end in ("parent", "child"):
-            element = joint.find(end)
-            link = element.get("link") if element is not None else None
+            end_element = joint.find(end)
+            link = end_element.get("link") if end_element is not None else None
             if link not in links:
                 raise ModelError(
                     f"cannot parse URDF {path}: joint {name!r} names {end} link {link!r}, "
                     "which is not defined"
                 )
-        if joint.find("mimic") is not None and name not in set(locked):
+        mimic = joint.find("mimic")
+        if mimic is not None and name not in set(locked):
             raise ModelError(
-                f"URDF {path}: joint {name!r} mimics {joint.find('mimic').get('joint')!r}; mimic joints "
+                f"URDF {path}: joint {name!r} mimics {mimic.get('joint')!r}; mimic joints "
                 "are not supported (lock one of them with --lock)"
             )
         if joint.get("type") in ("revolute", "prismatic") and joint.find("limit") is None:

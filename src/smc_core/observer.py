@@ -45,14 +45,14 @@ class ObserverGains:
         }
 
 
-def psi1(eps: np.ndarray, alpha: float) -> np.ndarray:
+def psi1(eps: np.ndarray, alpha: float | np.ndarray) -> np.ndarray:
     """Psi1(eps) = [eps]^0.5 + alpha [eps]^1.5, elementwise."""
     eps = np.asarray(eps, dtype=float)
     mag = np.abs(eps)
     return np.sign(eps) * np.sqrt(mag) * (1.0 + alpha * mag)
 
 
-def psi2(eps: np.ndarray, alpha: float) -> np.ndarray:
+def psi2(eps: np.ndarray, alpha: float | np.ndarray) -> np.ndarray:
     """Psi2(eps) = 0.5 [eps]^0 + 2 alpha eps + 1.5 alpha^2 [eps]^2, elementwise (= Psi1' Psi1)."""
     eps = np.asarray(eps, dtype=float)
     mag = np.abs(eps)

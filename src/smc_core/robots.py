@@ -41,7 +41,7 @@ def erd_robots_dir() -> Path:
     for f in dist.files or ():
         text = str(f).replace("\\", "/")
         if marker in text:
-            robots = Path(dist.locate_file(text[: text.index(marker) + len(marker)]))
+            robots = Path(str(dist.locate_file(text[: text.index(marker) + len(marker)])))
             if robots.is_dir():
                 return robots
     raise ModelError("example-robot-data is installed but its robots/ folder was not found")
@@ -168,8 +168,10 @@ def robot_config(
     )
     offset = tuple(spec.offset * (1 if j % 2 == 0 else -1) for j in range(n))
     k = spec.kappa
-    smc = dataclasses.replace(base.smc, delta_bound=base.smc.delta_bound * k)
-    observer = dataclasses.replace(base.observer, pi1=base.observer.pi1 * k**0.5, pi2=base.observer.pi2 * k)
+    smc = dataclasses.replace(base.smc, delta_bound=_scaled(base.smc.delta_bound, k))
+    observer = dataclasses.replace(
+        base.observer, pi1=base.observer.pi1 * k**0.5, pi2=_scaled(base.observer.pi2, k)
+    )
     return dataclasses.replace(
         base,
         task=spec.task,
@@ -211,3 +213,8 @@ def get(name: str) -> RobotSpec:
     if name not in ROBOTS:
         raise ModelError(f"unknown robot {name!r}; choose from {', '.join(ROBOTS)}")
     return ROBOTS[name]
+
+
+def _scaled(gain: float | tuple[float, ...], k: float) -> float | tuple[float, ...]:
+    """A gain (one value, or one per joint) times k."""
+    return tuple(g * k for g in gain) if isinstance(gain, tuple) else gain * k

@@ -262,7 +262,7 @@ def run_sweep(
         except (KeyboardInterrupt, _Cancelled):
             complete = False
         finally:
-            if own_executor:
+            if own_executor and executor is not None:
                 executor.shutdown(wait=complete, cancel_futures=True)
     rows.sort(key=lambda r: r["variant"])
     if complete:
@@ -302,9 +302,10 @@ def variants_from(
         if ranges:
             raise ConfigError("--range is for a Monte Carlo (--samples); a grid takes only --vary")
         parsed = [parse_range(v) for v in vary]
-        if any(n is None for *_, n in parsed):
+        points = [(name, lo, hi, n) for name, lo, hi, n in parsed if n is not None]
+        if len(points) < len(parsed):
             raise ConfigError("--vary needs NAME=LO:HI:N (the number of points)")
-        return grid([(name, lo, hi, n) for name, lo, hi, n in parsed]), "grid"
+        return grid(points), "grid"
     if vary:
         raise ConfigError("use --vary for a grid or --samples with --range for a Monte Carlo, not both")
     if not ranges:
