@@ -15,7 +15,7 @@ from typing import Any, Literal, NamedTuple
 
 import viser
 
-from smc_core import ConfigError, JointTask, ObserverGains, PlantSettings, SimConfig, SmcGains
+from smc_core import REGISTRY, ConfigError, JointTask, ObserverGains, PlantSettings, SimConfig, SmcGains
 from smc_core.ik import DEFAULT_SEED
 from smc_core.live import Apply, Command, LiveRun, LiveSettings, Mode, Pause, Play, Reset, Step
 
@@ -61,8 +61,8 @@ SLIDERS: tuple[SliderSpec, ...] = (
 
 MODES: dict[str, Mode] = {
     "Compare both": "compare",
-    "USOSMO-SMC (eq. 9)": "usosmo",
-    "Conventional SMC (eq. 12)": "smc",
+    REGISTRY["usosmo"].title: "usosmo",
+    REGISTRY["smc"].title: "smc",
 }
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}
 TASKS = {"Cartesian path (IK)": "cartesian", "Joint sinusoids (no IK)": "joint"}

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from smc_core import DEFAULT_URDF, RobotModel, SmcError, robots
+from smc_core import DEFAULT_URDF, REGISTRY, RobotModel, SmcError, robots
 from smc_core.live import ChangeRobot, LiveRun, LiveSettings, LiveSnapshot, robot_key
 
 from .controls import Controls
@@ -333,7 +333,7 @@ class Dashboard:
         """Tell every browser about a divergence or an error; take the notice down once recovered."""
         for ev in self.live.events():
             title = {"diverged": "Simulation diverged", "error": "Simulation error"}.get(ev.kind, "smc-lab")
-            text = re.sub(r"\busosmo\b", "USOSMO-SMC", re.sub(r"\bsmc\b", "SMC", ev.message)).rstrip(".")
+            text = re.sub(r"\b(smc|usosmo)\b", lambda m: REGISTRY[m.group(1)].label, ev.message).rstrip(".")
             both = snap is not None and len(snap.runs) > 1
             text += ". " + ("Both controllers are paused" if both else "The run is paused") + ": press Reset."
             for client in self.server.get_clients().values():

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from smc_core import ConfigError, RobotModel, SmcError
+from smc_core import REGISTRY, ConfigError, RobotModel, SmcError
 from smc_core.batch import METRIC_LABELS, METRIC_NAMES
 from smc_core.simulation import ControllerName
 from smc_core.sweep import PARAMETERS, apply, check_metric, grid, run_sweep, scalar
@@ -134,7 +134,7 @@ class Landscape:
             self.cancel.disabled = False
             self._cancel.clear()
             self.progress.value = 0.0
-            self._controller = "USOSMO-SMC" if controller == "usosmo" else "SMC"
+            self._controller = REGISTRY[controller].label
             self.status.content = f"running {len(variants)} variants of the {self._controller} run…"
             self._job = threading.Thread(
                 target=self._work, args=(base, variants, metric), name="landscape", daemon=True

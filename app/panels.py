@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 
+from smc_core import REGISTRY
 from smc_core.live import LiveSnapshot
 
-TITLES = {"usosmo": "USOSMO-SMC", "smc": "SMC"}
-MODE_TEXT = {"compare": "both controllers", "usosmo": "USOSMO-SMC", "smc": "conventional SMC"}
+TITLES = {name: c.label for name, c in REGISTRY.items()}
+MODE_TEXT = {"compare": "both controllers", **TITLES}
 
 
 def status_markdown(snap: LiveSnapshot | None) -> str:

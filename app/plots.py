@@ -17,10 +17,11 @@ from typing import Any, NamedTuple
 import numpy as np
 import viser
 
+from smc_core import REGISTRY
 from smc_core.live import LiveSnapshot
 
 JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
-NAMES = {"smc": "SMC", "usosmo": "USOSMO"}
+NAMES = {name: c.short for name, c in REGISTRY.items()}
 DASH = {"smc": [7, 4], "usosmo": None}
 """Line style per controller: SMC dashed, USOSMO-SMC solid."""
 SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")

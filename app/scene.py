@@ -10,13 +10,16 @@ import viser
 import yourdfpy
 from viser.extras import ViserUrdf
 
-from smc_core import ModelError
+from smc_core import REGISTRY, ModelError
 from smc_core.live import LiveSnapshot
 
 # Which side each controller's arm stands on (times the arm's spacing), and its colour.
 SIDES = {"usosmo": 0.0, "smc": -1.0}
-TITLES = {"usosmo": "USOSMO-SMC (eq. 9)", "smc": "Conventional SMC (eq. 12)"}
-TRAIL_COLORS = {"usosmo": (31, 119, 180), "smc": (214, 39, 40)}
+TITLES = {name: c.title for name, c in REGISTRY.items()}
+TRAIL_COLORS: dict[str, tuple[int, int, int]] = {
+    name: (int(c.color[1:3], 16), int(c.color[3:5], 16), int(c.color[5:7], 16))
+    for name, c in REGISTRY.items()
+}
 TRAIL_POINTS = 100
 """End-effector positions kept in the trail (one per scene frame, ~4 s)."""
 

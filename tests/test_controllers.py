@@ -77,3 +77,28 @@ def test_negative_gain_is_refused_with_its_name():
     with pytest.raises(ConfigError, match=r"SmcGains\.beta has 2 values, the arm has 3 joints"):
         SmcGains(beta=(1.0, 2.0)).per_joint(3)
     assert dataclasses.replace(SmcGains(), rho=2.0).rho == 2.0
+
+
+def test_the_registry_names_and_draws_every_controller_once():
+    """Each registered controller runs as SimConfig.controller, has a #rrggbb colour and distinct
+    names; the figures, the scene, the plots and the dashboard's menu take theirs from it."""
+    import re
+
+    from app.controls import MODES
+    from app.plots import NAMES
+    from app.scene import TITLES, TRAIL_COLORS
+    from smc_core import REGISTRY, SimConfig
+    from smc_core.figures import COLORS, LABELS
+
+    for name, info in REGISTRY.items():
+        assert SimConfig(controller=name).controller == name
+        assert re.fullmatch(r"#[0-9a-f]{6}", info.color)
+        assert info.uses_observer == (name == "usosmo")
+        assert COLORS[name] == info.color and LABELS[name] == TITLES[name] == info.title
+        assert "#{:02x}{:02x}{:02x}".format(*TRAIL_COLORS[name]) == info.color
+        assert NAMES[name] == info.short and MODES[info.title] == name
+    assert (
+        len({i.color for i in REGISTRY.values()})
+        == len({i.label for i in REGISTRY.values()})
+        == len(REGISTRY)
+    )

@@ -6,6 +6,8 @@
 
 from . import robots as robots
 from .controllers import CONTROLLERS as CONTROLLERS
+from .controllers import REGISTRY as REGISTRY
+from .controllers import ControllerInfo as ControllerInfo
 from .controllers import ConventionalSMC as ConventionalSMC
 from .controllers import ObserverSMC as ObserverSMC
 from .controllers import SmcGains as SmcGains
@@ -18,7 +20,6 @@ from .errors import TaskUnreachable as TaskUnreachable
 from .experiment import RunResult as RunResult
 from .experiment import run_controllers as run_controllers
 from .ik import IkResult as IkResult
-from .ik import Reference as Reference
 from .ik import joint_reference as joint_reference
 from .ik import solve_position_ik as solve_position_ik
 from .log import RunLog as RunLog
@@ -33,6 +34,7 @@ from .plant import PlantSettings as PlantSettings
 from .plant import effective_torque as effective_torque
 from .plant import friction_torque as friction_torque
 from .plant import true_acceleration as true_acceleration
+from .reference import Reference as Reference
 from .simulation import SimConfig as SimConfig
 from .simulation import Simulation as Simulation
 from .simulation import Snapshot as Snapshot
@@ -44,8 +46,10 @@ from .trajectory import JointTask as JointTask
 __all__ = [
     "CONTROLLERS",
     "DEFAULT_URDF",
+    "REGISTRY",
     "CartesianTask",
     "ConfigError",
+    "ControllerInfo",
     "ConventionalSMC",
     "Disturbance",
     "IkResult",

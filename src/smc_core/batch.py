@@ -21,9 +21,9 @@ import numpy as np
 
 from .controllers import CONTROLLERS, switching_gain
 from .errors import ConfigError
-from .ik import Reference
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
+from .reference import Reference
 from .simulation import SimConfig, make_reference
 
 METRIC_NAMES = (

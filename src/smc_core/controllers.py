@@ -142,8 +142,31 @@ class ObserverSMC:
         return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
 
 
-CONTROLLERS: dict[str, type[ConventionalSMC] | type[ObserverSMC]] = {
-    "smc": ConventionalSMC,
-    "usosmo": ObserverSMC,
+class ControllerInfo(NamedTuple):
+    """How a controller is named and drawn everywhere (files, plots, tables, the 3-D scene)."""
+
+    law: type[ConventionalSMC] | type[ObserverSMC]
+    """The control law."""
+    short: str
+    """For legends: "SMC", "USOSMO"."""
+    label: str
+    """For sentences and tables: "SMC", "USOSMO-SMC"."""
+    title: str
+    """With the letter's equation: "Conventional SMC (eq. 12)"."""
+    color: str
+    """Its colour in figures and the scene ("#rrggbb")."""
+
+    @property
+    def uses_observer(self) -> bool:
+        """Whether delta_hat feeds the law (the observer runs beside every controller)."""
+        return self.law.uses_observer
+
+
+REGISTRY: dict[str, ControllerInfo] = {
+    "smc": ControllerInfo(ConventionalSMC, "SMC", "SMC", "Conventional SMC (eq. 12)", "#d62728"),
+    "usosmo": ControllerInfo(ObserverSMC, "USOSMO", "USOSMO-SMC", "USOSMO-SMC (eq. 9)", "#1f77b4"),
 }
+"""Every controller by its short name (the one in files and flags): the one place to register a law."""
+
+CONTROLLERS = {name: info.law for name, info in REGISTRY.items()}
 """Controller classes by their short name."""

@@ -18,10 +18,10 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import SimulationDiverged
-from .ik import Reference
 from .log import RunLog
 from .metrics import STEADY_STATE_FROM, summarize
 from .model import RobotModel
+from .reference import Reference
 from .simulation import ControllerName, SimConfig, Simulation, make_reference
 from .workers import exit_with_parent
 

@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 
 from ._files import write_atomic
+from .controllers import REGISTRY
 from .experiment import RunResult
 
-COLORS = {"smc": "#d62728", "usosmo": "#1f77b4", "desired": "#222222"}
-LABELS = {"smc": "SMC (eq. 12)", "usosmo": "USOSMO-SMC (eq. 9)", "desired": "desired"}
+COLORS = {**{name: c.color for name, c in REGISTRY.items()}, "desired": "#222222"}
+LABELS = {**{name: c.title for name, c in REGISTRY.items()}, "desired": "desired"}
 
 
 def _pyplot():

@@ -18,6 +18,7 @@ import numpy as np
 
 from .errors import ConfigError, TaskUnreachable
 from .model import RobotModel
+from .reference import Reference
 from .trajectory import CartesianTask
 
 _EYE3 = np.eye(3)
@@ -37,19 +38,6 @@ class IkResult(NamedTuple):
     """Remaining position error |p(q) - p_target| [m]."""
     iterations: int
     """Newton iterations used."""
-
-
-class Reference(NamedTuple):
-    """Joint references sampled on a time grid; arrays of shape (N, n) (t: (N,))."""
-
-    t: np.ndarray
-    """Sample times [s]."""
-    q: np.ndarray
-    """Desired joint positions [rad]."""
-    v: np.ndarray
-    """Desired joint velocities [rad/s]."""
-    a: np.ndarray
-    """Desired joint accelerations [rad/s^2]."""
 
 
 def solve_position_ik(

@@ -24,10 +24,10 @@ import numpy as np
 
 from .decimate import Fragments, fragments, merge, switch_rate
 from .errors import ConfigError, SimulationDiverged, SmcError
-from .ik import Reference
 from .log import CHUNK, RunLog
 from .metrics import rms, total_variation_per_second
 from .model import RobotModel
+from .reference import Reference
 from .simulation import ControllerName, SimConfig, Simulation, Snapshot, make_reference
 
 log = logging.getLogger(__name__)

@@ -31,11 +31,12 @@ from . import _validate as check
 from ._kernel import OBSERVER_BOUND, advance_for
 from .controllers import CONTROLLERS, SmcGains, switching_gain
 from .errors import ConfigError, SimulationDiverged
-from .ik import DEFAULT_SEED, Reference, joint_reference
+from .ik import DEFAULT_SEED, joint_reference
 from .log import RunLog
 from .model import RobotModel
 from .observer import ObserverGains
 from .plant import PlantSettings
+from .reference import Reference
 from .trajectory import CartesianTask, JointTask
 
 ControllerName = Literal["smc", "usosmo"]

@@ -25,9 +25,9 @@ import numpy as np
 from ._files import write_atomic
 from .batch import METRIC_NAMES, BatchSimulation
 from .errors import ConfigError
-from .ik import Reference
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
+from .reference import Reference
 from .simulation import SimConfig, make_reference
 from .workers import exit_with_parent
 
