@@ -40,7 +40,8 @@ def arm_case(request, model, default_reference):
 @pytest.mark.parametrize("controller", ["smc", "usosmo"])
 @pytest.mark.parametrize("substeps", [1, 3])
 def test_step_equals_the_composition_of_the_vectorised_laws(arm_case, controller, substeps):
-    """Fifty unrolled steps equal controller -> plant sub-steps -> observer from the public functions."""
+    """Fifty steps of a run equal controller -> plant sub-steps -> observer composed step by step
+    from the public functions (the run sequences the same laws, and logs what they saw)."""
     model, base, ref = arm_case
     n = model.n
     # Per-joint gains, with the boundary layer on every other joint, exercise every branch.
@@ -180,11 +181,26 @@ def test_both_controllers_track_the_path(letter_runs):
         assert max(r.metrics["rms_error_cartesian"]) < 2e-3
 
 
-@pytest.mark.parametrize("n", [1, 2, 6, 7])
-def test_the_unrolled_loop_is_generated_for_any_joint_count(n):
-    """The hot loop's template expands and compiles for arms of 1 to 7 joints, with one variable each."""
-    from smc_core._kernel import TEMPLATE, _expand, advance_for
+@pytest.mark.parametrize(("n", "B"), [(1, 1), (2, 5), (7, 3)])
+def test_the_laws_take_any_joint_count_and_batch(n, B):
+    """The compiled control law gives eq. (9)/(12) written out in numpy for every joint and variant,
+    whatever n and B (one code for the single run and the batch)."""
+    from smc_core import laws
 
-    source = _expand(TEMPLATE, n)
-    assert f"q{n - 1}" in source and f"q{n}" not in source
-    assert callable(advance_for(n))
+    rng = np.random.default_rng(n * 10 + B)
+    state = rng.normal(size=(4, n, B))
+    ref = rng.normal(size=(3, 4, n))
+    beta, gamma, K = rng.uniform(1, 5, size=(3, n, B))
+    width = np.where(rng.random((n, B)) < 0.5, 0.0, 0.3)
+    uses = np.array([float(b % 2) for b in range(B)])
+    params = laws.params_for(
+        n, B, beta=beta, gamma=gamma, width=width, K=K, uses=np.broadcast_to(uses, (n, B))
+    )
+    work = np.zeros((9, n, B))
+    laws.control(2, ref, state, params, work)
+    q_des, v_des, a_des = (ref[i, 2][:, None] for i in range(3))
+    e_dot = state[laws.V] - v_des
+    s = e_dot + beta * (state[laws.Q] - q_des)
+    sw = np.where(width > 0, np.clip(s / np.where(width > 0, width, 1), -1, 1), np.sign(s))
+    a = a_des - beta * e_dot - gamma * s - K * sw - uses * state[laws.DH]
+    assert np.allclose(work[laws.S], s, rtol=1e-14) and np.allclose(work[laws.A], a, rtol=1e-13)

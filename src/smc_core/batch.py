@@ -19,12 +19,12 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .controllers import CONTROLLERS, switching_gain
+from . import laws
 from .errors import ConfigError
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .reference import Reference
-from .simulation import SimConfig, make_reference
+from .simulation import SimConfig, make_reference, step_params
 
 METRIC_NAMES = (
     "rms_error_joint",
@@ -55,16 +55,6 @@ class BatchResult(NamedTuple):
     """(B,) time of divergence [s] (NaN where it did not)."""
     steps: int
     """Control steps simulated."""
-
-
-def _column(values: Sequence[float] | np.ndarray) -> np.ndarray:
-    """(1, B): one value per variant."""
-    return np.asarray(values, dtype=float)[None, :]
-
-
-def _matrix(values: Sequence[Sequence[float] | np.ndarray]) -> np.ndarray:
-    """(n, B): one value per joint and variant."""
-    return np.asarray(values, dtype=float).T
 
 
 class BatchSimulation:
@@ -106,29 +96,25 @@ class BatchSimulation:
         self.t_from = t_from
         dt, n_sub = first.dt, first.substeps
         self.dt, self.n_sub, self.steps_total = dt, n_sub, first.steps
-        o = [c.observer for c in configs]
-        pl = [c.plant for c in configs]
-        per = [c.smc.per_joint(n) for c in configs]
-        self._beta = _matrix([p["beta"] for p in per])
-        self._gamma = _matrix([p["gamma"] for p in per])
-        self._width = _matrix([p["boundary_layer"] for p in per])
-        self._K = _matrix([np.broadcast_to(switching_gain(c.controller, c.smc), (n,)) for c in configs])
-        self._mask = _column([1.0 if CONTROLLERS[c.controller].uses_observer else 0.0 for c in configs])
-        self._inv_1u = _column([1.0 / (1.0 + x.uncertainty) for x in pl])
-        scale = np.array([x.scale() for x in pl]).T  # (n, B)
-        self._kd = _column([x.disturbance_scale for x in pl]) * scale
-        self._coulomb = _column([x.coulomb if x.friction else 0.0 for x in pl]) * scale
-        self._viscous = _column([x.viscous if x.friction else 0.0 for x in pl]) * scale
-        obs = [x.per_joint(n) for x in o]
-        self._alpha = _matrix([p["alpha"] for p in obs])
-        self._k1 = dt * _matrix([p["pi1"] for p in obs])
-        self._k2 = dt * _matrix([p["pi2"] for p in obs])
+        # The laws' params, one column per variant (the single run's, side by side).
+        per_variant = [step_params(c, n) for c in configs]
+        self._params = laws.pack_params(
+            {
+                name: np.stack(
+                    [np.broadcast_to(np.asarray(p[name], dtype=float), (n,)) for p in per_variant], axis=1
+                )
+                for name in laws.PARAMS
+            },
+            n,
+            B,
+        )
         dist = first.plant.disturbance
-        self._pos_gains = np.asarray(dist.position_gains, dtype=float)[:, None]
-        self._exponent = dist.exponent
         sub_t = np.arange(first.steps * n_sub) * (dt / n_sub)
         self._waves = dist.waves(sub_t)  # (steps * n_sub, n)
         self._max_speed = first.max_speed
+        self._ref = np.stack([self.reference.q, self.reference.v, self.reference.a])
+        self._work = np.zeros((9, n, B))
+        self._no_row = np.zeros(0)
         self._offsets = np.array([c.initial_offset for c in configs], dtype=float).T  # (n, B)
         self._ee_des = self.model.ee_positions(self.reference.q[: first.steps])
         self._buf = {k: np.zeros((n, B), order="F") for k in ("q", "v", "a", "tau", "acc", "tau_eff")}
@@ -139,10 +125,9 @@ class BatchSimulation:
         """All variants back to t = 0 (q = q_des(0) + their offsets, v = 0, observers at rest)."""
         n, B = self.model.n, self.B
         self.k = 0
-        self.q = self.reference.q[0][:, None] + self._offsets
-        self.v = np.zeros((n, B))
-        self.x2_hat = np.zeros((n, B))
-        self.delta_hat = np.zeros((n, B))
+        self._state = np.zeros((4, n, B))
+        """q, v, x2_hat, delta_hat of every variant (the layout of `laws`)."""
+        self._state[laws.Q] = self.reference.q[0][:, None] + self._offsets
         self.active = np.ones(B, dtype=bool)
         self.diverged_at = np.full(B, np.nan)
         self._acc: dict[str, Any] = {
@@ -163,90 +148,83 @@ class BatchSimulation:
         """Simulation time [s]."""
         return self.k * self.dt
 
+    @property
+    def q(self) -> np.ndarray:
+        """Joint positions now, (n, B) [rad]."""
+        return self._state[laws.Q]
+
+    @property
+    def v(self) -> np.ndarray:
+        """Joint velocities now, (n, B) [rad/s]."""
+        return self._state[laws.V]
+
+    @property
+    def delta_hat(self) -> np.ndarray:
+        """The observers' estimates now, (n, B) [rad/s^2]."""
+        return self._state[laws.DH]
+
     def step(self) -> None:
-        """One control step of every active variant (the single run's arithmetic, per column)."""
+        """One control step of every active variant: the single run's laws, on all columns at once."""
         k, dt, n_sub = self.k, self.dt, self.n_sub
-        ref = self.reference
-        q0, v0 = self.q, self.v
-        b = self._buf
+        state, work, params, b = self._state, self._work, self._params, self._buf
+        before = state.copy()  # a variant that stops here keeps its last sane state
         active = self.active
 
         # 1. Controller (eq. 9 or 12).
-        e_dot = v0 - ref.v[k][:, None]
-        s = e_dot + self._beta * (q0 - ref.q[k][:, None])
-        width = self._width
-        sat = np.clip(s / np.where(width > 0.0, width, 1.0), -1.0, 1.0)
-        sw = np.where(width > 0.0, sat, np.sign(s))
-        a_cmd = (
-            ref.a[k][:, None]
-            - self._beta * e_dot
-            - self._gamma * s
-            - self._K * sw
-            - self._mask * self.delta_hat
-        )
-        b["q"][:] = q0
-        b["v"][:] = v0
-        b["a"][:] = a_cmd
+        laws.control(k, self._ref, state, params, work)
+        b["q"][:] = state[laws.Q]
+        b["v"][:] = state[laws.V]
+        b["a"][:] = work[laws.A]
         self.model.rnea_batch(b["q"], b["v"], b["a"], b["tau"], self.threads)
-        tau = b["tau"].copy()
 
         # 2. True plant, semi-implicit Euler sub-steps with tau held.
-        q, v = q0, v0
         h = dt / n_sub
         for i in range(n_sub):
-            wave = self._waves[k * n_sub + i][:, None]
-            tau_d = self._kd * (wave + self._pos_gains * (np.sign(q) * np.abs(q) ** self._exponent))
-            f_r = self._coulomb * np.sign(v) + self._viscous * v
-            b["tau_eff"][:] = (tau - tau_d - f_r) * self._inv_1u
+            laws.plant_input(self._waves[k * n_sub + i], b["tau"], state, params, work)
             if i:
-                b["q"][:] = q
-                b["v"][:] = v
+                b["q"][:] = state[laws.Q]
+                b["v"][:] = state[laws.V]
+            b["tau_eff"][:] = work[laws.TE]
             self.model.aba_batch(b["q"], b["v"], b["tau_eff"], b["acc"], self.threads)
-            v = v + h * b["acc"]
-            q = q + h * v
+            laws.integrate(state, b["acc"], h, self._max_speed)
 
         # 3. True lumped uncertainty; 4. observer (eq. 4-5, sign fixed).
-        delta = (v - v0) / dt - a_cmd
-        eps = v0 - self.x2_hat
-        mag = np.abs(eps)
-        sgn = np.sign(eps)
-        alpha = self._alpha
-        x2_next = (
-            self.x2_hat + dt * (a_cmd + self.delta_hat) + self._k1 * sgn * np.sqrt(mag) * (1.0 + alpha * mag)
-        )
-        dh_next = self.delta_hat + self._k2 * sgn * (0.5 + mag * (2.0 * alpha + 1.5 * alpha * alpha * mag))
+        laws.observe(state, params, work, dt, k * dt, self._no_row)
 
         # Divergence: mark and freeze the variants that left the sane region.
         with np.errstate(invalid="ignore"):
-            ok = np.max(np.abs(v), axis=0) < self._max_speed
+            ok = np.max(np.abs(state[laws.V]), axis=0) < self._max_speed
         newly = active & ~ok
         if newly.any():
             self.diverged_at[newly] = (k + 1) * dt
             active = self.active = active & ok
 
+        q0, tau, delta = work[laws.Q0], work[laws.TAU], work[laws.DELTA]
         t = k * dt
         if t >= self.t_from:
-            self._accumulate(t, q0, tau, delta, active)
+            self._accumulate(t, q0, tau.copy(), delta, before[laws.DH], active)
         if self.record:
             for name, value in (
                 ("q", q0),
                 ("tau", tau),
                 ("delta", delta),
-                ("delta_hat", self.delta_hat),
-                ("s", s),
+                ("delta_hat", before[laws.DH]),
+                ("s", work[laws.S]),
             ):
                 self.log[name].append(value.copy())
-
-        keep = active[None, :]
-        self.q = np.where(keep, q, q0)
-        self.v = np.where(keep, v, v0)
-        self.x2_hat = np.where(keep, x2_next, self.x2_hat)
-        self.delta_hat = np.where(keep, dh_next, self.delta_hat)
+        state[:, :, ~active] = before[:, :, ~active]
         self.k = k + 1
 
     def _accumulate(
-        self, t: float, q: np.ndarray, tau: np.ndarray, delta: np.ndarray, active: np.ndarray
+        self,
+        t: float,
+        q: np.ndarray,
+        tau: np.ndarray,
+        delta: np.ndarray,
+        delta_hat: np.ndarray,
+        active: np.ndarray,
     ) -> None:
+        """Add one step to the online metrics (delta_hat: the estimate the controller used)."""
         acc = self._acc
         k = self.k
         e = q - self.reference.q[k][:, None]
@@ -255,7 +233,7 @@ class BatchSimulation:
         acc["emax"] = np.maximum(acc["emax"], np.where(active, np.abs(e), 0.0))
         ce = self.model.ee_positions_batch(q).T - self._ee_des[k][:, None]
         acc["c2"] += np.where(active, ce * ce, 0.0)
-        d = delta - self.delta_hat
+        d = delta - delta_hat
         acc["d2"] += np.where(active, d * d, 0.0)
         if self._tau_prev is not None:
             acc["tv"] += np.where(active, np.abs(tau - self._tau_prev), 0.0)

@@ -8,7 +8,7 @@ Both are tau = rnea(q, v, a_cmd) = H0 a_cmd + V0 v + G0 with
 which is the letter's tau = -J^-1 (Theta - a_des + beta e_dot + ... ) written through pinocchio.
 Because tau comes from the nominal inverse dynamics, the nominal model predicts exactly a_cmd for it:
 the controller returns a_cmd too, so that the observer needs no second dynamics call. These functions
-are vectorised (any leading batch shape); `Simulation` runs the same laws on Python floats.
+call the compiled laws in `laws` (any leading batch shape), which every run uses.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from typing import ClassVar, NamedTuple, Protocol
 import numpy as np
 
 from . import _validate as check
+from . import laws
 from .model import RobotModel
-from .sliding import sliding_surface
 
 
 @dataclass(frozen=True)
@@ -82,9 +82,10 @@ class Controller(Protocol):
 
 def switch(s: np.ndarray, width) -> np.ndarray:
     """sign(s) where width == 0 (the letter's choice), else the boundary layer sat(s / width)."""
-    s = np.asarray(s, dtype=float)
-    w = np.asarray(width, dtype=float)
-    return np.where(w > 0.0, np.clip(s / np.where(w > 0.0, w, 1.0), -1.0, 1.0), np.sign(s))
+    return _switch(s, width)
+
+
+_switch = np.vectorize(laws.switch, otypes=[float])
 
 
 def switching_gain(name: str, gains: SmcGains) -> np.ndarray:
@@ -101,15 +102,29 @@ def commanded_acceleration(
     gains: SmcGains,
     switch_gain: float | np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(a_cmd, s) with a_cmd = a_des - beta e_dot - Gamma s - K switch(s) [- delta_hat], elementwise."""
-    q_des, v_des, a_des = (np.asarray(x, dtype=float) for x in ref)
-    beta, gamma = np.asarray(gains.beta, dtype=float), np.asarray(gains.gamma, dtype=float)
-    e_dot = np.asarray(v, dtype=float) - v_des
-    s = sliding_surface(np.asarray(q, dtype=float) - q_des, e_dot, beta)
-    a_cmd = a_des - beta * e_dot - gamma * s - switch_gain * switch(s, gains.boundary_layer)
+    """(a_cmd, s) with a_cmd = a_des - beta e_dot - Gamma s - K switch(s) [- delta_hat]: `laws.control`
+    for states of shape (..., n) (any leading batch shape) and one reference (q_des, v_des, a_des)."""
+    q = np.asarray(q, dtype=float)
+    shape, n = q.shape, q.shape[-1]
+    state = np.zeros((4, n, max(1, q.size // n)))
+    state[laws.Q] = laws.columns(q, n)
+    state[laws.V] = laws.columns(np.broadcast_to(v, shape), n)
     if delta_hat is not None:
-        a_cmd = a_cmd - delta_hat
-    return a_cmd, s
+        state[laws.DH] = laws.columns(np.broadcast_to(delta_hat, shape), n)
+    per = gains.per_joint(n)
+    params = laws.params_for(
+        n,
+        state.shape[2],
+        beta=per["beta"],
+        gamma=per["gamma"],
+        width=per["boundary_layer"],
+        K=np.broadcast_to(np.asarray(switch_gain, dtype=float), (n,)),
+        uses=0.0 if delta_hat is None else 1.0,
+    )
+    work = np.zeros((9, *state.shape[1:]))
+    reference = np.stack([np.broadcast_to(np.asarray(r, dtype=float), (n,)) for r in ref])[:, None, :]
+    laws.control(0, reference, state, params, work)
+    return work[laws.A].T.reshape(shape), work[laws.S].T.reshape(shape)
 
 
 @dataclass

@@ -10,6 +10,7 @@ joints) instead of a few kilobytes of Python objects. Another thread may read (`
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from pathlib import Path
 from typing import IO
 
@@ -43,12 +44,12 @@ class RunLog:
         """Whether delta_hat fed the controller (the CSV leaves it empty otherwise)."""
         self.width = 1 + 6 * n
         """Floats per row."""
-        self._open: list[tuple] = []
-        self._state: tuple[tuple[np.ndarray, ...], list[tuple]] = ((), self._open)
+        self._open: list[Sequence[float]] = []
+        self._state: tuple[tuple[np.ndarray, ...], list[Sequence[float]]] = ((), self._open)
         self._cache: tuple[int, np.ndarray] | None = None
 
-    def append(self, row: tuple) -> None:
-        """Add one row: a flat tuple of 1 + 6n floats (t, then each block's n values)."""
+    def append(self, row: Sequence[float]) -> None:
+        """Add one row: a flat sequence of 1 + 6n floats (t, then each block's n values)."""
         rows = self._open
         rows.append(row)
         if len(rows) >= CHUNK:

@@ -20,6 +20,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from . import _validate as check
+from . import laws
 
 
 @dataclass(frozen=True)
@@ -46,17 +47,17 @@ class ObserverGains:
 
 
 def psi1(eps: np.ndarray, alpha: float | np.ndarray) -> np.ndarray:
-    """Psi1(eps) = [eps]^0.5 + alpha [eps]^1.5, elementwise."""
-    eps = np.asarray(eps, dtype=float)
-    mag = np.abs(eps)
-    return np.sign(eps) * np.sqrt(mag) * (1.0 + alpha * mag)
+    """Psi1(eps) = [eps]^0.5 + alpha [eps]^1.5, elementwise (`laws.psi1`)."""
+    return _psi1(eps, alpha)
 
 
 def psi2(eps: np.ndarray, alpha: float | np.ndarray) -> np.ndarray:
     """Psi2(eps) = 0.5 [eps]^0 + 2 alpha eps + 1.5 alpha^2 [eps]^2, elementwise (= Psi1' Psi1)."""
-    eps = np.asarray(eps, dtype=float)
-    mag = np.abs(eps)
-    return np.sign(eps) * (0.5 + mag * (2.0 * alpha + 1.5 * alpha * alpha * mag))
+    return _psi2(eps, alpha)
+
+
+_psi1 = np.vectorize(laws.psi1, otypes=[float])
+_psi2 = np.vectorize(laws.psi2, otypes=[float])
 
 
 def observer_step(
@@ -67,12 +68,22 @@ def observer_step(
     gains: ObserverGains,
     dt: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One explicit-Euler step of length dt [s]: returns the new (x2_hat, delta_hat), elementwise.
+    """One explicit-Euler step of length dt [s] (`laws.observe`): the new (x2_hat, delta_hat).
 
     `v` is the measured joint velocity [rad/s]; `a_nominal` = Theta + J tau, the acceleration the
-    nominal model predicts for the applied torque [rad/s^2].
+    nominal model predicts for the applied torque [rad/s^2]. Arrays of shape (n,).
     """
-    pi1, pi2, alpha = (np.asarray(x, dtype=float) for x in (gains.pi1, gains.pi2, gains.alpha))
-    eps = np.asarray(v, dtype=float) - x2_hat
-    x2_next = x2_hat + dt * (np.asarray(a_nominal, dtype=float) + delta_hat + pi1 * psi1(eps, alpha))
-    return x2_next, delta_hat + dt * pi2 * psi2(eps, alpha)
+    x2_hat = np.asarray(x2_hat, dtype=float)
+    n = x2_hat.shape[-1]
+    state = np.zeros((4, n, 1))
+    work = np.zeros((9, n, 1))
+    state[laws.X2, :, 0] = x2_hat
+    state[laws.DH, :, 0] = delta_hat
+    state[laws.V, :, 0] = work[laws.V0, :, 0] = v
+    work[laws.A, :, 0] = a_nominal
+    per = gains.per_joint(n)
+    params = laws.params_for(
+        n, alpha=per["alpha"], k1=dt * np.asarray(per["pi1"]), k2=dt * np.asarray(per["pi2"])
+    )
+    laws.observe(state, params, work, dt, 0.0, np.zeros(0))
+    return state[laws.X2, :, 0].copy(), state[laws.DH, :, 0].copy()

@@ -13,11 +13,13 @@ where s_j (`joint_scale`, 1 for the letter's arm) sizes both for another arm (se
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _validate as check
+from . import laws
 from .errors import ConfigError
 from .model import RobotModel
 
@@ -128,9 +130,10 @@ class PlantSettings:
 def friction_torque(v: np.ndarray, settings: PlantSettings) -> np.ndarray:
     """f_r(v) = coulomb sign(v) + viscous v per joint [N m]; zero when friction is off."""
     v = np.asarray(v, dtype=float)
-    if not settings.friction:
-        return np.zeros_like(v)
-    return settings.scale() * (settings.coulomb * np.sign(v) + settings.viscous * v)
+    zero = np.zeros_like(v)
+    return -effective_torque(
+        zero, zero, v, zero, dataclasses.replace(settings, disturbance_scale=0.0, uncertainty=0.0)
+    )
 
 
 def effective_torque(
@@ -138,16 +141,27 @@ def effective_torque(
 ) -> np.ndarray:
     """(tau - f_r(v) - tau_d) / (1 + u): the torque that gives the true q'' through the nominal aba [N m].
 
-    `wave` is the disturbance's time part at this instant (`Disturbance.waves`). Elementwise.
+    `wave` is the disturbance's time part at this instant (`Disturbance.waves`); arrays of shape
+    (n,). `laws.plant_input` on one state.
     """
     q = np.asarray(q, dtype=float)
-    d = settings.disturbance
-    tau_d = (settings.disturbance_scale * settings.scale()) * (
-        np.asarray(wave, dtype=float) + np.asarray(d.position_gains) * np.sign(q) * np.abs(q) ** d.exponent
+    n = q.shape[-1]
+    d, scale = settings.disturbance, settings.scale()
+    c, b = (settings.coulomb, settings.viscous) if settings.friction else (0.0, 0.0)
+    params = laws.params_for(
+        n,
+        kd=settings.disturbance_scale * scale,
+        pgain=np.asarray(d.position_gains, dtype=float),
+        exponent=float(d.exponent),
+        coulomb=c * scale,
+        viscous=b * scale,
+        inv_1u=1.0 / (1.0 + settings.uncertainty),
     )
-    return (np.asarray(tau, dtype=float) - friction_torque(v, settings) - tau_d) / (
-        1.0 + settings.uncertainty
-    )
+    state = np.zeros((4, n, 1))
+    state[laws.Q, :, 0], state[laws.V, :, 0] = q, v
+    work = np.zeros((9, n, 1))
+    laws.plant_input(np.asarray(wave, dtype=float), np.asarray(tau, dtype=float), state, params, work)
+    return work[laws.TE, :, 0].copy()
 
 
 def true_acceleration(

@@ -13,10 +13,8 @@ One control step of length dt, from t_k = k dt:
 The observer runs under both controllers (so SMC's plots can show what it would have estimated);
 only the USOSMO-SMC uses its estimate.
 
-The step is one fused loop over the joints on Python floats, with two pinocchio calls (rnea for the
-controller, aba for the plant). For a handful of joints numpy's ~1 us per call would dominate; the
-vectorised laws in `controllers`, `observer` and `plant` define the same arithmetic, and
-tests/test_simulation.py checks that a step here equals their composition.
+The arithmetic of each step is `laws` (compiled, shared with the batch), around two pinocchio calls
+(rnea for the controller, aba for the plant); the state is held as (n, 1) columns.
 """
 
 from __future__ import annotations
@@ -28,7 +26,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from . import _validate as check
-from ._kernel import OBSERVER_BOUND, advance_for
+from . import laws
 from .controllers import CONTROLLERS, SmcGains, switching_gain
 from .errors import ConfigError, SimulationDiverged
 from .ik import DEFAULT_SEED, joint_reference
@@ -161,6 +159,31 @@ def make_reference(model: RobotModel, config: SimConfig, q_seed=None) -> Referen
     return joint_reference(model, config.task, t, seed)
 
 
+def step_params(config: SimConfig, n: int) -> dict[str, np.ndarray]:
+    """What `laws` needs of a config, by `laws.PARAMS` name, each (n,) or a number (computed once)."""
+    g, pl, ob = config.smc, config.plant, config.observer
+    smc, obs = g.per_joint(n), ob.per_joint(n)
+    c, b = (pl.coulomb, pl.viscous) if pl.friction else (0.0, 0.0)
+    scale = pl.scale()
+    dt = config.dt
+    return {
+        "beta": np.asarray(smc["beta"]),
+        "gamma": np.asarray(smc["gamma"]),
+        "width": np.asarray(smc["boundary_layer"]),
+        "K": np.broadcast_to(switching_gain(config.controller, g), (n,)),
+        "uses": np.asarray(1.0 if CONTROLLERS[config.controller].uses_observer else 0.0),
+        "kd": pl.disturbance_scale * scale,
+        "pgain": np.asarray(pl.disturbance.position_gains, dtype=float),
+        "exponent": np.asarray(float(pl.disturbance.exponent)),
+        "coulomb": c * scale,
+        "viscous": b * scale,
+        "inv_1u": np.asarray(1.0 / (1.0 + pl.uncertainty)),
+        "alpha": np.asarray(obs["alpha"]),
+        "k1": dt * np.asarray(obs["pi1"]),
+        "k2": dt * np.asarray(obs["pi2"]),
+    }
+
+
 class Simulation:
     """One closed loop, stepped by the caller (`step`) or run to the end (`run`).
 
@@ -188,14 +211,13 @@ class Simulation:
         ):
             raise ConfigError("the reference does not match the config's time grid")
         self.reference = reference
-        self._ref_q = reference.q.tolist()
-        self._ref_v = reference.v.tolist()
-        self._ref_a = reference.a.tolist()
         sub_t = np.arange(config.steps * config.substeps) * (config.dt / config.substeps)
-        self._waves = config.plant.disturbance.waves(sub_t).tolist()
+        self._waves = config.plant.disturbance.waves(sub_t)
         self.uses_observer = CONTROLLERS[config.controller].uses_observer
         """Whether the estimate feeds the control law (the USOSMO-SMC)."""
-        self._zeros = [0.0] * n
+        self._ref = np.stack([reference.q, reference.v, reference.a])  # (3, N, n), as laws take it
+        self._work = np.zeros((9, n, 1))
+        self._row = np.zeros(1 + 6 * n)
         self._set_config(config)
         self.reset()
 
@@ -204,29 +226,36 @@ class Simulation:
         n = self.model.n
         self.k = 0
         """Index of the next control step."""
-        self._q = [a + b for a, b in zip(self._ref_q[0], self.config.initial_offset)]
-        self._v = [0.0] * n
-        self.x2_hat = [0.0] * n
-        """Observer's velocity estimate [rad/s]."""
-        self.delta_hat = [0.0] * n
-        """Observer's lumped-uncertainty estimate [rad/s^2]."""
+        self._state = np.zeros((4, n, 1))
+        """q, v, x2_hat, delta_hat as (n, 1) columns (the layout of `laws`)."""
+        self._state[laws.Q, :, 0] = self.reference.q[0] + np.asarray(self.config.initial_offset, dtype=float)
         self.log = RunLog(n, self.config.controller, has_estimate=self.uses_observer)
         """Everything logged since the last reset."""
         self.observer_restarts = 0
         """Times the observer beside the SMC blew up and was restarted (its estimate is unused)."""
         self.diverged: SimulationDiverged | None = None
         """Set once the loop has diverged; every later step raises it again."""
-        self._last: tuple[list[float], ...] = ([0.0] * n,) * 4
+        self._last: tuple[np.ndarray, ...] = (np.zeros(n),) * 4
 
     @property
     def q(self) -> np.ndarray:
         """Joint positions now [rad]."""
-        return np.array(self._q)
+        return self._state[laws.Q, :, 0].copy()
 
     @property
     def v(self) -> np.ndarray:
         """Joint velocities now [rad/s]."""
-        return np.array(self._v)
+        return self._state[laws.V, :, 0].copy()
+
+    @property
+    def x2_hat(self) -> np.ndarray:
+        """Observer's velocity estimate now [rad/s]."""
+        return self._state[laws.X2, :, 0].copy()
+
+    @property
+    def delta_hat(self) -> np.ndarray:
+        """Observer's lumped-uncertainty estimate now [rad/s^2]."""
+        return self._state[laws.DH, :, 0].copy()
 
     @property
     def t(self) -> float:
@@ -249,49 +278,66 @@ class Simulation:
         self._set_config(config)
 
     def _set_config(self, config: SimConfig) -> None:
-        """Keep config and the constants the step derives from it (computed once, not per step)."""
+        """Keep config and the params array the laws take (computed once, not per step)."""
         self.config = config
-        g, pl, ob = config.smc, config.plant, config.observer
-        n = self.model.n
-        c, b = (pl.coulomb, pl.viscous) if pl.friction else (0.0, 0.0)
-        smc, obs = g.per_joint(n), ob.per_joint(n)
-        dt = config.dt
-        K = np.broadcast_to(switching_gain(config.controller, g), (n,))
-        alpha = obs["alpha"]
-        # Per joint: beta, gamma, width, K, alpha, 2 alpha, 1.5 alpha^2, dt pi1, dt pi2.
-        self._gains = tuple(
-            zip(smc["beta"], smc["gamma"], smc["boundary_layer"], K.tolist(), alpha,
-                [2.0 * a for a in alpha], [1.5 * a * a for a in alpha],
-                [dt * x for x in obs["pi1"]], [dt * x for x in obs["pi2"]])
-        )  # fmt: skip
-        self._constants = (
-            dt,
-            self.uses_observer,
-            1.0 / (1.0 + pl.uncertainty),
-            config.substeps,
-            dt / config.substeps,
-            config.max_speed,
-        )
-        scale = pl.scale().tolist()
-        self._plant_constants = (
-            [pl.disturbance_scale * x for x in scale],
-            pl.disturbance.exponent,
-            pl.disturbance.position_gains,
-            [c * x for x in scale],
-            [b * x for x in scale],
-        )
+        self._params = laws.pack_params(step_params(config, self.model.n), self.model.n, 1)
 
     def step(self) -> None:
         """Advance one control step and log it; raises SimulationDiverged when the loop blows up."""
         self.advance(1)
 
     def advance(self, count: int) -> None:
-        """Take `count` control steps (fewer if the run ends); raises SimulationDiverged.
-
-        The loop is `_kernel.advance_for(n)`: the steps above written out with every joint unrolled
-        into local variables, which for a few joints halves the interpreter's work per step.
-        """
-        advance_for(self.model.n)(self, count)
+        """Take `count` control steps (fewer if the run ends); raises SimulationDiverged."""
+        if self.diverged is not None:
+            raise self.diverged
+        cfg = self.config
+        dt, n_sub, max_speed = cfg.dt, cfg.substeps, cfg.max_speed
+        h = dt / n_sub
+        ref, waves, state, params, work = self._ref, self._waves, self._state, self._params, self._work
+        control, plant_input, integrate, observe = (
+            laws.control,
+            laws.plant_input,
+            laws.integrate,
+            laws.observe,
+        )
+        rnea, aba = self.model.rnea, self.model.aba
+        # (n,) views of the columns pinocchio reads.
+        q, v, delta_hat = state[laws.Q, :, 0], state[laws.V, :, 0], state[laws.DH, :, 0]
+        a_cmd, tau_eff = work[laws.A, :, 0], work[laws.TE, :, 0]
+        q0, v0 = work[laws.Q0, :, 0], work[laws.V0, :, 0]
+        row = self._row
+        append = self.log.append
+        k = self.k
+        stop = min(k + count, cfg.steps)
+        try:
+            while k < stop:
+                # 1. Controller (eq. 9 or 12): a_cmd and s, then tau = rnea(q, v, a_cmd).
+                control(k, ref, state, params, work)
+                tau = rnea(q, v, a_cmd)
+                # 2. True plant, semi-implicit Euler sub-steps with tau held (docs/letter.md §1).
+                ok = True
+                for i in range(n_sub):
+                    plant_input(waves[k * n_sub + i], tau, state, params, work)
+                    ok = integrate(state, aba(q, v, tau_eff), h, max_speed) and ok
+                if not ok:
+                    speeds = v.tolist()
+                    q[:], v[:] = q0, v0  # the state stays the last sane one
+                    self._diverge((k + 1) * dt, speeds)
+                # 3. True lumped uncertainty; 4. observer (eq. 4-5, sign fixed) on the measured v.
+                if not observe(state, params, work, dt, k * dt, row):
+                    if self.uses_observer:
+                        self._diverge_observer((k + 1) * dt, delta_hat.tolist())
+                    # It only runs beside the SMC: restart it from the measured state, keep the run.
+                    state[laws.X2] = state[laws.V]
+                    state[laws.DH] = 0.0
+                    self.observer_restarts += 1
+                append(row.tolist())
+                k += 1
+        finally:
+            if k > self.k:  # tau, delta, delta_hat and s of the last step taken
+                n = len(q)
+                self._last = tuple(row[1 + i * n : 1 + (i + 1) * n].copy() for i in (2, 3, 4, 5))
+            self.k = k
 
     def _diverge(self, t: float, v: list[float]) -> None:
         bound = self.config.max_speed
@@ -309,7 +355,7 @@ class Simulation:
         raise self.diverged
 
     def _diverge_observer(self, t: float, delta_hat: list[float]) -> None:
-        joint = next(j for j, x in enumerate(delta_hat) if not abs(x) < OBSERVER_BOUND)
+        joint = next(j for j, x in enumerate(delta_hat) if not abs(x) < laws.OBSERVER_BOUND)
         value = delta_hat[joint]
         self.diverged = SimulationDiverged(
             f"the observer of the {self.config.controller} run diverged at t = {t:.4f} s: joint "
@@ -332,11 +378,11 @@ class Simulation:
         return Snapshot(
             self.k,
             self.t,
-            tuple(self._q),
-            tuple(self._v),
-            tuple(self._ref_q[k]),
-            tuple(tau),
-            tuple(delta),
-            tuple(delta_hat),
-            tuple(s),
+            tuple(self._state[laws.Q, :, 0].tolist()),
+            tuple(self._state[laws.V, :, 0].tolist()),
+            tuple(self.reference.q[k].tolist()),
+            tuple(tau.tolist()),
+            tuple(delta.tolist()),
+            tuple(delta_hat.tolist()),
+            tuple(s.tolist()),
         )

@@ -1,0 +1,194 @@
+"""The closed loop's arithmetic, written once: the sliding-mode laws, the true plant's extra terms and
+the observer, for the single run, the batch and the live run alike.
+
+Why this medium: for a handful of joints numpy's ~1 us per call dominates a step, and the previous
+medium (a loop unrolled per joint count, generated as text and run with `exec`) was invisible to
+tracebacks, lint and types. These functions are compiled by numba and work in place on packed
+arrays with one column per variant (B = 1 for a single run, B variants for the batch):
+
+    state  (4, n, B)   Q, V, X2 (the observer's x2_hat), DH (its delta_hat)
+    work   (9, n, B)   A (a_cmd), S (s), TAU, TE (effective torque), ACC, DELTA, Q0, V0, QD (q_des)
+    params (14, n, B)  the gains and plant terms, rows named below (built by `pack_params`)
+    ref    (3, N, n)   q_des, v_des, a_des on the control instants
+
+so that a call passes few arguments (numba's dispatch costs ~80 ns per array argument). A control
+step is `control`, the nominal rnea, then per plant sub-step `plant_input`, the nominal aba and
+`integrate`, and last `observe`; `Simulation.advance` and `BatchSimulation.step` are that sequence.
+Measured with bench/bench_core.py (README "Speed"). The compiled code is cached on disk
+(`cache=True`): the first run on a machine compiles for a few seconds, later ones load it.
+
+Notation (docs/letter.md): s = e_dot + beta e with e = q - q_des; [x]^p = |x|^p sign(x).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+OBSERVER_BOUND = 1e100
+"""An estimate beyond this [rad/s^2] means the observer diverged (its gains are far too high)."""
+
+# Rows of the state, work and params arrays.
+Q, V, X2, DH = range(4)
+A, S, TAU, TE, ACC, DELTA, Q0, V0, QD = range(9)
+BETA, GAMMA, WIDTH, K, USES, KD, PGAIN, EXPONENT, COULOMB, VISCOUS, INV_1U, ALPHA, K1, K2 = range(14)
+PARAMS = ("beta", "gamma", "width", "K", "uses", "kd", "pgain", "exponent", "coulomb", "viscous",
+          "inv_1u", "alpha", "k1", "k2")  # fmt: skip
+"""The params rows, in order (see `pack_params`)."""
+
+
+@njit(cache=True)
+def switch(s: float, width: float) -> float:
+    """sign(s) when width == 0 (the letter's choice), else the boundary layer sat(s / width)."""
+    if width > 0.0:
+        x = s / width
+        return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
+    return 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+
+
+@njit(cache=True)
+def psi1(e: float, alpha: float) -> float:
+    """The observer's Psi1(e) = [e]^1/2 + alpha [e]^3/2 (eq. 5)."""
+    m = abs(e)
+    r = math.sqrt(m) * (1.0 + alpha * m)
+    return r if e > 0.0 else (-r if e < 0.0 else 0.0)
+
+
+@njit(cache=True)
+def psi2(e: float, alpha: float) -> float:
+    """Psi2(e) = 1/2 [e]^0 + 2 alpha e + 3/2 alpha^2 [e]^2 (eq. 5; = Psi1' Psi1)."""
+    m = abs(e)
+    r = 0.5 + m * (2.0 * alpha + 1.5 * alpha * alpha * m)
+    return r if e > 0.0 else (-r if e < 0.0 else 0.0)
+
+
+@njit(cache=True)
+def control(k, ref, state, params, work):
+    """Step 1, the sliding-mode laws' commanded acceleration (the torque is then rnea(q, v, a_cmd)):
+
+        a_cmd = a_des - beta e_dot - Gamma s - K switch(s) - uses delta_hat
+
+    with K = delta + rho and uses = 0 for the conventional SMC (eq. 12), K = rho and uses = 1 for
+    the USOSMO-SMC (eq. 9). Writes A and S, and keeps q, v of the step's start in Q0, V0 and the
+    step's q_des in QD.
+    """
+    n, B = state.shape[1], state.shape[2]
+    for j in range(n):
+        q_des, v_des, a_des = ref[0, k, j], ref[1, k, j], ref[2, k, j]
+        for b in range(B):
+            q, v = state[Q, j, b], state[V, j, b]
+            beta = params[BETA, j, b]
+            e_dot = v - v_des
+            s = e_dot + beta * (q - q_des)
+            work[A, j, b] = (
+                a_des
+                - beta * e_dot
+                - params[GAMMA, j, b] * s
+                - params[K, j, b] * switch(s, params[WIDTH, j, b])
+                - params[USES, j, b] * state[DH, j, b]
+            )
+            work[S, j, b] = s
+            work[Q0, j, b] = q
+            work[V0, j, b] = v
+            work[QD, j, b] = q_des
+
+
+@njit(cache=True)
+def plant_input(wave, tau, state, params, work):
+    """Step 2, per sub-step: TE = (tau - tau_d - f_r) / (1 + u), the torque that gives the true q''
+    through the nominal aba (docs/letter.md §1), with tau_d = k_d (wave + g [q]^p) and
+    f_r = coulomb sign(v) + viscous v. `wave` is the disturbance's time part now, (n,); `tau` the
+    torque rnea gave, (n,) or (n, B) (kept in TAU)."""
+    n, B = state.shape[1], state.shape[2]
+    tau2 = tau.reshape(n, -1)
+    for j in range(n):
+        for b in range(B):
+            work[TAU, j, b] = tau2[j, b]
+            q, v = state[Q, j, b], state[V, j, b]
+            sign_v = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+            friction = params[COULOMB, j, b] * sign_v + params[VISCOUS, j, b] * v
+            position = params[PGAIN, j, b] * math.copysign(abs(q) ** params[EXPONENT, j, b], q)
+            tau_d = params[KD, j, b] * (wave[j] + position)
+            work[TE, j, b] = (work[TAU, j, b] - tau_d - friction) * params[INV_1U, j, b]
+
+
+@njit(cache=True)
+def integrate(state, acc, h, max_speed) -> bool:
+    """Step 2, per sub-step: semi-implicit Euler, v += h acc then q += h v, with the acceleration
+    aba gave, (n,) or (n, B); False if some |v| reached max_speed (or is not finite)."""
+    n, B = state.shape[1], state.shape[2]
+    acc2 = acc.reshape(n, -1)
+    ok = True
+    for j in range(n):
+        for b in range(B):
+            v = state[V, j, b] + h * acc2[j, b]
+            state[V, j, b] = v
+            state[Q, j, b] += h * v
+            if not -max_speed < v < max_speed:
+                ok = False
+    return ok
+
+
+@njit(cache=True)
+def observe(state, params, work, dt, t, row) -> bool:
+    """Steps 3 and 4: the step's true lumped uncertainty into DELTA, and the observer's explicit-Euler
+    step on the measured v of the step's start (eq. 4-5, with the sign of pi2 fixed):
+
+        delta = (v_next - v) / dt - a_cmd      (the mean true acceleration minus the nominal one)
+        e = v - x2_hat
+        x2_hat += dt (a_cmd + delta_hat) + k1 Psi1(e),   delta_hat += k2 Psi2(e)
+
+    with k1 = dt pi1 and k2 = dt pi2. False if an estimate left OBSERVER_BOUND (or is not finite).
+    A single run (B = 1) passes its log row, 1 + 6n floats, to fill: t (the step's time), then
+    q, q_des, tau, delta and the delta_hat the controller used, and s (RunLog's columns).
+    """
+    n, B = state.shape[1], state.shape[2]
+    ok = True
+    if row.shape[0]:
+        row[0] = t
+    for j in range(n):
+        for b in range(B):
+            v0, a_cmd = work[V0, j, b], work[A, j, b]
+            delta = (state[V, j, b] - v0) / dt - a_cmd
+            work[DELTA, j, b] = delta
+            if row.shape[0]:
+                row[1 + j] = work[Q0, j, b]
+                row[1 + n + j] = work[QD, j, b]
+                row[1 + 2 * n + j] = work[TAU, j, b]
+                row[1 + 3 * n + j] = delta
+                row[1 + 4 * n + j] = state[DH, j, b]
+                row[1 + 5 * n + j] = work[S, j, b]
+            e = v0 - state[X2, j, b]
+            alpha = params[ALPHA, j, b]
+            state[X2, j, b] += dt * (a_cmd + state[DH, j, b]) + params[K1, j, b] * psi1(e, alpha)
+            dh = state[DH, j, b] + params[K2, j, b] * psi2(e, alpha)
+            state[DH, j, b] = dh
+            if not -OBSERVER_BOUND < dh < OBSERVER_BOUND:
+                ok = False
+    return ok
+
+
+def pack_params(columns: dict[str, np.ndarray], n: int, B: int) -> np.ndarray:
+    """The params array from, per name of PARAMS, a number, n values (one per joint, the same for
+    every variant) or an (n, B) array."""
+    out = np.empty((len(PARAMS), n, B))
+    for i, name in enumerate(PARAMS):
+        x = np.asarray(columns[name], dtype=float)
+        out[i] = x[:, None] if x.ndim == 1 else x
+    return out
+
+
+def params_for(n: int, B: int = 1, **values) -> np.ndarray:
+    """A params array with the named rows set and the others neutral (0; inv_1u 1): for calling one
+    law on its own (the public functions of controllers, observer and plant do)."""
+    columns: dict[str, object] = {name: 0.0 for name in PARAMS}
+    columns["inv_1u"] = 1.0
+    columns.update(values)
+    return pack_params(columns, n, B)  # type: ignore[arg-type]
+
+
+def columns(x, n: int) -> np.ndarray:
+    """Values of shape (..., n) as the laws' (n, B) columns (B = the product of the leading shape)."""
+    return np.asarray(x, dtype=float).reshape(-1, n).T
