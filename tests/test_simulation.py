@@ -26,7 +26,7 @@ from smc_core.controllers import switching_gain
 
 @pytest.fixture(scope="module", params=["arm3", "ur5"])
 def arm_case(request, model, default_reference):
-    """(model, base config, reference): the letter's arm, and a 6-joint arm for the unrolled loop."""
+    """(model, base config, reference): the letter's arm, and a 6-joint arm."""
     if request.param == "arm3":
         return model, SimConfig(), default_reference
     from smc_core.robots import get, load_model, robot_config
