@@ -66,7 +66,7 @@ MODES: dict[str, Mode] = {
 }
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}
 TASKS = {"Cartesian path (IK)": "cartesian", "Joint sinusoids (no IK)": "joint"}
-WINDOWS = {"0.1 s (every sample)": 0.1, "1 s": 1.0, "5 s": 5.0, "20 s": 20.0}
+WINDOWS = {"0.1 s (every step at dt ≥ 1 ms)": 0.1, "1 s": 1.0, "5 s": 5.0, "20 s": 20.0}
 STEPS = {"1 control step": None, "10 ms": 0.01, "100 ms": 0.1}
 """What Step advances: one control step, or this many seconds of simulation [s]."""
 DTS = {"0.1 ms": 1e-4, "0.2 ms": 2e-4, "0.5 ms": 5e-4, "1 ms": 1e-3, "2 ms": 2e-3, "5 ms": 5e-3}
@@ -300,8 +300,10 @@ class Controls:
             self._loading.active = True
             try:
                 self._base = base
-                self._set_values(values, {str(v): k for k, v in MODES.items()})
+                # The old arm's per-joint sliders go first: an update queued for one of them in the
+                # same batch as its removal would reach a control the page no longer has.
                 self.build_per_joint(len(base.initial_offset))
+                self._set_values(values, {str(v): k for k, v in MODES.items()})
             finally:
                 self._loading.active = False
             self._applied = self.settings()

@@ -114,6 +114,7 @@ class Dashboard:
                 "Hold y scales", False, hint="keep the δ and τ plots' ranges (a spike does not rescale them)"
             )
         self.plots = Plots(self.server, self.plots_tab, PlotView(presenter=presenter))
+        self.plots.width = PLOT_PANEL_WIDTH[presenter]
         self._joint_options(model)
         self.joint.on_update(lambda _: self.plots.set_view(joint=self._joint_index()))
         self.hold.on_update(lambda _: self.plots.set_view(hold=bool(self.hold.value)))
@@ -178,6 +179,7 @@ class Dashboard:
     def _set_presenter(self, on: bool) -> None:
         """Presenter view on every page: a wider plot panel, larger type, taller charts."""
         self.plot_panel.set_width(PLOT_PANEL_WIDTH[on])
+        self.plots.width = PLOT_PANEL_WIDTH[on]
         self.plots.set_view(presenter=on)
         self._frame_camera(self.controls.applied.config)
 
@@ -205,6 +207,7 @@ class Dashboard:
             self.landscape.model = self._model
             self.live.submit(ChangeRobot(model, self.controls.use_robot(base)))
             self._joint_options(model)
+            self.hold.value = False  # a range held for the old arm means nothing for this one
             self._frame_camera(base)
         # The gains, plant sizing and task are the new arm's: say so, since the sliders just moved.
         for client in self.server.get_clients().values():

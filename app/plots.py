@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import threading
+import time
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -31,6 +32,8 @@ FONT_PX = {False: 14, True: 20}
 ERROR_DECADES = (-9, 1)
 """The tracking-error axis, log₁₀ [rad]: 1 nrad to 10 rad (values outside are drawn at its edges)."""
 ESTIMATE_DECADES = (-6, 3)
+RETIRE_AFTER = 2.0
+"""A replaced chart is removed this long after it was hidden (its last updates have left) [s]."""
 """The observer-error axis, log₁₀ [rad/s²]."""
 
 
@@ -77,6 +80,13 @@ def log10_clipped(values: np.ndarray, decades: tuple[int, int]) -> np.ndarray:
         return np.clip(np.log10(np.abs(values)), decades[0], decades[1])
 
 
+def legend_width(series: list[dict], px: int, *, live: bool) -> float:
+    """About how wide a one-row legend of these series is [CSS px]: marker, label, and with live
+    values room for "−123.4" (a glyph is ~0.6 em)."""
+    per = 1.6 * px + (7 * 0.6 * px if live else 0.0)
+    return sum(per + 0.6 * px * len(s["label"]) for s in series)
+
+
 def style_html(presenter: bool) -> str:
     """CSS for the charts' DOM text (titles and legends; the ticks are drawn on the canvas)."""
     px = FONT_PX[presenter]
@@ -97,6 +107,7 @@ class _Layout:
     n: int
     view: PlotView
     held: tuple | None
+    width: int
 
 
 class Plots:
@@ -113,7 +124,10 @@ class Plots:
         self._robot: str | None = None
         self.stale = True
         """True when the view changed and the charts must be drawn again (even while paused)."""
+        self.width = 500
+        """The plot panel's width [CSS px], for fitting legends (the dashboard sets it)."""
         self.handles: dict[str, viser.GuiUplotHandle] = {}
+        self._retired: list[tuple[float, viser.GuiUplotHandle]] = []  # (when hidden, chart)
         with container:
             self.style = server.gui.add_html(style_html(view.presenter))
             self.note = server.gui.add_markdown("_the plots appear once the run starts_")
@@ -133,12 +147,24 @@ class Plots:
             self.style.content = style_html(self._view.presenter)
 
     def clear(self, message: str) -> None:
-        """Hide the charts and say why (say, while another arm loads)."""
-        for h in self.handles.values():
-            h.visible = False
+        """Take the charts down and say why (say, while another arm loads)."""
+        self._retire_charts()
         self._layout = None
         self.note.content = message
         self.note.visible = True
+
+    def _retire_charts(self) -> None:
+        """Hide the current charts, to be removed RETIRE_AFTER later."""
+        now = time.monotonic()
+        for h in self.handles.values():
+            h.visible = False
+            self._retired.append((now, h))
+        self.handles = {}
+
+    def _remove_retired(self) -> None:
+        now = time.monotonic()
+        while self._retired and now - self._retired[0][0] > RETIRE_AFTER:
+            self._retired.pop(0)[1].remove()
 
     def _build(self, layout: _Layout) -> None:
         names, n, view = layout.names, layout.n, layout.view
@@ -147,7 +173,7 @@ class Plots:
         font = f"{px}px Inter, system-ui, sans-serif"
         ticks = {"size": 4}
         x_axis = {"font": font, "size": round(2.0 * px), "ticks": ticks}
-        y_size = round(3.6 * px)
+        y_size = round(4.4 * px)  # room for "−20,000"
         y_axis = {"font": font, "size": y_size, "ticks": ticks}
         observer_run = "usosmo" if "usosmo" in names else names[0]
         passive = "" if observer_run == "usosmo" else ": the observer runs passively, not used by the SMC"
@@ -174,12 +200,15 @@ class Plots:
                 tau.append(series(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **style))
                 error.append(series(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], **style))
         # One cursor for all the charts (uPlot's cursor sync): the values at one instant, everywhere.
-        # Values at the cursor, unless that would wrap the legend: with every joint of both
-        # controllers the τ and e legends only name their series (choose a joint for values).
-        crowded = len(names) > 1 and len(joints) > 1
+        # Values at the cursor, unless that would wrap the legend: then the legend only names its
+        # series (choose a joint for values).
+        width = layout.width - 40
+
+        def legend(entries) -> dict:
+            return {"show": True, "live": legend_width(entries[1:], px, live=True) <= width}
+
         common = {
             "aspect": 2.6 if view.presenter else 3.6,
-            "legend": {"show": True},
             "cursor": {"sync": {"key": "smc-lab"}},
             # [top, right, bottom, left] CSS px: the top tick's label stays clear of the title.
             "padding": (px // 2 + 2, 16, 0, 0),
@@ -202,6 +231,7 @@ class Plots:
                 title=f"δ̂ (dashed) against true δ [rad/s²]{passive or ', USOSMO-SMC run'}",
                 scales={**xscale, "y": linear(0)},
                 axes=(x_axis, y_axis),
+                legend=legend(delta),
                 **common,
             ),
             "estimate": dict(
@@ -210,6 +240,7 @@ class Plots:
                 title=f"Observer error |δ − δ̂| [rad/s²], log scale{passive}",
                 scales={**xscale, "y": est_scale},
                 axes=(x_axis, est_axis),
+                legend=legend(estimate),
                 **common,
             ),
             "tau": dict(
@@ -218,7 +249,8 @@ class Plots:
                 title="Torques τ [N m]" + ("  (SMC dashed)" if len(names) > 1 else ""),
                 scales={**xscale, "y": linear(1)},
                 axes=(x_axis, y_axis),
-                **{**common, "legend": {"show": True, "live": not crowded}},
+                legend=legend(tau),
+                **common,
             ),
             "error": dict(
                 data=(x,) * len(error),
@@ -226,26 +258,22 @@ class Plots:
                 title="Tracking error |φ − φ_d| [rad], log scale",
                 scales={**xscale, "y": err_scale},
                 axes=(x_axis, err_axis),
-                **{**common, "legend": {"show": True, "live": not crowded}},
+                legend=legend(error),
+                **common,
             ),
         }
-        # Charts are made once and then reshaped in place: a removed chart can still be sent an
-        # update already on its way, which the page reports as an error.
+        # New charts replace the old ones, which are hidden now and removed a moment later: a chart
+        # removed at once can still be sent an update already on its way (the page reports an
+        # error), and one reshaped in place keeps the old one's x range (viser's client).
+        self._retire_charts()
         gui = self._server.gui
-        with self._server.atomic():
-            for key, options in charts.items():
-                handle = self.handles.get(key)
-                if handle is None:
-                    with self._container:
-                        self.handles[key] = gui.add_uplot(**options)
-                else:
-                    for name, value in options.items():
-                        setattr(handle, name, value)
-                    handle.visible = True
+        with self._server.atomic(), self._container:
+            self.handles = {key: gui.add_uplot(**options) for key, options in charts.items()}
         self._observer_run = observer_run
 
     def update(self, snap: LiveSnapshot) -> None:
         """Draw the snapshot's windows (rebuilding the charts first if their layout changed)."""
+        self._remove_retired()
         runs = [r for r in snap.runs if len(r.window["t"]) >= 2]
         if snap.robot != self._robot:
             self._robot = snap.robot
@@ -265,7 +293,7 @@ class Plots:
                 view = self._view = view._replace(joint=None)
             if view.hold and self._held is None:
                 self._held = self._ranges
-            layout = _Layout(names, n, view, self._held if view.hold else None)
+            layout = _Layout(names, n, view, self._held if view.hold else None, self.width)
             self.stale = False
         if self._layout != layout:
             self._build(layout)

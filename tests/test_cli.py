@@ -147,7 +147,7 @@ def test_figures_are_drawn(tmp_path):
     for p in out.glob("*.png"):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
     table = (out / "metrics.md").read_text()
-    assert table.startswith("| metric (t >= 2 s) | Conventional SMC (eq. 12) | USOSMO-SMC (eq. 9) |")
+    assert table.startswith("| metric (t >= 2 s) | SMC (eq. 12) | USOSMO-SMC (eq. 9) |")
 
 
 def _file_set(folder) -> dict[str, bytes]:

@@ -16,9 +16,18 @@ def test_a_switching_signal_keeps_its_band_where_striding_aliases_it():
     t_out, y_out = envelope(k, k * 1e-3, y, stride=34)
     assert y_out.min() == -19.0 and y_out.max() == 19.0
     assert np.all(np.diff(t_out) > 0)
-    lows, highs = y_out[0::2, 0], y_out[1::2, 0]
-    assert np.all(lows == -19.0) and np.all(highs == 19.0)
+    pairs = np.sort(y_out[:, 0].reshape(-1, 2), axis=1)  # each bucket's two points
+    assert np.all(pairs[:, 0] == -19.0) and np.all(pairs[:, 1] == 19.0)
     assert len(np.unique(y[::34, 0])) == 1  # what the old stride showed: one level only
+
+
+def test_a_falling_curve_stays_falling():
+    """Each bucket's extremes go in the signal's order: a falling ramp decimates to a falling line
+    (min-then-max in every bucket drew it as a staircase of rising steps), a rising one to a rising."""
+    k = np.arange(1000)
+    ramp = np.c_[1.0 - k * 1e-3, k * 1e-3]  # one column falls, the other rises
+    _, y_out = envelope(k, k * 1e-3, ramp, stride=25)
+    assert np.all(np.diff(y_out[:, 0]) < 0) and np.all(np.diff(y_out[:, 1]) > 0)
 
 
 @settings(max_examples=60, deadline=None)

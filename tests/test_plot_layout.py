@@ -6,6 +6,7 @@ import re
 
 import numpy as np
 import pytest
+from geometry import project
 
 from app.plots import ERROR_DECADES, FONT_PX, decade_label, log10_clipped, log_axis, style_html
 from app.scene import arm_layout, camera_pose
@@ -40,19 +41,6 @@ def test_chart_type_is_at_least_14_css_px(presenter):
     assert FONT_PX[True] > FONT_PX[False]
 
 
-def _project(point, position, look_at, aspect, fov):
-    """Normalised device coordinates of a world point for a camera with z up."""
-    forward = np.subtract(look_at, position)
-    forward /= np.linalg.norm(forward)
-    right = np.cross(forward, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    d = np.subtract(point, position)
-    depth = d @ forward
-    tan_v = np.tan(fov / 2)
-    return (d @ right) / (depth * tan_v * aspect), (d @ up) / (depth * tan_v)
-
-
 @pytest.mark.parametrize("aspect", [0.25, 0.6, 1.0, 1.6, 3.0])
 def test_the_camera_frames_both_arms_in_any_canvas(aspect):
     """For the letter's path, both arms' bases, their paths and their titles project inside the
@@ -65,5 +53,5 @@ def test_the_camera_frames_both_arms_in_any_canvas(aspect):
     points = [(0.0, 0.0, 0.0), (0.0, -spacing, 0.0), (0.0, 0.0, height), (0.0, -spacing, height)]
     points += [p + np.array([0.0, y, 0.0]) for p in path[::20] for y in (0.0, -spacing)]
     for p in points:
-        x, y = _project(p, position, look_at, aspect, fov)
+        x, y = project(p, position, look_at, aspect, fov)
         assert abs(x) < 1.0 and abs(y) < 1.0, (p, x, y)

@@ -89,7 +89,7 @@ def honest_client_drives_everything(dash: Dashboard, url: str) -> None:
             )
         ctl = dash.controls
         for handle, choice, check in (
-            (ctl.mode, "Conventional SMC (eq. 12)", lambda s: s.mode == "smc"),
+            (ctl.mode, "SMC (eq. 12)", lambda s: s.mode == "smc"),
             (ctl.speed, "2×", lambda s: s.speed == 2.0),
             (ctl.loop, False, lambda s: s.loop is False),
             (ctl.friction, False, lambda s: s.config.plant.friction is False),

@@ -178,7 +178,7 @@ class ControllerInfo(NamedTuple):
 
 
 REGISTRY: dict[str, ControllerInfo] = {
-    "smc": ControllerInfo(ConventionalSMC, "SMC", "SMC", "Conventional SMC (eq. 12)", "#d62728"),
+    "smc": ControllerInfo(ConventionalSMC, "SMC", "SMC", "SMC (eq. 12)", "#d62728"),
     "usosmo": ControllerInfo(ObserverSMC, "USOSMO", "USOSMO-SMC", "USOSMO-SMC (eq. 9)", "#1f77b4"),
 }
 """Every controller by its short name (the one in files and flags): the one place to register a law."""

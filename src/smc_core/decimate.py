@@ -4,9 +4,10 @@ Keeping every k-th sample of a signal that switches every control step (the SMC'
 sign ~800 times a second) aliases it into a slow random square wave. `envelope` instead cuts the
 samples into buckets of `stride` control steps, anchored to the step index (so that successive
 redraws of a growing log cut the same buckets and the picture does not shimmer), and keeps each
-bucket's minimum and maximum, at the bucket's first and last instants. A plot of the result draws
-the band the signal fills; where the signal is smooth, min and max coincide and the line is the
-signal. With few samples (at most two per bucket) every sample is kept.
+bucket's minimum and maximum, at the bucket's first and last instants, in the order the signal
+goes (the maximum first where it falls across the bucket, so that a falling curve is not drawn as
+a staircase of rising steps). A plot of the result draws the band the signal fills; where the
+signal is smooth, it is the signal. With few samples (at most two per bucket) every sample is kept.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ import numpy as np
 
 
 class Fragments(NamedTuple):
-    """Per bucket met in one stretch of samples: its id, first and last instant, min and max.
+    """Per bucket met in one stretch of samples: its id, first and last instant, min and max, and
+    the first and last values.
 
     A bucket cut by the stretch's ends appears in two stretches; `merge` joins them. Fragments of a
     stretch that no longer changes (a packed block of the log) can be kept and reused.
@@ -28,6 +30,8 @@ class Fragments(NamedTuple):
     t_last: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
+    y_first: np.ndarray
+    y_last: np.ndarray
 
 
 def fragments(step: np.ndarray, t: np.ndarray, Y: np.ndarray, stride: int) -> Fragments:
@@ -37,7 +41,7 @@ def fragments(step: np.ndarray, t: np.ndarray, Y: np.ndarray, stride: int) -> Fr
     Y = np.asarray(Y, dtype=float)
     if len(t) == 0:
         empty = np.empty((0, Y.shape[1] if Y.ndim == 2 else 0))
-        return Fragments(np.empty(0, np.int64), np.empty(0), np.empty(0), empty, empty)
+        return Fragments(np.empty(0, np.int64), np.empty(0), np.empty(0), empty, empty, empty, empty)
     bucket = step // stride
     starts = np.flatnonzero(np.r_[True, bucket[1:] != bucket[:-1]])
     ends = np.r_[starts[1:], len(t)] - 1
@@ -47,6 +51,8 @@ def fragments(step: np.ndarray, t: np.ndarray, Y: np.ndarray, stride: int) -> Fr
         t[ends],
         np.minimum.reduceat(Y, starts, axis=0),
         np.maximum.reduceat(Y, starts, axis=0),
+        Y[starts],
+        Y[ends],
     )
 
 
@@ -60,6 +66,8 @@ def merge(parts: list[Fragments]) -> tuple[np.ndarray, np.ndarray]:
     t0, t1 = f.t_first[starts], f.t_last[ends]
     lo = np.minimum.reduceat(f.lo, starts, axis=0)
     hi = np.maximum.reduceat(f.hi, starts, axis=0)
+    falling = f.y_first[starts] > f.y_last[ends]  # per bucket and column: the maximum comes first
+    lo, hi = np.where(falling, hi, lo), np.where(falling, lo, hi)  # (first point, second point)
     pair = t1 > t0  # buckets with two or more samples give two points
     count = len(starts) + int(pair.sum())
     t_out = np.empty(count)
@@ -75,9 +83,10 @@ def merge(parts: list[Fragments]) -> tuple[np.ndarray, np.ndarray]:
 def envelope(step: np.ndarray, t: np.ndarray, Y: np.ndarray, stride: int) -> tuple[np.ndarray, np.ndarray]:
     """Min/max decimation of `Y` (N, k) sampled at integer control steps `step` (N,, ascending).
 
-    Returns (t_out, Y_out): per bucket of `stride` steps (bucket = step // stride), the bucket's
-    first instant with each column's minimum and its last instant with each column's maximum; a
-    bucket of one sample gives that sample. t_out is strictly ascending, so that it can be a
+    Returns (t_out, Y_out): per bucket of `stride` steps (bucket = step // stride), two points at
+    the bucket's first and last instants holding each column's minimum and maximum (the maximum
+    first where the column ends the bucket lower than it began); a bucket of one sample gives that
+    sample. t_out is strictly ascending, so that it can be a
     plot's x axis shared by every column.
     """
     t = np.asarray(t, dtype=float)

@@ -53,7 +53,7 @@ MAIN_LABELS = (
     "Hold y scales",
 )
 DROPDOWNS = {
-    "Controller": ["Compare both", "USOSMO-SMC (eq. 9)", "Conventional SMC (eq. 12)"],
+    "Controller": ["Compare both", "USOSMO-SMC (eq. 9)", "SMC (eq. 12)"],
     "Speed": ["0.25×", "0.5×", "1×", "2×", "as fast as possible"],
     "dt (control period)": ["0.1 ms", "0.2 ms", "0.5 ms", "1 ms", "2 ms", "5 ms"],
     "Task": ["Cartesian path (IK)", "Joint sinusoids (no IK)"],
@@ -79,6 +79,20 @@ DELTA_STATS = """(H, since) => {
   }
   return {max, n, xmax, len: x.length, createCount: e.createCount};
 }""".replace("TITLE", json.dumps(DELTA_TITLE))
+
+
+# Whether every chart's x axis spans its data (viser's client keeps a chart's x range across data
+# updates; a chart reshaped in place had kept the old chart's range).
+X_FOLLOWS = """(H) => {
+  const c = H.charts().filter((e) => e.chart.root.getClientRects().length);
+  if (c.length < 4) return false;
+  return c.every((e) => {
+    const x = e.chart.data[0], s = e.chart.scales.x;
+    if (x.length < 10) return false;
+    const span = x[x.length - 1] - x[0];
+    return Math.abs(s.min - x[0]) < 0.05 * span && Math.abs(s.max - x[x.length - 1]) < 0.05 * span;
+  });
+}"""
 
 
 def status_t(text: str | None) -> float:
@@ -169,7 +183,7 @@ def test_every_control_is_present(ui):
     ui.select_tab("Live plots")
     ui.open_folder("Plot options")
     ui.wait_js("(H, want) => want.every((l) => H.visibleLabels().includes(l))", PLOT_TABS["Live plots"])
-    assert ui.dropdown_options("Plot window") == ["0.1 s (every sample)", "1 s", "5 s", "20 s"]
+    assert ui.dropdown_options("Plot window") == ["0.1 s (every step at dt ≥ 1 ms)", "1 s", "5 s", "20 s"]
     assert ui.dropdown_options("Joints") == ["all", "1 joint1", "2 joint2", "3 joint3"]
 
 
@@ -508,6 +522,7 @@ def test_one_joint_held_scales_and_presenter_view(restore):
         timeout=20.0,
     )
     assert labels == ["SMC τ₂", "USOSMO τ₂"]
+    ui.wait_js(X_FOLLOWS, timeout=20.0)  # the rebuilt charts' x axes follow the data
     assert ui.js(
         "(H) => H.chart('Torques').chart.root.querySelector('.u-legend').classList.contains('u-live')"
     )
@@ -534,14 +549,21 @@ def test_one_joint_held_scales_and_presenter_view(restore):
         timeout=20.0,
     )
     assert size >= 18
+    ui.wait_js(X_FOLLOWS, timeout=20.0)
+    ui.dash.controls.window.value = "1 s"
+    one_second = "(H) => { const x = H.chart('Torques')?.chart.data[0]; return x && x.at(-1) - x[0] < 1.1; }"
+    ui.wait_js(one_second)
+    ui.wait_js(X_FOLLOWS, timeout=20.0)
 
 
-@pytest.mark.parametrize(("width", "height", "plots"), [(1280, 720, 3), (1600, 1000, 4), (1000, 700, 0)])
+@pytest.mark.parametrize(("width", "height", "plots"), [(1280, 720, 3), (1600, 1000, 4), (1000, 700, 2)])
 def test_the_plots_and_the_arms_share_the_screen(ui, width, height, plots):
     """At 1280x720 CSS px (a 1080p projector at 150 %) three plots, at 1600x1000 four, lie wholly
     inside the viewport; at every size the camera is framed for the 3-D canvas the panels leave
     (tests/test_plot_layout.py shows that such a camera sees both arms whole)."""
-    from app.scene import camera_pose
+    from geometry import project
+
+    from app.scene import arm_layout
 
     page = ui.page.context.new_page()
     try:
@@ -571,11 +593,17 @@ def test_the_plots_and_the_arms_share_the_screen(ui, width, height, plots):
         client = next(c for i, c in ui.dash.server.get_clients().items() if i not in before)
         config = ui.dash.controls.applied.config
         path = config.task.position(config.times()[::50])
-        want = camera_pose(path, canvas[0] / canvas[1], client.camera.fov)[0]
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline and not np.allclose(client.camera.position, want, atol=0.05):
-            time.sleep(0.2)
-        assert np.allclose(client.camera.position, want, atol=0.05), (client.camera.position, want, canvas)
+        _, spacing, height = arm_layout(path)
+        points = [(0.0, y, z) for y in (0.0, -spacing) for z in (0.0, height)]  # bases and titles
+        points += [p + np.array([0.0, y, 0.0]) for p in path[::25] for y in (0.0, -spacing)]
+
+        def seen() -> bool:  # with the camera this page reports, for its canvas
+            cam = client.camera
+            aspect = canvas[0] / canvas[1]
+            ndc = [project(p, cam.position, cam.look_at, aspect, cam.fov) for p in points]
+            return all(abs(x) < 1 and abs(y) < 1 for x, y in ndc)
+
+        assert wait_for(seen, 10.0, "both arms inside this page's 3-D canvas")
     finally:
         page.close()
 
