@@ -29,12 +29,12 @@ import numpy as np
 import pinocchio as pin
 
 from smc_core import RobotModel, SimConfig, Simulation, make_reference
-from smc_core.controllers import commanded_acceleration, switching_gain
-from smc_core.observer import observer_step
+from smc_core.controllers import switching_gain
 
 
 def straightforward_run(model: RobotModel, cfg: SimConfig, ref) -> np.ndarray:
-    """The textbook loop: numpy arrays, H from crba, a linear solve for the true acceleration."""
+    """The textbook loop: numpy arrays, H from crba, a linear solve for the true acceleration, and
+    the laws in numpy as one writes them first (a baseline, and an independent check of `laws`)."""
     m, d = model.model, model.data
     q = ref.q[0] + np.array(cfg.initial_offset)
     v = np.zeros(model.n)
@@ -44,6 +44,7 @@ def straightforward_run(model: RobotModel, cfg: SimConfig, ref) -> np.ndarray:
     A, w, c = np.array(dist.amplitudes), np.array(dist.frequencies), np.array(dist.position_gains)
     K = switching_gain(cfg.controller, cfg.smc)
     uses = cfg.controller == "usosmo"
+    g, o = cfg.smc, cfg.observer
     qs = np.empty((cfg.steps, model.n))
     for k in range(cfg.steps):
         t = k * cfg.dt
@@ -51,14 +52,17 @@ def straightforward_run(model: RobotModel, cfg: SimConfig, ref) -> np.ndarray:
         H = pin.crba(m, d, q)
         H = np.triu(H) + np.triu(H, 1).T
         nle = pin.nonLinearEffects(m, d, q, v)
-        a_cmd, _ = commanded_acceleration(
-            q, v, (ref.q[k], ref.v[k], ref.a[k]), dh if uses else None, cfg.smc, K
-        )
+        e_dot = v - ref.v[k]
+        s = e_dot + g.beta * (q - ref.q[k])
+        a_cmd = ref.a[k] - g.beta * e_dot - g.gamma * s - K * np.sign(s) - (dh if uses else 0.0)
         tau = H @ a_cmd + nle
         tau_d = pl.disturbance_scale * (A @ np.sin(w * t) + c * np.sign(q) * np.abs(q) ** dist.exponent)
         f_r = pl.coulomb * np.sign(v) + pl.viscous * v
         a = np.linalg.solve((1 + pl.uncertainty) * H, tau - f_r - tau_d - (1 + pl.uncertainty) * nle)
-        x2, dh = observer_step(x2, dh, v, a_cmd, cfg.observer, cfg.dt)
+        eps = v - x2
+        mag, sgn = np.abs(eps), np.sign(eps)
+        x2 = x2 + cfg.dt * (a_cmd + dh + o.pi1 * sgn * np.sqrt(mag) * (1 + o.alpha * mag))
+        dh = dh + cfg.dt * o.pi2 * sgn * (0.5 + mag * (2 * o.alpha + 1.5 * o.alpha**2 * mag))
         v = v + cfg.dt * a
         q = q + cfg.dt * v
     return qs

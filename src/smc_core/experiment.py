@@ -17,6 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import laws
 from .errors import SimulationDiverged
 from .log import RunLog
 from .metrics import STEADY_STATE_FROM, summarize
@@ -126,6 +127,7 @@ def run_controllers(
         for name in controllers
     ]
     if workers > 1 and len(jobs) > 1 and "fork" in multiprocessing.get_all_start_methods():
+        laws.warm_up()  # numba's start-up (~0.3 s) once here, not in every forked worker
         spec = (str(model.path), model.ee_frame, dict(model.lock))
         with ProcessPoolExecutor(
             max_workers=min(workers, len(jobs)),

@@ -40,6 +40,16 @@ PARAMS = ("beta", "gamma", "width", "K", "uses", "kd", "pgain", "exponent", "cou
 
 
 @njit(cache=True)
+def _check(state, params, work) -> None:
+    """The compiled code does not check bounds: refuse arrays of the wrong shapes here, in words."""
+    n, B = state.shape[1], state.shape[2]
+    if state.shape[0] != 4 or params.shape[0] != len(PARAMS) or work.shape[0] != 9:
+        raise ValueError("laws: state, params and work need 4, 14 and 9 rows")
+    if params.shape[1] != n or params.shape[2] != B or work.shape[1] != n or work.shape[2] != B:
+        raise ValueError("laws: state, params and work need the same (n, B)")
+
+
+@njit(cache=True)
 def switch(s: float, width: float) -> float:
     """sign(s) when width == 0 (the letter's choice), else the boundary layer sat(s / width)."""
     if width > 0.0:
@@ -74,7 +84,10 @@ def control(k, ref, state, params, work):
     the USOSMO-SMC (eq. 9). Writes A and S, and keeps q, v of the step's start in Q0, V0 and the
     step's q_des in QD.
     """
+    _check(state, params, work)
     n, B = state.shape[1], state.shape[2]
+    if not (0 <= k < ref.shape[1] and ref.shape[0] == 3 and ref.shape[2] == n):
+        raise ValueError("laws.control: the reference is (3, N, n) and k one of its N instants")
     for j in range(n):
         q_des, v_des, a_des = ref[0, k, j], ref[1, k, j], ref[2, k, j]
         for b in range(B):
@@ -101,7 +114,10 @@ def plant_input(wave, tau, state, params, work):
     through the nominal aba (docs/letter.md §1), with tau_d = k_d (wave + g [q]^p) and
     f_r = coulomb sign(v) + viscous v. `wave` is the disturbance's time part now, (n,); `tau` the
     torque rnea gave, (n,) or (n, B) (kept in TAU)."""
+    _check(state, params, work)
     n, B = state.shape[1], state.shape[2]
+    if wave.shape[0] != n or tau.size != n * B:
+        raise ValueError("laws.plant_input: wave is (n,), tau (n,) or (n, B)")
     tau2 = tau.reshape(n, -1)
     for j in range(n):
         for b in range(B):
@@ -119,6 +135,8 @@ def integrate(state, acc, h, max_speed) -> bool:
     """Step 2, per sub-step: semi-implicit Euler, v += h acc then q += h v, with the acceleration
     aba gave, (n,) or (n, B); False if some |v| reached max_speed (or is not finite)."""
     n, B = state.shape[1], state.shape[2]
+    if acc.size != n * B:
+        raise ValueError("laws.integrate: acc is (n,) or (n, B)")
     acc2 = acc.reshape(n, -1)
     ok = True
     for j in range(n):
@@ -144,7 +162,10 @@ def observe(state, params, work, dt, t, row) -> bool:
     A single run (B = 1) passes its log row, 1 + 6n floats, to fill: t (the step's time), then
     q, q_des, tau, delta and the delta_hat the controller used, and s (RunLog's columns).
     """
+    _check(state, params, work)
     n, B = state.shape[1], state.shape[2]
+    if row.shape[0] and (B != 1 or row.shape[0] != 1 + 6 * n):
+        raise ValueError("laws.observe: a log row is for one variant, 1 + 6n floats")
     ok = True
     if row.shape[0]:
         row[0] = t
@@ -192,3 +213,12 @@ def params_for(n: int, B: int = 1, **values) -> np.ndarray:
 def columns(x, n: int) -> np.ndarray:
     """Values of shape (..., n) as the laws' (n, B) columns (B = the product of the leading shape)."""
     return np.asarray(x, dtype=float).reshape(-1, n).T
+
+
+def warm_up() -> None:
+    """Load (or compile) every law now: a process that forks workers does it once, before."""
+    state, params, work = np.zeros((4, 1, 1)), params_for(1), np.zeros((9, 1, 1))
+    control(0, np.zeros((3, 1, 1)), state, params, work)
+    plant_input(np.zeros(1), np.zeros(1), state, params, work)
+    integrate(state, np.zeros(1), 1e-3, 1.0)
+    observe(state, params, work, 1e-3, 0.0, np.zeros(7))
