@@ -204,3 +204,16 @@ def test_the_laws_take_any_joint_count_and_batch(n, B):
     sw = np.where(width > 0, np.clip(s / np.where(width > 0, width, 1), -1, 1), np.sign(s))
     a = a_des - beta * e_dot - gamma * s - K * sw - uses * state[laws.DH]
     assert np.allclose(work[laws.S], s, rtol=1e-14) and np.allclose(work[laws.A], a, rtol=1e-13)
+
+
+def test_the_compiled_laws_refuse_wrong_shapes_in_words():
+    """The compiled code checks no bounds itself: a mis-shaped array is a ValueError, not a crash."""
+    from smc_core import laws
+
+    state, params, work = np.zeros((4, 3, 1)), laws.params_for(3), np.zeros((9, 3, 1))
+    with pytest.raises(ValueError, match="1 \\+ 6n"):
+        laws.observe(state, params, work, 1e-3, 0.0, np.zeros(7))
+    with pytest.raises(ValueError, match="same"):
+        laws.control(0, np.zeros((3, 5, 3)), state, laws.params_for(2), work)
+    with pytest.raises(ValueError, match="reference"):
+        laws.control(5, np.zeros((3, 5, 3)), state, params, work)
