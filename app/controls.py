@@ -49,6 +49,8 @@ SLIDERS: tuple[SliderSpec, ...] = (
         0.005,
         "boundary layer: sat(s/φ_b) replaces sign(s); 0 keeps sign(s) [rad/s]",
     ),
+    SliderSpec("smc", "lambda1", "λ₁ super-twisting", 0.0, 100.0, 0.5, "STA-SMC gain on |s|^½ ψ(s)"),
+    SliderSpec("smc", "lambda2", "λ₂ super-twisting", 0.0, 1000.0, 5.0, "STA-SMC integral gain [rad/s³]"),
     SliderSpec("observer", "pi1", "π₁ observer", 0.5, 100.0, 0.5, "USOSMO gain on Ψ₁(ε)"),
     SliderSpec("observer", "pi2", "π₂ observer", 1.0, 600.0, 1.0, "USOSMO gain on Ψ₂(ε)"),
     SliderSpec("observer", "alpha", "α observer", 0.0, 40.0, 0.01, "weight of the uniform terms in Ψ₁, Ψ₂"),
@@ -60,10 +62,21 @@ SLIDERS: tuple[SliderSpec, ...] = (
 """Every slider; defaults come from the dataclasses (the letter's Table 1)."""
 
 MODES: dict[str, Mode] = {
-    "Compare both": "compare",
+    "Compare SMC and USOSMO-SMC": "compare",
+    "All three": "all",
+    "USOSMO-SMC and super-twisting": "usosmo_sta",
+    "SMC and super-twisting": "smc_sta",
     REGISTRY["usosmo"].title: "usosmo",
     REGISTRY["smc"].title: "smc",
+    REGISTRY["sta"].title: "sta",
 }
+COMPARE = "Compare SMC and USOSMO-SMC"
+SWITCHINGS = {
+    "sign(s) (sat(s/φ_b) if φ_b > 0)": "sign",
+    "tanh(s/φ_b)": "tanh",
+    "s/(|s| + φ_b)": "fraction",
+}
+"""The switching functions of every law, as the menu names them."""
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}
 TASKS = {"Cartesian path (IK)": "cartesian", "Joint sinusoids (no IK)": "joint"}
 WINDOWS = {"0.1 s (every step at dt ≥ 1 ms)": 0.1, "1 s": 1.0, "5 s": 5.0, "20 s": 20.0}
@@ -85,6 +98,7 @@ def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, ob
             {
                 "mode": mode,
                 "friction": True,
+                "switching": "sign",
                 "dt": "1 ms",
                 "task": "Cartesian path (IK)",
                 "speed": "1×",
@@ -130,7 +144,7 @@ class Controls:
         self.step_size = gui.add_dropdown(
             "Step by", tuple(STEPS), initial_value="1 control step", hint="what Step (and the N key) advances"
         )
-        self.mode = gui.add_dropdown("Controller", tuple(MODES), initial_value="Compare both")
+        self.mode = gui.add_dropdown("Controller", tuple(MODES), initial_value=COMPARE)
         self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value="1×")
         self.dt = gui.add_dropdown("dt (control period)", tuple(DTS), initial_value="1 ms")
         self.task = gui.add_dropdown(
@@ -166,6 +180,13 @@ class Controls:
                         initial_value=float(_default(section, spec.name)),
                         hint=spec.hint,
                     )
+                if section == "smc":
+                    self.switching = gui.add_dropdown(
+                        "Switching ψ(s)",
+                        tuple(SWITCHINGS),
+                        initial_value="sign(s) (sat(s/φ_b) if φ_b > 0)",
+                        hint="the switching function of every law; tanh and the fraction need φ_b > 0",
+                    )
                 if section == "plant":
                     self.friction = gui.add_checkbox("Friction f_r", True, hint="0.01 sign(φ̇) + 2 φ̇ [N m]")
         with tabs.add_tab("Presets"):
@@ -181,6 +202,7 @@ class Controls:
             self.loop,
             self.window,
             self.friction,
+            self.switching,
             *self.sliders.values(),
         ]
         for handle in inputs:
@@ -276,9 +298,11 @@ class Controls:
             base,
             task=task,
             dt=DTS[self.dt.value],
-            smc=dataclasses.replace(base.smc, **by_section["smc"]),
             observer=dataclasses.replace(base.observer, **by_section["observer"]),
             plant=dataclasses.replace(base.plant, friction=bool(self.friction.value), **by_section["plant"]),
+            smc=dataclasses.replace(
+                base.smc, switching=SWITCHINGS[self.switching.value], **by_section["smc"]
+            ),
         )
         return LiveSettings(
             mode=MODES[self.mode.value],
@@ -349,6 +373,7 @@ class Controls:
                 f"{s.section}.{s.name}": getattr(getattr(config, s.section), s.name) for s in SLIDERS
             }
             values["friction"] = config.plant.friction
+            values["switching"] = config.smc.switching
             values["mode"] = settings.mode
             values["speed"] = next(k for k, v in SPEEDS.items() if v == settings.speed)
             values["dt"] = next((k for k, v in DTS.items() if math.isclose(v, config.dt)), "1 ms")
@@ -379,6 +404,8 @@ class Controls:
             for key, value in values.items():
                 if key == "mode":
                     self.mode.value = inverse_modes[str(value)]
+                elif key == "switching":
+                    self.switching.value = next(k for k, v in SWITCHINGS.items() if v == value)
                 elif key == "friction":
                     self.friction.value = bool(value)
                 elif key == "dt":

@@ -22,7 +22,7 @@ import numpy as np
 import viser
 
 from smc_core import DEFAULT_URDF, REGISTRY, RobotModel, SmcError, robots
-from smc_core.live import ChangeRobot, LiveRun, LiveSettings, LiveSnapshot, robot_key
+from smc_core.live import MODES, ChangeRobot, LiveRun, LiveSettings, LiveSnapshot, robot_key
 
 from .controls import Controls
 from .guard import GuardLimits, MessageGuard
@@ -240,7 +240,8 @@ class Dashboard:
         if path is None:  # a joint-space task: frame the arm's reach
             path = np.array([[0.9, 0.0, 0.7]])
         self._framed_path = path
-        position, look_at = camera_pose(path, 1.4, np.radians(50.0))
+        names = MODES[self.controls.applied.mode]
+        position, look_at = camera_pose(path, 1.4, np.radians(50.0), names)
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         for client in (self.server.get_clients() if clients is None else clients).values():
@@ -249,7 +250,7 @@ class Dashboard:
             try:
                 camera = client.camera
                 aspect = camera.aspect if camera.image_width > 0 else 1.4
-                position, look_at = camera_pose(path, aspect, camera.fov)
+                position, look_at = camera_pose(path, aspect, camera.fov, names)
                 self._framed_aspect[client.client_id] = aspect
                 with self.server.atomic():
                     camera.position = position
@@ -361,11 +362,15 @@ class Dashboard:
         drawn_seq = -1  # newest snapshot drawn in the plots and text
         last_plot = 0.0
         last_equations = None
+        framed_mode = None
         while not self._stop.is_set():
             start = time.perf_counter()
             try:
                 snap = self.live.snapshot()
                 self._notify(snap)
+                if snap is not None and snap.settings.mode != framed_mode:
+                    framed_mode = snap.settings.mode
+                    self._frame_camera(snap.settings.config)  # the arms of these controllers
                 if snap is not None:
                     # A snapshot that arrives between two plot slots is drawn at the next slot: the
                     # last one before a pause or a divergence must not be skipped.

@@ -21,6 +21,7 @@ import viser
 
 from smc_core import REGISTRY, ConfigError, RobotModel, SmcError
 from smc_core.batch import METRIC_LABELS, METRIC_NAMES
+from smc_core.live import MODES as LIVE_MODES
 from smc_core.simulation import ControllerName
 from smc_core.sweep import PARAMETERS, apply, check_metric, grid, run_sweep, scalar
 from smc_core.workers import exit_with_parent
@@ -123,7 +124,8 @@ class Landscape:
                     ranges.insert(0, (y, float(self.y_lo.value), float(self.y_hi.value), int(self.y_n.value)))
                 variants = grid(ranges)
                 settings = self._controls.settings()
-                controller: ControllerName = "smc" if settings.mode == "smc" else "usosmo"
+                running = LIVE_MODES[settings.mode]  # the live run's controllers: the observer's if any
+                controller: ControllerName = "usosmo" if "usosmo" in running else running[-1]
                 base = dataclasses.replace(settings.config, controller=controller, duration=duration)
                 for corner in (variants[0], variants[-1]):
                     apply(base, corner)  # a bad range (say a negative gain) is refused here, in words

@@ -7,10 +7,14 @@ import math
 import numpy as np
 
 from smc_core import REGISTRY
-from smc_core.live import LiveSnapshot
+from smc_core.live import MODES, LiveSnapshot
 
 TITLES = {name: c.label for name, c in REGISTRY.items()}
-MODE_TEXT = {"compare": "both controllers", **TITLES}
+MODE_TEXT = {
+    mode: "both controllers" if mode == "compare" else " and ".join(TITLES[n] for n in names)
+    for mode, names in MODES.items()
+}
+"""What each Controller choice runs, in words."""
 
 
 def status_markdown(snap: LiveSnapshot | None) -> str:
@@ -89,7 +93,13 @@ def equations_markdown(snap: LiveSnapshot | None) -> str:
     g, o, p = c.smc, c.observer, c.plant
     k = np.add(g.delta_bound, g.rho)
     k_smc = tuple(k.tolist()) if k.ndim else float(k)
-    sw = "sign(s)" if g.boundary_layer == 0 else f"sat(s / {_g(g.boundary_layer)})"
+    width = _g(g.boundary_layer)
+    sw = {
+        "sign": "sign(s)" if not np.any(np.asarray(g.boundary_layer)) else f"sat(s / {width})",
+        "tanh": f"tanh(s / {width})",
+        "fraction": f"s / (|s| + {width})",
+    }[g.switching]
+    psi = sw
     friction = "on" if p.friction else "off"
     lines = [
         f"**Surface (eq. 7)**  s = ė + β e, with e = φ − φ_d, β = {_g(g.beta)}",
@@ -99,6 +109,9 @@ def equations_markdown(snap: LiveSnapshot | None) -> str:
         "",
         f"**Conventional SMC (eq. 12)**  τ = H₀ (φ̈_d − β ė − Γ s − (δ + ρ) {sw}) + V₀ φ̇ + G₀",
         f"with δ + ρ = {_g(k_smc)}",
+        "",
+        f"**Super-twisting SMC**  τ = H₀ (φ̈_d − β ė − Γ s − λ₁ |s|¹ᐟ² {psi} − ν) + V₀ φ̇ + G₀,  ν′ = λ₂ {psi}",
+        f"with λ₁ = {_g(g.lambda1)}, λ₂ = {_g(g.lambda2)}",
         "",
         "**Observer (eq. 4–5)**  ε = φ̇ − x̂₂",
         "x̂₂′ = Θ + J τ + δ̂ + π₁ Ψ₁(ε),  δ̂′ = + π₂ Ψ₂(ε)  (the letter prints −π₂: it diverges)",

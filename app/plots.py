@@ -23,8 +23,8 @@ from smc_core.live import LiveSnapshot
 
 JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
 NAMES = {name: c.short for name, c in REGISTRY.items()}
-DASH = {"smc": [7, 4], "usosmo": None}
-"""Line style per controller: SMC dashed, USOSMO-SMC solid."""
+DASH = {"smc": [7, 4], "usosmo": None, "sta": [2, 3]}
+"""Line style per controller: SMC dashed, USOSMO-SMC solid, super-twisting dotted."""
 SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 FONT_PX = {False: 14, True: 20}
@@ -246,7 +246,7 @@ class Plots:
             "tau": dict(
                 data=(x,) * len(tau),
                 series=tuple(tau),
-                title="Torques τ [N m]" + ("  (SMC dashed)" if len(names) > 1 else ""),
+                title="Torques τ [N m]" + _styles(names),
                 scales={**xscale, "y": linear(1)},
                 axes=(x_axis, y_axis),
                 legend=legend(tau),
@@ -322,6 +322,12 @@ class Plots:
             self.handles["estimate"].data = (t, *estimate)
             self.handles["tau"].data = (t, *tau)
             self.handles["error"].data = (t, *err)
+
+
+def _styles(names: tuple[str, ...]) -> str:
+    """The line styles' key for a title, when several controllers share a chart."""
+    words = {"smc": "SMC dashed", "usosmo": "USOSMO-SMC solid", "sta": "STA dotted"}
+    return f"  ({', '.join(words[n] for n in names)})" if len(names) > 1 else ""
 
 
 def _padded(columns: list[np.ndarray]) -> tuple[float, float] | None:

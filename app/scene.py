@@ -14,7 +14,7 @@ from smc_core import REGISTRY, ModelError
 from smc_core.live import LiveSnapshot
 
 # Which side each controller's arm stands on (times the arm's spacing), and its colour.
-SIDES = {"usosmo": 0.0, "smc": -1.0}
+SIDES = {"usosmo": 0.0, "smc": -1.0, "sta": 1.0}
 TITLES = {name: c.title for name, c in REGISTRY.items()}
 TRAIL_COLORS: dict[str, tuple[int, int, int]] = {
     name: (int(c.color[1:3], 16), int(c.color[3:5], 16), int(c.color[5:7], 16))
@@ -120,13 +120,16 @@ VIEW_DIRECTION = np.array([3.1, -1.45, 0.95]) / np.linalg.norm([3.1, -1.45, 0.95
 arms (and their titles) stand apart."""
 
 
-def camera_pose(path: np.ndarray, aspect: float, fov: float) -> tuple[tuple, tuple]:
-    """Camera (position, look_at) that shows both arms, their paths and titles whole in a canvas of
-    this aspect (width / height) and vertical field of view [rad]: a narrow canvas (the panels
-    leave little room) moves the camera back until the arms fit its width."""
+def camera_pose(
+    path: np.ndarray, aspect: float, fov: float, names: tuple[str, ...] = ("smc", "usosmo")
+) -> tuple[tuple, tuple]:
+    """Camera (position, look_at) that shows the arms of these controllers, their paths and titles
+    whole in a canvas of this aspect (width / height) and vertical field of view [rad]: a narrow
+    canvas (the panels leave little room) moves the camera back until the arms fit its width."""
     reach, spacing, height = arm_layout(path)
-    look_at = np.array([0.0, -0.5 * spacing, 0.5 * height])
-    half_width = 0.5 * spacing + 1.3 * reach  # both arms side by side, with their paths and titles
+    sides = [SIDES[name] * spacing for name in names]
+    look_at = np.array([0.0, 0.5 * (min(sides) + max(sides)), 0.5 * height])
+    half_width = 0.5 * (max(sides) - min(sides)) + 1.3 * reach  # the arms, their paths and titles
     half_height = 0.5 * height + 0.15
     aspect = min(max(aspect, 0.1), 10.0)
     tan_v = np.tan(0.5 * fov)

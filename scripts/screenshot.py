@@ -29,10 +29,13 @@ def main() -> None:
     ap.add_argument("--robot", default="arm3", help="a named arm (default: arm3)")
     ap.add_argument("--presenter", action="store_true", help="presenter view (larger plots and type)")
     ap.add_argument("--joint", type=int, help="show this joint only (1-based)")
+    ap.add_argument("--controllers", help="the Controller menu's choice (default: the letter's two)")
     args = ap.parse_args()
     dash = Dashboard(port=0, verbose=False, presenter=args.presenter)
     if args.robot != "arm3":
         dash.robot.value = args.robot  # loads it like the dropdown does
+    if args.controllers is not None:
+        dash.controls.mode.value = args.controllers
     if args.joint is not None:
         dash.joint.value = dash.joint.options[args.joint]
     try:

@@ -106,7 +106,7 @@ def test_the_same_flags_give_the_same_files(tmp_path):
     ("args", "message"),
     [
         (["--dt", "fast"], "not a number: 'fast'"),
-        (["--controller", "pid"], "invalid choice: 'pid'"),
+        (["--controller", "pid"], "'pid': give controllers from smc, usosmo, sta"),
         (["--urdf", "{bad}"], "not well-formed XML"),
         (["--urdf", "{noee}"], "joint 'j' names child link 'ee', which is not defined"),
     ],

@@ -52,9 +52,9 @@ def test_torque_is_nominal_inverse_dynamics_of_a_cmd(model):
         assert model.aba(q, v, out.tau) == pytest.approx(out.a_nominal, abs=1e-9)
 
 
-@pytest.mark.parametrize("controller", ["smc", "usosmo"])
+@pytest.mark.parametrize("controller", ["smc", "usosmo", "sta"])
 def test_closed_loop_on_the_nominal_plant_converges(model, default_reference, controller):
-    """With no model error, friction or disturbance, both laws drive e to ~0 (s reaches and stays at 0)."""
+    """With no model error, friction or disturbance, every law drives e to ~0 (s reaches and stays at 0)."""
     nominal = PlantSettings(uncertainty=0.0, disturbance_scale=0.0, friction=False)
     cfg = SimConfig(controller=controller, duration=4.0, plant=nominal)
     log = Simulation(cfg, model, default_reference).run()
@@ -102,3 +102,51 @@ def test_the_registry_names_and_draws_every_controller_once():
         == len({i.label for i in REGISTRY.values()})
         == len(REGISTRY)
     )
+
+
+def test_super_twisting_rejects_a_constant_uncertainty_without_chattering(model):
+    """Holding a posture against a 30 % heavier arm (a constant lumped uncertainty, from gravity),
+    the super-twisting SMC's integral term takes it over: e goes to ~0 without an observer, and its
+    torque varies a hundred times less than the conventional SMC's, which switches every step."""
+    from smc_core import JointTask, SimConfig, Simulation
+    from smc_core.metrics import total_variation_per_second
+
+    hold = JointTask(center=(0.3, 0.6, -0.4), amplitude=0.0)
+    plant = PlantSettings(uncertainty=0.3, disturbance_scale=0.0, friction=False)
+    runs = {}
+    for name in ("smc", "sta"):
+        log = Simulation(SimConfig(controller=name, duration=4.0, task=hold, plant=plant), model).run()
+        late = log.array("t") >= 2.0
+        e = (log.array("q") - log.array("q_des"))[late]
+        runs[name] = (
+            np.abs(e).max(),
+            total_variation_per_second(log.array("tau")[late], log.array("t")[late]),
+        )
+    assert runs["sta"][0] < 1e-5
+    assert np.all(runs["sta"][1] * 100 < runs["smc"][1]), runs
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"lambda1": -1.0}, r"SmcGains.lambda1 must be >= 0, got -1.0"),
+        ({"lambda2": float("nan")}, r"SmcGains.lambda2"),
+        ({"switching": "cubic"}, r"SmcGains.switching must be one of sign, tanh, fraction, got 'cubic'"),
+        ({"switching": "tanh"}, r"needs boundary_layer > 0"),
+    ],
+)
+def test_super_twisting_gains_and_the_switching_function_are_checked(kwargs, message):
+    """A negative or non-finite lambda, an unknown switching function, or a smooth one without a
+    width are refused with the field's name."""
+    with pytest.raises(ConfigError, match=message):
+        SmcGains(**kwargs)
+
+
+def test_smooth_switching_functions_are_the_stated_curves():
+    """psi(s) = tanh(s / w) and s / (|s| + w) where chosen; sign(s) and sat(s / w) otherwise."""
+    from smc_core import laws
+
+    s, w = 0.3, 0.5
+    assert laws.switch(s, w, laws.SWITCHINGS["tanh"]) == pytest.approx(np.tanh(s / w))
+    assert laws.switch(-s, w, laws.SWITCHINGS["fraction"]) == pytest.approx(-s / (s + w))
+    assert laws.switch(s, 0.0) == 1.0 and laws.switch(s, w) == pytest.approx(s / w)

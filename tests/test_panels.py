@@ -73,3 +73,18 @@ def test_paused_the_status_shows_time_to_the_control_step(compare_snapshot):
         compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, config=fine), t=0.0123
     )
     assert "t = 0.0123 s" in status_markdown(finer)
+
+
+def test_every_controller_choice_has_a_status_line(compare_snapshot):
+    """Each Controller choice (one, two or three laws) is named on the status line."""
+    from smc_core.live import MODES
+
+    for mode in MODES:
+        snap = dataclasses.replace(
+            compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, mode=mode)
+        )
+        assert snap.settings.mode == mode and " · dt = " in status_markdown(snap)
+    three = dataclasses.replace(
+        compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, mode="all")
+    )
+    assert "SMC and USOSMO-SMC and STA-SMC" in status_markdown(three)

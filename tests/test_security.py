@@ -171,7 +171,9 @@ def test_values_no_widget_can_produce_are_refused_or_clamped(dash, url, attacker
     attacker.send(update(c.loop, "false"))
     attacker.send(update(c.run_buttons, "Explode"))
     time.sleep(0.3)
-    assert c.mode.value == "Compare both" and c.loop.value is True and dash.robot.value == "arm3"
+    assert (
+        c.mode.value == "Compare SMC and USOSMO-SMC" and c.loop.value is True and dash.robot.value == "arm3"
+    )
     assert dash.landscape.metric.value in dash.landscape.metric.options
     honest_client_drives_everything(dash, url)
 

@@ -136,7 +136,7 @@ def test_configure_changes_gains_between_steps(model, default_reference):
         ({"dt": -1e-3}, r"SimConfig.dt must be > 0"),
         ({"duration": float("inf")}, r"SimConfig.duration must be finite"),
         ({"substeps": 0}, r"SimConfig.substeps must be an integer >= 1, got 0"),
-        ({"controller": "pid"}, r"SimConfig.controller must be one of smc, usosmo, got 'pid'"),
+        ({"controller": "pid"}, r"SimConfig.controller must be one of smc, usosmo, sta, got 'pid'"),
         ({"dt": 2.0, "duration": 1.0}, r"dt \(2.0 s\) is longer than the run"),
     ],
 )
@@ -188,7 +188,8 @@ def test_the_laws_take_any_joint_count_and_batch(n, B):
     from smc_core import laws
 
     rng = np.random.default_rng(n * 10 + B)
-    state = rng.normal(size=(4, n, B))
+    state = rng.normal(size=(5, n, B))
+    state[laws.NU] = 0.0
     ref = rng.normal(size=(3, 4, n))
     beta, gamma, K = rng.uniform(1, 5, size=(3, n, B))
     width = np.where(rng.random((n, B)) < 0.5, 0.0, 0.3)
@@ -210,7 +211,7 @@ def test_the_compiled_laws_refuse_wrong_shapes_in_words():
     """The compiled code checks no bounds itself: a mis-shaped array is a ValueError, not a crash."""
     from smc_core import laws
 
-    state, params, work = np.zeros((4, 3, 1)), laws.params_for(3), np.zeros((9, 3, 1))
+    state, params, work = np.zeros((5, 3, 1)), laws.params_for(3), np.zeros((9, 3, 1))
     with pytest.raises(ValueError, match="1 \\+ 6n"):
         laws.observe(state, params, work, 1e-3, 0.0, np.zeros(7))
     with pytest.raises(ValueError, match="same"):

@@ -125,7 +125,7 @@ class BatchSimulation:
         """All variants back to t = 0 (q = q_des(0) + their offsets, v = 0, observers at rest)."""
         n, B = self.model.n, self.B
         self.k = 0
-        self._state = np.zeros((4, n, B))
+        self._state = np.zeros((5, n, B))
         """q, v, x2_hat, delta_hat of every variant (the layout of `laws`)."""
         self._state[laws.Q] = self.reference.q[0][:, None] + self._offsets
         self.active = np.ones(B, dtype=bool)

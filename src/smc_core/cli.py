@@ -1,6 +1,6 @@
 """smc-sim: the letter's comparison from the command line.
 
-    smc-sim run [--controller smc|usosmo|both] [--duration 20] [--dt 0.001] [--out DIR] ...
+    smc-sim run [--controller smc,usosmo,sta|both|all] [--duration 20] [--dt 0.001] [--out DIR] ...
     smc-sim figures [--out DIR] ...
 
 Exit codes: 0 done; 2 bad input (a bad flag, a negative gain, an unusable URDF, an unreachable
@@ -28,7 +28,7 @@ from pathlib import Path
 from . import robots
 from ._files import staged
 from .batch import METRIC_NAMES
-from .controllers import SmcGains
+from .controllers import REGISTRY, SmcGains
 from .errors import ConfigError, SmcError
 from .experiment import RunResult, run_controllers
 from .metrics import STEADY_STATE_FROM
@@ -86,13 +86,34 @@ def _locks(text: str) -> dict[str, float]:
     return out
 
 
+def _controllers(text: str) -> tuple[str, ...]:
+    """--controller: names from the registry, comma-separated; "both" and "all" as shorthands."""
+    shorthands = {"both": ("smc", "usosmo"), "all": tuple(REGISTRY)}
+    names = shorthands.get(text) or tuple(x.strip() for x in text.split(","))
+    unknown = [x for x in names if x not in REGISTRY]
+    if unknown or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: give controllers from {', '.join(REGISTRY)} (comma-separated, each once), both or all"
+        )
+    return names
+
+
+def _one_controller(text: str) -> tuple[str, ...]:
+    """A sweep's --controller: one name from the registry."""
+    if text not in REGISTRY:
+        raise argparse.ArgumentTypeError(f"{text!r}: a sweep runs one of {', '.join(REGISTRY)}")
+    return (text,)
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     sim = p.add_argument_group("run")
     sim.add_argument(
         "--controller",
-        choices=("smc", "usosmo", "both"),
-        default="both",
-        help="which controller(s) to run (default: both)",
+        type=_controllers,
+        default=("smc", "usosmo"),
+        metavar="NAME[,NAME...]",
+        help=f"which controllers to run, side by side from the same start: {', '.join(REGISTRY)}, "
+        "comma-separated, or both (smc,usosmo) or all (default: both)",
     )
     sim.add_argument(
         "--duration", type=_float, default=_DEF_SIM.duration, help="run length [s] (default: 20)"
@@ -161,6 +182,19 @@ def _common(p: argparse.ArgumentParser) -> None:
     gains.add_argument("--pi1", type=_gain, default=None, help="observer gain pi1")
     gains.add_argument("--pi2", type=_gain, default=None, help="observer gain pi2")
     gains.add_argument("--alpha", type=_gain, default=None, help="observer weight alpha")
+    gains.add_argument(
+        "--lambda1", type=_gain, default=None, help="super-twisting gain on |s|^1/2 psi(s) (default: 15)"
+    )
+    gains.add_argument(
+        "--lambda2", type=_gain, default=None, help="super-twisting integral gain [rad/s^3] (default: 100)"
+    )
+    gains.add_argument(
+        "--switching",
+        choices=("sign", "tanh", "fraction"),
+        default=None,
+        help="switching function psi(s) of every law: sign (sat with --boundary-layer), "
+        "tanh(s/WIDTH) or s/(|s|+WIDTH) (the last two need --boundary-layer)",
+    )
     robot = p.add_argument_group("robot and task")
     robot.add_argument(
         "--robot",
@@ -216,8 +250,9 @@ def parser() -> argparse.ArgumentParser:
     _common(sw)
     for action in sw._actions:  # a sweep runs one controller
         if action.dest == "controller":
-            action.choices, action.default = ("smc", "usosmo"), "usosmo"
-            action.help = "which controller the variants run (default: usosmo)"
+            action.type, action.default = _one_controller, ("usosmo",)
+            action.metavar = "NAME"
+            action.help = f"which controller the variants run: {', '.join(REGISTRY)} (default: usosmo)"
     sw.add_argument(
         "--vary",
         action="append",
@@ -278,7 +313,7 @@ def config_from_args(
 ) -> SimConfig:
     """Build (and so validate) the SimConfig that the flags describe, on the arm's defaults."""
     base = robots.robot_config(spec, model) if spec is not None else SimConfig()
-    smc_flags = ("beta", "gamma", "rho", "delta_bound", "boundary_layer")
+    smc_flags = ("beta", "gamma", "rho", "delta_bound", "boundary_layer", "lambda1", "lambda2", "switching")
     smc = {k: getattr(args, k) for k in smc_flags if getattr(args, k) is not None}
     obs = {k: getattr(args, k) for k in ("pi1", "pi2", "alpha") if getattr(args, k) is not None}
     task = base.task
@@ -287,7 +322,7 @@ def config_from_args(
         task = JointTask(center=tuple(posture))
     return dataclasses.replace(
         base,
-        controller="usosmo" if args.controller == "both" else args.controller,
+        controller=args.controller[-1],
         dt=args.dt,
         duration=args.duration,
         substeps=args.substeps,
@@ -472,12 +507,12 @@ def _dispatch(args: argparse.Namespace) -> int:
         return _sweep(args, config, model)
     if args.metrics_from < 0:
         raise ConfigError(f"--metrics-from must be >= 0, got {args.metrics_from:g}")
-    names: tuple[ControllerName, ...] = ("smc", "usosmo") if args.controller == "both" else (args.controller,)
+    names: tuple[ControllerName, ...] = args.controller
     out: Path = args.out
     _make_folder(out)
     if args.command == "run":
         # metrics.json no longer describes another controller's CSV: do not leave it looking current.
-        stale = [f"{n}.csv" for n in ("smc", "usosmo") if n not in names]
+        stale = [f"{n}.csv" for n in REGISTRY if n not in names]
         with staged(out, remove=stale) as stage:
             results = run_controllers(
                 config,

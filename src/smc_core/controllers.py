@@ -13,21 +13,23 @@ call the compiled laws in `laws` (any leading batch shape), which every run uses
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import ClassVar, NamedTuple, Protocol
 
 import numpy as np
 
 from . import _validate as check
 from . import laws
+from .errors import ConfigError
 from .model import RobotModel
 
 
 @dataclass(frozen=True)
 class SmcGains:
-    """Gains of both sliding-mode laws (letter Table 1). Gamma = diag(gamma).
+    """Gains of the sliding-mode laws (letter Table 1; lambda1, lambda2 for the super-twisting SMC).
+    Gamma = diag(gamma).
 
-    Each is one number for every joint, or a tuple with one value per joint.
+    Each gain is one number for every joint, or a tuple with one value per joint.
     """
 
     beta: float | tuple[float, ...] = 10.0
@@ -40,15 +42,32 @@ class SmcGains:
     """Conventional SMC only: the assumed bound delta on |delta| that sign(s) must dominate [rad/s^2]."""
     boundary_layer: float | tuple[float, ...] = 0.0
     """Width phi_b of the boundary layer sat(s / phi_b); 0 keeps sign(s), the letter's choice [rad/s]."""
+    lambda1: float | tuple[float, ...] = 15.0
+    """Super-twisting SMC only: the gain of its |s|^1/2 psi(s) term [(rad/s)^1/2 / s]."""
+    lambda2: float | tuple[float, ...] = 100.0
+    """Super-twisting SMC only: the gain of its integral term nu' = lambda2 psi(s) [rad/s^3]."""
+    switching: str = "sign"
+    """The switching function psi(s) of every law: "sign" (sat(s / phi_b) when phi_b > 0), "tanh"
+    (tanh(s / phi_b)) or "fraction" (s / (|s| + phi_b)); the last two need phi_b > 0."""
 
     def __post_init__(self) -> None:
         check.gain("SmcGains", "beta", self.beta, strictly_positive=True)
-        for name in ("gamma", "rho", "delta_bound", "boundary_layer"):
+        for name in GAIN_FIELDS[1:]:
             check.gain("SmcGains", name, getattr(self, name))
+        if self.switching not in laws.SWITCHINGS:
+            raise ConfigError(
+                f"SmcGains.switching must be one of {', '.join(laws.SWITCHINGS)}, got {self.switching!r}"
+            )
+        if self.switching != "sign" and not np.all(np.asarray(self.boundary_layer, dtype=float) > 0):
+            raise ConfigError(f"SmcGains.switching {self.switching!r} needs boundary_layer > 0 (its width)")
 
     def per_joint(self, n: int) -> dict[str, tuple[float, ...]]:
         """Every gain as n values, by field name (ConfigError if a tuple has another length)."""
-        return {f.name: check.per_joint("SmcGains", f.name, getattr(self, f.name), n) for f in fields(self)}
+        return {name: check.per_joint("SmcGains", name, getattr(self, name), n) for name in GAIN_FIELDS}
+
+
+GAIN_FIELDS = ("beta", "gamma", "rho", "delta_bound", "boundary_layer", "lambda1", "lambda2")
+"""The fields of SmcGains that are numbers (one, or one per joint)."""
 
 
 class ControlOutput(NamedTuple):
@@ -89,8 +108,11 @@ _switch = np.vectorize(laws.switch, otypes=[float])
 
 
 def switching_gain(name: str, gains: SmcGains) -> np.ndarray:
-    """K in K switch(s): delta + rho for the conventional SMC (eq. 12), rho for the USOSMO-SMC (eq. 9)."""
+    """K in K psi(s): delta + rho for the conventional SMC (eq. 12), rho for the USOSMO-SMC (eq. 9),
+    0 for the super-twisting SMC (its switching acts through lambda1 and lambda2)."""
     rho = np.asarray(gains.rho, dtype=float)
+    if name == "sta":
+        return np.zeros_like(rho)
     return np.asarray(gains.delta_bound, dtype=float) + rho if name == "smc" else rho
 
 
@@ -106,7 +128,7 @@ def commanded_acceleration(
     for states of shape (..., n) (any leading batch shape) and one reference (q_des, v_des, a_des)."""
     q = np.asarray(q, dtype=float)
     shape, n = q.shape, q.shape[-1]
-    state = np.zeros((4, n, max(1, q.size // n)))
+    state = np.zeros((5, n, max(1, q.size // n)))
     state[laws.Q] = laws.columns(q, n)
     state[laws.V] = laws.columns(np.broadcast_to(v, shape), n)
     if delta_hat is not None:
@@ -120,6 +142,7 @@ def commanded_acceleration(
         width=per["boundary_layer"],
         K=np.broadcast_to(np.asarray(switch_gain, dtype=float), (n,)),
         uses=0.0 if delta_hat is None else 1.0,
+        switching=laws.SWITCHINGS[gains.switching],
     )
     work = np.zeros((9, *state.shape[1:]))
     reference = np.stack([np.broadcast_to(np.asarray(r, dtype=float), (n,)) for r in ref])[:, None, :]
@@ -157,10 +180,27 @@ class ObserverSMC:
         return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
 
 
+@dataclass
+class SuperTwistingSMC:
+    """Super-twisting SMC (Levant's second-order sliding mode) on the letter's s, with its nominal
+    feedforward: a continuous control, lambda1 |s|^1/2 psi(s) plus the integral nu of
+    lambda2 psi(s), in place of the discontinuous K sign(s); it uses no observer. Stateful (nu):
+    `Simulation` and `BatchSimulation` run it; one call here is the law with nu = 0."""
+
+    model: RobotModel
+    gains: SmcGains
+    name: ClassVar[str] = "sta"
+    uses_observer: ClassVar[bool] = False
+
+    def __call__(self, q, v, ref, delta_hat) -> ControlOutput:
+        a_cmd, s = commanded_acceleration(q, v, ref, None, self.gains, switching_gain("sta", self.gains))
+        return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
+
+
 class ControllerInfo(NamedTuple):
     """How a controller is named and drawn everywhere (files, plots, tables, the 3-D scene)."""
 
-    law: type[ConventionalSMC] | type[ObserverSMC]
+    law: type[ConventionalSMC] | type[ObserverSMC] | type[SuperTwistingSMC]
     """The control law."""
     short: str
     """For legends: "SMC", "USOSMO"."""
@@ -180,6 +220,7 @@ class ControllerInfo(NamedTuple):
 REGISTRY: dict[str, ControllerInfo] = {
     "smc": ControllerInfo(ConventionalSMC, "SMC", "SMC", "SMC (eq. 12)", "#d62728"),
     "usosmo": ControllerInfo(ObserverSMC, "USOSMO", "USOSMO-SMC", "USOSMO-SMC (eq. 9)", "#1f77b4"),
+    "sta": ControllerInfo(SuperTwistingSMC, "STA", "STA-SMC", "Super-twisting SMC", "#2ca02c"),
 }
 """Every controller by its short name (the one in files and flags): the one place to register a law."""
 

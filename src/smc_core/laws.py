@@ -6,9 +6,10 @@ medium (a loop unrolled per joint count, generated as text and run with `exec`) 
 tracebacks, lint and types. These functions are compiled by numba and work in place on packed
 arrays with one column per variant (B = 1 for a single run, B variants for the batch):
 
-    state  (4, n, B)   Q, V, X2 (the observer's x2_hat), DH (its delta_hat)
+    state  (5, n, B)   Q, V, X2 (the observer's x2_hat), DH (its delta_hat), NU (the super-twisting
+                       law's integral term)
     work   (9, n, B)   A (a_cmd), S (s), TAU, TE (effective torque), ACC, DELTA, Q0, V0, QD (q_des)
-    params (14, n, B)  the gains and plant terms, rows named below (built by `pack_params`)
+    params (17, n, B)  the gains and plant terms, rows named below (built by `pack_params`)
     ref    (3, N, n)   q_des, v_des, a_des on the control instants
 
 so that a call passes few arguments (numba's dispatch costs ~80 ns per array argument). A control
@@ -31,27 +32,35 @@ OBSERVER_BOUND = 1e100
 """An estimate beyond this [rad/s^2] means the observer diverged (its gains are far too high)."""
 
 # Rows of the state, work and params arrays.
-Q, V, X2, DH = range(4)
+Q, V, X2, DH, NU = range(5)
 A, S, TAU, TE, ACC, DELTA, Q0, V0, QD = range(9)
-BETA, GAMMA, WIDTH, K, USES, KD, PGAIN, EXPONENT, COULOMB, VISCOUS, INV_1U, ALPHA, K1, K2 = range(14)
+(BETA, GAMMA, WIDTH, K, USES, KD, PGAIN, EXPONENT, COULOMB, VISCOUS, INV_1U, ALPHA, K1, K2,
+ LAMBDA1, LAMBDA2_DT, SWITCHING) = range(17)  # fmt: skip
 PARAMS = ("beta", "gamma", "width", "K", "uses", "kd", "pgain", "exponent", "coulomb", "viscous",
-          "inv_1u", "alpha", "k1", "k2")  # fmt: skip
+          "inv_1u", "alpha", "k1", "k2", "lambda1", "lambda2_dt", "switching")  # fmt: skip
 """The params rows, in order (see `pack_params`)."""
+SWITCHINGS = {"sign": 0.0, "tanh": 1.0, "fraction": 2.0}
+"""The switching functions psi(s) a law can use, by name, as the SWITCHING param holds them."""
 
 
 @njit(cache=True)
 def _check(state, params, work) -> None:
     """The compiled code does not check bounds: refuse arrays of the wrong shapes here, in words."""
     n, B = state.shape[1], state.shape[2]
-    if state.shape[0] != 4 or params.shape[0] != len(PARAMS) or work.shape[0] != 9:
-        raise ValueError("laws: state, params and work need 4, 14 and 9 rows")
+    if state.shape[0] != 5 or params.shape[0] != len(PARAMS) or work.shape[0] != 9:
+        raise ValueError("laws: state, params and work need 5, 17 and 9 rows")
     if params.shape[1] != n or params.shape[2] != B or work.shape[1] != n or work.shape[2] != B:
         raise ValueError("laws: state, params and work need the same (n, B)")
 
 
 @njit(cache=True)
-def switch(s: float, width: float) -> float:
-    """sign(s) when width == 0 (the letter's choice), else the boundary layer sat(s / width)."""
+def switch(s: float, width: float, kind: float = 0.0) -> float:
+    """The switching function psi(s): with kind 0, sign(s) when width == 0 (the letter's choice),
+    else the boundary layer sat(s / width); kind 1, tanh(s / width); kind 2, s / (|s| + width)."""
+    if kind == 1.0:
+        return math.tanh(s / width)
+    if kind == 2.0:
+        return s / (abs(s) + width)
     if width > 0.0:
         x = s / width
         return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
@@ -78,11 +87,13 @@ def psi2(e: float, alpha: float) -> float:
 def control(k, ref, state, params, work):
     """Step 1, the sliding-mode laws' commanded acceleration (the torque is then rnea(q, v, a_cmd)):
 
-        a_cmd = a_des - beta e_dot - Gamma s - K switch(s) - uses delta_hat
+        a_cmd = a_des - beta e_dot - Gamma s - K psi(s) - lambda1 |s|^1/2 psi(s) - nu - uses delta_hat
+        nu += dt lambda2 psi(s)
 
     with K = delta + rho and uses = 0 for the conventional SMC (eq. 12), K = rho and uses = 1 for
-    the USOSMO-SMC (eq. 9). Writes A and S, and keeps q, v of the step's start in Q0, V0 and the
-    step's q_des in QD.
+    the USOSMO-SMC (eq. 9), and K = 0 with lambda1, lambda2 > 0 for the super-twisting SMC
+    (Levant's second-order algorithm on the letter's s: continuous, nu integrates psi(s)). Writes A
+    and S, and keeps q, v of the step's start in Q0, V0 and the step's q_des in QD.
     """
     _check(state, params, work)
     n, B = state.shape[1], state.shape[2]
@@ -95,13 +106,17 @@ def control(k, ref, state, params, work):
             beta = params[BETA, j, b]
             e_dot = v - v_des
             s = e_dot + beta * (q - q_des)
+            psi = switch(s, params[WIDTH, j, b], params[SWITCHING, j, b])
+            nu = state[NU, j, b]
             work[A, j, b] = (
                 a_des
                 - beta * e_dot
                 - params[GAMMA, j, b] * s
-                - params[K, j, b] * switch(s, params[WIDTH, j, b])
+                - (params[K, j, b] + params[LAMBDA1, j, b] * math.sqrt(abs(s))) * psi
+                - nu
                 - params[USES, j, b] * state[DH, j, b]
             )
+            state[NU, j, b] = nu + params[LAMBDA2_DT, j, b] * psi
             work[S, j, b] = s
             work[Q0, j, b] = q
             work[V0, j, b] = v
@@ -217,7 +232,7 @@ def columns(x, n: int) -> np.ndarray:
 
 def warm_up() -> None:
     """Load (or compile) every law now: a process that forks workers does it once, before."""
-    state, params, work = np.zeros((4, 1, 1)), params_for(1), np.zeros((9, 1, 1))
+    state, params, work = np.zeros((5, 1, 1)), params_for(1), np.zeros((9, 1, 1))
     control(0, np.zeros((3, 1, 1)), state, params, work)
     plant_input(np.zeros(1), np.zeros(1), state, params, work)
     integrate(state, np.zeros(1), 1e-3, 1.0)

@@ -32,11 +32,15 @@ from .simulation import ControllerName, SimConfig, Simulation, Snapshot, make_re
 
 log = logging.getLogger(__name__)
 
-Mode = Literal["compare", "smc", "usosmo"]
+Mode = Literal["compare", "smc", "usosmo", "sta", "usosmo_sta", "smc_sta", "all"]
 MODES: dict[str, tuple[ControllerName, ...]] = {
     "compare": ("smc", "usosmo"),
     "smc": ("smc",),
     "usosmo": ("usosmo",),
+    "sta": ("sta",),
+    "usosmo_sta": ("usosmo", "sta"),
+    "smc_sta": ("smc", "sta"),
+    "all": ("smc", "usosmo", "sta"),
 }
 """Which controllers run in each mode."""
 
@@ -46,7 +50,8 @@ class LiveSettings:
     """What the user chose: which controllers run, with what settings, how fast."""
 
     mode: Mode = "compare"
-    """"compare" runs both controllers side by side from the same start; "smc" or "usosmo" one."""
+    """Which controllers run, side by side from the same start (MODES): "compare" the letter's two,
+    "all" three, a pair with the super-twisting SMC, or one."""
     config: SimConfig = field(default_factory=SimConfig)
     """Gains, plant, dt and duration (its `controller` field is ignored: `mode` decides)."""
     speed: float = 1.0

@@ -157,7 +157,7 @@ def effective_torque(
         viscous=b * scale,
         inv_1u=1.0 / (1.0 + settings.uncertainty),
     )
-    state = np.zeros((4, n, 1))
+    state = np.zeros((5, n, 1))
     state[laws.Q, :, 0], state[laws.V, :, 0] = q, v
     work = np.zeros((9, n, 1))
     laws.plant_input(np.asarray(wave, dtype=float), np.asarray(tau, dtype=float), state, params, work)

@@ -37,7 +37,7 @@ from .plant import PlantSettings
 from .reference import Reference
 from .trajectory import CartesianTask, JointTask
 
-ControllerName = Literal["smc", "usosmo"]
+ControllerName = Literal["smc", "usosmo", "sta"]
 
 MAX_STEPS = 2_000_000
 """Longest run, in control steps (2000 s at 1 ms, 200 s at 0.1 ms). A run holds about 1.5 kB per
@@ -52,7 +52,7 @@ class SimConfig:
     """Everything a run depends on. Defaults are the letter's (Table 1, section 5, docs/letter.md)."""
 
     controller: ControllerName = "usosmo"
-    """Which law closes the loop: "smc" (eq. 12) or "usosmo" (eq. 9)."""
+    """Which law closes the loop: "smc" (eq. 12), "usosmo" (eq. 9) or "sta" (super-twisting)."""
     dt: float = 1e-3
     """Control period [s]."""
     duration: float = 20.0
@@ -181,6 +181,9 @@ def step_params(config: SimConfig, n: int) -> dict[str, np.ndarray]:
         "alpha": np.asarray(obs["alpha"]),
         "k1": dt * np.asarray(obs["pi1"]),
         "k2": dt * np.asarray(obs["pi2"]),
+        "lambda1": np.asarray(smc["lambda1"]) if config.controller == "sta" else np.asarray(0.0),
+        "lambda2_dt": dt * np.asarray(smc["lambda2"]) if config.controller == "sta" else np.asarray(0.0),
+        "switching": np.asarray(laws.SWITCHINGS[g.switching]),
     }
 
 
@@ -226,7 +229,7 @@ class Simulation:
         n = self.model.n
         self.k = 0
         """Index of the next control step."""
-        self._state = np.zeros((4, n, 1))
+        self._state = np.zeros((5, n, 1))
         """q, v, x2_hat, delta_hat as (n, 1) columns (the layout of `laws`)."""
         self._state[laws.Q, :, 0] = self.reference.q[0] + np.asarray(self.config.initial_offset, dtype=float)
         self.log = RunLog(n, self.config.controller, has_estimate=self.uses_observer)

@@ -49,6 +49,8 @@ PARAMETERS: dict[str, Parameter] = {
     "rho": Parameter("smc", "rho", "ρ [rad/s²]"),
     "delta_bound": Parameter("smc", "delta_bound", "δ [rad/s²]"),
     "boundary_layer": Parameter("smc", "boundary_layer", "φ_b [rad/s]"),
+    "lambda1": Parameter("smc", "lambda1", "λ₁ (super-twisting)"),
+    "lambda2": Parameter("smc", "lambda2", "λ₂ [rad/s³] (super-twisting)"),
     "pi1": Parameter("observer", "pi1", "π₁"),
     "pi2": Parameter("observer", "pi2", "π₂"),
     "alpha": Parameter("observer", "alpha", "α"),

@@ -30,7 +30,16 @@ CHART_TITLES = (
     "Tracking error |φ − φ_d| [rad], log scale",
 )
 TABS = {
-    "Controller": ("β slope", "Γ reaching", "ρ switching", "δ bound (SMC)", "φ_b layer"),
+    "Controller": (
+        "β slope",
+        "Γ reaching",
+        "ρ switching",
+        "δ bound (SMC)",
+        "φ_b layer",
+        "λ₁ super-twisting",
+        "λ₂ super-twisting",
+        "Switching ψ(s)",
+    ),
     "Observer": ("π₁ observer", "π₂ observer", "α observer"),
     "Plant": ("k_d disturbance", "u model error", "Friction f_r"),
     "Presets": ("Preset",),
@@ -53,7 +62,15 @@ MAIN_LABELS = (
     "Hold y scales",
 )
 DROPDOWNS = {
-    "Controller": ["Compare both", "USOSMO-SMC (eq. 9)", "SMC (eq. 12)"],
+    "Controller": [
+        "Compare SMC and USOSMO-SMC",
+        "All three",
+        "USOSMO-SMC and super-twisting",
+        "SMC and super-twisting",
+        "USOSMO-SMC (eq. 9)",
+        "SMC (eq. 12)",
+        "Super-twisting SMC",
+    ],
     "Speed": ["0.25×", "0.5×", "1×", "2×", "as fast as possible"],
     "dt (control period)": ["0.1 ms", "0.2 ms", "0.5 ms", "1 ms", "2 ms", "5 ms"],
     "Task": ["Cartesian path (IK)", "Joint sinusoids (no IK)"],
@@ -129,7 +146,10 @@ def test_every_control_is_present(ui):
     assert len({top for title, top in tabs if title in TABS}) == 1, tabs  # the control tabs on one row
     for label, options in DROPDOWNS.items():
         assert ui.dropdown_options(label) == options, label
-    assert ui.js("(H) => document.getElementById(H.label('Controller').htmlFor).value") == "Compare both"
+    assert (
+        ui.js("(H) => document.getElementById(H.label('Controller').htmlFor).value")
+        == "Compare SMC and USOSMO-SMC"
+    )
     assert ui.js("(H) => document.getElementById(H.label('Loop the 20 s task').htmlFor).checked") is True
     for text in BUTTONS:
         assert ui.js("(H, t) => H.buttons(t).length", text) == 1, text
