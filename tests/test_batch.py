@@ -30,6 +30,7 @@ def short_reference(model):
 VARIANTS = [
     BASE,
     dataclasses.replace(BASE, controller="smc"),
+    dataclasses.replace(BASE, controller="sta", smc=SmcGains(lambda1=(10.0, 15.0, 20.0), lambda2=80.0)),
     dataclasses.replace(
         BASE,
         smc=SmcGains(beta=7.0, gamma=20.0, rho=0.5, boundary_layer=0.05),
