@@ -269,3 +269,17 @@ def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
         assert np.array_equal(window["tau"], columns[:, 6:9])
         assert np.array_equal(window["error"], columns[:, 9:12])
         assert np.array_equal(window["estimation_error"], columns[:, 12:])
+
+
+def test_all_three_controllers_run_side_by_side(paused):
+    """The "all" choice runs SMC, USOSMO-SMC and super-twisting from the same start, each with its
+    plot window; the super-twisting run's torque varies far less than the SMC's."""
+    paused.submit(Apply(LiveSettings(mode="all", config=SHORT)))
+    paused.submit(Step(1500))
+    snap = wait_for(
+        lambda: (s := paused.snapshot()).runs and len(s.runs) == 3 and s.runs[0].state.step == 1500 and s
+    )
+    assert [r.name for r in snap.runs] == ["smc", "usosmo", "sta"]
+    assert len({r.state.q for r in snap.runs}) == 3  # three different closed loops
+    tv = {r.name: max(r.metrics["torque_tv_per_s"]) for r in snap.runs}
+    assert tv["sta"] * 10 < tv["smc"], tv
