@@ -59,10 +59,10 @@ class Dashboard:
         limits: GuardLimits | None = None,
         presenter: bool = False,
     ) -> None:
-        if urdf == DEFAULT_URDF and ee_frame == "ee":
-            spec, model = robots.get("arm3"), RobotModel()
-        else:
-            spec, model = robots.custom(Path(urdf), ee_frame)
+        default = Path(urdf) == DEFAULT_URDF and ee_frame == "ee"
+        spec, model = (
+            robots.resolve("arm3") if default else robots.resolve(urdf=Path(urdf), ee_frame=ee_frame)
+        )
         self._specs = {**robots.ROBOTS, spec.name: spec}
         drawing = load_urdf(model.path)
         base = robots.robot_config(spec, model)
@@ -191,7 +191,7 @@ class Dashboard:
                 spec = self._specs.get(name)
                 if spec is None:  # the guard lets only the dropdown's options through
                     raise SmcError(f"unknown robot {name!r}")
-                model = robots.load_model(spec)
+                spec, model = robots.resolve(name) if name != "custom" else (spec, robots.load_model(spec))
                 base = dataclasses.replace(
                     robots.robot_config(spec, model), dt=self.controls.settings().config.dt
                 )

@@ -95,3 +95,19 @@ def test_unknown_robot_and_bad_lock_are_refused(model):
         get("pr2")
     with pytest.raises(ModelError, match=r"cannot lock \['elbow'\]: no such joint"):
         RobotModel(model.path, lock={"elbow": 0.0})
+
+
+def test_one_function_resolves_an_arm_for_the_cli_and_the_dashboard(tmp_path):
+    """robots.resolve names a built-in arm, a URDF (which wins), another end-effector frame, and
+    extra locks (the posture keeps the remaining joints' entries); an unknown name is a ModelError."""
+    from smc_core import DEFAULT_URDF, ModelError
+    from smc_core.robots import resolve
+
+    spec, model = resolve("arm3")
+    assert spec.name == "arm3" and model.n == 3
+    spec, model = resolve("arm3", urdf=DEFAULT_URDF)
+    assert spec.name == "custom" and model.n == 3
+    spec, model = resolve("arm3", lock={"joint3": 0.2})
+    assert model.joint_names == ("joint1", "joint2") and len(spec.posture) == 2
+    with pytest.raises(ModelError, match="arm3"):
+        resolve("no-such-arm")

@@ -289,23 +289,7 @@ def parser() -> argparse.ArgumentParser:
 
 def robot_from_args(args: argparse.Namespace) -> tuple[RobotSpec, RobotModel]:
     """The arm the flags name (--robot, or --urdf/--ee), with --lock applied."""
-    extra = args.lock or {}
-    if args.urdf is None:
-        spec = robots.get(args.robot)
-        if args.ee is not None:
-            spec = dataclasses.replace(spec, ee_frame=args.ee)
-        if extra:
-            spec = dataclasses.replace(spec, lock=(*spec.lock, *extra.items()))
-            model = robots.load_model(spec)
-            # Locked joints leave the posture: keep the entries of the joints that remain.
-            full = robots.load_model(
-                dataclasses.replace(spec, lock=tuple((k, v) for k, v in spec.lock if k not in extra))
-            )
-            keep = [full.joint_names.index(j) for j in model.joint_names]
-            spec = dataclasses.replace(spec, posture=tuple(spec.posture[i] for i in keep))
-            return spec, model
-        return spec, robots.load_model(spec)
-    return robots.custom(args.urdf, args.ee or "ee", extra)
+    return robots.resolve(args.robot, urdf=args.urdf, ee_frame=args.ee, lock=args.lock)
 
 
 def config_from_args(

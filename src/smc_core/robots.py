@@ -218,3 +218,29 @@ def get(name: str) -> RobotSpec:
 def _scaled(gain: float | tuple[float, ...], k: float) -> float | tuple[float, ...]:
     """A gain (one value, or one per joint) times k."""
     return tuple(g * k for g in gain) if isinstance(gain, tuple) else gain * k
+
+
+def resolve(
+    name: str | None = "arm3",
+    *,
+    urdf: Path | None = None,
+    ee_frame: str | None = None,
+    lock: dict[str, float] | None = None,
+) -> tuple[RobotSpec, RobotModel]:
+    """The arm a user names: a named arm (`name`; ModelError listing the names otherwise), or any
+    URDF (`urdf`, which wins), with another end-effector frame and extra locked joints (a named
+    arm's posture then keeps the entries of the joints that remain). The one way the CLI and the
+    dashboard turn flags into an arm."""
+    extra = lock or {}
+    if urdf is not None:
+        return custom(Path(urdf), ee_frame or "ee", extra)
+    spec = get(name or "arm3")
+    if ee_frame is not None:
+        spec = dataclasses.replace(spec, ee_frame=ee_frame)
+    if not extra:
+        return spec, load_model(spec)
+    spec = dataclasses.replace(spec, lock=(*spec.lock, *extra.items()))
+    model = load_model(spec)
+    full = load_model(dataclasses.replace(spec, lock=tuple((k, v) for k, v in spec.lock if k not in extra)))
+    keep = [full.joint_names.index(j) for j in model.joint_names]
+    return dataclasses.replace(spec, posture=tuple(spec.posture[i] for i in keep)), model
