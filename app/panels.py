@@ -8,6 +8,7 @@ import numpy as np
 
 from smc_core import REGISTRY
 from smc_core.live import MODES, LiveSnapshot
+from smc_core.metrics import metric
 
 TITLES = {name: c.label for name, c in REGISTRY.items()}
 MODE_TEXT = {
@@ -47,7 +48,7 @@ def headline(snap: LiveSnapshot) -> str | None:
         return None
     words = []
     for what, key in (("joint error", "rms_error_joint"), ("torque variation", "torque_tv_per_s")):
-        a, b = float(np.linalg.norm(by["smc"][key])), float(np.linalg.norm(by["usosmo"][key]))
+        a, b = float(np.linalg.norm(metric(by["smc"], key))), float(np.linalg.norm(metric(by["usosmo"], key)))
         ratio = a / b if b > 0 else math.inf
         words.append(f"{what} ×{ratio:.0f} lower" if ratio >= 1 else f"{what} ×{1 / ratio:.0f} higher")
     return "### USOSMO-SMC: " + ", ".join(words)
@@ -71,7 +72,7 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
         ("observer RMS δ − δ̂ [rad/s²]", "rms_estimation_error"),
         ("switching, sign changes of s [1/s]", "switch_rate"),
     ):
-        rows.append(f"| {label} | " + " | ".join(_worst(r.metrics.get(key, [])) for r in runs) + " |")
+        rows.append(f"| {label} | " + " | ".join(_worst(metric(r.metrics, key)) for r in runs) + " |")
     return "\n".join(rows)
 
 

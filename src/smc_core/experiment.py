@@ -20,7 +20,7 @@ import numpy as np
 from . import laws
 from .errors import SimulationDiverged
 from .log import RunLog
-from .metrics import STEADY_STATE_FROM, summarize
+from .metrics import STEADY_STATE_FROM, RunMetrics, summarize
 from .model import RobotModel
 from .reference import Reference
 from .simulation import ControllerName, SimConfig, Simulation, make_reference
@@ -40,7 +40,7 @@ class RunResult(NamedTuple):
     """End-effector positions of the logged q, (N, 3) [m]."""
     ee_des: np.ndarray
     """End-effector positions of q_des, (N, 3) [m]."""
-    metrics: dict
+    metrics: RunMetrics
     """metrics.json's entry: steps, metrics_from_s, diverged, the steady-state metrics (empty lists,
     with a note, when no sample is at t >= metrics_from_s)."""
     wall_time_s: float
@@ -57,9 +57,6 @@ class RunResult(NamedTuple):
         self.log.write_csv_to(f, self.ee, self.ee_des)
 
 
-METRIC_KEYS = ("rms_error_joint", "max_error_joint", "rms_error_cartesian", "torque_tv_per_s")
-
-
 def run_metrics(
     log: RunLog,
     ee: np.ndarray,
@@ -68,18 +65,20 @@ def run_metrics(
     uses_observer: bool,
     metrics_from: float = STEADY_STATE_FROM,
     diverged: SimulationDiverged | None = None,
-) -> dict:
+) -> RunMetrics:
     """metrics.json's entry for one run (see RunResult.metrics)."""
-    out: dict = {"steps": len(log), "metrics_from_s": metrics_from}
+    out: RunMetrics = {"steps": len(log), "metrics_from_s": metrics_from}
     out["diverged"] = (
         None
         if diverged is None
         else {"t": diverged.t, "joint": diverged.joint + 1, "value": _json_float(diverged.value)}
     )
     t = log.array("t")
-    keys = (*METRIC_KEYS, "rms_estimation_error") if uses_observer else METRIC_KEYS
     if not np.any(t >= metrics_from):
-        out.update({k: [] for k in keys})
+        out["rms_error_joint"], out["max_error_joint"] = [], []
+        out["rms_error_cartesian"], out["torque_tv_per_s"] = [], []
+        if uses_observer:
+            out["rms_estimation_error"] = []
         last = float(t[-1]) if len(t) else 0.0
         out["note"] = f"no steady-state metrics: the log ends at t = {last:g} s, before {metrics_from:g} s"
         return out

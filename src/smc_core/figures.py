@@ -12,6 +12,7 @@ import numpy as np
 from ._files import write_atomic
 from .controllers import REGISTRY
 from .experiment import RunResult
+from .metrics import metric
 
 COLORS = {**{name: c.color for name, c in REGISTRY.items()}, "desired": "#222222"}
 LABELS = {**{name: c.title for name, c in REGISTRY.items()}, "desired": "desired"}
@@ -131,7 +132,8 @@ def metrics_table(results: list[RunResult]) -> str:
     lines = [f"| metric (t >= {t_from:g} s) | " + " | ".join(LABELS[n] for n in names) + " |"]
     lines.append("|---" * (len(names) + 1) + "|")
     for label, key in rows:
-        cells = [fmt(r.metrics[key]) if r.metrics.get(key) else "–" for r in results]
+        values = [metric(r.metrics, key) for r in results]  # a row per metric name
+        cells = [fmt(v) if v else "–" for v in values]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     # No timing here: the same flags give the same file (speed is in bench/ and the README).
     for r in results:

@@ -25,7 +25,7 @@ import numpy as np
 from .decimate import Fragments, fragments, merge, switch_rate
 from .errors import ConfigError, SimulationDiverged, SmcError
 from .log import CHUNK, RunLog
-from .metrics import rms, total_variation_per_second
+from .metrics import LiveMetrics, rms, total_variation_per_second
 from .model import RobotModel
 from .reference import Reference
 from .simulation import ControllerName, SimConfig, Simulation, Snapshot, make_reference
@@ -139,7 +139,7 @@ class RunView(NamedTuple):
     window: dict[str, np.ndarray]
     """The last plot_window seconds, envelope-decimated for plotting: t, delta, delta_hat, tau,
     error (|q - q_des|) and estimation_error (|delta - delta_hat|)."""
-    metrics: dict[str, list[float]]
+    metrics: LiveMetrics
     """Over the metrics window: rms_error_joint [rad], torque_tv_per_s [N m/s], rms_estimation_error
     [rad/s^2], switch_rate (sign changes of s per second) [1/s]."""
 
@@ -240,7 +240,7 @@ class LiveRun:
         self._seq = 0
         self._published_status: Status | None = None
         self._snapshot: LiveSnapshot | None = None
-        self._metrics: dict[str, dict[str, list[float]]] = {}
+        self._metrics: dict[str, LiveMetrics] = {}
         self._last_metrics = -math.inf
         self._rtf_samples: deque[tuple[float, float]] = deque(maxlen=64)
         self._thread = threading.Thread(target=self._main, name="smc-live", daemon=True)
@@ -648,12 +648,12 @@ class LiveRun:
             self._metrics.get(sim.config.controller, {}),
         )
 
-    def _window_metrics(self, sim: Simulation) -> dict[str, list[float]]:
+    def _window_metrics(self, sim: Simulation) -> LiveMetrics:
         count = min(round(self._metrics_window / sim.config.dt), 20_000)
         w = sim.log.tail(count, blocks=("q", "q_des", "tau", "delta", "delta_hat", "s"))
         if len(w["t"]) < 2:
             return {}
-        out = {
+        out: LiveMetrics = {
             "rms_error_joint": rms(w["q"] - w["q_des"]).tolist(),
             "torque_tv_per_s": total_variation_per_second(w["tau"], w["t"]).tolist(),
             "rms_estimation_error": rms(w["delta"] - w["delta_hat"]).tolist(),

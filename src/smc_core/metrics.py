@@ -5,12 +5,69 @@ Arrays are (N, n): one row per control step, one column per joint or Cartesian a
 
 from __future__ import annotations
 
+from typing import TypedDict
+
 import numpy as np
 
 from .errors import ConfigError
 
 STEADY_STATE_FROM = 2.0
 """Steady-state metrics use t >= this [s] (docs/letter.md §4)."""
+
+
+class Metrics(TypedDict, total=False):
+    """A run's steady-state metrics, one value per joint (or Cartesian axis) each: the keys of
+    metrics.json's entries and of the batch's variants (`summarize` fills them)."""
+
+    rms_error_joint: list[float]
+    """RMS of q - q_des [rad]."""
+    max_error_joint: list[float]
+    """Largest |q - q_des| [rad]."""
+    rms_error_cartesian: list[float]
+    """RMS of the end effector's position error, x, y, z [m]."""
+    torque_tv_per_s: list[float]
+    """Total variation of tau per second, the chattering measure [N m/s]."""
+    rms_estimation_error: list[float]
+    """RMS of delta - delta_hat, when the observer fed the law [rad/s^2]."""
+
+
+class Divergence(TypedDict):
+    """Where a run blew up: time [s], joint (1-based) and the value it reached."""
+
+    t: float
+    joint: int
+    value: float | str
+
+
+class RunMetrics(Metrics, total=False):
+    """metrics.json's entry for one controller: the metrics with how they were taken."""
+
+    steps: int
+    """Control steps taken."""
+    metrics_from_s: float
+    """The metrics cover t >= this [s]."""
+    diverged: Divergence | None
+    note: str
+    """Why the metrics are empty (the run ended before metrics_from_s)."""
+
+
+class LiveMetrics(TypedDict, total=False):
+    """The dashboard's metrics over its last few seconds, one value per joint each."""
+
+    rms_error_joint: list[float]
+    """[rad]"""
+    torque_tv_per_s: list[float]
+    """[N m/s]"""
+    rms_estimation_error: list[float]
+    """[rad/s^2]"""
+    switch_rate: list[float]
+    """Sign changes of s per second [1/s]."""
+
+
+def metric(record: Metrics | RunMetrics | LiveMetrics, name: str) -> list[float]:
+    """One metric of a record by its name (a table's row), [] if the record has none."""
+    value = dict(record).get(name, [])
+    return value if isinstance(value, list) else []
 
 
 def rms(x: np.ndarray) -> np.ndarray:
@@ -50,7 +107,7 @@ def summarize(
     delta_hat: np.ndarray | None = None,
     *,
     t_from: float = STEADY_STATE_FROM,
-) -> dict[str, list[float]]:
+) -> Metrics:
     """The steady-state metrics of one run (metrics.json's per-controller entry, without timing).
 
     rms_error_joint and max_error_joint [rad], rms_error_cartesian [m], torque_tv_per_s [N m/s], and
@@ -60,7 +117,7 @@ def summarize(
     if not m.any():
         raise ConfigError(f"the run has no samples at t >= {t_from} s, where steady-state metrics start")
     e = (q - q_des)[m]
-    out = {
+    out: Metrics = {
         "rms_error_joint": rms(e).tolist(),
         "max_error_joint": max_abs(e).tolist(),
         "rms_error_cartesian": rms((ee - ee_des)[m]).tolist(),
