@@ -485,41 +485,59 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
+    """Build the arm and the config the flags give, then run the subcommand's handler."""
     spec, model = robot_from_args(args)
     config = config_from_args(args, spec, model)
-    if args.command == "sweep":
-        return _sweep(args, config, model)
+    return HANDLERS[args.command](args, config, model)
+
+
+def _outputs(args: argparse.Namespace) -> tuple[tuple[ControllerName, ...], Path]:
+    """run and figures: the controllers and the output folder (made, or refused in words)."""
     if args.metrics_from < 0:
         raise ConfigError(f"--metrics-from must be >= 0, got {args.metrics_from:g}")
-    names: tuple[ControllerName, ...] = args.controller
-    out: Path = args.out
-    _make_folder(out)
-    if args.command == "run":
-        # metrics.json no longer describes another controller's CSV: do not leave it looking current.
-        stale = [f"{n}.csv" for n in REGISTRY if n not in names]
-        with staged(out, remove=stale) as stage:
-            results = run_controllers(
-                config,
-                names,
-                model,
-                metrics_from=args.metrics_from,
-                csv_dir=stage,
-                workers=os.cpu_count() or 1,
-            )
-            metrics = {r.name: r.metrics for r in results}
-            (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-        written = [f"{n}.csv" for n in names] + ["metrics.json"]
-    else:
-        from .figures import write_figures
+    _make_folder(args.out)
+    return args.controller, args.out
 
-        results = run_controllers(config, names, model, metrics_from=args.metrics_from)
-        written = [p.name for p in write_figures(results, out)]
+
+def _run(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:
+    """smc-sim run: <controller>.csv and metrics.json, written together or not at all."""
+    names, out = _outputs(args)
+    # metrics.json no longer describes another controller's CSV: do not leave it looking current.
+    stale = [f"{n}.csv" for n in REGISTRY if n not in names]
+    with staged(out, remove=stale) as stage:
+        results = run_controllers(
+            config, names, model, metrics_from=args.metrics_from, csv_dir=stage, workers=os.cpu_count() or 1
+        )
+        metrics = {r.name: r.metrics for r in results}
+        (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return _report(results, [f"{n}.csv" for n in names] + ["metrics.json"], out)
+
+
+def _figures(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:
+    """smc-sim figures: the letter's Figures 2-6 and metrics.md."""
+    from .figures import write_figures
+
+    names, out = _outputs(args)
+    results = run_controllers(config, names, model, metrics_from=args.metrics_from)
+    return _report(results, [p.name for p in write_figures(results, out)], out)
+
+
+def _report(results: list, written: list[str], out: Path) -> int:
+    """The metrics table and what was written; exit 3 (with one line each) if a run diverged."""
     print(_table(results))
     print(f"wrote {', '.join(written)} in {out}")
     diverged = [r.diverged for r in results if r.diverged is not None]
     for d in diverged:
         print(f"smc-sim: {d}; its log ends there", file=sys.stderr)
     return 3 if diverged else 0
+
+
+HANDLERS = {
+    "run": _run,
+    "figures": _figures,
+    "sweep": lambda args, config, model: _sweep(args, config, model),
+}
+"""One handler per subcommand (main wraps them all in one error handler)."""
 
 
 def _make_folder(out: Path) -> None:
