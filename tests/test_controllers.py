@@ -150,3 +150,18 @@ def test_smooth_switching_functions_are_the_stated_curves():
     assert laws.switch(s, w, laws.SWITCHINGS["tanh"]) == pytest.approx(np.tanh(s / w))
     assert laws.switch(-s, w, laws.SWITCHINGS["fraction"]) == pytest.approx(-s / (s + w))
     assert laws.switch(s, 0.0) == 1.0 and laws.switch(s, w) == pytest.approx(s / w)
+
+
+def test_one_call_of_the_super_twisting_law_has_its_root_term(model):
+    """SuperTwistingSMC on one state (nu = 0): a_cmd = a_des - beta e_dot - Gamma s - lambda1 |s|^1/2
+    sign(s), and tau is the nominal inverse dynamics of it (no K sign(s), no delta_hat)."""
+    from smc_core.controllers import SuperTwistingSMC
+
+    gains = SmcGains(beta=2.0, gamma=3.0, lambda1=4.0)
+    q, v = np.array([0.2, -0.1, 0.3]), np.array([0.5, 0.0, -0.2])
+    ref = (np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0]))
+    out = SuperTwistingSMC(model, gains)(q, v, ref, np.full(3, 9.0))
+    s = v + 2.0 * q
+    expected = ref[2] - 2.0 * v - 3.0 * s - 4.0 * np.sqrt(np.abs(s)) * np.sign(s)
+    assert out.a_nominal == pytest.approx(expected, rel=1e-12)
+    assert out.tau == pytest.approx(model.rnea(q, v, expected), rel=1e-12)

@@ -123,9 +123,12 @@ def commanded_acceleration(
     delta_hat: np.ndarray | None,
     gains: SmcGains,
     switch_gain: float | np.ndarray,
+    *,
+    lambda1: float | tuple[float, ...] = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(a_cmd, s) with a_cmd = a_des - beta e_dot - Gamma s - K switch(s) [- delta_hat]: `laws.control`
-    for states of shape (..., n) (any leading batch shape) and one reference (q_des, v_des, a_des)."""
+    """(a_cmd, s) with a_cmd = a_des - beta e_dot - Gamma s - (K + lambda1 |s|^1/2) psi(s)
+    [- delta_hat], the integral term nu at 0: `laws.control` for states of shape (..., n) (any
+    leading batch shape) and one reference (q_des, v_des, a_des)."""
     q = np.asarray(q, dtype=float)
     shape, n = q.shape, q.shape[-1]
     state = np.zeros((5, n, max(1, q.size // n)))
@@ -143,6 +146,7 @@ def commanded_acceleration(
         K=np.broadcast_to(np.asarray(switch_gain, dtype=float), (n,)),
         uses=0.0 if delta_hat is None else 1.0,
         switching=laws.SWITCHINGS[gains.switching],
+        lambda1=np.broadcast_to(np.asarray(lambda1, dtype=float), (n,)),
     )
     work = np.zeros((9, *state.shape[1:]))
     reference = np.stack([np.broadcast_to(np.asarray(r, dtype=float), (n,)) for r in ref])[:, None, :]
@@ -151,56 +155,62 @@ def commanded_acceleration(
 
 
 @dataclass
-class ConventionalSMC:
-    """Conventional SMC, letter eq. (12): switching gain delta + rho covers the whole uncertainty."""
+class SlidingModeLaw:
+    """One of the sliding-mode laws as a callable on one state: tau = rnea(q, v, a_cmd), with the
+    law's own switching gain, lambda1 term and use of delta_hat (`laws.control`)."""
 
     model: RobotModel
     gains: SmcGains
-    name: ClassVar[str] = "smc"
-    uses_observer: ClassVar[bool] = False
-
-    def __call__(self, q, v, ref, delta_hat) -> ControlOutput:
-        a_cmd, s = commanded_acceleration(q, v, ref, None, self.gains, switching_gain("smc", self.gains))
-        return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
-
-
-@dataclass
-class ObserverSMC:
-    """The letter's proposed USOSMO-SMC, eq. (9): delta_hat cancels the uncertainty, rho the rest."""
-
-    model: RobotModel
-    gains: SmcGains
-    name: ClassVar[str] = "usosmo"
-    uses_observer: ClassVar[bool] = True
+    name: ClassVar[str]
+    uses_observer: ClassVar[bool]
+    twisting: ClassVar[bool] = False
+    """Whether the lambda1 |s|^1/2 psi(s) term acts (the super-twisting SMC)."""
 
     def __call__(self, q, v, ref, delta_hat) -> ControlOutput:
         a_cmd, s = commanded_acceleration(
-            q, v, ref, delta_hat, self.gains, switching_gain("usosmo", self.gains)
+            q,
+            v,
+            ref,
+            delta_hat if self.uses_observer else None,
+            self.gains,
+            switching_gain(self.name, self.gains),
+            lambda1=self.gains.lambda1 if self.twisting else 0.0,
         )
         return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
 
 
 @dataclass
-class SuperTwistingSMC:
+class ConventionalSMC(SlidingModeLaw):
+    """Conventional SMC, letter eq. (12): switching gain delta + rho covers the whole uncertainty."""
+
+    name: ClassVar[str] = "smc"
+    uses_observer: ClassVar[bool] = False
+
+
+@dataclass
+class ObserverSMC(SlidingModeLaw):
+    """The letter's proposed USOSMO-SMC, eq. (9): delta_hat cancels the uncertainty, rho the rest."""
+
+    name: ClassVar[str] = "usosmo"
+    uses_observer: ClassVar[bool] = True
+
+
+@dataclass
+class SuperTwistingSMC(SlidingModeLaw):
     """Super-twisting SMC (Levant's second-order sliding mode) on the letter's s, with its nominal
     feedforward: a continuous control, lambda1 |s|^1/2 psi(s) plus the integral nu of
     lambda2 psi(s), in place of the discontinuous K sign(s); it uses no observer. Stateful (nu):
     `Simulation` and `BatchSimulation` run it; one call here is the law with nu = 0."""
 
-    model: RobotModel
-    gains: SmcGains
     name: ClassVar[str] = "sta"
     uses_observer: ClassVar[bool] = False
-
-    def __call__(self, q, v, ref, delta_hat) -> ControlOutput:
-        a_cmd, s = commanded_acceleration(q, v, ref, None, self.gains, switching_gain("sta", self.gains))
-        return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
+    twisting: ClassVar[bool] = True
 
 
 class ControllerInfo(NamedTuple):
     """How a controller is named and drawn everywhere (files, plots, tables, the 3-D scene)."""
 
-    law: type[ConventionalSMC] | type[ObserverSMC] | type[SuperTwistingSMC]
+    law: type[SlidingModeLaw]
     """The control law."""
     short: str
     """For legends: "SMC", "USOSMO"."""

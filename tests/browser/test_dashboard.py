@@ -558,6 +558,14 @@ def test_one_joint_held_scales_and_presenter_view(restore):
     ui.wait_js("(H, x) => H.chart('Torques').chart.data[0][0] > x + 0.3", first, timeout=10.0)
     assert ui.js("(H) => { const s = H.chart('Torques').chart.scales.y; return [s.min, s.max]; }") == held
     width = ui.js("(H) => H.chart('Torques').chart.root.getBoundingClientRect().width")
+    # The type as the page renders it: titles and legends (DOM) and ticks (canvas, uPlot's font).
+    sizes = ui.js(
+        """(H) => H.charts().filter((e) => e.chart.root.getClientRects().length).map((e) => [
+          parseFloat(getComputedStyle(e.chart.root.querySelector('.u-title')).fontSize),
+          parseFloat(getComputedStyle(e.chart.root.querySelector('.u-legend')).fontSize),
+          parseFloat(e.chart.axes[1].font[0])])"""
+    )
+    assert len(sizes) == 4 and min(min(x) for x in sizes) >= 14, sizes
     ui.dash.presenter.value = True
     size = ui.wait_js(
         """(H, w) => {
