@@ -1,6 +1,6 @@
 """Benchmark: the letter's 20 s run per controller, against a straightforward numpy loop.
 
-    .venv/bin/python bench/bench_core.py [--repeat 3] [--baseline SRC]
+    .venv/bin/python bench/bench_core.py [--repeat 3] [--baseline SRC ...]
 
 Reports real-time factor (simulated seconds per wall second) and microseconds per control step for
 smc_core's Simulation and for a plain loop that builds H with crba and solves a linear system each
@@ -80,7 +80,13 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3, help="best of N runs (default: 3)")
-    ap.add_argument("--baseline", default=None, metavar="SRC", help="time smc-sim run from this src/ too")
+    ap.add_argument(
+        "--baseline",
+        action="append",
+        default=[],
+        metavar="SRC",
+        help="time smc-sim run from this src/ too (repeatable)",
+    )
     args = ap.parse_args()
     model = RobotModel()
     print(
@@ -134,20 +140,24 @@ def _time_run(pythonpath: str | None, out: str) -> float:
     return time.perf_counter() - start
 
 
-def whole_process(repeat: int, baseline: str | None) -> None:
-    """`smc-sim run` (the letter's 20 s, both controllers) as a whole process, median of `repeat`."""
-    ours, theirs = [], []
+def whole_process(repeat: int, baselines: list[str]) -> None:
+    """`smc-sim run` (the letter's 20 s, both controllers) as a whole process, median of `repeat`;
+    each baseline tree is timed in turn with ours, so that all see the same machine load."""
+    ours: list[float] = []
+    theirs: dict[str, list[float]] = {b: [] for b in baselines}
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(repeat):
             ours.append(_time_run(None, f"{tmp}/ours"))
-            if baseline is not None:
-                theirs.append(_time_run(baseline, f"{tmp}/theirs"))
+            for i, b in enumerate(baselines):
+                theirs[b].append(_time_run(b, f"{tmp}/theirs{i}"))
     print("\n| `smc-sim run` (20 s, both controllers, whole process) | median [s] | min [s] |")
     print("|---|---|---|")
     print(f"| this tree | {statistics.median(ours):.2f} | {min(ours):.2f} |")
-    if baseline is not None:
-        print(f"| {baseline} | {statistics.median(theirs):.2f} | {min(theirs):.2f} |")
-        print(f"\nthis tree is {statistics.median(theirs) / statistics.median(ours):.2f}x quicker (medians)")
+    for b, times in theirs.items():
+        print(f"| {b} | {statistics.median(times):.2f} | {min(times):.2f} |")
+    for b, times in theirs.items():
+        ratio = statistics.median(times) / statistics.median(ours)
+        print(f"this tree is {ratio:.2f}x quicker than {b} (medians)")
 
 
 if __name__ == "__main__":

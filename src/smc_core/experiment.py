@@ -120,26 +120,41 @@ def run_controllers(
     the results are the same to the bit.
     """
     model = model if model is not None else RobotModel()
-    reference = make_reference(model, config)
+    forking = workers > 1 and len(controllers) > 1 and "fork" in multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("fork") if forking else None
+    spec = (str(model.path), model.ee_frame, dict(model.lock))
+    if forking:
+        # numba's start-up (~0.3 s, loading the cached laws) here, once, while a child computes the
+        # reference (the IK, ~0.2 s); the workers forked below inherit the loaded laws.
+        with ProcessPoolExecutor(1, mp_context=context, initializer=exit_with_parent) as helper:
+            pending = helper.submit(_reference_in_worker, spec, config)
+            laws.warm_up()
+            reference = pending.result()
+    else:
+        reference = make_reference(model, config)
     jobs = [
         (dataclasses.replace(config, controller=name), reference, metrics_from, csv_dir)
         for name in controllers
     ]
-    if workers > 1 and len(jobs) > 1 and "fork" in multiprocessing.get_all_start_methods():
-        laws.warm_up()  # numba's start-up (~0.3 s) once here, not in every forked worker
-        spec = (str(model.path), model.ee_frame, dict(model.lock))
+    if forking:
         with ProcessPoolExecutor(
-            max_workers=min(workers, len(jobs)),
-            mp_context=multiprocessing.get_context("fork"),
-            initializer=exit_with_parent,
+            max_workers=min(workers, len(jobs)), mp_context=context, initializer=exit_with_parent
         ) as pool:
             return list(pool.map(_run_in_worker, [spec] * len(jobs), jobs))
     return [_run_one(model, *job) for job in jobs]
 
 
-def _run_in_worker(spec: tuple[str, str, dict], job: tuple) -> RunResult:
+def _model(spec: tuple[str, str, dict]) -> RobotModel:
     path, ee_frame, lock = spec
-    return _run_one(RobotModel(path, ee_frame=ee_frame, lock=lock), *job)
+    return RobotModel(path, ee_frame=ee_frame, lock=lock)
+
+
+def _reference_in_worker(spec: tuple[str, str, dict], config: SimConfig) -> Reference:
+    return make_reference(_model(spec), config)
+
+
+def _run_in_worker(spec: tuple[str, str, dict], job: tuple) -> RunResult:
+    return _run_one(_model(spec), *job)
 
 
 def _run_one(

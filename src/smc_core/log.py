@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import IO
 
 import numpy as np
+import orjson
 
 from ._files import write_atomic
 
@@ -145,26 +146,41 @@ class RunLog:
     def write_csv_to(self, f: IO[str], ee: np.ndarray, ee_des: np.ndarray) -> None:
         """Write the CSV to a text stream, `CSV_ROWS` rows at a time (bounded memory for long runs).
 
-        Every float is written as `repr` writes it (the shortest text that reads back to the same
-        float); delta_hat is left empty when it did not feed the controller. One `%` operation
-        formats each slice of rows, several times quicker than the csv module.
+        Every float is written as the shortest text that reads back to the same float (orjson's
+        formatter, ~20x quicker than CPython's `repr` on a whole block; a block holding a non-finite
+        value, which a run's log never does, falls back to `repr`). delta_hat is left empty when it
+        did not feed the controller.
         """
         data = self.matrix()
         ee, ee_des = np.asarray(ee, dtype=float), np.asarray(ee_des, dtype=float)
-        keep = np.arange(self.width)
-        cells = ["%r"] * (self.width + 6)
-        if not self.has_estimate:
-            hat = self._columns("delta_hat")
-            keep = np.delete(keep, np.arange(hat.start, hat.stop))
-            for c in range(hat.start, hat.stop):
-                cells[c] = ""
-        row = ",".join(cells) + "\n"
+        hat = self._columns("delta_hat")
         f.write(",".join(self.csv_header()) + "\n")
         for start in range(0, len(data), CSV_ROWS):
             stop = min(start + CSV_ROWS, len(data))
-            block = np.hstack([data[start:stop, keep], ee[start:stop], ee_des[start:stop]])
-            f.write((row * (stop - start)) % tuple(block.ravel().tolist()))
+            block = np.hstack([data[start:stop], ee[start:stop], ee_des[start:stop]])
+            f.write(_format_rows(block, None if self.has_estimate else hat))
 
     def write_csv(self, path: str | Path, ee: np.ndarray, ee_des: np.ndarray) -> None:
         """Write the CSV atomically: the file appears whole or not at all."""
         write_atomic(path, lambda f: self.write_csv_to(f, ee, ee_des))
+
+
+def _format_rows(block: np.ndarray, blank: slice | None) -> str:
+    """CSV lines of a 2-D float block (each ending in a newline), columns `blank` left empty."""
+    if not len(block):
+        return ""
+    if np.isfinite(block).all():
+        if blank is not None:
+            block = block.copy()
+            block[:, blank] = np.nan  # orjson writes NaN as null, removed below
+        text = orjson.dumps(np.ascontiguousarray(block), option=orjson.OPT_SERIALIZE_NUMPY)
+        text = text[2:-2].replace(b"],[", b"\n")
+        if blank is not None:
+            text = text.replace(b"null", b"")
+        return text.decode("ascii") + "\n"
+    cells = ["%r"] * block.shape[1]
+    keep = np.arange(block.shape[1])
+    if blank is not None:
+        keep = np.delete(keep, np.arange(blank.start, blank.stop))
+        cells[blank] = [""] * (blank.stop - blank.start)
+    return ((",".join(cells) + "\n") * len(block)) % tuple(block[:, keep].ravel().tolist())
