@@ -11,55 +11,30 @@ import dataclasses
 import math
 import threading
 from collections.abc import Callable
-from typing import Any, Literal, NamedTuple
+from typing import Any, Literal
 
 import viser
 
-from smc_core import REGISTRY, ConfigError, JointTask, ObserverGains, PlantSettings, SimConfig, SmcGains
+from smc_core import (
+    NUMBERS,
+    PARAMETERS,
+    REGISTRY,
+    ConfigError,
+    JointTask,
+    Parameter,
+    SimConfig,
+    set_parameters,
+)
 from smc_core.ik import DEFAULT_SEED
 from smc_core.live import Apply, Command, LiveRun, LiveSettings, Mode, Pause, Play, Reset, Step
 
-
-class SliderSpec(NamedTuple):
-    """How one settings field appears as a slider."""
-
-    section: str
-    """"smc", "observer" or "plant": the SimConfig field holding it."""
-    name: str
-    """The dataclass field."""
-    label: str
-    """The letter's symbol and a word."""
-    lo: float
-    hi: float
-    step: float
-    hint: str
-
-
-SLIDERS: tuple[SliderSpec, ...] = (
-    SliderSpec("smc", "beta", "β slope", 0.5, 50.0, 0.5, "sliding surface s = ė + β e [1/s]"),
-    SliderSpec("smc", "gamma", "Γ reaching", 0.0, 100.0, 0.5, "reaching gain Γ = diag(Γ, Γ, Γ) [1/s]"),
-    SliderSpec("smc", "rho", "ρ switching", 0.0, 40.0, 0.1, "switching gain ρ of both laws [rad/s²]"),
-    SliderSpec("smc", "delta_bound", "δ bound (SMC)", 0.0, 200.0, 0.5, "SMC's assumed bound on |δ| [rad/s²]"),
-    SliderSpec(
-        "smc",
-        "boundary_layer",
-        "φ_b layer",
-        0.0,
-        1.0,
-        0.005,
-        "boundary layer: sat(s/φ_b) replaces sign(s); 0 keeps sign(s) [rad/s]",
-    ),
-    SliderSpec("smc", "lambda1", "λ₁ super-twisting", 0.0, 100.0, 0.5, "STA-SMC gain on |s|^½ ψ(s)"),
-    SliderSpec("smc", "lambda2", "λ₂ super-twisting", 0.0, 1000.0, 5.0, "STA-SMC integral gain [rad/s³]"),
-    SliderSpec("observer", "pi1", "π₁ observer", 0.5, 100.0, 0.5, "USOSMO gain on Ψ₁(ε)"),
-    SliderSpec("observer", "pi2", "π₂ observer", 1.0, 600.0, 1.0, "USOSMO gain on Ψ₂(ε)"),
-    SliderSpec("observer", "alpha", "α observer", 0.0, 40.0, 0.01, "weight of the uniform terms in Ψ₁, Ψ₂"),
-    SliderSpec("plant", "disturbance_scale", "k_d disturbance", 0.0, 5.0, 0.05, "× the letter's τ_d"),
-    SliderSpec(
-        "plant", "uncertainty", "u model error", 0.0, 1.0, 0.05, "true H, V, G = (1 + u) × the URDF's"
-    ),
-)
-"""Every slider; defaults come from the dataclasses (the letter's Table 1)."""
+SLIDERS: tuple[Parameter, ...] = tuple(NUMBERS.values())
+"""One slider per numeric setting the core declares (`smc_core.parameters`), keyed by its name, in
+the tab of its section; the per-joint ones also get a slider per joint in the tab's "Per joint"
+folder. Label, range, step and hint come from the declaration; defaults from the dataclasses."""
+TAB_TITLES = {"smc": "Controller", "observer": "Observer", "plant": "Plant"}
+"""The tab of each section (one row of tabs with Presets)."""
+_SWITCHING = PARAMETERS["switching"]
 
 MODES: dict[str, Mode] = {
     "Compare SMC and USOSMO-SMC": "compare",
@@ -71,11 +46,7 @@ MODES: dict[str, Mode] = {
     REGISTRY["sta"].title: "sta",
 }
 COMPARE = "Compare SMC and USOSMO-SMC"
-SWITCHINGS = {
-    "sign(s) (sat(s/φ_b) if φ_b > 0)": "sign",
-    "tanh(s/φ_b)": "tanh",
-    "s/(|s| + φ_b)": "fraction",
-}
+SWITCHINGS = {label: value for value, label in _SWITCHING.spec.choices}
 """The switching functions of every law, as the menu names them."""
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}
 TASKS = {"Cartesian path (IK)": "cartesian", "Joint sinusoids (no IK)": "joint"}
@@ -85,20 +56,19 @@ STEPS = {"1 control step": None, "10 ms": 0.01, "100 ms": 0.1}
 DTS = {"0.1 ms": 1e-4, "0.2 ms": 2e-4, "0.5 ms": 5e-4, "1 ms": 1e-3, "2 ms": 2e-3, "5 ms": 5e-3}
 
 
-def _default(section: str, name: str) -> float:
-    return getattr({"smc": SmcGains(), "observer": ObserverGains(), "plant": PlantSettings()}[section], name)
-
-
 def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, object]]:
-    """A preset: control values by key ("mode", "friction", "smc.rho", ...), defaults elsewhere."""
+    """A preset: control values by key ("mode", "friction", a parameter's name), defaults elsewhere."""
+    unknown = set(values) - set(NUMBERS)
+    if unknown:
+        raise KeyError(f"preset sets unknown parameters {sorted(unknown)}")
 
     def build() -> dict[str, object]:
-        out: dict[str, object] = {f"{s.section}.{s.name}": _default(s.section, s.name) for s in SLIDERS}
+        out: dict[str, object] = {p.name: p.default for p in SLIDERS}
         out.update(
             {
                 "mode": mode,
                 "friction": True,
-                "switching": "sign",
+                "switching": _SWITCHING.default,
                 "dt": "1 ms",
                 "task": "Cartesian path (IK)",
                 "speed": "1×",
@@ -106,7 +76,7 @@ def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, ob
                 "window": "5 s",
             }
         )
-        out.update({k.replace("__", "."): v for k, v in values.items()})
+        out.update(values)
         return out
 
     return build
@@ -114,11 +84,11 @@ def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, ob
 
 PRESETS: dict[str, Callable[[], dict[str, object]]] = {
     "Letter, Table 1": _preset(),
-    "No observer (SMC with ρ only)": _preset("smc", smc__delta_bound=0.0),
-    "Weak observer (π₁ = 2, π₂ = 4)": _preset("compare", observer__pi1=2.0, observer__pi2=4.0),
-    "Huge switching gain (ρ = 30)": _preset("compare", smc__rho=30.0),
-    "Boundary layer (φ_b = 0.05)": _preset("compare", smc__boundary_layer=0.05),
-    "Triple disturbance (k_d = 3)": _preset("compare", plant__disturbance_scale=3.0),
+    "No observer (SMC with ρ only)": _preset("smc", delta_bound=0.0),
+    "Weak observer (π₁ = 2, π₂ = 4)": _preset("compare", pi1=2.0, pi2=4.0),
+    "Huge switching gain (ρ = 30)": _preset("compare", rho=30.0),
+    "Boundary layer (φ_b = 0.05)": _preset("compare", boundary_layer=0.05),
+    "Triple disturbance (k_d = 3)": _preset("compare", disturbance_scale=3.0),
 }
 """Presets that teach; the first is the letter's setting."""
 
@@ -167,28 +137,29 @@ class Controls:
         """Per-joint sliders of each gain (key "smc.beta", ...), in each tab's "Per joint" folder."""
         self._per_joint_folders: list[viser.GuiFolderHandle] = []
         self.tabs = tabs = gui.add_tab_group()
-        titles = {"smc": "Controller", "observer": "Observer", "plant": "Plant"}  # one row of tabs
-        for section, title in titles.items():
+        for section, title in TAB_TITLES.items():
             self._tabs[section] = tab = tabs.add_tab(title)
             with tab:
-                for spec in (s for s in SLIDERS if s.section == section):
-                    self.sliders[f"{section}.{spec.name}"] = gui.add_slider(
-                        spec.label,
-                        min=spec.lo,
-                        max=spec.hi,
-                        step=spec.step,
-                        initial_value=float(_default(section, spec.name)),
-                        hint=spec.hint,
+                for par in (p for p in SLIDERS if p.section == section):
+                    self.sliders[par.name] = gui.add_slider(
+                        par.title,
+                        min=par.spec.lo,
+                        max=par.spec.hi,
+                        step=par.spec.step,
+                        initial_value=float(par.default),
+                        hint=par.hint,
                     )
-                if section == "smc":
+                if section == _SWITCHING.section:
                     self.switching = gui.add_dropdown(
-                        "Switching ψ(s)",
+                        f"Switching {_SWITCHING.spec.symbol}",
                         tuple(SWITCHINGS),
-                        initial_value="sign(s) (sat(s/φ_b) if φ_b > 0)",
-                        hint="the switching function of every law; tanh and the fraction need φ_b > 0",
+                        initial_value=next(k for k, v in SWITCHINGS.items() if v == _SWITCHING.default),
+                        hint=_SWITCHING.spec.help,
                     )
                 if section == "plant":
-                    self.friction = gui.add_checkbox("Friction f_r", True, hint="0.01 sign(φ̇) + 2 φ̇ [N m]")
+                    self.friction = gui.add_checkbox(
+                        "Friction f_r", True, hint="f_r = f_c sign(φ̇) + f_v φ̇ [N m], off: none"
+                    )
         with tabs.add_tab("Presets"):
             self.preset = gui.add_dropdown("Preset", tuple(PRESETS), initial_value="Letter, Table 1")
             self.apply_preset = gui.add_button("Apply preset")
@@ -266,30 +237,32 @@ class Controls:
             folder.remove()
         self._per_joint_folders = []
         self.per_joint = {}
-        for section in ("smc", "observer"):
+        for section in TAB_TITLES:
+            pars = [p for p in SLIDERS if p.section == section and p.spec.per_joint]
+            if not pars:
+                continue
             with self._tabs[section]:
                 folder = gui.add_folder("Per joint", expand_by_default=False)
             self._per_joint_folders.append(folder)
             with folder:
-                for spec in (s for s in SLIDERS if s.section == section):
-                    key = f"{section}.{spec.name}"
-                    value = float(self.sliders[key].value)
+                for par in pars:
+                    value = float(self.sliders[par.name].value)
+                    spec = par.spec
                     handles = [
-                        gui.add_slider(f"{spec.label} {j + 1}", min=spec.lo, max=spec.hi, step=spec.step,
-                                       initial_value=value, hint=f"{spec.hint}, joint {j + 1}")
+                        gui.add_slider(f"{par.title} {j + 1}", min=spec.lo, max=spec.hi, step=spec.step,
+                                       initial_value=value, hint=f"{par.hint}, joint {j + 1}")
                         for j in range(n)
                     ]  # fmt: skip
                     for h in handles:
                         h.on_update(self._changed)
-                    self.per_joint[key] = handles
+                    self.per_joint[par.name] = handles
 
     def settings(self) -> LiveSettings:
         """The settings the controls show now (raises ConfigError if they are inconsistent)."""
-        by_section: dict[str, dict[str, Any]] = {"smc": {}, "observer": {}, "plant": {}}
-        for key, handle in self.sliders.items():
-            section, name = key.split(".")
-            values = [float(h.value) for h in self.per_joint.get(key, [])] or [float(handle.value)]
-            by_section[section][name] = values[0] if len(set(values)) == 1 else tuple(values)
+        chosen: dict[str, Any] = {"switching": SWITCHINGS[self.switching.value]}
+        for name, handle in self.sliders.items():
+            values = [float(h.value) for h in self.per_joint.get(name, [])] or [float(handle.value)]
+            chosen[name] = values[0] if len(set(values)) == 1 else tuple(values)
         base = self._base
         task = base.task
         if TASKS[self.task.value] == "joint":
@@ -298,12 +271,9 @@ class Controls:
             base,
             task=task,
             dt=DTS[self.dt.value],
-            observer=dataclasses.replace(base.observer, **by_section["observer"]),
-            plant=dataclasses.replace(base.plant, friction=bool(self.friction.value), **by_section["plant"]),
-            smc=dataclasses.replace(
-                base.smc, switching=SWITCHINGS[self.switching.value], **by_section["smc"]
-            ),
+            plant=dataclasses.replace(base.plant, friction=bool(self.friction.value)),
         )
+        config = set_parameters(config, chosen)
         return LiveSettings(
             mode=MODES[self.mode.value],
             config=config,
@@ -319,8 +289,9 @@ class Controls:
         with the robot, so that they cannot reach the old arm).
         """
         with self._lock:
-            values = {f"{s.section}.{s.name}": getattr(getattr(base, s.section), s.name) for s in SLIDERS}
+            values: dict[str, object] = {p.name: p.get(base) for p in SLIDERS}
             values["friction"] = base.plant.friction
+            values["switching"] = base.smc.switching
             self._loading.active = True
             try:
                 self._base = base
@@ -369,9 +340,7 @@ class Controls:
         """Set every control to `settings` (nothing is submitted)."""
         with self._lock:
             config = settings.config
-            values: dict[str, object] = {
-                f"{s.section}.{s.name}": getattr(getattr(config, s.section), s.name) for s in SLIDERS
-            }
+            values: dict[str, object] = {p.name: p.get(config) for p in SLIDERS}
             values["friction"] = config.plant.friction
             values["switching"] = config.smc.switching
             values["mode"] = settings.mode

@@ -34,12 +34,8 @@ MAX_POINTS = 12  # per axis: at most 144 variants
 DURATION = (2.5, 20.0)  # [s] shortest and longest run of a landscape
 
 # Parameters that have a slider (so that a point can be loaded into the live run), with its range.
-CHOICES = {
-    name: next(s for s in SLIDERS if (s.section, s.name) == (p.section, p.field))
-    for name, p in PARAMETERS.items()
-    if any((s.section, s.name) == (p.section, p.field) for s in SLIDERS)
-}
-LABELS = {name: PARAMETERS[name].label for name in CHOICES}
+CHOICES = {p.name: p for p in SLIDERS if p.name in PARAMETERS}
+LABELS = {name: PARAMETERS[name].spec.label for name in CHOICES}
 """What the menus show for each parameter: its symbol and unit ("π₂", "ρ [rad/s²]")."""
 BY_LABEL = {label: name for name, label in LABELS.items()}
 METRICS = {METRIC_LABELS[m]: m for m in METRIC_NAMES}
@@ -98,9 +94,9 @@ class Landscape:
         self._default_range(self.y, self.y_lo, self.y_hi)
 
     def _default_range(self, which, lo, hi) -> None:
-        spec = CHOICES.get(BY_LABEL.get(which.value, ""))
-        if spec is not None:
-            lo.value, hi.value = max(spec.lo, spec.step), spec.hi
+        par = CHOICES.get(BY_LABEL.get(which.value, ""))
+        if par is not None:
+            lo.value, hi.value = max(par.spec.lo, par.spec.step), par.spec.hi
 
     def start(self) -> bool:
         """Start a sweep with the current widgets; False if one is already running."""
@@ -194,9 +190,7 @@ class Landscape:
                 from smc_core.figures import sweep_figure
 
                 png = Path(tmp) / "sweep.png"
-                mark = {
-                    k: getattr(getattr(base, PARAMETERS[k].section), PARAMETERS[k].field) for k in variants[0]
-                }
+                mark = {k: PARAMETERS[k].get(base) for k in variants[0]}
                 sweep_figure(
                     result,
                     "grid",
@@ -214,7 +208,7 @@ class Landscape:
             )
             labels = {}
             for value, point in scored:
-                text = ", ".join(f"{PARAMETERS[k].label.split(' [')[0]} = {v:.4g}" for k, v in point.items())
+                text = ", ".join(f"{PARAMETERS[k].spec.symbol} = {v:.4g}" for k, v in point.items())
                 labels[f"{text} → {'diverged' if math.isnan(value) else f'{value:.3g}'}"] = point
             self._points = labels
             diverged = sum(1 for r in result.rows if r["diverged"])
@@ -242,6 +236,6 @@ class Landscape:
         if point is None:
             return
         for name, value in point.items():
-            spec = CHOICES[name]
-            handle = self._controls.sliders[f"{spec.section}.{spec.name}"]
+            spec = CHOICES[name].spec
+            handle = self._controls.sliders[name]
             handle.value = float(min(max(value, spec.lo), spec.hi))

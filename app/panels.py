@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from smc_core import REGISTRY
+from smc_core import PARAMETERS, REGISTRY
 from smc_core.live import MODES, LiveSnapshot
 from smc_core.metrics import metric
 
@@ -76,6 +76,12 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
     return "\n".join(rows)
 
 
+def _with(config, *names: str) -> str:
+    """ "with β = 10, Γ = 10": the declared symbols of `names` and their values in `config`."""
+    pars = [PARAMETERS[n] for n in names]
+    return "with " + ", ".join(f"{p.spec.symbol} = {_g(p.get(config))}" for p in pars)
+
+
 def _g(value) -> str:
     """A gain for reading: one number, or the per-joint values (5 significant digits)."""
     if isinstance(value, tuple):
@@ -91,7 +97,7 @@ def equations_markdown(snap: LiveSnapshot | None) -> str:
     if snap is None:
         return ""
     c = snap.settings.config
-    g, o, p = c.smc, c.observer, c.plant
+    g, p = c.smc, c.plant
     k = np.add(g.delta_bound, g.rho)
     k_smc = tuple(k.tolist()) if k.ndim else float(k)
     width = _g(g.boundary_layer)
@@ -101,26 +107,26 @@ def equations_markdown(snap: LiveSnapshot | None) -> str:
         "fraction": f"s / (|s| + {width})",
     }[g.switching]
     psi = sw
-    friction = "on" if p.friction else "off"
+    friction = _with(c, "coulomb", "viscous")[5:] if p.friction else "friction off"
     lines = [
-        f"**Surface (eq. 7)**  s = ė + β e, with e = φ − φ_d, β = {_g(g.beta)}",
+        f"**Surface (eq. 7)**  s = ė + β e, with e = φ − φ_d, {_with(c, 'beta')[5:]}",
         "",
         f"**USOSMO-SMC (eq. 9)**  τ = H₀ (φ̈_d − β ė − Γ s − ρ {sw} − δ̂) + V₀ φ̇ + G₀",
-        f"with Γ = {_g(g.gamma)}, ρ = {_g(g.rho)}",
+        _with(c, "gamma", "rho"),
         "",
         f"**Conventional SMC (eq. 12)**  τ = H₀ (φ̈_d − β ė − Γ s − (δ + ρ) {sw}) + V₀ φ̇ + G₀",
         f"with δ + ρ = {_g(k_smc)}",
         "",
         f"**Super-twisting SMC**  τ = H₀ (φ̈_d − β ė − Γ s − λ₁ |s|¹ᐟ² {psi} − ν) + V₀ φ̇ + G₀,  ν′ = λ₂ {psi}",
-        f"with λ₁ = {_g(g.lambda1)}, λ₂ = {_g(g.lambda2)}",
+        _with(c, "lambda1", "lambda2"),
         "",
         "**Observer (eq. 4–5)**  ε = φ̇ − x̂₂",
         "x̂₂′ = Θ + J τ + δ̂ + π₁ Ψ₁(ε),  δ̂′ = + π₂ Ψ₂(ε)  (the letter prints −π₂: it diverges)",
         "Ψ₁ = [ε]¹ᐟ² + α [ε]³ᐟ²,  Ψ₂ = ½ [ε]⁰ + 2α ε + (3/2) α² [ε]²",
-        f"with π₁ = {_g(o.pi1)}, π₂ = {_g(o.pi2)}, α = {_g(o.alpha)}",
+        _with(c, "pi1", "pi2", "alpha"),
         "",
-        "**Plant (eq. 1)**  (1 + u)(H₀ φ̈ + V₀ φ̇ + G₀) + f_r + k_d τ_d = τ",
-        f"with u = {p.uncertainty:g}, k_d = {p.disturbance_scale:g}, friction {friction}",
+        "**Plant (eq. 1)**  (1 + u)(H₀ φ̈ + V₀ φ̇ + G₀) + f_r + k_d τ_d = τ,  f_r = f_c sign(φ̇) + f_v φ̇",
+        f"{_with(c, 'uncertainty', 'disturbance_scale')}, {friction}",
         "δ = φ̈ − Θ − J τ is what the observer estimates ([x]ᵖ = |x|ᵖ sign x).",
     ]
     return "".join(line + ("  \n" if line else "\n") for line in lines)

@@ -19,6 +19,7 @@ from wsclient import WsClient
 
 from app.dashboard import Dashboard, queued_download_bytes
 from app.landscape import DURATION, MAX_POINTS
+from smc_core import PARAMETERS
 from smc_core.live import Pause, Play, Reset
 
 
@@ -68,23 +69,21 @@ def honest_client_drives_everything(dash: Dashboard, url: str) -> None:
         c.send(update(buttons, "Reset"))
         wait_for(lambda: dash.live.snapshot().t == 0.0, what="Reset")
         for key, handle in dash.controls.sliders.items():
-            section, name = key.split(".")
             props = handle._impl.props
             target = props.min + 0.5 * (props.max - props.min) if handle.value != props.min else props.max
             c.send(update(handle, target))
             wait_for(
-                lambda s=section, n=name, t=target: math.isclose(
-                    getattr(getattr(applied(dash).config, s), n), t, rel_tol=1e-9
+                lambda p=PARAMETERS[key], t=target: math.isclose(
+                    p.get(applied(dash).config), t, rel_tol=1e-9
                 ),
                 what=f"{key} = {target}",
             )
         for key, handles in dash.controls.per_joint.items():
-            section, name = key.split(".")
             props = handles[0]._impl.props
             value = float(props.max if handles[0].value != props.max else props.min)
             c.send(update(handles[0], value))
             wait_for(
-                lambda s=section, n=name, v=value: _first(getattr(getattr(applied(dash).config, s), n)) == v,
+                lambda p=PARAMETERS[key], v=value: _first(p.get(applied(dash).config)) == v,
                 what=f"{key} joint 1 = {value}",
             )
         ctl = dash.controls
@@ -118,7 +117,7 @@ def honest_client_drives_everything(dash: Dashboard, url: str) -> None:
 def test_property_injection_changes_nothing(dash, url, attacker):
     """A message that sets update_cb, removed or sync_cb is refused, and every control still works."""
     run = dash.controls.run_buttons
-    beta = dash.controls.sliders["smc.beta"]
+    beta = dash.controls.sliders["beta"]
     before = dash.guard.refused
     attacker.send(_messages.GuiUpdateMessage(run._impl.uuid, {"update_cb": []}))
     attacker.send(_messages.GuiUpdateMessage(beta._impl.uuid, {"removed": True}))
@@ -132,21 +131,21 @@ def test_property_injection_changes_nothing(dash, url, attacker):
 
 def test_an_upload_into_a_control_is_refused(dash, url, attacker):
     """A zero-byte upload aimed at a slider leaves it a number that every browser can still move."""
-    for handle in (dash.controls.sliders["smc.beta"], dash.controls.per_joint["smc.beta"][1]):
+    for handle in (dash.controls.sliders["beta"], dash.controls.per_joint["beta"][1]):
         attacker.send(
             _messages.FileTransferStartUpload(handle._impl.uuid, "t-" + handle._impl.uuid, "x", "a/b", 0, 0)
         )
     wait_for(lambda: not dash.server.gui._current_file_upload_states, what="no upload state")
     time.sleep(0.3)
-    assert isinstance(dash.controls.sliders["smc.beta"].value, float)
-    assert isinstance(dash.controls.per_joint["smc.beta"][1].value, float)
+    assert isinstance(dash.controls.sliders["beta"].value, float)
+    assert isinstance(dash.controls.per_joint["beta"][1].value, float)
     honest_client_drives_everything(dash, url)
 
 
 def test_values_no_widget_can_produce_are_refused_or_clamped(dash, url, attacker):
     """NaN and inf are refused and snap back; out-of-range numbers are clamped; unknown options refused."""
     c = dash.controls
-    beta = c.sliders["smc.beta"]
+    beta = c.sliders["beta"]
     attacker.send(update(c.defaults, True))
     wait_for(lambda: applied(dash).config.smc == c._base.smc, what="defaults")
     start = float(beta.value)
@@ -247,7 +246,7 @@ def test_a_malformed_frame_closes_only_that_connection(dash, url, caplog):
 
 def test_a_value_the_core_refuses_snaps_back_to_the_value_in_force(dash):
     """β = 0 (which no slider allows but code can set) is refused by the core; the slider shows β again."""
-    beta = dash.controls.sliders["smc.beta"]
+    beta = dash.controls.sliders["beta"]
     in_force = applied(dash).config.smc.beta
     beta.value = 0.0  # runs the callback in this thread, as a browser's change would in the pool
     assert beta.value == in_force and applied(dash).config.smc.beta == in_force
@@ -292,7 +291,7 @@ def test_a_landscape_can_be_cancelled_and_its_worker_ends(dash, url):
 
 def test_a_refused_origin_gets_not_even_its_first_message_through(dash, url):
     """Frames sent the moment a cross-site socket opens (before the close) change nothing."""
-    kd = dash.controls.sliders["plant.disturbance_scale"]
+    kd = dash.controls.sliders["disturbance_scale"]
     before = applied(dash).config.plant.disturbance_scale
     for _ in range(10):
         c = WsClient(url, origin="http://evil.example", first=(update(kd, 4.5), _messages.ShareUrlRequest()))
@@ -344,7 +343,7 @@ def test_many_stalled_downloads_do_not_block_the_controls(dash, url):
         wait_for(lambda: sum(dash.downloads.values()) == sum(before.values()) + 10, what="ten clicks")
         assert dash.downloads["sent"] - before.get("sent", 0) <= MAX_DOWNLOADS
         honest = WsClient(url)
-        beta = dash.controls.sliders["smc.beta"]
+        beta = dash.controls.sliders["beta"]
         target = 7.5 if beta.value != 7.5 else 8.0
         start = time.monotonic()
         honest.send(update(beta, target))
@@ -362,8 +361,8 @@ def test_two_browsers_moving_gains_at_once_leave_the_run_on_what_the_panel_shows
     """Concurrent moves of β and of β's per-joint sliders: afterwards the run uses what the sliders show."""
     a, b = WsClient(url), WsClient(url)
     try:
-        beta = dash.controls.sliders["smc.beta"]
-        joint = dash.controls.per_joint["smc.beta"][0]
+        beta = dash.controls.sliders["beta"]
+        joint = dash.controls.per_joint["beta"][0]
         for i in range(20):
             a.send(update(beta, 5.0 + (i % 7)))
             b.send(update(joint, 20.0 + (i % 5)))

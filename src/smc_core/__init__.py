@@ -29,6 +29,12 @@ from .observer import ObserverGains as ObserverGains
 from .observer import observer_step as observer_step
 from .observer import psi1 as psi1
 from .observer import psi2 as psi2
+from .param import Param as Param
+from .param import param as param
+from .parameters import NUMBERS as NUMBERS
+from .parameters import PARAMETERS as PARAMETERS
+from .parameters import Parameter as Parameter
+from .parameters import set_parameters as set_parameters
 from .plant import Disturbance as Disturbance
 from .plant import PlantSettings as PlantSettings
 from .plant import effective_torque as effective_torque
@@ -46,6 +52,8 @@ from .trajectory import JointTask as JointTask
 __all__ = [
     "CONTROLLERS",
     "DEFAULT_URDF",
+    "NUMBERS",
+    "PARAMETERS",
     "REGISTRY",
     "CartesianTask",
     "ConfigError",
@@ -57,6 +65,8 @@ __all__ = [
     "ModelError",
     "ObserverGains",
     "ObserverSMC",
+    "Param",
+    "Parameter",
     "PlantSettings",
     "Reference",
     "RobotModel",
@@ -75,10 +85,12 @@ __all__ = [
     "joint_reference",
     "make_reference",
     "observer_step",
+    "param",
     "psi1",
     "psi2",
     "robots",
     "run_controllers",
+    "set_parameters",
     "sliding_surface",
     "solve_position_ik",
     "true_acceleration",

@@ -14,9 +14,7 @@ Nothing here is random and the files hold no timing: the same flags give the sam
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
-import math
 import os
 import signal
 import sys
@@ -25,303 +23,14 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from . import robots
+from . import parameters, sweep
 from ._files import staged
-from .batch import METRIC_NAMES
-from .controllers import REGISTRY, SmcGains
+from .arguments import config_from_args, parser, robot_from_args
+from .controllers import REGISTRY
 from .errors import ConfigError, SmcError
 from .experiment import RunResult, run_controllers
-from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
-from .observer import ObserverGains
-from .plant import PlantSettings
-from .robots import ROBOTS, RobotSpec
 from .simulation import ControllerName, SimConfig
-from .sweep import PARAMETERS
-from .trajectory import JointTask
-
-_DEF_SIM = SimConfig()
-_DEF_SMC = SmcGains()
-_DEF_OBS = ObserverGains()
-_DEF_PLANT = PlantSettings()
-
-
-def _float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
-    return value
-
-
-def _out_dir(text: str) -> Path:
-    if not text.strip():
-        raise argparse.ArgumentTypeError("--out needs a folder name")
-    return Path(text)
-
-
-def _vector(text: str) -> tuple[float, ...]:
-    try:
-        return tuple(_float(x) for x in text.split(","))
-    except argparse.ArgumentTypeError as exc:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r} ({exc})") from None
-
-
-def _gain(text: str) -> float | tuple[float, ...]:
-    """One number for every joint, or comma-separated values, one per joint."""
-    return _vector(text) if "," in text else _float(text)
-
-
-def _locks(text: str) -> dict[str, float]:
-    out = {}
-    for item in text.split(","):
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise argparse.ArgumentTypeError(f"expected JOINT=VALUE, got {item!r}")
-        if name.strip() in out:
-            raise argparse.ArgumentTypeError(f"joint {name.strip()!r} is locked twice")
-        out[name.strip()] = _float(value)
-    return out
-
-
-def _controllers(text: str) -> tuple[str, ...]:
-    """--controller: names from the registry, comma-separated; "both" and "all" as shorthands."""
-    shorthands = {"both": ("smc", "usosmo"), "all": tuple(REGISTRY)}
-    names = shorthands.get(text) or tuple(x.strip() for x in text.split(","))
-    unknown = [x for x in names if x not in REGISTRY]
-    if unknown or len(set(names)) != len(names):
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: give controllers from {', '.join(REGISTRY)} (comma-separated, each once), both or all"
-        )
-    return names
-
-
-def _one_controller(text: str) -> tuple[str, ...]:
-    """A sweep's --controller: one name from the registry."""
-    if text not in REGISTRY:
-        raise argparse.ArgumentTypeError(f"{text!r}: a sweep runs one of {', '.join(REGISTRY)}")
-    return (text,)
-
-
-def _common(p: argparse.ArgumentParser) -> None:
-    sim = p.add_argument_group("run")
-    sim.add_argument(
-        "--controller",
-        type=_controllers,
-        default=("smc", "usosmo"),
-        metavar="NAME[,NAME...]",
-        help=f"which controllers to run, side by side from the same start: {', '.join(REGISTRY)}, "
-        "comma-separated, or both (smc,usosmo) or all (default: both)",
-    )
-    sim.add_argument(
-        "--duration", type=_float, default=_DEF_SIM.duration, help="run length [s] (default: 20)"
-    )
-    sim.add_argument("--dt", type=_float, default=_DEF_SIM.dt, help="control period [s] (default: 0.001)")
-    sim.add_argument(
-        "--substeps",
-        type=int,
-        default=_DEF_SIM.substeps,
-        help="plant integration sub-steps per control period (default: 1)",
-    )
-    sim.add_argument(
-        "--initial-offset",
-        type=_vector,
-        default=None,
-        metavar="Q1,Q2,..",
-        help="q(0) - q_des(0) [rad] (default: 0.1,-0.1,0.1,... alternating)",
-    )
-    sim.add_argument(
-        "--metrics-from",
-        type=_float,
-        default=STEADY_STATE_FROM,
-        metavar="T",
-        help=f"steady-state metrics use t >= T [s] (default: {STEADY_STATE_FROM:g})",
-    )
-    sim.add_argument(
-        "--max-speed",
-        type=_float,
-        default=_DEF_SIM.max_speed,
-        help="a joint speed beyond this counts as divergence [rad/s] (default: 100)",
-    )
-    plant = p.add_argument_group("plant")
-    plant.add_argument(
-        "--uncertainty",
-        type=_float,
-        default=_DEF_PLANT.uncertainty,
-        help="model error u: true H, V, G are (1+u) times the URDF's (default: 0.3)",
-    )
-    plant.add_argument(
-        "--disturbance-scale",
-        type=_float,
-        default=_DEF_PLANT.disturbance_scale,
-        help="multiplies the letter's disturbance tau_d (default: 1)",
-    )
-    plant.add_argument("--no-friction", action="store_true", help="turn the friction f_r off")
-    gains = p.add_argument_group(
-        "controller and observer gains (defaults: the letter's Table 1, or the arm's; "
-        "each takes one value or one per joint, comma-separated)"
-    )
-    gains.add_argument("--beta", type=_gain, default=None, help="surface slope beta [1/s]")
-    gains.add_argument("--gamma", type=_gain, default=None, help="reaching gain Gamma [1/s]")
-    gains.add_argument("--rho", type=_gain, default=None, help="switching gain rho [rad/s^2]")
-    gains.add_argument(
-        "--delta-bound",
-        type=_gain,
-        default=None,
-        help="SMC's uncertainty bound delta [rad/s^2]",
-    )
-    gains.add_argument(
-        "--boundary-layer",
-        type=_gain,
-        default=None,
-        metavar="WIDTH",
-        help="replace sign(s) by sat(s/WIDTH) [rad/s] (default: 0, sign)",
-    )
-    gains.add_argument("--pi1", type=_gain, default=None, help="observer gain pi1")
-    gains.add_argument("--pi2", type=_gain, default=None, help="observer gain pi2")
-    gains.add_argument("--alpha", type=_gain, default=None, help="observer weight alpha")
-    gains.add_argument(
-        "--lambda1", type=_gain, default=None, help="super-twisting gain on |s|^1/2 psi(s) (default: 15)"
-    )
-    gains.add_argument(
-        "--lambda2", type=_gain, default=None, help="super-twisting integral gain [rad/s^3] (default: 100)"
-    )
-    gains.add_argument(
-        "--switching",
-        choices=("sign", "tanh", "fraction"),
-        default=None,
-        help="switching function psi(s) of every law: sign (sat with --boundary-layer), "
-        "tanh(s/WIDTH) or s/(|s|+WIDTH) (the last two need --boundary-layer)",
-    )
-    robot = p.add_argument_group("robot and task")
-    robot.add_argument(
-        "--robot",
-        default="arm3",
-        choices=tuple(ROBOTS),
-        help="a named arm (default: arm3, the letter's); see README for each one's defaults",
-    )
-    robot.add_argument("--urdf", type=Path, default=None, help="any URDF instead of a named arm")
-    robot.add_argument("--ee", default=None, help="end-effector frame of --urdf (default: ee)")
-    robot.add_argument(
-        "--lock",
-        type=_locks,
-        default=None,
-        metavar="JOINT=VALUE,...",
-        help="hold these joints fixed, e.g. wrist_1_joint=0,wrist_2_joint=0",
-    )
-    robot.add_argument(
-        "--task",
-        choices=("cartesian", "joint"),
-        default="cartesian",
-        help="the letter's Cartesian path (IK), or sinusoids per joint (no IK)",
-    )
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with the one-line error of the rest of smc-sim (and exit code 2)."""
-
-    def error(self, message: str):  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
-
-
-def parser() -> argparse.ArgumentParser:
-    """The smc-sim argument parser."""
-    top = _Parser(
-        prog="smc-sim",
-        description="Conventional SMC against the USOSMO-based SMC on a robot arm (nothing here is random: "
-        "the same flags always give the same files).",
-    )
-    sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    run = sub.add_parser("run", help="simulate and write <controller>.csv and metrics.json")
-    _common(run)
-    run.add_argument("--out", type=_out_dir, default=Path("out"), help="output folder (default: ./out)")
-    fig = sub.add_parser("figures", help="draw the letter's Figures 2-6 and a metrics table")
-    _common(fig)
-    fig.add_argument(
-        "--out", type=_out_dir, default=Path("figures"), help="output folder (default: ./figures)"
-    )
-    sw = sub.add_parser(
-        "sweep",
-        help="many variants at once: a grid over one or two parameters, or a Monte Carlo",
-        description="Parameters: " + ", ".join(PARAMETERS) + ". Metrics: " + ", ".join(METRIC_NAMES) + ".",
-    )
-    _common(sw)
-    for action in sw._actions:  # a sweep runs one controller
-        if action.dest == "controller":
-            action.type, action.default = _one_controller, ("usosmo",)
-            action.metavar = "NAME"
-            action.help = f"which controller the variants run: {', '.join(REGISTRY)} (default: usosmo)"
-    sw.add_argument(
-        "--vary",
-        action="append",
-        default=[],
-        metavar="NAME=LO:HI:N",
-        help="grid over this parameter (give once or twice)",
-    )
-    sw.add_argument("--samples", type=int, default=None, help="Monte Carlo: this many variants")
-    sw.add_argument(
-        "--range",
-        action="append",
-        default=[],
-        metavar="NAME=LO:HI",
-        dest="ranges",
-        help="Monte Carlo: draw this parameter uniformly in [LO, HI] (repeatable)",
-    )
-    sw.add_argument("--seed", type=int, default=0, help="Monte Carlo random seed (default: 0)")
-    sw.add_argument(
-        "--metric", default="rms_error_joint", help="what sweep.png shows (default: rms_error_joint)"
-    )
-    sw.add_argument(
-        "--workers", type=int, default=os.cpu_count() or 1, help="local processes (default: one per core)"
-    )
-    sw.add_argument("--chunk", type=int, default=64, help="variants per batch (default: 64)")
-    sw.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="run the chunks on a Dask distributed scheduler (needs the 'dask' extra)",
-    )
-    sw.add_argument("--out", type=_out_dir, default=Path("sweep"), help="output folder (default: ./sweep)")
-    return top
-
-
-def robot_from_args(args: argparse.Namespace) -> tuple[RobotSpec, RobotModel]:
-    """The arm the flags name (--robot, or --urdf/--ee), with --lock applied."""
-    return robots.resolve(args.robot, urdf=args.urdf, ee_frame=args.ee, lock=args.lock)
-
-
-def config_from_args(
-    args: argparse.Namespace, spec: RobotSpec | None = None, model: RobotModel | None = None
-) -> SimConfig:
-    """Build (and so validate) the SimConfig that the flags describe, on the arm's defaults."""
-    base = robots.robot_config(spec, model) if spec is not None else SimConfig()
-    smc_flags = ("beta", "gamma", "rho", "delta_bound", "boundary_layer", "lambda1", "lambda2", "switching")
-    smc = {k: getattr(args, k) for k in smc_flags if getattr(args, k) is not None}
-    obs = {k: getattr(args, k) for k in ("pi1", "pi2", "alpha") if getattr(args, k) is not None}
-    task = base.task
-    if args.task == "joint":
-        posture = base.posture if base.posture is not None else robots.DEFAULT_SEED
-        task = JointTask(center=tuple(posture))
-    return dataclasses.replace(
-        base,
-        controller=args.controller[-1],
-        dt=args.dt,
-        duration=args.duration,
-        substeps=args.substeps,
-        initial_offset=args.initial_offset if args.initial_offset is not None else base.initial_offset,
-        max_speed=args.max_speed,
-        task=task,
-        smc=dataclasses.replace(base.smc, **smc),
-        observer=dataclasses.replace(base.observer, **obs),
-        plant=dataclasses.replace(
-            base.plant,
-            uncertainty=args.uncertainty,
-            disturbance_scale=args.disturbance_scale,
-            friction=not args.no_friction,
-        ),
-    )
 
 
 def _table(results: list[RunResult]) -> str:
@@ -403,7 +112,7 @@ def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> in
             file=sys.stderr,
         )
         return 130
-    names = " × ".join(PARAMETERS[n].label.split(" [")[0] for n in variants[0]) if variants else ""
+    names = " × ".join(sweep.PARAMETERS[n].spec.symbol for n in variants[0]) if variants else ""
     sweep_figure(
         result,
         kind,
@@ -419,12 +128,7 @@ def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> in
 
 def _letter_point() -> dict[str, float]:
     """The letter's Table 1, by sweep parameter name (for marking it on a landscape)."""
-    from .sweep import PARAMETERS
-
-    sections = {"smc": _DEF_SMC, "observer": _DEF_OBS, "plant": _DEF_PLANT}
-    return {
-        name: getattr(sections[p.section], p.field) for name, p in PARAMETERS.items() if p.section in sections
-    }
+    return {name: p.default for name, p in parameters.NUMBERS.items()}
 
 
 class _Terminated(BaseException):

@@ -13,7 +13,7 @@ call the compiled laws in `laws` (any leading batch shape), which every run uses
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar, NamedTuple, Protocol
 
 import numpy as np
@@ -22,6 +22,10 @@ from . import _validate as check
 from . import laws
 from .errors import ConfigError
 from .model import RobotModel
+from .param import declared, param, validate
+
+Gain = float | tuple[float, ...]
+"""One number for every joint, or a tuple with one value per joint."""
 
 
 @dataclass(frozen=True)
@@ -29,35 +33,72 @@ class SmcGains:
     """Gains of the sliding-mode laws (letter Table 1; lambda1, lambda2 for the super-twisting SMC).
     Gamma = diag(gamma).
 
-    Each gain is one number for every joint, or a tuple with one value per joint.
+    Each gain is one number for every joint, or a tuple with one value per joint. Each field's
+    declaration (`param`) gives its symbol, unit, help and slider range (docs in `smc_core.param`).
     """
 
-    beta: float | tuple[float, ...] = 10.0
-    """Slope of the sliding surface s = e_dot + beta e [1/s]."""
-    gamma: float | tuple[float, ...] = 10.0
-    """Reaching gain, the diagonal of Gamma [1/s]."""
-    rho: float | tuple[float, ...] = 0.1
-    """Switching gain rho (both laws) [rad/s^2]."""
-    delta_bound: float | tuple[float, ...] = 16.0
-    """Conventional SMC only: the assumed bound delta on |delta| that sign(s) must dominate [rad/s^2]."""
-    boundary_layer: float | tuple[float, ...] = 0.0
-    """Width phi_b of the boundary layer sat(s / phi_b); 0 keeps sign(s), the letter's choice [rad/s]."""
-    lambda1: float | tuple[float, ...] = 15.0
-    """Super-twisting SMC only: the gain of its |s|^1/2 psi(s) term [(rad/s)^1/2 / s]."""
-    lambda2: float | tuple[float, ...] = 100.0
-    """Super-twisting SMC only: the gain of its integral term nu' = lambda2 psi(s) [rad/s^3]."""
-    switching: str = "sign"
-    """The switching function psi(s) of every law: "sign" (sat(s / phi_b) when phi_b > 0), "tanh"
-    (tanh(s / phi_b)) or "fraction" (s / (|s| + phi_b)); the last two need phi_b > 0."""
+    beta: Gain = field(
+        default=10.0,
+        metadata=param(
+            "β", "1/s", "slope of the sliding surface s = ė + β e", 0.5, 50.0, 0.5,
+            word="slope", bound="positive", per_joint=True,
+        ),
+    )  # fmt: skip
+    gamma: Gain = field(
+        default=10.0,
+        metadata=param(
+            "Γ", "1/s", "reaching gain, the diagonal of Γ", 0.0, 100.0, 0.5, word="reaching", per_joint=True
+        ),
+    )
+    rho: Gain = field(
+        default=0.1,
+        metadata=param(
+            "ρ", "rad/s²", "switching gain ρ of every law", 0.0, 40.0, 0.1, word="switching", per_joint=True
+        ),
+    )
+    delta_bound: Gain = field(
+        default=16.0,
+        metadata=param(
+            "δ", "rad/s²", "conventional SMC only: its assumed bound on |δ|, which ψ(s) must dominate",
+            0.0, 200.0, 0.5, word="bound (SMC)", per_joint=True,
+        ),
+    )  # fmt: skip
+    boundary_layer: Gain = field(
+        default=0.0,
+        metadata=param(
+            "φ_b", "rad/s", "width of the boundary layer of ψ(s); 0 keeps sign(s), the letter's choice",
+            0.0, 1.0, 0.005, word="layer", per_joint=True,
+        ),
+    )  # fmt: skip
+    lambda1: Gain = field(
+        default=15.0,
+        metadata=param(
+            "λ₁", "(rad/s)^½/s", "super-twisting SMC only: the gain of its |s|^½ ψ(s) term",
+            0.0, 100.0, 0.5, word="super-twisting", per_joint=True,
+        ),
+    )  # fmt: skip
+    lambda2: Gain = field(
+        default=100.0,
+        metadata=param(
+            "λ₂", "rad/s³", "super-twisting SMC only: the gain of its integral term ν′ = λ₂ ψ(s)",
+            0.0, 1000.0, 5.0, word="super-twisting", per_joint=True,
+        ),
+    )  # fmt: skip
+    switching: str = field(
+        default="sign",
+        metadata=param(
+            "ψ(s)", "", "the switching function of every law (tanh and the fraction need φ_b > 0)",
+            word="switching",
+            choices=(
+                ("sign", "sign(s) (sat(s/φ_b) if φ_b > 0)"),
+                ("tanh", "tanh(s/φ_b)"),
+                ("fraction", "s/(|s| + φ_b)"),
+            ),
+        ),
+    )  # fmt: skip
 
     def __post_init__(self) -> None:
-        check.gain("SmcGains", "beta", self.beta, strictly_positive=True)
-        for name in GAIN_FIELDS[1:]:
-            check.gain("SmcGains", name, getattr(self, name))
-        if self.switching not in laws.SWITCHINGS:
-            raise ConfigError(
-                f"SmcGains.switching must be one of {', '.join(laws.SWITCHINGS)}, got {self.switching!r}"
-            )
+        validate(self)
         if self.switching != "sign" and not np.all(np.asarray(self.boundary_layer, dtype=float) > 0):
             raise ConfigError(f"SmcGains.switching {self.switching!r} needs boundary_layer > 0 (its width)")
 
@@ -66,7 +107,7 @@ class SmcGains:
         return {name: check.per_joint("SmcGains", name, getattr(self, name), n) for name in GAIN_FIELDS}
 
 
-GAIN_FIELDS = ("beta", "gamma", "rho", "delta_bound", "boundary_layer", "lambda1", "lambda2")
+GAIN_FIELDS = tuple(name for name, p, _ in declared(SmcGains) if not p.choices)
 """The fields of SmcGains that are numbers (one, or one per joint)."""
 
 
@@ -108,12 +149,8 @@ _switch = np.vectorize(laws.switch, otypes=[float])
 
 
 def switching_gain(name: str, gains: SmcGains) -> np.ndarray:
-    """K in K psi(s): delta + rho for the conventional SMC (eq. 12), rho for the USOSMO-SMC (eq. 9),
-    0 for the super-twisting SMC (its switching acts through lambda1 and lambda2)."""
-    rho = np.asarray(gains.rho, dtype=float)
-    if name == "sta":
-        return np.zeros_like(rho)
-    return np.asarray(gains.delta_bound, dtype=float) + rho if name == "smc" else rho
+    """K in K psi(s) of the controller `name` (its law's `switch_gain`)."""
+    return CONTROLLERS[name].switch_gain(gains)
 
 
 def commanded_acceleration(
@@ -164,7 +201,12 @@ class SlidingModeLaw:
     name: ClassVar[str]
     uses_observer: ClassVar[bool]
     twisting: ClassVar[bool] = False
-    """Whether the lambda1 |s|^1/2 psi(s) term acts (the super-twisting SMC)."""
+    """Whether the lambda1 |s|^1/2 psi(s) term and the integral nu' = lambda2 psi(s) act."""
+
+    @staticmethod
+    def switch_gain(gains: SmcGains) -> np.ndarray:
+        """K in K psi(s) [rad/s^2]: rho unless a law says otherwise."""
+        return np.asarray(gains.rho, dtype=float)
 
     def __call__(self, q, v, ref, delta_hat) -> ControlOutput:
         a_cmd, s = commanded_acceleration(
@@ -186,6 +228,11 @@ class ConventionalSMC(SlidingModeLaw):
     name: ClassVar[str] = "smc"
     uses_observer: ClassVar[bool] = False
 
+    @staticmethod
+    def switch_gain(gains: SmcGains) -> np.ndarray:
+        """delta + rho: the switching term must dominate the whole uncertainty."""
+        return np.asarray(gains.delta_bound, dtype=float) + np.asarray(gains.rho, dtype=float)
+
 
 @dataclass
 class ObserverSMC(SlidingModeLaw):
@@ -205,6 +252,11 @@ class SuperTwistingSMC(SlidingModeLaw):
     name: ClassVar[str] = "sta"
     uses_observer: ClassVar[bool] = False
     twisting: ClassVar[bool] = True
+
+    @staticmethod
+    def switch_gain(gains: SmcGains) -> np.ndarray:
+        """0: its switching acts through lambda1 and lambda2."""
+        return np.zeros_like(np.asarray(gains.rho, dtype=float))
 
 
 class ControllerInfo(NamedTuple):

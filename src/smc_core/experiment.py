@@ -7,10 +7,13 @@ give the same metrics, to the bit (the wall time is a separate field, for printi
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import multiprocessing
+import signal
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import NamedTuple
@@ -126,9 +129,10 @@ def run_controllers(
     if forking:
         # numba's start-up (~0.3 s, loading the cached laws) here, once, while a child computes the
         # reference (the IK, ~0.2 s); the workers forked below inherit the loaded laws.
-        with ProcessPoolExecutor(1, mp_context=context, initializer=exit_with_parent) as helper:
-            pending = helper.submit(_reference_in_worker, spec, config)
-            laws.warm_up()
+        with ProcessPoolExecutor(1, mp_context=context, initializer=_worker_start) as helper:
+            with _interrupts_deferred():
+                pending = helper.submit(_reference_in_worker, spec, config)
+                laws.warm_up()
             reference = pending.result()
     else:
         reference = make_reference(model, config)
@@ -138,10 +142,36 @@ def run_controllers(
     ]
     if forking:
         with ProcessPoolExecutor(
-            max_workers=min(workers, len(jobs)), mp_context=context, initializer=exit_with_parent
+            max_workers=min(workers, len(jobs)), mp_context=context, initializer=_worker_start
         ) as pool:
             return list(pool.map(_run_in_worker, [spec] * len(jobs), jobs))
     return [_run_one(model, *job) for job in jobs]
+
+
+@contextlib.contextmanager
+def _interrupts_deferred() -> Iterator[None]:
+    """Hold a Ctrl-C (SIGINT) back until the block ends, then raise it as usual.
+
+    numba's loader runs Python callbacks from C: a KeyboardInterrupt raised inside one is printed
+    as "Exception ignored" and lost (the run then ignores Ctrl-C), or leaves CPython set to end the
+    process by SIGINT (exit code -2, not 130) although the CLI handled it.
+    """
+    main = threading.current_thread() is threading.main_thread()
+    if main and hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            yield
+        finally:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a pending one fires here
+    else:
+        yield
+
+
+def _worker_start() -> None:
+    """A forked worker: Ctrl-C is its parent's to handle (which then ends the pool), and the
+    worker ends with its parent."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent()
 
 
 def _model(spec: tuple[str, str, dict]) -> RobotModel:

@@ -215,7 +215,7 @@ def sweep_figure(
             )
             ax.legend()
         ax.set_yscale("log")
-        ax.set_xlabel(PARAMETERS[names[0]].label)
+        ax.set_xlabel(PARAMETERS[names[0]].spec.label)
         ax.set_ylabel(label)
         ax.set_title(title)
         if mark is not None and names[0] in mark:
@@ -234,8 +234,8 @@ def sweep_figure(
             _edges(xs), _edges(ys), np.ma.masked_invalid(Z), norm=norm, cmap="viridis", shading="flat"
         )
         fig.colorbar(mesh, ax=ax, label=label)
-        ax.set_xlabel(PARAMETERS[names[1]].label)
-        ax.set_ylabel(PARAMETERS[names[0]].label)
+        ax.set_xlabel(PARAMETERS[names[1]].spec.label)
+        ax.set_ylabel(PARAMETERS[names[0]].spec.label)
         ax.set_title(title + ("\ngrey: diverged" if diverged.any() else ""))
         if mark is not None and names[0] in mark and names[1] in mark:
             ax.plot(

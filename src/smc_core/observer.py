@@ -15,29 +15,43 @@ Vectorised (any leading batch shape); `Simulation` runs the same step on Python 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from . import _validate as check
 from . import laws
+from .param import param, validate
 
 
 @dataclass(frozen=True)
 class ObserverGains:
     """Gains of the USOSMO (letter eq. 4-5, Table 1)."""
 
-    pi1: float = 10.0
-    """Gain on Psi1(eps), the velocity-error injection [(rad/s)^0.5 / s]."""
-    pi2: float | tuple[float, ...] = 60.0
-    """Gain on Psi2(eps): delta_hat' = pi2 Psi2(eps) [rad/s^3 per unit of Psi2]."""
-    alpha: float | tuple[float, ...] = 2.0 * math.sqrt(30.0)
-    """Weight of the high-order terms that make convergence uniform [(rad/s)^-1]."""
+    pi1: float | tuple[float, ...] = field(
+        default=10.0,
+        metadata=param(
+            "π₁", "(rad/s)^½/s", "observer gain on Ψ₁(ε), the velocity-error injection", 0.5, 100.0, 0.5,
+            word="observer", bound="positive", per_joint=True,
+        ),
+    )  # fmt: skip
+    pi2: float | tuple[float, ...] = field(
+        default=60.0,
+        metadata=param(
+            "π₂", "rad/s³", "observer gain on Ψ₂(ε): δ̂′ = π₂ Ψ₂(ε)", 1.0, 600.0, 1.0,
+            word="observer", bound="positive", per_joint=True,
+        ),
+    )  # fmt: skip
+    alpha: float | tuple[float, ...] = field(
+        default=2.0 * math.sqrt(30.0),
+        metadata=param(
+            "α", "(rad/s)⁻¹", "weight of the terms of Ψ₁, Ψ₂ that make convergence uniform", 0.0, 40.0, 0.01,
+            word="observer", per_joint=True,
+        ),
+    )  # fmt: skip
 
     def __post_init__(self) -> None:
-        check.gain("ObserverGains", "pi1", self.pi1, strictly_positive=True)
-        check.gain("ObserverGains", "pi2", self.pi2, strictly_positive=True)
-        check.gain("ObserverGains", "alpha", self.alpha)
+        validate(self)
 
     def per_joint(self, n: int) -> dict[str, tuple[float, ...]]:
         """Every gain as n values, by field name (ConfigError if a tuple has another length)."""

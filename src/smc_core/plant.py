@@ -22,6 +22,7 @@ from . import _validate as check
 from . import laws
 from .errors import ConfigError
 from .model import RobotModel
+from .param import param, validate
 
 
 @dataclass(frozen=True)
@@ -86,16 +87,27 @@ LETTER_DISTURBANCE = Disturbance()
 class PlantSettings:
     """How the true robot departs from its nominal model (docs/letter.md §1)."""
 
-    uncertainty: float = 0.3
-    """u: the true H, V, G are (1 + u) times the nominal ones [-]."""
-    disturbance_scale: float = 1.0
-    """k_d: multiplies the letter's tau_d [-]."""
+    uncertainty: float = field(
+        default=0.3,
+        metadata=param("u", "", "model error: the true H, V, G are (1 + u) × the URDF's", 0.0, 1.0, 0.05,
+                       word="model error"),
+    )  # fmt: skip
+    disturbance_scale: float = field(
+        default=1.0,
+        metadata=param("k_d", "", "multiplies the letter's disturbance τ_d", 0, 5, 0.05, word="disturbance"),
+    )
     friction: bool = True
     """Whether the friction f_r acts at all."""
-    coulomb: float = 0.01
-    """Coulomb friction, the coefficient of sign(v) [N m]."""
-    viscous: float = 2.0
-    """Viscous friction, the coefficient of v [N m s/rad]."""
+    coulomb: float = field(
+        default=0.01,
+        metadata=param("f_c", "N m", "Coulomb friction, the coefficient of sign(φ̇)", 0.0, 5.0, 0.01,
+                       word="Coulomb"),
+    )  # fmt: skip
+    viscous: float = field(
+        default=2.0,
+        metadata=param("f_v", "N m s/rad", "viscous friction, the coefficient of φ̇", 0.0, 10.0, 0.1,
+                       word="viscous"),
+    )  # fmt: skip
     disturbance: Disturbance = field(default_factory=Disturbance)
     """The disturbance's shape (amplitudes, frequencies, position term)."""
     joint_scale: tuple[float, ...] | None = None
@@ -106,10 +118,7 @@ class PlantSettings:
             raise ConfigError(f"PlantSettings.friction must be True or False, got {self.friction!r}")
         if not isinstance(self.disturbance, Disturbance):
             raise ConfigError(f"PlantSettings.disturbance must be a Disturbance, got {self.disturbance!r}")
-        check.non_negative("PlantSettings", "uncertainty", self.uncertainty)
-        check.non_negative("PlantSettings", "disturbance_scale", self.disturbance_scale)
-        check.non_negative("PlantSettings", "coulomb", self.coulomb)
-        check.non_negative("PlantSettings", "viscous", self.viscous)
+        validate(self)
         if self.joint_scale is not None:
             check.numbers("PlantSettings", "joint_scale", self.joint_scale)
             if len(self.joint_scale) != self.disturbance.n:

@@ -27,7 +27,7 @@ import numpy as np
 
 from . import _validate as check
 from . import laws
-from .controllers import CONTROLLERS, SmcGains, switching_gain
+from .controllers import CONTROLLERS, SmcGains
 from .errors import ConfigError, SimulationDiverged
 from .ik import DEFAULT_SEED, joint_reference
 from .log import RunLog
@@ -166,12 +166,13 @@ def step_params(config: SimConfig, n: int) -> dict[str, np.ndarray]:
     c, b = (pl.coulomb, pl.viscous) if pl.friction else (0.0, 0.0)
     scale = pl.scale()
     dt = config.dt
+    law = CONTROLLERS[config.controller]
     return {
         "beta": np.asarray(smc["beta"]),
         "gamma": np.asarray(smc["gamma"]),
         "width": np.asarray(smc["boundary_layer"]),
-        "K": np.broadcast_to(switching_gain(config.controller, g), (n,)),
-        "uses": np.asarray(1.0 if CONTROLLERS[config.controller].uses_observer else 0.0),
+        "K": np.broadcast_to(law.switch_gain(g), (n,)),
+        "uses": np.asarray(1.0 if law.uses_observer else 0.0),
         "kd": pl.disturbance_scale * scale,
         "pgain": np.asarray(pl.disturbance.position_gains, dtype=float),
         "exponent": np.asarray(float(pl.disturbance.exponent)),
@@ -181,8 +182,8 @@ def step_params(config: SimConfig, n: int) -> dict[str, np.ndarray]:
         "alpha": np.asarray(obs["alpha"]),
         "k1": dt * np.asarray(obs["pi1"]),
         "k2": dt * np.asarray(obs["pi2"]),
-        "lambda1": np.asarray(smc["lambda1"]) if config.controller == "sta" else np.asarray(0.0),
-        "lambda2_dt": dt * np.asarray(smc["lambda2"]) if config.controller == "sta" else np.asarray(0.0),
+        "lambda1": np.asarray(smc["lambda1"]) if law.twisting else np.asarray(0.0),
+        "lambda2_dt": dt * np.asarray(smc["lambda2"]) if law.twisting else np.asarray(0.0),
         "switching": np.asarray(laws.SWITCHINGS[g.switching]),
     }
 

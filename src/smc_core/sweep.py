@@ -27,53 +27,35 @@ from .batch import METRIC_NAMES, BatchSimulation
 from .errors import ConfigError
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
+from .param import Param
+from .parameters import NUMBERS, Parameter, set_parameters
 from .reference import Reference
 from .simulation import SimConfig, make_reference
 from .workers import exit_with_parent
 
+OFFSET_SCALE = Parameter(
+    "offset_scale",
+    "offset",
+    Param("×φ₀", "", "scale of the initial offset φ₀ (the letter's: (0.1, −0.1, 0.1) rad)", 0.0, 2.0),
+    1.0,
+)
+"""The one sweep parameter that is not a settings field: it scales SimConfig.initial_offset."""
 
-class Parameter(NamedTuple):
-    """A setting a sweep can vary."""
-
-    section: str
-    """Where it lives in SimConfig: "smc", "observer", "plant" or "offset"."""
-    field: str
-    """Its field (for "offset": the scale applied to the default initial offset)."""
-    label: str
-    """For axes: the letter's symbol and the unit."""
-
-
-PARAMETERS: dict[str, Parameter] = {
-    "beta": Parameter("smc", "beta", "β [1/s]"),
-    "gamma": Parameter("smc", "gamma", "Γ [1/s]"),
-    "rho": Parameter("smc", "rho", "ρ [rad/s²]"),
-    "delta_bound": Parameter("smc", "delta_bound", "δ [rad/s²]"),
-    "boundary_layer": Parameter("smc", "boundary_layer", "φ_b [rad/s]"),
-    "lambda1": Parameter("smc", "lambda1", "λ₁ (super-twisting)"),
-    "lambda2": Parameter("smc", "lambda2", "λ₂ [rad/s³] (super-twisting)"),
-    "pi1": Parameter("observer", "pi1", "π₁"),
-    "pi2": Parameter("observer", "pi2", "π₂"),
-    "alpha": Parameter("observer", "alpha", "α"),
-    "uncertainty": Parameter("plant", "uncertainty", "u"),
-    "disturbance_scale": Parameter("plant", "disturbance_scale", "k_d"),
-    "offset_scale": Parameter("offset", "scale", "initial offset × (0.1, −0.1, 0.1) rad"),
-}
-"""Every parameter by its command-line name."""
+PARAMETERS: dict[str, Parameter] = {**NUMBERS, OFFSET_SCALE.name: OFFSET_SCALE}
+"""Every parameter a sweep can vary, by name: each numeric setting (`parameters.NUMBERS`) and the
+initial offset's scale."""
 
 
 def apply(base: SimConfig, values: dict[str, float]) -> SimConfig:
     """base with `values` ({name: value}) set; raises ConfigError for an unknown name or a bad value."""
+    unknown = [name for name in values if name not in PARAMETERS]
+    if unknown:
+        raise ConfigError(f"unknown sweep parameter {unknown[0]!r}; choose from {', '.join(PARAMETERS)}")
     cfg = base
-    for name, value in values.items():
-        if name not in PARAMETERS:
-            raise ConfigError(f"unknown sweep parameter {name!r}; choose from {', '.join(PARAMETERS)}")
-        p = PARAMETERS[name]
-        if p.section == "offset":
-            cfg = dataclasses.replace(cfg, initial_offset=tuple(value * x for x in base.initial_offset))
-        else:
-            section = dataclasses.replace(getattr(cfg, p.section), **{p.field: float(value)})
-            cfg = dataclasses.replace(cfg, **{p.section: section})
-    return cfg
+    if OFFSET_SCALE.name in values:
+        scale = values[OFFSET_SCALE.name]
+        cfg = dataclasses.replace(cfg, initial_offset=tuple(scale * x for x in base.initial_offset))
+    return set_parameters(cfg, {k: float(v) for k, v in values.items() if k != OFFSET_SCALE.name})
 
 
 def parse_range(text: str) -> tuple[str, float, float, int | None]:

@@ -41,7 +41,7 @@ TABS = {
         "Switching ψ(s)",
     ),
     "Observer": ("π₁ observer", "π₂ observer", "α observer"),
-    "Plant": ("k_d disturbance", "u model error", "Friction f_r"),
+    "Plant": ("k_d disturbance", "u model error", "f_c Coulomb", "f_v viscous", "Friction f_r"),
     "Presets": ("Preset",),
 }
 """The control panel's tabs (one row) and what each shows."""
@@ -167,7 +167,7 @@ def test_every_control_is_present(ui):
 
     from app.controls import PRESETS, SLIDERS
 
-    specs = {s.label: s for s in SLIDERS}
+    specs = {p.title: p for p in SLIDERS}
     for tab, tab_labels in TABS.items():
         ui.select_tab(tab)
         shown = ui.wait_js(
@@ -179,7 +179,7 @@ def test_every_control_is_present(ui):
         for label in tab_labels:
             if label not in specs:
                 continue
-            spec = specs[label]
+            spec = specs[label].spec
             thumb = ui.js(
                 "(H, t) => { const s = H.row(t)?.querySelector('[role=slider]'); return s && "
                 "[+s.getAttribute('aria-valuemin'), +s.getAttribute('aria-valuemax'), "
@@ -187,7 +187,7 @@ def test_every_control_is_present(ui):
                 label,
             )
             assert thumb is not None, f"no slider in the row {label!r}"
-            default = float(ui.dash.controls.sliders[f"{spec.section}.{spec.name}"].value)
+            default = float(ui.dash.controls.sliders[specs[label].name].value)
             assert thumb[:2] == [spec.lo, spec.hi], label
             assert thumb[2] == pytest.approx(default, abs=spec.step), label
             assert ui.number_value(label) not in (None, ""), label
