@@ -169,7 +169,7 @@ def test_change_robot_swaps_the_arm_and_restarts(model):
 
 def test_references_are_computed_once_per_arm_task_and_grid(model, monkeypatch):
     """Reset, a gain change, a controller change and coming back to a dt reuse the cached reference."""
-    import smc_core.live as live
+    import smc_core.live.run as live
 
     calls = []
     real = live.make_reference
@@ -200,7 +200,7 @@ def test_a_slow_reference_does_not_block_the_simulation_thread(model, monkeypatc
     snapshots still come; the run starts when the reference is there, with a Step sent meanwhile."""
     import threading
 
-    import smc_core.live as live
+    import smc_core.live.run as live
 
     release = threading.Event()
     real = live.make_reference
@@ -252,18 +252,19 @@ def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
     """The window built from cached per-block buckets equals the envelope of the rows it covers,
     as the log grows across block boundaries (each redraw reduces only the open rows)."""
     from smc_core.decimate import envelope
+    from smc_core.live.windows import PlotWindows, plot_columns
 
     config = SimConfig(duration=20.0, dt=1e-3)
-    run = LiveRun(LiveSettings(config=config, plot_window=20.0), model.copy(), playing=False)
+    windows = PlotWindows(150)
     sim = Simulation(config, model)
     stride = -(-20_000 // 75)  # 20 s at 1 ms in buckets for 150 points
     for steps in (3000, 5000, 4100, 7000):
         sim.advance(steps)
-        window = run._window(sim)
+        window = windows.window("usosmo", sim.log, 20.0, config.dt)
         rows = sim.log.matrix()
         start = round(window["t"][0] / config.dt)
         t, columns = envelope(
-            np.arange(start, len(rows)), rows[start:, 0], run._plot_columns(sim.log, rows[start:]), stride
+            np.arange(start, len(rows)), rows[start:, 0], plot_columns(sim.log, rows[start:]), stride
         )
         assert np.array_equal(window["t"], t)
         assert np.array_equal(window["tau"], columns[:, 6:9])

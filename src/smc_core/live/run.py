@@ -1,4 +1,4 @@
-"""A live run for a user interface: the simulation in a background thread, commands in, snapshots out.
+"""LiveRun: the simulation in a background thread, commands in, snapshots out.
 
 The thread owns every Simulation. Other threads never touch them: they `submit` frozen commands,
 which the thread applies between two control steps, and read `snapshot()`, the latest frozen state
@@ -17,183 +17,23 @@ import threading
 import time
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field
-from typing import Literal, NamedTuple
 
 import numpy as np
 
-from .decimate import Fragments, fragments, merge, switch_rate
-from .errors import ConfigError, SimulationDiverged, SmcError
-from .log import CHUNK, RunLog
-from .metrics import LiveMetrics, rms, total_variation_per_second
-from .model import RobotModel
-from .reference import Reference
-from .simulation import ControllerName, SimConfig, Simulation, Snapshot, make_reference
+from ..errors import SimulationDiverged, SmcError
+from ..metrics import LiveMetrics
+from ..model import RobotModel
+from ..reference import Reference
+from ..simulation import SimConfig, Simulation, make_reference
+from .commands import MODES, Apply, ChangeRobot, Command, LiveSettings, Pause, Play, Reset, Step
+from .pacing import steps_due
+from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, robot_key
+from .windows import PlotWindows, window_metrics
 
 log = logging.getLogger(__name__)
 
-Mode = Literal["compare", "smc", "usosmo", "sta", "usosmo_sta", "smc_sta", "all"]
-MODES: dict[str, tuple[ControllerName, ...]] = {
-    "compare": ("smc", "usosmo"),
-    "smc": ("smc",),
-    "usosmo": ("usosmo",),
-    "sta": ("sta",),
-    "usosmo_sta": ("usosmo", "sta"),
-    "smc_sta": ("smc", "sta"),
-    "all": ("smc", "usosmo", "sta"),
-}
-"""Which controllers run in each mode."""
-
-
-@dataclass(frozen=True)
-class LiveSettings:
-    """What the user chose: which controllers run, with what settings, how fast."""
-
-    mode: Mode = "compare"
-    """Which controllers run, side by side from the same start (MODES): "compare" the letter's two,
-    "all" three, a pair with the super-twisting SMC, or one."""
-    config: SimConfig = field(default_factory=SimConfig)
-    """Gains, plant, dt and duration (its `controller` field is ignored: `mode` decides)."""
-    speed: float = 1.0
-    """Simulated seconds per wall second; math.inf runs as fast as the machine allows [-]."""
-    loop: bool = True
-    """Start over when the run reaches its duration (else pause at the end)."""
-    plot_window: float = 5.0
-    """How many of the last seconds the plots show [s]."""
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.mode, str) or self.mode not in MODES:
-            raise ConfigError(f"LiveSettings.mode must be one of {', '.join(MODES)}, got {self.mode!r}")
-        if isinstance(self.speed, bool) or not isinstance(self.speed, (int, float)) or not self.speed > 0:
-            raise ConfigError(f"LiveSettings.speed must be a number > 0, got {self.speed!r}")
-        if isinstance(self.plot_window, bool) or not isinstance(self.plot_window, (int, float)):
-            raise ConfigError(f"LiveSettings.plot_window must be a number, got {self.plot_window!r}")
-        if not 0.01 <= self.plot_window <= MAX_PLOT_WINDOW:
-            raise ConfigError(
-                f"LiveSettings.plot_window must be 0.01 to {MAX_PLOT_WINDOW:g} s, got {self.plot_window!r}"
-            )
-
-
-# Commands: frozen, applied by the simulation thread in the order submitted.
-@dataclass(frozen=True)
-class Apply:
-    """Take these settings. Gains and plant apply live; a new mode, dt or duration restarts the run."""
-
-    settings: LiveSettings
-
-
-@dataclass(frozen=True)
-class Play:
-    """Run (paced)."""
-
-
-@dataclass(frozen=True)
-class Pause:
-    """Stop stepping; the state and plots stay."""
-
-
-@dataclass(frozen=True)
-class Step:
-    """While paused: advance `count` control steps."""
-
-    count: int = 1
-
-
-@dataclass(frozen=True)
-class Reset:
-    """Back to t = 0 with the current settings (also clears a divergence); keeps playing if it was."""
-
-
-@dataclass(frozen=True)
-class ChangeRobot:
-    """Simulate another arm from now on, with these settings (sized for it); restarts the run.
-
-    The submitting thread hands `model` over and must not use it afterwards.
-    """
-
-    model: RobotModel
-    settings: LiveSettings
-
-
-Command = Apply | Play | Pause | Step | Reset | ChangeRobot
-
-MAX_PLOT_WINDOW = 20.0
-"""Longest plot window [s]."""
 REFERENCE_CACHE = 8
 """Joint references kept by a LiveRun (each is 9 floats per control step)."""
-
-Status = Literal["preparing", "running", "paused", "finished", "diverged", "error"]
-
-
-class RunView(NamedTuple):
-    """One controller's part of a snapshot."""
-
-    name: str
-    """Controller short name."""
-    state: Snapshot
-    """Its latest step."""
-    ee: tuple[float, float, float]
-    """End-effector position [m]."""
-    ee_des: tuple[float, float, float]
-    """Target point on the path [m]."""
-    window: dict[str, np.ndarray]
-    """The last plot_window seconds, envelope-decimated for plotting: t, delta, delta_hat, tau,
-    error (|q - q_des|) and estimation_error (|delta - delta_hat|)."""
-    metrics: LiveMetrics
-    """Over the metrics window: rms_error_joint [rad], torque_tv_per_s [N m/s], rms_estimation_error
-    [rad/s^2], switch_rate (sign changes of s per second) [1/s]."""
-
-
-@dataclass(frozen=True)
-class LiveSnapshot:
-    """Everything a view shows, as of one instant of the simulation thread."""
-
-    seq: int
-    """Increases with every publication."""
-    status: Status
-    message: str
-    """A sentence for the status line (why it paused, diverged, ...)."""
-    settings: LiveSettings
-    playing: bool
-    """Whether the user wants it to run (it may still be paused by a divergence)."""
-    t: float
-    """Simulation time [s]."""
-    rtf: float
-    """Measured real-time factor over the last second [-]."""
-    runs: tuple[RunView, ...]
-    path: np.ndarray
-    """The desired end-effector path over the whole run, (M, 3) [m], for drawing."""
-    robot: str
-    """Which arm: the URDF path and the locked joints (changes when the robot does)."""
-    joint_names: tuple[str, ...]
-    """The simulated joints, in the order of every joint vector here."""
-
-
-def robot_key(model: RobotModel) -> str:
-    """Names an arm (its URDF and locked joints) in snapshots, so that a view sees when it changes."""
-    return f"{model.path}{sorted(model.lock.items())}"
-
-
-class LiveEvent(NamedTuple):
-    """Something every viewer should be told once (ordered, never dropped)."""
-
-    kind: Literal["diverged", "error", "info"]
-    message: str
-
-
-def steps_due(wall_elapsed: float, sim_elapsed: float, dt: float, speed: float, max_lag: float = 0.25) -> int:
-    """Control steps to take now so that simulated time keeps up with wall time x speed.
-
-    `wall_elapsed` [s] is the wall time since the pacing anchor and `sim_elapsed` [s] the simulated
-    time since then. Returns -1 when the simulation is more than `max_lag` simulated seconds behind:
-    the machine cannot keep up, and the caller re-anchors instead of racing to catch up.
-    """
-    if speed == math.inf:
-        return 1 << 30
-    behind = speed * wall_elapsed - sim_elapsed
-    if behind > max_lag * max(speed, 1.0):
-        return -1
-    return max(0, int(behind / dt + 1e-9))
 
 
 class LiveRun:
@@ -235,7 +75,7 @@ class LiveRun:
         self._builder = ThreadPoolExecutor(max_workers=1, thread_name_prefix="smc-reference")
         self._deferred: list[Command] = []  # Step commands that came while preparing
         # Plot buckets of each packed log block, per controller, for one (log, stride).
-        self._fragment_cache: dict[str, tuple[tuple, dict[int, Fragments]]] = {}
+        self._plot_windows = PlotWindows(plot_points)
         self._path = np.zeros((0, 3))
         self._seq = 0
         self._published_status: Status | None = None
@@ -541,7 +381,10 @@ class LiveRun:
     def _publish(self) -> None:
         now = time.perf_counter()
         if now - self._last_metrics >= self._metrics_period or self._status != "running":
-            self._metrics = {sim.config.controller: self._window_metrics(sim) for sim in self._sims}
+            self._metrics = {
+                sim.config.controller: window_metrics(sim.log, self._metrics_window, sim.config.dt)
+                for sim in self._sims
+            }
             self._last_metrics = now
         if now - self._last_windows >= self._plot_period or self._status != "running":
             self._windows = {sim.config.controller: self._window(sim) for sim in self._sims}
@@ -564,73 +407,8 @@ class LiveRun:
         )
 
     def _window(self, sim: Simulation) -> dict[str, np.ndarray]:
-        """The last `plot_window` seconds of the log, in at most about plot_points rows.
-
-        Decimated by envelope (each bucket's min and max, buckets anchored to the step index), so
-        that switching at every step shows as the band it fills; a window of at most plot_points
-        steps is every sample. "error" is |q - q_des|, decimated as such. The buckets of the log's
-        packed blocks are computed once and kept (a 20 s window at 0.1 ms is 200 000 rows: only the
-        open rows are reduced at each redraw); the window starts at a whole bucket.
-        """
-        log = sim.log
-        n = log.n
-        count = max(1, round(self._settings.plot_window / sim.config.dt))
-        stride = 1 if count <= self._plot_points else -(-count // (self._plot_points // 2))
-        if stride == 1:
-            rows = log.tail_matrix(count)
-            t, columns = rows[:, 0], self._plot_columns(log, rows)
-        else:
-            blocks, open_rows = log.pieces()
-            total = len(blocks) * CHUNK + len(open_rows)
-            first_bucket = max(0, total - count) // stride
-            key = (id(log), stride)
-            owner, cache = self._fragment_cache.get(sim.config.controller, (None, {}))
-            if owner != key:  # a new log (reset, restart) or another bucket size
-                cache = {}
-                self._fragment_cache[sim.config.controller] = (key, cache)
-            parts = []
-            for i, block in enumerate(blocks):
-                if (i + 1) * CHUNK <= first_bucket * stride:
-                    continue  # wholly before the window
-                if i not in cache:
-                    cache[i] = self._fragments(log, block, i * CHUNK, stride)
-                parts.append(cache[i])
-            parts.append(self._fragments(log, open_rows, len(blocks) * CHUNK, stride))
-            keep = [
-                p._replace(**{f: getattr(p, f)[p.bucket >= first_bucket] for f in p._fields}) for p in parts
-            ]
-            t, columns = merge(keep)
-        return {
-            "t": t,
-            "delta": columns[:, :n],
-            "delta_hat": columns[:, n : 2 * n],
-            "tau": columns[:, 2 * n : 3 * n],
-            "error": columns[:, 3 * n : 4 * n],
-            "estimation_error": columns[:, 4 * n :],
-        }
-
-    @staticmethod
-    def _plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
-        """delta, delta_hat, tau, |q - q_des| and |delta - delta_hat| of log rows, side by side (N, 5n).
-
-        The two distances are taken before decimation, so that each bucket keeps their true extremes.
-        """
-        c = log.columns
-        delta, delta_hat = rows[:, c("delta")], rows[:, c("delta_hat")]
-        return np.hstack(
-            [
-                delta,
-                delta_hat,
-                rows[:, c("tau")],
-                np.abs(rows[:, c("q")] - rows[:, c("q_des")]),
-                np.abs(delta - delta_hat),
-            ]
-        )
-
-    def _fragments(self, log: RunLog, rows: np.ndarray, first_row: int, stride: int) -> Fragments:
-        """Bucket extremes of `rows`, the log's rows from `first_row` on (row k is step k)."""
-        steps = np.arange(first_row, first_row + len(rows))
-        return fragments(steps, rows[:, 0], self._plot_columns(log, rows), stride)
+        name = sim.config.controller
+        return self._plot_windows.window(name, sim.log, self._settings.plot_window, sim.config.dt)
 
     def _view(self, sim: Simulation) -> RunView:
         state = sim.snapshot()
@@ -647,16 +425,3 @@ class LiveRun:
             window,
             self._metrics.get(sim.config.controller, {}),
         )
-
-    def _window_metrics(self, sim: Simulation) -> LiveMetrics:
-        count = min(round(self._metrics_window / sim.config.dt), 20_000)
-        w = sim.log.tail(count, blocks=("q", "q_des", "tau", "delta", "delta_hat", "s"))
-        if len(w["t"]) < 2:
-            return {}
-        out: LiveMetrics = {
-            "rms_error_joint": rms(w["q"] - w["q_des"]).tolist(),
-            "torque_tv_per_s": total_variation_per_second(w["tau"], w["t"]).tolist(),
-            "rms_estimation_error": rms(w["delta"] - w["delta_hat"]).tolist(),
-            "switch_rate": switch_rate(w["s"], w["t"]).tolist(),
-        }
-        return out

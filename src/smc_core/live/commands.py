@@ -1,0 +1,99 @@
+"""What a user interface sends a live run: the settings it chose, and the commands (frozen, applied by
+the simulation thread between two control steps, in the order submitted)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from ..errors import ConfigError
+from ..model import RobotModel
+from ..simulation import ControllerName, SimConfig
+
+MAX_PLOT_WINDOW = 20.0
+"""Longest plot window [s]."""
+
+Mode = Literal["compare", "smc", "usosmo", "sta", "usosmo_sta", "smc_sta", "all"]
+MODES: dict[str, tuple[ControllerName, ...]] = {
+    "compare": ("smc", "usosmo"),
+    "smc": ("smc",),
+    "usosmo": ("usosmo",),
+    "sta": ("sta",),
+    "usosmo_sta": ("usosmo", "sta"),
+    "smc_sta": ("smc", "sta"),
+    "all": ("smc", "usosmo", "sta"),
+}
+"""Which controllers run in each mode."""
+
+
+@dataclass(frozen=True)
+class LiveSettings:
+    """What the user chose: which controllers run, with what settings, how fast."""
+
+    mode: Mode = "compare"
+    """Which controllers run, side by side from the same start (MODES): "compare" the letter's two,
+    "all" three, a pair with the super-twisting SMC, or one."""
+    config: SimConfig = field(default_factory=SimConfig)
+    """Gains, plant, dt and duration (its `controller` field is ignored: `mode` decides)."""
+    speed: float = 1.0
+    """Simulated seconds per wall second; math.inf runs as fast as the machine allows [-]."""
+    loop: bool = True
+    """Start over when the run reaches its duration (else pause at the end)."""
+    plot_window: float = 5.0
+    """How many of the last seconds the plots show [s]."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.mode, str) or self.mode not in MODES:
+            raise ConfigError(f"LiveSettings.mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if isinstance(self.speed, bool) or not isinstance(self.speed, (int, float)) or not self.speed > 0:
+            raise ConfigError(f"LiveSettings.speed must be a number > 0, got {self.speed!r}")
+        if isinstance(self.plot_window, bool) or not isinstance(self.plot_window, (int, float)):
+            raise ConfigError(f"LiveSettings.plot_window must be a number, got {self.plot_window!r}")
+        if not 0.01 <= self.plot_window <= MAX_PLOT_WINDOW:
+            raise ConfigError(
+                f"LiveSettings.plot_window must be 0.01 to {MAX_PLOT_WINDOW:g} s, got {self.plot_window!r}"
+            )
+
+
+# Commands: frozen, applied by the simulation thread in the order submitted.
+@dataclass(frozen=True)
+class Apply:
+    """Take these settings. Gains and plant apply live; a new mode, dt or duration restarts the run."""
+
+    settings: LiveSettings
+
+
+@dataclass(frozen=True)
+class Play:
+    """Run (paced)."""
+
+
+@dataclass(frozen=True)
+class Pause:
+    """Stop stepping; the state and plots stay."""
+
+
+@dataclass(frozen=True)
+class Step:
+    """While paused: advance `count` control steps."""
+
+    count: int = 1
+
+
+@dataclass(frozen=True)
+class Reset:
+    """Back to t = 0 with the current settings (also clears a divergence); keeps playing if it was."""
+
+
+@dataclass(frozen=True)
+class ChangeRobot:
+    """Simulate another arm from now on, with these settings (sized for it); restarts the run.
+
+    The submitting thread hands `model` over and must not use it afterwards.
+    """
+
+    model: RobotModel
+    settings: LiveSettings
+
+
+Command = Apply | Play | Pause | Step | Reset | ChangeRobot
