@@ -17,6 +17,7 @@ from smc_core import (
     make_reference,
 )
 from smc_core.batch import BatchSimulation
+from smc_core.external import Kick
 from smc_core.metrics import summarize
 
 BASE = SimConfig(duration=2.5)
@@ -43,6 +44,7 @@ VARIANTS = [
         smc=SmcGains(beta=(8.0, 10.0, 12.0), rho=(0.1, 0.3, 0.2), boundary_layer=(0.0, 0.02, 0.0)),
         observer=ObserverGains(pi1=(10.0, 12.0, 8.0), alpha=(10.0, 5.0, 11.0)),
     ),
+    dataclasses.replace(BASE, kicks=(Kick(1.0, 2, 0.3), Kick(1.5, None, -0.1))),
 ]
 
 

@@ -6,7 +6,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from smc_core.decimate import envelope, switch_rate
+from smc_core.decimate import envelope
+from smc_core.metrics import switch_rate
 
 
 def test_a_switching_signal_keeps_its_band_where_striding_aliases_it():

@@ -7,6 +7,9 @@ import numpy as np
 
 from smc_core.log import RunLog
 
+CSV = 1 + 8 * 2
+"""A CSV row of a 2-joint log: t and 8 blocks (q .. tau_ext, v; not the inner x2, nu), then ee."""
+
 
 def _log(rows: np.ndarray, *, has_estimate: bool) -> RunLog:
     log = RunLog(2, "usosmo" if has_estimate else "smc", has_estimate=has_estimate)
@@ -20,33 +23,33 @@ def _read(text: str) -> list[list[str]]:
 
 
 def test_csv_reads_back_every_float_bit_for_bit():
-    """Values over 30 decades, subnormals, -0.0 and the largest float survive the text form."""
+    """Values over 600 decades, subnormals, -0.0 and the largest float survive the text form."""
     rng = np.random.default_rng(1)
-    rows = rng.standard_normal((300, 13)) * 10.0 ** rng.integers(-300, 300, (300, 13))
+    rows = rng.standard_normal((300, 21)) * 10.0 ** rng.integers(-300, 300, (300, 21))
     rows[0, 1:4] = (-0.0, 5e-324, 1.7976931348623157e308)
     ee = rng.standard_normal((300, 3))
     log = _log(rows, has_estimate=True)
     cells = _read(log.to_csv_text(ee, ee))
     assert cells[0] == log.csv_header()
     back = np.array([[float(c) for c in r] for r in cells[1:]])
-    assert back.tobytes() == np.hstack([rows, ee, ee]).tobytes()
+    assert back.tobytes() == np.hstack([rows[:, :CSV], ee, ee]).tobytes()
 
 
 def test_an_unused_estimate_is_left_empty_and_the_other_columns_stay_in_place():
-    rows = np.arange(5 * 13, dtype=float).reshape(5, 13) / 7
+    rows = np.arange(5 * 21, dtype=float).reshape(5, 21) / 7
     cells = _read(_log(rows, has_estimate=False).to_csv_text(np.zeros((5, 3)), np.ones((5, 3))))
     hat = [i for i, name in enumerate(cells[0]) if name.startswith("delta_hat")]
     assert hat == [9, 10]
     for r, row in zip(cells[1:], rows, strict=True):
         assert r[9] == r[10] == ""
-        kept = [float(c) for i, c in enumerate(r[:13]) if i not in hat]
-        assert kept == np.delete(row, hat).tolist()
-        assert r[13:] == ["0.0"] * 3 + ["1.0"] * 3
+        kept = [float(c) for i, c in enumerate(r[:CSV]) if i not in hat]
+        assert kept == np.delete(row[:CSV], hat).tolist()
+        assert r[CSV:] == ["0.0"] * 3 + ["1.0"] * 3
 
 
 def test_a_non_finite_value_is_written_as_python_writes_it():
     """The fast formatter has no text for inf or nan; such a block keeps them (not as empty)."""
-    rows = np.ones((3, 13))
+    rows = np.ones((3, 21))
     rows[1, 2], rows[2, 5] = np.inf, np.nan
     cells = _read(_log(rows, has_estimate=True).to_csv_text(np.zeros((3, 3)), np.zeros((3, 3))))
     assert cells[2][2] == "inf" and cells[3][5] == "nan" and cells[1][2] == "1.0"

@@ -44,3 +44,34 @@ def test_summarize_refuses_a_run_shorter_than_the_window():
     z = np.zeros((2, 1))
     with pytest.raises(ConfigError, match=r"no samples at t >= 2\.0 s"):
         summarize(t, z, z, z, np.zeros((2, 3)), np.zeros((2, 3)))
+
+
+def test_reach_time_is_when_s_enters_the_band_for_good():
+    """Joint 1 enters at 0.3 s and leaves again briefly at 0.5 s (its reaching time is after that
+    last excursion), joint 2 never leaves, joint 3 is outside at the end."""
+    from smc_core.metrics import reach_time
+
+    t = np.arange(10) * 0.1
+    s = np.full((10, 3), 0.001)
+    s[:3, 0], s[5, 0] = 1.0, -0.05
+    s[9, 2] = 0.2
+    assert reach_time(t, s, threshold=0.03) == [pytest.approx(0.6), 0.0, None]
+
+
+def test_the_letters_runs_reach_the_surface_and_slide_in_their_bands(model, default_reference):
+    """At the defaults every joint of each law reaches |s| < 0.03 rad/s within 0.5 s and stays;
+    the SMC's large switching gain reaches first and chatters in the widest band."""
+    import dataclasses
+
+    from smc_core import SimConfig, Simulation
+    from smc_core.metrics import sliding_metrics
+
+    runs = {}
+    for name in ("smc", "usosmo", "sta"):
+        cfg = dataclasses.replace(SimConfig(duration=4.0), controller=name)
+        log = Simulation(cfg, model, default_reference).run()
+        runs[name] = sliding_metrics(log.array("t"), log.array("s"))
+    for name, m in runs.items():
+        assert all(r is not None and 0.0 < r < 0.5 for r in m["reach_time"]), (name, m["reach_time"])
+    assert max(runs["smc"]["reach_time"]) < min(runs["usosmo"]["reach_time"])
+    assert min(runs["smc"]["max_abs_s"]) > 10 * max(runs["usosmo"]["max_abs_s"] + runs["sta"]["max_abs_s"])

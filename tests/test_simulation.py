@@ -197,7 +197,7 @@ def test_the_laws_take_any_joint_count_and_batch(n, B):
     params = laws.params_for(
         n, B, beta=beta, gamma=gamma, width=width, K=K, uses=np.broadcast_to(uses, (n, B))
     )
-    work = np.zeros((9, n, B))
+    work = np.zeros((laws.WORK_ROWS, n, B))
     laws.control(2, ref, state, params, work)
     q_des, v_des, a_des = (ref[i, 2][:, None] for i in range(3))
     e_dot = state[laws.V] - v_des
@@ -211,8 +211,8 @@ def test_the_compiled_laws_refuse_wrong_shapes_in_words():
     """The compiled code checks no bounds itself: a mis-shaped array is a ValueError, not a crash."""
     from smc_core import laws
 
-    state, params, work = np.zeros((5, 3, 1)), laws.params_for(3), np.zeros((9, 3, 1))
-    with pytest.raises(ValueError, match="1 \\+ 6n"):
+    state, params, work = np.zeros((5, 3, 1)), laws.params_for(3), np.zeros((laws.WORK_ROWS, 3, 1))
+    with pytest.raises(ValueError, match="1 \\+ 10n"):
         laws.observe(state, params, work, 1e-3, 0.0, np.zeros(7))
     with pytest.raises(ValueError, match="same"):
         laws.control(0, np.zeros((3, 5, 3)), state, laws.params_for(2), work)

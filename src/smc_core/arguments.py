@@ -15,6 +15,8 @@ from pathlib import Path
 from . import parameters, robots, sweep
 from .batch import METRIC_NAMES
 from .controllers import REGISTRY
+from .errors import ConfigError
+from .external import Kick, parse_kick
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .parameters import PARAMETERS
@@ -51,6 +53,13 @@ def _vector(text: str) -> tuple[float, ...]:
 def _gain(text: str) -> float | tuple[float, ...]:
     """One number for every joint, or comma-separated values, one per joint."""
     return _vector(text) if "," in text else _float(text)
+
+
+def _kick(text: str) -> Kick:
+    try:
+        return parse_kick(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _locks(text: str) -> dict[str, float]:
@@ -126,6 +135,15 @@ def _common(p: argparse.ArgumentParser) -> None:
     )
     plant = p.add_argument_group("plant")
     plant.add_argument("--no-friction", action="store_true", help="turn the friction f_r off")
+    plant.add_argument(
+        "--kick",
+        type=_kick,
+        action="append",
+        default=[],
+        metavar="T:JOINT:IMPULSE",
+        help="a torque impulse [N m s] on the true plant at T [s], on JOINT (from 1) or all, "
+        "over one control step; repeatable (e.g. --kick 5:2:0.5 --kick 8:all:-0.2)",
+    )
     gains = p.add_argument_group(
         "controller and observer gains (defaults: the letter's Table 1, or the arm's; "
         "each takes one value or one per joint, comma-separated)"
@@ -262,6 +280,7 @@ def config_from_args(
         duration=args.duration,
         substeps=args.substeps,
         initial_offset=args.initial_offset if args.initial_offset is not None else base.initial_offset,
+        kicks=tuple(args.kick),
         max_speed=args.max_speed,
         task=task,
         plant=dataclasses.replace(base.plant, friction=not args.no_friction),

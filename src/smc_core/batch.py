@@ -21,6 +21,7 @@ import numpy as np
 
 from . import laws
 from .errors import ConfigError
+from .external import kick_torques
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .reference import Reference
@@ -113,8 +114,13 @@ class BatchSimulation:
         self._waves = dist.waves(sub_t)  # (steps * n_sub, n)
         self._max_speed = first.max_speed
         self._ref = np.stack([self.reference.q, self.reference.v, self.reference.a])
-        self._work = np.zeros((9, n, B))
+        self._work = np.zeros((laws.WORK_ROWS, n, B))
         self._no_row = np.zeros(0)
+        # External torques: each variant's kicks, as (n, B) columns by control step.
+        self._kicks: dict[int, np.ndarray] = {}
+        for col, c in enumerate(configs):
+            for k, tau in kick_torques(c.kicks, n, dt, first.steps).items():
+                self._kicks.setdefault(k, np.zeros((n, B)))[:, col] += tau
         self._offsets = np.array([c.initial_offset for c in configs], dtype=float).T  # (n, B)
         self._ee_des = self.model.ee_positions(self.reference.q[: first.steps])
         self._buf = {k: np.zeros((n, B), order="F") for k in ("q", "v", "a", "tau", "acc", "tau_eff")}
@@ -170,6 +176,9 @@ class BatchSimulation:
         before = state.copy()  # a variant that stops here keeps its last sane state
         active = self.active
 
+        # 0. External torque on the true plant (only kicks: a batch has no push).
+        if self._kicks:
+            work[laws.EXT] = self._kicks.get(k, 0.0)
         # 1. Controller (eq. 9 or 12).
         laws.control(k, self._ref, state, params, work)
         b["q"][:] = state[laws.Q]

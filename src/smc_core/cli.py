@@ -29,6 +29,7 @@ from .arguments import config_from_args, parser, robot_from_args
 from .controllers import REGISTRY
 from .errors import ConfigError, SmcError
 from .experiment import RunResult, run_controllers
+from .metrics import REACH_THRESHOLD
 from .model import RobotModel
 from .simulation import ControllerName, SimConfig
 
@@ -50,6 +51,10 @@ def _table(results: list[RunResult]) -> str:
         lines.append(f"  torque variation [N m/s]   {vec(m['torque_tv_per_s'])}")
         if "rms_estimation_error" in m:
             lines.append(f"  RMS delta error [rad/s^2]  {vec(m['rms_estimation_error'])}")
+        reach = " ".join("      n/a" if x is None else f"{x:9.3f}" for x in m.get("reach_time", []))
+        lines.append(f"  reaching time [s]          {reach}  (|s| < {REACH_THRESHOLD:g} rad/s from then on)")
+        lines.append(f"  max |s| [rad/s]            {vec(m.get('max_abs_s', []))}")
+        lines.append(f"  switching [1/s]            {vec(m.get('switch_rate', []))}")
     return "\n".join(lines)
 
 

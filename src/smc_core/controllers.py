@@ -185,7 +185,7 @@ def commanded_acceleration(
         switching=laws.SWITCHINGS[gains.switching],
         lambda1=np.broadcast_to(np.asarray(lambda1, dtype=float), (n,)),
     )
-    work = np.zeros((9, *state.shape[1:]))
+    work = np.zeros((laws.WORK_ROWS, *state.shape[1:]))
     reference = np.stack([np.broadcast_to(np.asarray(r, dtype=float), (n,)) for r in ref])[:, None, :]
     laws.control(0, reference, state, params, work)
     return work[laws.A].T.reshape(shape), work[laws.S].T.reshape(shape)

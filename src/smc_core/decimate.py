@@ -94,21 +94,3 @@ def envelope(step: np.ndarray, t: np.ndarray, Y: np.ndarray, stride: int) -> tup
     if stride <= 1 or len(t) < 3:
         return t, Y
     return merge([fragments(step, t, Y, stride)])
-
-
-def switch_rate(s: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Sign changes of each column of s (N, n) per second over the span of t [1/s].
-
-    A zero between two signs counts as one change; a run that sits at exactly zero counts none.
-    """
-    s = np.asarray(s, dtype=float)
-    t = np.asarray(t, dtype=float)
-    span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
-    if span <= 0.0:
-        return np.zeros(s.shape[1] if s.ndim > 1 else 1)
-    signs = np.sign(s)
-    out = np.empty(signs.shape[1])
-    for j in range(signs.shape[1]):
-        nonzero = signs[:, j][signs[:, j] != 0]
-        out[j] = np.count_nonzero(nonzero[1:] != nonzero[:-1]) / span
-    return out

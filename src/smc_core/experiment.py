@@ -23,7 +23,7 @@ import numpy as np
 from . import laws
 from .errors import SimulationDiverged
 from .log import RunLog
-from .metrics import STEADY_STATE_FROM, RunMetrics, summarize
+from .metrics import STEADY_STATE_FROM, RunMetrics, sliding_metrics, summarize
 from .model import RobotModel
 from .reference import Reference
 from .simulation import ControllerName, SimConfig, Simulation, make_reference
@@ -77,6 +77,7 @@ def run_metrics(
         else {"t": diverged.t, "joint": diverged.joint + 1, "value": _json_float(diverged.value)}
     )
     t = log.array("t")
+    out.update(sliding_metrics(t, log.array("s"), t_from=metrics_from))
     if not np.any(t >= metrics_from):
         out["rms_error_joint"], out["max_error_joint"] = [], []
         out["rms_error_cartesian"], out["torque_tv_per_s"] = [], []

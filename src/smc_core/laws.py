@@ -8,7 +8,9 @@ arrays with one column per variant (B = 1 for a single run, B variants for the b
 
     state  (5, n, B)   Q, V, X2 (the observer's x2_hat), DH (its delta_hat), NU (the super-twisting
                        law's integral term)
-    work   (9, n, B)   A (a_cmd), S (s), TAU, TE (effective torque), ACC, DELTA, Q0, V0, QD (q_des)
+    work   (11, n, B)  A (a_cmd), S (s), TAU, TE (effective torque), ACC, DELTA, Q0, V0, QD (q_des),
+                       EXT (an external torque on the true plant: a kick or a push), NU0 (nu at the
+                       step's start)
     params (17, n, B)  the gains and plant terms, rows named below (built by `pack_params`)
     ref    (3, N, n)   q_des, v_des, a_des on the control instants
 
@@ -33,7 +35,8 @@ OBSERVER_BOUND = 1e100
 
 # Rows of the state, work and params arrays.
 Q, V, X2, DH, NU = range(5)
-A, S, TAU, TE, ACC, DELTA, Q0, V0, QD = range(9)
+A, S, TAU, TE, ACC, DELTA, Q0, V0, QD, EXT, NU0 = range(11)
+WORK_ROWS = 11
 (BETA, GAMMA, WIDTH, K, USES, KD, PGAIN, EXPONENT, COULOMB, VISCOUS, INV_1U, ALPHA, K1, K2,
  LAMBDA1, LAMBDA2_DT, SWITCHING) = range(17)  # fmt: skip
 PARAMS = ("beta", "gamma", "width", "K", "uses", "kd", "pgain", "exponent", "coulomb", "viscous",
@@ -41,14 +44,16 @@ PARAMS = ("beta", "gamma", "width", "K", "uses", "kd", "pgain", "exponent", "cou
 """The params rows, in order (see `pack_params`)."""
 SWITCHINGS = {"sign": 0.0, "tanh": 1.0, "fraction": 2.0}
 """The switching functions psi(s) a law can use, by name, as the SWITCHING param holds them."""
+ROW_BLOCKS = ("q", "q_des", "tau", "delta", "delta_hat", "s", "tau_ext", "v", "x2", "nu")
+"""The blocks of n values of a log row after t, in the order `observe` writes them (RunLog's)."""
 
 
 @njit(cache=True)
 def _check(state, params, work) -> None:
     """The compiled code does not check bounds: refuse arrays of the wrong shapes here, in words."""
     n, B = state.shape[1], state.shape[2]
-    if state.shape[0] != 5 or params.shape[0] != len(PARAMS) or work.shape[0] != 9:
-        raise ValueError("laws: state, params and work need 5, 17 and 9 rows")
+    if state.shape[0] != 5 or params.shape[0] != len(PARAMS) or work.shape[0] != WORK_ROWS:
+        raise ValueError("laws: state, params and work need 5, 17 and 11 rows")
     if params.shape[1] != n or params.shape[2] != B or work.shape[1] != n or work.shape[2] != B:
         raise ValueError("laws: state, params and work need the same (n, B)")
 
@@ -93,7 +98,7 @@ def control(k, ref, state, params, work):
     with K = delta + rho and uses = 0 for the conventional SMC (eq. 12), K = rho and uses = 1 for
     the USOSMO-SMC (eq. 9), and K = 0 with lambda1, lambda2 > 0 for the super-twisting SMC
     (Levant's second-order algorithm on the letter's s: continuous, nu integrates psi(s)). Writes A
-    and S, and keeps q, v of the step's start in Q0, V0 and the step's q_des in QD.
+    and S, and keeps q, v, nu of the step's start in Q0, V0, NU0 and the step's q_des in QD.
     """
     _check(state, params, work)
     n, B = state.shape[1], state.shape[2]
@@ -117,6 +122,7 @@ def control(k, ref, state, params, work):
                 - params[USES, j, b] * state[DH, j, b]
             )
             state[NU, j, b] = nu + params[LAMBDA2_DT, j, b] * psi
+            work[NU0, j, b] = nu
             work[S, j, b] = s
             work[Q0, j, b] = q
             work[V0, j, b] = v
@@ -125,10 +131,11 @@ def control(k, ref, state, params, work):
 
 @njit(cache=True)
 def plant_input(wave, tau, state, params, work):
-    """Step 2, per sub-step: TE = (tau - tau_d - f_r) / (1 + u), the torque that gives the true q''
-    through the nominal aba (docs/letter.md §1), with tau_d = k_d (wave + g [q]^p) and
-    f_r = coulomb sign(v) + viscous v. `wave` is the disturbance's time part now, (n,); `tau` the
-    torque rnea gave, (n,) or (n, B) (kept in TAU)."""
+    """Step 2, per sub-step: TE = (tau + tau_ext - tau_d - f_r) / (1 + u), the torque that gives the
+    true q'' through the nominal aba (docs/letter.md §1), with tau_d = k_d (wave + g [q]^p),
+    f_r = coulomb sign(v) + viscous v and tau_ext the external torque in EXT (0 unless kicked or
+    pushed: it acts on the true plant only, and the controller does not know it). `wave` is the
+    disturbance's time part now, (n,); `tau` the torque rnea gave, (n,) or (n, B) (kept in TAU)."""
     _check(state, params, work)
     n, B = state.shape[1], state.shape[2]
     if wave.shape[0] != n or tau.size != n * B:
@@ -142,7 +149,7 @@ def plant_input(wave, tau, state, params, work):
             friction = params[COULOMB, j, b] * sign_v + params[VISCOUS, j, b] * v
             position = params[PGAIN, j, b] * math.copysign(abs(q) ** params[EXPONENT, j, b], q)
             tau_d = params[KD, j, b] * (wave[j] + position)
-            work[TE, j, b] = (work[TAU, j, b] - tau_d - friction) * params[INV_1U, j, b]
+            work[TE, j, b] = (work[TAU, j, b] + work[EXT, j, b] - tau_d - friction) * params[INV_1U, j, b]
 
 
 @njit(cache=True)
@@ -174,13 +181,14 @@ def observe(state, params, work, dt, t, row) -> bool:
         x2_hat += dt (a_cmd + delta_hat) + k1 Psi1(e),   delta_hat += k2 Psi2(e)
 
     with k1 = dt pi1 and k2 = dt pi2. False if an estimate left OBSERVER_BOUND (or is not finite).
-    A single run (B = 1) passes its log row, 1 + 6n floats, to fill: t (the step's time), then
-    q, q_des, tau, delta and the delta_hat the controller used, and s (RunLog's columns).
+    A single run (B = 1) passes its log row, 1 + 10n floats, to fill: t (the step's time), then per
+    ROW_BLOCKS the step's start q, q_des, tau, delta, the delta_hat the controller used, s, the
+    external torque, and v, x2_hat and nu at the step's start (from which the run can resume).
     """
     _check(state, params, work)
     n, B = state.shape[1], state.shape[2]
-    if row.shape[0] and (B != 1 or row.shape[0] != 1 + 6 * n):
-        raise ValueError("laws.observe: a log row is for one variant, 1 + 6n floats")
+    if row.shape[0] and (B != 1 or row.shape[0] != 1 + 10 * n):
+        raise ValueError("laws.observe: a log row is for one variant, 1 + 10n floats")
     ok = True
     if row.shape[0]:
         row[0] = t
@@ -196,6 +204,10 @@ def observe(state, params, work, dt, t, row) -> bool:
                 row[1 + 3 * n + j] = delta
                 row[1 + 4 * n + j] = state[DH, j, b]
                 row[1 + 5 * n + j] = work[S, j, b]
+                row[1 + 6 * n + j] = work[EXT, j, b]
+                row[1 + 7 * n + j] = v0
+                row[1 + 8 * n + j] = state[X2, j, b]
+                row[1 + 9 * n + j] = work[NU0, j, b]
             e = v0 - state[X2, j, b]
             alpha = params[ALPHA, j, b]
             state[X2, j, b] += dt * (a_cmd + state[DH, j, b]) + params[K1, j, b] * psi1(e, alpha)
@@ -232,8 +244,8 @@ def columns(x, n: int) -> np.ndarray:
 
 def warm_up() -> None:
     """Load (or compile) every law now: a process that forks workers does it once, before."""
-    state, params, work = np.zeros((5, 1, 1)), params_for(1), np.zeros((9, 1, 1))
+    state, params, work = np.zeros((5, 1, 1)), params_for(1), np.zeros((WORK_ROWS, 1, 1))
     control(0, np.zeros((3, 1, 1)), state, params, work)
     plant_input(np.zeros(1), np.zeros(1), state, params, work)
     integrate(state, np.zeros(1), 1e-3, 1.0)
-    observe(state, params, work, 1e-3, 0.0, np.zeros(7))
+    observe(state, params, work, 1e-3, 0.0, np.zeros(11))

@@ -1,10 +1,12 @@
 """RunLog: the append-only record of a run, one row per control step, and its CSV form.
 
-A row is one flat tuple of 1 + 6n floats: (t, q1..qn, q_des1..n, tau1..n, delta1..n, delta_hat1..n,
-s1..n). Rows are appended as tuples (cheap for the simulation's hot loop) and packed into float64
-blocks of `CHUNK` rows as they fill, so that a run holds (1 + 6n) x 8 bytes per step (152 B for three
-joints) instead of a few kilobytes of Python objects. Another thread may read (`tail`, `copy`,
-`array`) while the simulation appends: the packed blocks and the open list are published together.
+A row is one flat tuple of 1 + 10n floats: t, then n values of each block of `laws.ROW_BLOCKS`
+(q, q_des, tau, delta, delta_hat, s, tau_ext, v, x2, nu: the last three with q and delta_hat are
+the state the run can resume from). Rows are appended as tuples (cheap for the simulation's hot
+loop) and packed into float64 blocks of `CHUNK` rows as they fill, so that a run holds (1 + 10n) x 8
+bytes per step (248 B for three joints) instead of a few kilobytes of Python objects. Another
+thread may read (`tail`, `copy`, `array`) while the simulation appends: the packed blocks and the
+open list are published together.
 """
 
 from __future__ import annotations
@@ -18,9 +20,12 @@ import numpy as np
 import orjson
 
 from ._files import write_atomic
+from .laws import ROW_BLOCKS
 
-_BLOCKS = ("q", "q_des", "tau", "delta", "delta_hat", "s")
+_BLOCKS = ROW_BLOCKS
 """Per-joint column blocks, in the order of a row after t."""
+CSV_BLOCKS = ("q", "q_des", "tau", "delta", "delta_hat", "s", "tau_ext", "v")
+"""The blocks a CSV holds (x2 and nu are the observer's and the law's inner state)."""
 
 CHUNK = 4096
 """Rows per packed block."""
@@ -43,14 +48,14 @@ class RunLog:
         """Short name of the controller that produced it."""
         self.has_estimate = has_estimate
         """Whether delta_hat fed the controller (the CSV leaves it empty otherwise)."""
-        self.width = 1 + 6 * n
+        self.width = 1 + len(_BLOCKS) * n
         """Floats per row."""
         self._open: list[Sequence[float]] = []
         self._state: tuple[tuple[np.ndarray, ...], list[Sequence[float]]] = ((), self._open)
         self._cache: tuple[int, np.ndarray] | None = None
 
     def append(self, row: Sequence[float]) -> None:
-        """Add one row: a flat sequence of 1 + 6n floats (t, then each block's n values)."""
+        """Add one row: a flat sequence of 1 + 10n floats (t, then each block's n values)."""
         rows = self._open
         rows.append(row)
         if len(rows) >= CHUNK:
@@ -66,12 +71,22 @@ class RunLog:
         out._state = (blocks, out._open)
         return out
 
+    def head(self, count: int) -> RunLog:
+        """A log of the first `count` rows (a run resumed from step `count` continues it)."""
+        data = self.matrix()[: max(0, count)]
+        out = RunLog(self.n, self.controller, has_estimate=self.has_estimate)
+        full = len(data) // CHUNK * CHUNK
+        blocks = tuple(data[i : i + CHUNK].copy() for i in range(0, full, CHUNK))
+        out._open = [tuple(row) for row in data[full:].tolist()]
+        out._state = (blocks, out._open)
+        return out
+
     def __len__(self) -> int:
         blocks, rows = self._state
         return len(blocks) * CHUNK + len(rows)
 
     def matrix(self) -> np.ndarray:
-        """Every row as one (N, 1 + 6n) float64 array (cached until the next append)."""
+        """Every row as one (N, 1 + 10n) float64 array (cached until the next append)."""
         blocks, rows = self._state
         count = len(blocks) * CHUNK + len(rows)
         if self._cache is None or self._cache[0] != count:
@@ -98,7 +113,7 @@ class RunLog:
         """Every row as (packed blocks, the open rows): block i holds rows i CHUNK .. (i+1) CHUNK - 1.
 
         Packed blocks never change (a caller may cache what it derives from one); the open rows
-        are a fresh (m, 1 + 6n) array. Safe while another thread appends.
+        are a fresh (m, 1 + 10n) array. Safe while another thread appends.
         """
         blocks, rows = self._state
         rows = rows[:]
@@ -109,7 +124,7 @@ class RunLog:
         return self._columns(name)
 
     def tail_matrix(self, count: int) -> np.ndarray:
-        """The last `count` rows as one (m, 1 + 6n) array, m <= count (only the blocks that hold
+        """The last `count` rows as one (m, 1 + 10n) array, m <= count (only the blocks that hold
         them are touched). Safe while another thread appends."""
         packed, rows = self._state
         rows = rows[:]
@@ -131,9 +146,10 @@ class RunLog:
         return out
 
     def csv_header(self) -> list[str]:
-        """CSV column names: t, q1..qn, q_des1.., tau1.., delta1.., delta_hat1.., s1.., x..z_des."""
+        """CSV column names: t, q1..qn, q_des1.., tau1.., delta1.., delta_hat1.., s1.., tau_ext1..,
+        v1.., then x, y, z, x_des, y_des, z_des."""
         cols = ["t"]
-        for name in _BLOCKS:
+        for name in CSV_BLOCKS:
             cols += [f"{name}{j + 1}" for j in range(self.n)]
         return [*cols, "x", "y", "z", "x_des", "y_des", "z_des"]
 
@@ -153,11 +169,12 @@ class RunLog:
         """
         data = self.matrix()
         ee, ee_des = np.asarray(ee, dtype=float), np.asarray(ee_des, dtype=float)
-        hat = self._columns("delta_hat")
+        keep = np.concatenate([[0], *(np.arange(c.start, c.stop) for c in map(self._columns, CSV_BLOCKS))])
+        hat = self._columns("delta_hat")  # (the CSV blocks lead the row: its columns are the CSV's)
         f.write(",".join(self.csv_header()) + "\n")
         for start in range(0, len(data), CSV_ROWS):
             stop = min(start + CSV_ROWS, len(data))
-            block = np.hstack([data[start:stop], ee[start:stop], ee_des[start:stop]])
+            block = np.hstack([data[start:stop, keep], ee[start:stop], ee_des[start:stop]])
             f.write(_format_rows(block, None if self.has_estimate else hat))
 
     def write_csv(self, path: str | Path, ee: np.ndarray, ee_des: np.ndarray) -> None:

@@ -13,6 +13,10 @@ from .errors import ConfigError
 
 STEADY_STATE_FROM = 2.0
 """Steady-state metrics use t >= this [s] (docs/letter.md §4)."""
+REACH_THRESHOLD = 0.03
+"""|s| below which a joint counts as on the sliding surface [rad/s]: above the conventional SMC's
+discrete chattering band at dt = 1 ms (|s| up to (delta + rho) dt, 0.015-0.023 rad/s measured) and
+3 % of the letter's initial |s| (about 1 rad/s)."""
 
 
 class Metrics(TypedDict, total=False):
@@ -31,6 +35,18 @@ class Metrics(TypedDict, total=False):
     """RMS of delta - delta_hat, when the observer fed the law [rad/s^2]."""
 
 
+class SlidingMetrics(TypedDict, total=False):
+    """How the run slides (`sliding_metrics`), one value per joint each."""
+
+    reach_time: list[float | None]
+    """The first t after which |s| stays below REACH_THRESHOLD to the end of the log [s]; 0 if it
+    never left the band, None (null) if it is outside at the end."""
+    max_abs_s: list[float]
+    """Largest |s| in the steady state [rad/s]."""
+    switch_rate: list[float]
+    """Sign changes of s per second in the steady state [1/s]."""
+
+
 class Divergence(TypedDict):
     """Where a run blew up: time [s], joint (1-based) and the value it reached."""
 
@@ -39,7 +55,7 @@ class Divergence(TypedDict):
     value: float | str
 
 
-class RunMetrics(Metrics, total=False):
+class RunMetrics(Metrics, SlidingMetrics, total=False):
     """metrics.json's entry for one controller: the metrics with how they were taken."""
 
     steps: int
@@ -62,12 +78,17 @@ class LiveMetrics(TypedDict, total=False):
     """[rad/s^2]"""
     switch_rate: list[float]
     """Sign changes of s per second [1/s]."""
+    max_abs_s: list[float]
+    """Largest |s| [rad/s]."""
+    reach_time: list[float | None]
+    """Reaching time of the current run (see SlidingMetrics) [s]."""
 
 
 def metric(record: Metrics | RunMetrics | LiveMetrics, name: str) -> list[float]:
-    """One metric of a record by its name (a table's row), [] if the record has none."""
+    """One metric of a record by its name (a table's row), [] if the record has none; a value
+    that is None (a joint not yet reaching) is nan."""
     value = dict(record).get(name, [])
-    return value if isinstance(value, list) else []
+    return [float("nan") if x is None else x for x in value] if isinstance(value, list) else []
 
 
 def rms(x: np.ndarray) -> np.ndarray:
@@ -126,3 +147,53 @@ def summarize(
     if delta is not None and delta_hat is not None:
         out["rms_estimation_error"] = rms((delta - delta_hat)[m]).tolist()
     return out
+
+
+def switch_rate(s: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Sign changes of each column of s (N, n) per second over the span of t [1/s].
+
+    A zero between two signs counts as one change; a run that sits at exactly zero counts none.
+    """
+    s = np.asarray(s, dtype=float)
+    t = np.asarray(t, dtype=float)
+    span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    if span <= 0.0:
+        return np.zeros(s.shape[1] if s.ndim > 1 else 1)
+    signs = np.sign(s)
+    out = np.empty(signs.shape[1])
+    for j in range(signs.shape[1]):
+        nonzero = signs[:, j][signs[:, j] != 0]
+        out[j] = np.count_nonzero(nonzero[1:] != nonzero[:-1]) / span
+    return out
+
+
+def reach_time(t: np.ndarray, s: np.ndarray, threshold: float = REACH_THRESHOLD) -> list[float | None]:
+    """Per joint, the first t after which |s| stays below `threshold` to the end of the samples:
+    the time of the sample after the last one at or above it; t[0] if none is; None if the last
+    sample is (the joint is not on the surface at the end) [s]."""
+    t = np.asarray(t, dtype=float)
+    outside = np.abs(np.asarray(s, dtype=float)) >= threshold
+    out: list[float | None] = []
+    for j in range(outside.shape[1]):
+        idx = np.flatnonzero(outside[:, j])
+        if len(idx) == 0:
+            out.append(float(t[0]) if len(t) else 0.0)
+        elif idx[-1] == len(t) - 1:
+            out.append(None)
+        else:
+            out.append(float(t[idx[-1] + 1]))
+    return out
+
+
+def sliding_metrics(
+    t: np.ndarray, s: np.ndarray, *, t_from: float = STEADY_STATE_FROM, threshold: float = REACH_THRESHOLD
+) -> SlidingMetrics:
+    """reach_time over the whole log, and max_abs_s and switch_rate over t >= t_from (empty lists
+    when no sample is that late)."""
+    m = steady_state(t, t_from)
+    steady = m.any()
+    return {
+        "reach_time": reach_time(t, s, threshold),
+        "max_abs_s": max_abs(np.asarray(s)[m]).tolist() if steady else [],
+        "switch_rate": switch_rate(np.asarray(s)[m], np.asarray(t)[m]).tolist() if steady else [],
+    }

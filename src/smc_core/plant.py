@@ -168,7 +168,7 @@ def effective_torque(
     )
     state = np.zeros((5, n, 1))
     state[laws.Q, :, 0], state[laws.V, :, 0] = q, v
-    work = np.zeros((9, n, 1))
+    work = np.zeros((laws.WORK_ROWS, n, 1))
     laws.plant_input(np.asarray(wave, dtype=float), np.asarray(tau, dtype=float), state, params, work)
     return work[laws.TE, :, 0].copy()
 

@@ -29,6 +29,7 @@ from . import _validate as check
 from . import laws
 from .controllers import CONTROLLERS, SmcGains
 from .errors import ConfigError, SimulationDiverged
+from .external import Kick, Push, kick_torques
 from .ik import DEFAULT_SEED, joint_reference
 from .log import RunLog
 from .model import RobotModel
@@ -73,6 +74,8 @@ class SimConfig:
     """Model error, friction and disturbance of the true robot."""
     task: CartesianTask | JointTask = field(default_factory=CartesianTask)
     """The end-effector path, or a joint-space task."""
+    kicks: tuple[Kick, ...] = ()
+    """Torque impulses on the true plant during the run (`external.Kick`)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, str) or self.controller not in CONTROLLERS:
@@ -83,6 +86,8 @@ class SimConfig:
             raise ConfigError(f"SimConfig.task must be a CartesianTask or a JointTask, got {self.task!r}")
         if self.posture is not None:
             check.numbers("SimConfig", "posture", self.posture)
+        if not isinstance(self.kicks, tuple) or not all(isinstance(k, Kick) for k in self.kicks):
+            raise ConfigError(f"SimConfig.kicks must be a tuple of Kick, got {self.kicks!r}")
         for name, kind in (("smc", SmcGains), ("observer", ObserverGains), ("plant", PlantSettings)):
             if not isinstance(getattr(self, name), kind):
                 raise ConfigError(f"SimConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
@@ -220,8 +225,12 @@ class Simulation:
         self.uses_observer = CONTROLLERS[config.controller].uses_observer
         """Whether the estimate feeds the control law (the USOSMO-SMC)."""
         self._ref = np.stack([reference.q, reference.v, reference.a])  # (3, N, n), as laws take it
-        self._work = np.zeros((9, n, 1))
-        self._row = np.zeros(1 + 6 * n)
+        self._work = np.zeros((laws.WORK_ROWS, n, 1))
+        self._row = np.zeros(1 + len(laws.ROW_BLOCKS) * n)
+        self.push: Push | None = None
+        """A spring pulling the end effector (the live run's push), or None; read every step."""
+        self.push_force = np.zeros(3)
+        """The push's force at the last step [N] (for drawing it)."""
         self._set_config(config)
         self.reset()
 
@@ -240,6 +249,11 @@ class Simulation:
         self.diverged: SimulationDiverged | None = None
         """Set once the loop has diverged; every later step raises it again."""
         self._last: tuple[np.ndarray, ...] = (np.zeros(n),) * 4
+        self._live_kicks: dict[int, np.ndarray] = {}
+        """Kicks given during the run (`kick`), by control step."""
+        self._ext_set = False
+        """Whether the EXT row holds a nonzero torque from the last step."""
+        self._kicks = dict(self._config_kicks)
 
     @property
     def q(self) -> np.ndarray:
@@ -283,8 +297,55 @@ class Simulation:
 
     def _set_config(self, config: SimConfig) -> None:
         """Keep config and the params array the laws take (computed once, not per step)."""
+        n = self.model.n
+        self._config_kicks = kick_torques(config.kicks, n, config.dt, config.steps)
         self.config = config
-        self._params = laws.pack_params(step_params(config, self.model.n), self.model.n, 1)
+        self._params = laws.pack_params(step_params(config, n), n, 1)
+        if hasattr(self, "_live_kicks"):
+            self._merge_kicks()
+
+    def _merge_kicks(self) -> None:
+        kicks = dict(self._config_kicks)
+        for k, tau in self._live_kicks.items():
+            kicks[k] = kicks[k] + tau if k in kicks else tau
+        self._kicks = kicks
+
+    def kick(self, joint: int | None, impulse: float) -> None:
+        """A torque impulse [N m s] on joint `joint` (from 1; None for all) over the next step."""
+        tau = Kick(self.t, joint, impulse).torque(self.model.n, self.config.dt)
+        if self.k < self.config.steps:
+            prev = self._live_kicks.get(self.k)
+            self._live_kicks[self.k] = tau if prev is None else prev + tau
+            self._merge_kicks()
+
+    def resume_from(self, k: int) -> None:
+        """Go back to the start of control step k (0 <= k <= the steps taken), as the log holds it,
+        and forget the later steps: the run continues from there (with the settings now in force;
+        with the same settings, it repeats the forgotten steps to the bit)."""
+        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= len(self.log):
+            raise ConfigError(f"can resume from a step 0 .. {len(self.log)}, got {k!r}")
+        if k == len(self.log):
+            return
+        row = self.log.matrix()[k]
+        c = self.log.columns
+        for index, block in (
+            (laws.Q, "q"),
+            (laws.V, "v"),
+            (laws.X2, "x2"),
+            (laws.DH, "delta_hat"),
+            (laws.NU, "nu"),
+        ):
+            self._state[index, :, 0] = row[c(block)]
+        if k > 0:
+            prev = self.log.matrix()[k - 1]
+            self._last = tuple(prev[c(b)].copy() for b in ("tau", "delta", "delta_hat", "s"))
+        else:
+            self._last = (np.zeros(self.model.n),) * 4
+        self.log = self.log.head(k)
+        self.k = k
+        self.diverged = None
+        self._live_kicks = {i: tau for i, tau in self._live_kicks.items() if i < k}
+        self._merge_kicks()
 
     def step(self) -> None:
         """Advance one control step and log it; raises SimulationDiverged when the loop blows up."""
@@ -309,12 +370,25 @@ class Simulation:
         q, v, delta_hat = state[laws.Q, :, 0], state[laws.V, :, 0], state[laws.DH, :, 0]
         a_cmd, tau_eff = work[laws.A, :, 0], work[laws.TE, :, 0]
         q0, v0 = work[laws.Q0, :, 0], work[laws.V0, :, 0]
+        ext, kicks, push, model = work[laws.EXT, :, 0], self._kicks, self.push, self.model
         row = self._row
         append = self.log.append
         k = self.k
         stop = min(k + count, cfg.steps)
         try:
             while k < stop:
+                # 0. External torque on the true plant (external.py): a kick at this step, a push.
+                kicked = kicks.get(k) if kicks else None
+                if push is not None:
+                    pulled, self.push_force = push.force(model, q, v)
+                    ext[:] = pulled if kicked is None else pulled + kicked
+                    self._ext_set = True
+                elif kicked is not None:
+                    ext[:] = kicked
+                    self._ext_set = True
+                elif self._ext_set:
+                    ext[:] = 0.0
+                    self._ext_set = False
                 # 1. Controller (eq. 9 or 12): a_cmd and s, then tau = rnea(q, v, a_cmd).
                 control(k, ref, state, params, work)
                 tau = rnea(q, v, a_cmd)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..decimate import Fragments, fragments, merge, switch_rate
+from ..decimate import Fragments, fragments, merge
 from ..log import CHUNK, RunLog
-from ..metrics import LiveMetrics, rms, total_variation_per_second
+from ..metrics import LiveMetrics, rms, switch_rate, total_variation_per_second
 
 
 class PlotWindows:
