@@ -244,6 +244,11 @@ class RobotModel:
         """A model with its own workspace (pinocchio data are not shareable between threads)."""
         return RobotModel(self.path, ee_frame=self.ee_frame, lock=self.lock)
 
+    def ee_body_mass(self) -> float:
+        """The mass of the body the end-effector frame is on (its joint's link, with the links
+        fixed to it) [kg]: what MuJoCo's viewer critically damps its perturbation spring for."""
+        return float(self.model.inertias[self.model.frames[self.ee_id].parentJoint].mass)
+
     def inertia(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia matrix H0(q), full and symmetric [kg m^2]."""
         H = pin.crba(self.model, self.data, q)

@@ -96,4 +96,49 @@ class ChangeRobot:
     settings: LiveSettings
 
 
-Command = Apply | Play | Pause | Step | Reset | ChangeRobot
+@dataclass(frozen=True)
+class Kick:
+    """A torque impulse on every arm's true plant over its next control step (`external.Kick`)."""
+
+    joint: int | None = None
+    """Which joint, from 1; None for all."""
+    impulse: float = 0.5
+    """[N m s]"""
+
+
+@dataclass(frozen=True)
+class Pull:
+    """Pull every arm's end effector towards `target` with a spring (`external.Push`), or let go
+    (target None). Every arm is pulled alike: `target` is in each arm's own base frame."""
+
+    target: tuple[float, float, float] | None
+    """[m], or None to let go."""
+    stiffness: float = 100.0
+    """k [N/m]; the damping is critical for the arm's whole mass."""
+
+
+@dataclass(frozen=True)
+class Seek:
+    """While paused: show the run at time t (the arms, plots and readouts of that step). Play goes
+    on from the live end; `Resume` goes on from the shown instant."""
+
+    t: float
+    """[s], clamped to the run so far."""
+
+
+@dataclass(frozen=True)
+class Resume:
+    """Branch: forget the steps after the shown instant and run on from it (with the settings now)."""
+
+
+@dataclass(frozen=True)
+class Pin:
+    """Keep the current run's logs as a reference: the plots draw it faintly, the metrics compare."""
+
+
+@dataclass(frozen=True)
+class Unpin:
+    """Drop the pinned run."""
+
+
+Command = Apply | Play | Pause | Step | Reset | ChangeRobot | Kick | Pull | Seek | Resume | Pin | Unpin

@@ -21,19 +21,41 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 
 from ..errors import SimulationDiverged, SmcError
+from ..external import Push
+from ..log import RunLog
 from ..metrics import LiveMetrics
 from ..model import RobotModel
 from ..reference import Reference
-from ..simulation import SimConfig, Simulation, make_reference
-from .commands import MODES, Apply, ChangeRobot, Command, LiveSettings, Pause, Play, Reset, Step
+from ..simulation import SimConfig, Simulation, Snapshot, make_reference
+from .commands import (
+    MODES,
+    Apply,
+    ChangeRobot,
+    Command,
+    Kick,
+    LiveSettings,
+    Pause,
+    Pin,
+    Play,
+    Pull,
+    Reset,
+    Resume,
+    Seek,
+    Step,
+    Unpin,
+)
 from .pacing import steps_due
 from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, robot_key
-from .windows import PlotWindows, window_metrics
+from .windows import PlotWindows, ReachTracker, aligned, phase_trail, window_metrics
 
 log = logging.getLogger(__name__)
 
 REFERENCE_CACHE = 8
 """Joint references kept by a LiveRun (each is 9 floats per control step)."""
+PHASE_POINTS = 240
+"""States in a phase-plane trail."""
+EE_TRAIL = (4.0, 100)
+"""While scrubbing, the end-effector trail: its length [s] and points."""
 
 
 class LiveRun:
@@ -83,6 +105,15 @@ class LiveRun:
         self._metrics: dict[str, LiveMetrics] = {}
         self._last_metrics = -math.inf
         self._rtf_samples: deque[tuple[float, float]] = deque(maxlen=64)
+        self._shown: int | None = None
+        """While scrubbing, the step shown (its row of every log); None: the live end."""
+        self._pull: Pull | None = None
+        self._pinned: dict[str, RunLog] | None = None
+        self._pinned_at: float | None = None
+        self._pinned_windows: dict[str, dict[str, np.ndarray]] = {}
+        self._pinned_metrics: dict[str, LiveMetrics] = {}
+        self._phases: dict[str, dict[str, np.ndarray]] = {}
+        self._reach = ReachTracker()
         self._thread = threading.Thread(target=self._main, name="smc-live", daemon=True)
 
     # -- the interface other threads use -------------------------------------------------------
@@ -196,6 +227,8 @@ class LiveRun:
                 self._model = cmd.model
                 self._export_model = cmd.model.copy()
             self._settings = cmd.settings
+            self._pull = None
+            self._pinned = self._pinned_at = None  # another arm's run compares with nothing here
             self._rebuild()
         elif isinstance(cmd, Apply):
             if len(cmd.settings.config.initial_offset) != self._model.n:
@@ -217,6 +250,7 @@ class LiveRun:
                     sim.configure(dataclasses.replace(new.config, controller=sim.config.controller))
         elif isinstance(cmd, Play):
             self._playing = True
+            self._shown = None  # on from the live end
             if self._status in ("paused", "finished"):
                 if self._status == "finished":
                     self._reset()
@@ -229,11 +263,48 @@ class LiveRun:
             if self._status == "preparing" and self._building is not None:
                 self._deferred.append(cmd)  # applied once the reference is there
             elif self._status in ("paused", "finished") and not self._playing:
+                if self._shown is not None:  # replaying: forward through the log, then on
+                    shown = self._shown + max(1, int(cmd.count))
+                    self._shown = shown if shown < len(self._sims[0].log) else None
+                    return
                 if self._status == "finished":
                     self._reset()
                     self._set_status("paused", "paused")
                 self._step_all(max(1, int(cmd.count)))
+        elif isinstance(cmd, Kick):
+            try:
+                for sim in self._sims:
+                    sim.kick(cmd.joint, float(cmd.impulse))
+            except (SmcError, TypeError, ValueError) as exc:
+                self._events.append(LiveEvent("info", f"kick refused: {exc}"))
+        elif isinstance(cmd, Pull):
+            try:
+                self._set_pull(cmd if cmd.target is not None else None)
+            except (SmcError, TypeError, ValueError) as exc:
+                self._events.append(LiveEvent("info", f"push refused: {exc}"))
+        elif isinstance(cmd, Seek):
+            if self._sims and not self._running():
+                count = len(self._sims[0].log)
+                t = float(cmd.t) if math.isfinite(float(cmd.t)) else 0.0
+                k = min(max(round(t / self._dt()), 0), count)
+                self._shown = k if k < count else None
+        elif isinstance(cmd, Resume):
+            if self._shown is not None:
+                for sim in self._sims:
+                    sim.resume_from(self._shown)
+                self._shown = None
+                self._metrics, self._windows = {}, {}
+            self._apply(Play())
+        elif isinstance(cmd, Pin):
+            if self._sims:
+                self._pinned = {sim.config.controller: sim.log.copy() for sim in self._sims}
+                self._pinned_at = self._t()
+                self._pinned_metrics = {}
+        elif isinstance(cmd, Unpin):
+            self._pinned = self._pinned_at = None
+            self._pinned_windows, self._pinned_metrics = {}, {}
         elif isinstance(cmd, Reset):
+            self._shown = None
             if self._status in ("diverged", "error") or not self._sims:
                 self._rebuild()
             else:
@@ -299,12 +370,27 @@ class LiveRun:
         with self._lock:
             self._sims = sims
             self._path = path
+        self._shown = None
+        self._set_pull(self._pull)  # a push in progress goes on on the new arms
         self._metrics = {}
         self._windows = {}
         self._rtf_samples.clear()
         self._set_status("running" if self._playing else "paused", "" if self._playing else "paused")
 
+    def _set_pull(self, pull: Pull | None) -> None:
+        """Every arm's push: a spring to pull.target (the same in each arm's frame), or none."""
+        push = None
+        if pull is not None and pull.target is not None:
+            x, y, z = (float(c) for c in pull.target)
+            push = Push((x, y, z), float(pull.stiffness), self._model.ee_body_mass())
+        self._pull = pull
+        for sim in self._sims:
+            sim.push = push
+            if push is None:
+                sim.push_force = np.zeros(3)
+
     def _reset(self) -> None:
+        self._shown = None
         for sim in self._sims:
             sim.reset()
         self._metrics = {}
@@ -378,50 +464,112 @@ class LiveRun:
                 self._sims = []
             self._publish()
 
+    def _end(self) -> int | None:
+        """Rows the views cover: up to the shown step (its row included) while scrubbing, else all."""
+        return None if self._shown is None else self._shown + 1
+
     def _publish(self) -> None:
         now = time.perf_counter()
+        end, dt = self._end(), self._dt()
+        pinned = self._pinned or {}
         if now - self._last_metrics >= self._metrics_period or self._status != "running":
-            self._metrics = {
-                sim.config.controller: window_metrics(sim.log, self._metrics_window, sim.config.dt)
-                for sim in self._sims
-            }
+            self._metrics = {}
+            for sim in self._sims:
+                name = sim.config.controller
+                m = window_metrics(sim.log, self._metrics_window, dt, end)
+                m["reach_time"] = self._reach.reach_time(name, sim.log, dt, end)
+                self._metrics[name] = m
+                if name in pinned:
+                    pin_end = min(end if end is not None else len(sim.log), len(pinned[name]))
+                    self._pinned_metrics[name] = window_metrics(
+                        pinned[name], self._metrics_window, dt, pin_end
+                    )
             self._last_metrics = now
         if now - self._last_windows >= self._plot_period or self._status != "running":
             self._windows = {sim.config.controller: self._window(sim) for sim in self._sims}
+            self._phases = {
+                sim.config.controller: phase_trail(
+                    sim.log, sim.reference.v, dt, self._settings.plot_window, PHASE_POINTS, end
+                )
+                for sim in self._sims
+            }
+            self._pinned_windows = {}
+            for sim in self._sims:
+                name = sim.config.controller
+                if name in pinned:
+                    pin_end = min(end if end is not None else len(sim.log), len(pinned[name]))
+                    w = self._plot_windows.window(
+                        f"pinned {name}", pinned[name], self._settings.plot_window, dt, pin_end
+                    )
+                    self._pinned_windows[name] = aligned(self._windows[name]["t"], w)
             self._last_windows = now
         runs = tuple(self._view(sim) for sim in self._sims)
         self._seq += 1
         self._published_status = self._status
+        t_end = self._t()
         self._snapshot = LiveSnapshot(
             self._seq,
             self._status,
             self._message,
             self._settings,
             self._playing,
-            self._t(),
+            t_end if self._shown is None else self._shown * dt,
             self._rtf() if self._running() else 0.0,
             runs,
             self._path,
             robot_key(self._model),
             self._model.joint_names,
+            t_end,
+            self._shown is not None,
+            self._pinned_at if self._pinned is not None else None,
         )
 
     def _window(self, sim: Simulation) -> dict[str, np.ndarray]:
         name = sim.config.controller
-        return self._plot_windows.window(name, sim.log, self._settings.plot_window, sim.config.dt)
+        return self._plot_windows.window(
+            name, sim.log, self._settings.plot_window, sim.config.dt, self._end()
+        )
 
     def _view(self, sim: Simulation) -> RunView:
-        state = sim.snapshot()
-        window = self._windows.get(sim.config.controller)
+        name = sim.config.controller
+        window = self._windows.get(name)
         if window is None:
-            window = self._windows[sim.config.controller] = self._window(sim)
+            window = self._windows[name] = self._window(sim)
+        ee_trail = None
+        if self._shown is None:
+            state = sim.snapshot()
+            last = sim.log.tail_matrix(1)
+            tau_ext = tuple(last[0, sim.log.columns("tau_ext")].tolist()) if len(last) else ()
+            ref_k = min(sim.k, sim.config.steps - 1)
+        else:
+            k = self._shown
+            rows = sim.log.matrix()
+            row, c = rows[k], sim.log.columns
+            state = Snapshot(
+                k,
+                k * sim.config.dt,
+                *(tuple(row[c(b)].tolist()) for b in ("q", "v", "q_des", "tau", "delta", "delta_hat", "s")),
+            )
+            tau_ext = tuple(row[c("tau_ext")].tolist())
+            ref_k = k
+            seconds, points = EE_TRAIL
+            first = max(0, k + 1 - round(seconds / sim.config.dt))
+            every = max(1, (k + 1 - first) // points)
+            ee_trail = self._model.ee_positions(rows[first : k + 1 : every, c("q")])
         q = np.array(state.q)
-        ref_k = min(sim.k, sim.config.steps - 1)
         return RunView(
-            sim.config.controller,
+            name,
             state,
             tuple(self._model.ee_position(q).tolist()),
             tuple(self._model.ee_position(sim.reference.q[ref_k]).tolist()),
             window,
-            self._metrics.get(sim.config.controller, {}),
+            self._metrics.get(name, {}),
+            self._phases.get(name, {}),
+            tau_ext,
+            tuple(sim.push_force.tolist())
+            if sim.push is not None and self._shown is None
+            else (0.0, 0.0, 0.0),
+            self._pinned_windows.get(name),
+            self._pinned_metrics.get(name, {}),
+            ee_trail,
         )

@@ -31,7 +31,21 @@ class RunView(NamedTuple):
     error (|q - q_des|) and estimation_error (|delta - delta_hat|)."""
     metrics: LiveMetrics
     """Over the metrics window: rms_error_joint [rad], torque_tv_per_s [N m/s], rms_estimation_error
-    [rad/s^2], switch_rate (sign changes of s per second) [1/s]."""
+    [rad/s^2], switch_rate (sign changes of s per second) [1/s], max_abs_s [rad/s]; and reach_time
+    over the run so far [s]."""
+    phase: dict[str, np.ndarray]
+    """The phase-plane trail over the plot window, oldest first and ending at the shown instant:
+    t [s], e = q - q_des [rad] and e_dot = v - v_des [rad/s], (m, n) each."""
+    tau_ext: tuple[float, ...]
+    """The external torque (a kick or a push) of the shown step [N m]."""
+    push_force: tuple[float, float, float]
+    """The push's spring force on the end effector [N] (zero without one)."""
+    pinned: dict[str, np.ndarray] | None
+    """The pinned run's window on this window's instants (nan where it has none), if one is pinned."""
+    pinned_metrics: LiveMetrics
+    """The pinned run's metrics over the same stretch of time."""
+    ee_trail: np.ndarray | None
+    """While scrubbing: the end effector's last seconds up to the shown instant, (m, 3) [m]."""
 
 
 @dataclass(frozen=True)
@@ -47,7 +61,7 @@ class LiveSnapshot:
     playing: bool
     """Whether the user wants it to run (it may still be paused by a divergence)."""
     t: float
-    """Simulation time [s]."""
+    """The instant shown [s]: how far the run has got, or an earlier one while scrubbing."""
     rtf: float
     """Measured real-time factor over the last second [-]."""
     runs: tuple[RunView, ...]
@@ -57,6 +71,12 @@ class LiveSnapshot:
     """Which arm: the URDF path and the locked joints (changes when the robot does)."""
     joint_names: tuple[str, ...]
     """The simulated joints, in the order of every joint vector here."""
+    t_end: float = 0.0
+    """How far the run has got [s] (t is less while scrubbing)."""
+    scrubbing: bool = False
+    """Whether a past instant is shown (paused, after a Seek)."""
+    pinned_at: float | None = None
+    """How long the pinned run had run when pinned [s], or None when none is pinned."""
 
 
 def robot_key(model: RobotModel) -> str:

@@ -6,7 +6,15 @@ import numpy as np
 
 from ..decimate import Fragments, fragments, merge
 from ..log import CHUNK, RunLog
-from ..metrics import LiveMetrics, rms, switch_rate, total_variation_per_second
+from ..metrics import (
+    REACH_THRESHOLD,
+    LiveMetrics,
+    max_abs,
+    reach_time,
+    rms,
+    switch_rate,
+    total_variation_per_second,
+)
 
 
 class PlotWindows:
@@ -25,18 +33,23 @@ class PlotWindows:
         self._cache: dict[str, tuple[tuple, dict[int, Fragments]]] = {}
         """Per controller: (log id, stride) and the buckets of each packed block."""
 
-    def window(self, name: str, log: RunLog, seconds: float, dt: float) -> dict[str, np.ndarray]:
-        """The last `seconds` of `log` (controller `name`, control period `dt`): t, delta, delta_hat,
-        tau, error (|q - q_des|) and estimation_error (|delta - delta_hat|)."""
+    def window(
+        self, name: str, log: RunLog, seconds: float, dt: float, end: int | None = None
+    ) -> dict[str, np.ndarray]:
+        """The `seconds` of `log` (controller `name`, control period `dt`) that end at row `end`
+        (exclusive; None: the newest): t, delta, delta_hat, tau, error (|q - q_des|) and
+        estimation_error (|delta - delta_hat|)."""
         n = log.n
         count = max(1, round(seconds / dt))
         stride = 1 if count <= self.points else -(-count // (self.points // 2))
         if stride == 1:
-            rows = log.tail_matrix(count)
+            rows = _rows(log, count, end)
             t, columns = rows[:, 0], plot_columns(log, rows)
         else:
             blocks, open_rows = log.pieces()
             total = len(blocks) * CHUNK + len(open_rows)
+            if end is not None:
+                total = min(total, end)
             first_bucket = max(0, total - count) // stride
             key = (id(log), stride)
             owner, cache = self._cache.get(name, (None, {}))
@@ -45,16 +58,22 @@ class PlotWindows:
                 self._cache[name] = (key, cache)
             parts = []
             for i, block in enumerate(blocks):
-                if (i + 1) * CHUNK <= first_bucket * stride:
-                    continue  # wholly before the window
-                if i not in cache:
-                    cache[i] = _fragments(log, block, i * CHUNK, stride)
-                parts.append(cache[i])
-            parts.append(_fragments(log, open_rows, len(blocks) * CHUNK, stride))
+                start = i * CHUNK
+                if start + CHUNK <= first_bucket * stride or start >= total:
+                    continue  # wholly outside the window
+                if start + CHUNK <= total:
+                    if i not in cache:
+                        cache[i] = _fragments(log, block, start, stride)
+                    parts.append(cache[i])
+                else:  # the block the window ends in (scrubbing back): not kept
+                    parts.append(_fragments(log, block[: total - start], start, stride))
+            start = len(blocks) * CHUNK
+            if total > start:
+                parts.append(_fragments(log, open_rows[: total - start], start, stride))
             keep = [
                 p._replace(**{f: getattr(p, f)[p.bucket >= first_bucket] for f in p._fields}) for p in parts
             ]
-            t, columns = merge(keep)
+            t, columns = merge(keep) if keep else (np.empty(0), np.empty((0, 5 * n)))
         return {
             "t": t,
             "delta": columns[:, :n],
@@ -63,6 +82,46 @@ class PlotWindows:
             "error": columns[:, 3 * n : 4 * n],
             "estimation_error": columns[:, 4 * n :],
         }
+
+
+def aligned(t: np.ndarray, other: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """`other` (a window of another log) on the instants `t`: its value where it has that instant,
+    nan elsewhere (windows of one dt and length share their bucket instants)."""
+    t_other = other["t"]
+    idx = np.minimum(np.searchsorted(t_other, t), max(len(t_other) - 1, 0))
+    ok = (idx < len(t_other)) & (t_other[idx] == t) if len(t_other) else np.zeros(len(t), bool)
+    out = {"t": t}
+    for key, values in other.items():
+        if key == "t":
+            continue
+        column = np.full((len(t), values.shape[1]), np.nan)
+        column[ok] = values[idx[ok]]
+        out[key] = column
+    return out
+
+
+def _rows(log: RunLog, count: int, end: int | None) -> np.ndarray:
+    """The `count` rows of `log` that end at row `end` (exclusive; None: the newest)."""
+    return log.tail_matrix(count) if end is None else log.matrix()[max(0, end - count) : end]
+
+
+def phase_trail(
+    log: RunLog, v_des: np.ndarray, dt: float, seconds: float, points: int, end: int | None = None
+) -> dict[str, np.ndarray]:
+    """The phase-plane trail over the `seconds` that end at row `end` (None: the newest): every k-th
+    row, so that at most `points` remain, ending with the last (each a real state of the run, not
+    an envelope): t, e = q - q_des and e_dot = v - v_des, with `v_des` the reference's v (N, n)."""
+    rows = _rows(log, max(1, round(seconds / dt)), end)
+    if len(rows) > points:
+        every = -(-len(rows) // points)
+        rows = rows[(len(rows) - 1) % every :: every]
+    c = log.columns
+    steps = np.clip(np.rint(rows[:, 0] / dt).astype(int), 0, len(v_des) - 1)
+    return {
+        "t": rows[:, 0],
+        "e": rows[:, c("q")] - rows[:, c("q_des")],
+        "e_dot": rows[:, c("v")] - v_des[steps],
+    }
 
 
 def plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
@@ -89,16 +148,49 @@ def _fragments(log: RunLog, rows: np.ndarray, first_row: int, stride: int) -> Fr
     return fragments(steps, rows[:, 0], plot_columns(log, rows), stride)
 
 
-def window_metrics(log: RunLog, seconds: float, dt: float) -> LiveMetrics:
-    """The live metrics over the last `seconds` of `log` (at most 20 000 steps): rms_error_joint
-    [rad], torque_tv_per_s [N m/s], rms_estimation_error [rad/s^2], switch_rate [1/s]."""
-    count = min(round(seconds / dt), 20_000)
-    w = log.tail(count, blocks=("q", "q_des", "tau", "delta", "delta_hat", "s"))
-    if len(w["t"]) < 2:
+def window_metrics(log: RunLog, seconds: float, dt: float, end: int | None = None) -> LiveMetrics:
+    """The live metrics over the `seconds` of `log` that end at row `end` (None: the newest; at most
+    20 000 steps): rms_error_joint [rad], torque_tv_per_s [N m/s], rms_estimation_error [rad/s^2],
+    switch_rate [1/s] and max_abs_s [rad/s]."""
+    rows = _rows(log, min(round(seconds / dt), 20_000), end)
+    if len(rows) < 2:
         return {}
+    c = log.columns
+    t, s = rows[:, 0], rows[:, c("s")]
     return {
-        "rms_error_joint": rms(w["q"] - w["q_des"]).tolist(),
-        "torque_tv_per_s": total_variation_per_second(w["tau"], w["t"]).tolist(),
-        "rms_estimation_error": rms(w["delta"] - w["delta_hat"]).tolist(),
-        "switch_rate": switch_rate(w["s"], w["t"]).tolist(),
+        "rms_error_joint": rms(rows[:, c("q")] - rows[:, c("q_des")]).tolist(),
+        "torque_tv_per_s": total_variation_per_second(rows[:, c("tau")], t).tolist(),
+        "rms_estimation_error": rms(rows[:, c("delta")] - rows[:, c("delta_hat")]).tolist(),
+        "switch_rate": switch_rate(s, t).tolist(),
+        "max_abs_s": max_abs(s).tolist(),
     }
+
+
+class ReachTracker:
+    """The reaching time (`metrics.reach_time`) of growing logs, updated from their new rows only."""
+
+    def __init__(self, threshold: float = REACH_THRESHOLD) -> None:
+        self.threshold = threshold
+        self._state: dict[str, tuple[int, int, np.ndarray]] = {}
+        """Per controller: (log id, rows seen, index of the last row outside the band per joint)."""
+
+    def reach_time(self, name: str, log: RunLog, dt: float, end: int | None = None) -> list[float | None]:
+        """Per joint [s], as `metrics.reach_time` of the rows before `end` (None: all)."""
+        if end is not None and end < len(log):  # scrubbing back: from the whole log, once
+            s = log.matrix()[:end, log.columns("s")]
+            return reach_time(np.arange(end) * dt, s, self.threshold) if end else []
+        total = len(log)
+        owner, seen, last = self._state.get(name, (None, 0, np.full(log.n, -1)))
+        if owner != id(log) or seen > total:
+            seen, last = 0, np.full(log.n, -1)
+        if total > seen:
+            s = log.tail_matrix(total - seen)[:, log.columns("s")]
+            outside = np.abs(s) >= self.threshold
+            for j in range(log.n):
+                idx = np.flatnonzero(outside[:, j])
+                if len(idx):
+                    last[j] = seen + idx[-1]
+        self._state[name] = (id(log), total, last)
+        if total == 0:
+            return []
+        return [None if k == total - 1 else (k + 1) * dt for k in last.tolist()]

@@ -1,0 +1,120 @@
+"""The live run's instruments: kick and push the arm, scrub back and resume, pin and compare."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from waiting import wait_for
+
+from smc_core import SimConfig, Simulation
+from smc_core.external import Kick as KickAt
+from smc_core.live import Kick, LiveRun, LiveSettings, Pin, Pull, Reset, Resume, Seek, Step, Unpin
+
+SHORT = SimConfig(duration=3.0)
+
+
+@pytest.fixture
+def paused(model):
+    run = LiveRun(LiveSettings(config=SHORT), model.copy(), playing=False).start()
+    wait_for(lambda: run.snapshot() is not None and run.snapshot().status == "paused")
+    yield run
+    run.stop()
+
+
+def _at(run: LiveRun, step: int):
+    return wait_for(lambda: (s := run.snapshot()) and s.runs and s.t_end == pytest.approx(step * 1e-3) and s)
+
+
+def test_a_kick_in_the_live_run_logs_what_the_same_kick_headless_logs(paused, model, default_reference):
+    """Step to 0.6 s, kick joint 2 with 0.4 N m s, step on: each controller's log equals a headless
+    run with --kick 0.6:2:0.4, to the bit."""
+    paused.submit(Step(600))
+    _at(paused, 600)
+    paused.submit(Kick(2, 0.4))
+    paused.submit(Step(400))
+    _at(paused, 1000)
+    live = {sim.config.controller: sim.log.matrix() for sim in paused._sims}
+    for name, rows in live.items():
+        cfg = dataclasses.replace(SHORT, controller=name, kicks=(KickAt(0.6, 2, 0.4),))
+        sim = Simulation(cfg, model, default_reference)
+        sim.advance(1000)
+        assert np.array_equal(sim.log.matrix(), rows), name
+        assert rows[600, sim.log.columns("tau_ext")].tolist() == [0.0, 400.0, 0.0]
+
+
+def test_a_pull_pushes_every_arm_and_letting_go_stops(paused, model):
+    paused.submit(Step(100))
+    snap = _at(paused, 100)
+    target = np.array(snap.runs[0].ee) + [0.0, 0.0, 0.08]
+    paused.submit(Pull(tuple(target.tolist()), stiffness=300.0))
+    paused.submit(Step(200))
+    snap = _at(paused, 300)
+    for run in snap.runs:
+        assert np.linalg.norm(run.push_force) > 1.0 and np.abs(run.tau_ext).max() > 0.1, run.name
+    paused.submit(Pull(None))
+    paused.submit(Step(5))
+    snap = _at(paused, 305)
+    assert all(r.tau_ext == (0.0, 0.0, 0.0) and r.push_force == (0.0, 0.0, 0.0) for r in snap.runs)
+
+
+def test_scrubbing_shows_the_logged_state_and_resume_branches_from_it(paused):
+    paused.submit(Step(800))
+    _at(paused, 800)
+    paused.submit(Seek(0.25))
+    snap = wait_for(lambda: (s := paused.snapshot()).scrubbing and s)
+    assert snap.t == pytest.approx(0.25) and snap.t_end == pytest.approx(0.8)
+    for run in snap.runs:
+        sim = next(s for s in paused._sims if s.config.controller == run.name)
+        assert run.state.q == tuple(sim.log.array("q")[250].tolist())
+        assert run.window["t"][-1] == pytest.approx(0.25) and run.phase["t"][-1] == pytest.approx(0.25)
+        assert run.ee_trail is not None and len(run.ee_trail) > 10
+    paused.submit(Step(10))  # forward through the log, not simulating
+    snap = wait_for(lambda: (s := paused.snapshot()).t == pytest.approx(0.26) and s)
+    assert snap.t_end == pytest.approx(0.8)
+    paused.submit(Resume())
+    wait_for(lambda: (s := paused.snapshot()) and not s.scrubbing and s.playing)
+    assert min(len(sim.log) for sim in paused._sims) < 800  # the later steps were forgotten
+
+
+def test_a_pinned_run_repeated_with_the_same_settings_draws_on_itself(paused):
+    """Pin after 1.5 s, Reset and run again: the pinned trace is the current one wherever both
+    exist, and the metrics' ratio is 1."""
+    paused.submit(Step(1500))
+    _at(paused, 1500)
+    paused.submit(Pin())
+    paused.submit(Reset())
+    paused.submit(Step(1200))
+    snap = _at(paused, 1200)
+    assert snap.pinned_at == pytest.approx(1.5)
+    for run in snap.runs:
+        assert run.pinned is not None
+        same = ~np.isnan(run.pinned["tau"][:, 0])
+        assert same.sum() > 0.9 * len(same)
+        assert np.array_equal(run.pinned["tau"][same], run.window["tau"][same])
+        assert run.pinned_metrics["rms_error_joint"] == run.metrics["rms_error_joint"]
+    paused.submit(Unpin())
+    paused.submit(Step(1))
+    snap = _at(paused, 1201)
+    assert snap.pinned_at is None and all(r.pinned is None for r in snap.runs)
+
+
+def test_the_live_readouts_include_the_reaching_time(paused):
+    paused.submit(Step(1000))
+    snap = _at(paused, 1000)
+    for run in snap.runs:
+        reach = run.metrics["reach_time"]
+        assert len(reach) == 3 and all(r is not None and 0.0 < r < 0.5 for r in reach), (run.name, reach)
+        assert len(run.metrics["max_abs_s"]) == 3
+
+
+def test_bad_kicks_and_pulls_are_refused_and_the_run_goes_on(paused):
+    paused.submit(Kick(7, 1.0))
+    paused.submit(Kick(1, float("nan")))
+    paused.submit(Pull((float("inf"), 0.0, 0.0)))
+    paused.submit(Pull("nonsense"))  # type: ignore[arg-type]
+    paused.submit(Step(3))
+    snap = _at(paused, 3)
+    assert snap.status == "paused"
+    assert sum("refused" in e.message for e in paused.events()) == 4
