@@ -47,7 +47,7 @@ def test_a_kick_in_the_live_run_logs_what_the_same_kick_headless_logs(paused, mo
 def test_a_pull_pushes_every_arm_and_letting_go_stops(paused, model):
     paused.submit(Step(100))
     snap = _at(paused, 100)
-    target = np.array(snap.runs[0].ee) + [0.0, 0.0, 0.08]
+    target = np.array(snap.runs[0].ee) + np.array([0.0, 0.0, 0.08])
     paused.submit(Pull(tuple(target.tolist()), stiffness=300.0))
     paused.submit(Step(200))
     snap = _at(paused, 300)
