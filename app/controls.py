@@ -195,6 +195,11 @@ class Controls:
         self._applied = self.settings()
 
     @property
+    def plant_tab(self) -> viser.GuiTabHandle:
+        """The Plant tab (the instruments add their Kick and push folder to it)."""
+        return self._tabs["plant"]
+
+    @property
     def applied(self) -> LiveSettings:
         """The settings last accepted by the core (what the run uses)."""
         assert self._applied is not None

@@ -26,8 +26,10 @@ from smc_core.live import MODES, ChangeRobot, LiveRun, LiveSettings, LiveSnapsho
 
 from .controls import Controls
 from .guard import GuardLimits, MessageGuard
+from .instruments import Instruments
 from .landscape import Landscape
 from .panels import equations_markdown, metrics_markdown, status_markdown
+from .phase import PhasePlane
 from .plots import Plots, PlotView
 from .scene import Drawing, Scene, camera_pose, load_urdf
 
@@ -100,6 +102,7 @@ class Dashboard:
         gui.main_panel.dock_left()
         self.plot_panel = gui.add_panel()
         self.plots_tab = self.plot_panel.add_tab("Live plots")
+        phase_tab = self.plot_panel.add_tab("Phase plane")
         landscape_tab = self.plot_panel.add_tab("Landscape")
         self.plot_panel.dock_right()
         self.plot_panel.set_width(PLOT_PANEL_WIDTH[presenter])
@@ -119,6 +122,8 @@ class Dashboard:
         self.joint.on_update(lambda _: self.plots.set_view(joint=self._joint_index()))
         self.hold.on_update(lambda _: self.plots.set_view(hold=bool(self.hold.value)))
         self.presenter.on_update(lambda _: self._set_presenter(bool(self.presenter.value)))
+        self.phase = PhasePlane(self.server, phase_tab, presenter)
+        self.phase.set_joints(model.n)
         with landscape_tab:
             self.landscape = Landscape(self.server, self.controls, model.copy())
         with gui.add_folder("Live metrics"):
@@ -132,6 +137,8 @@ class Dashboard:
         self.download.on_click(self._download)
         self.scene = Scene(self.server)
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
+        self.instruments = Instruments(self.server, self.live, self.controls, self.scene)
+        self.instruments.set_joints(model.n)
         self.robot.on_update(self._robot_changed)
         self._frame_camera(base)
         self._framed_aspect: dict[int, float] = {}  # per client: the canvas aspect its camera was framed for
@@ -181,6 +188,8 @@ class Dashboard:
         self.plot_panel.set_width(PLOT_PANEL_WIDTH[on])
         self.plots.width = PLOT_PANEL_WIDTH[on]
         self.plots.set_view(presenter=on)
+        self.phase.presenter = on
+        self.phase.stale = True
         self._frame_camera(self.controls.applied.config)
 
     def _robot_changed(self, event: viser.GuiEvent) -> None:
@@ -207,6 +216,8 @@ class Dashboard:
             self.landscape.model = self._model
             self.live.submit(ChangeRobot(model, self.controls.use_robot(base)))
             self._joint_options(model)
+            self.instruments.set_joints(model.n)
+            self.phase.set_joints(model.n)
             self.hold.value = False  # a range held for the old arm means nothing for this one
             self._frame_camera(base)
         # The gains, plant sizing and task are the new arm's: say so, since the sliders just moved.
@@ -375,9 +386,13 @@ class Dashboard:
                     # A snapshot that arrives between two plot slots is drawn at the next slot: the
                     # last one before a pause or a divergence must not be skipped.
                     # A new setting is drawn at once, so that a slider answers without waiting a slot.
-                    plot_now = self.plots.stale or (
-                        snap.seq != drawn_seq
-                        and (start - last_plot >= 1.0 / PLOT_HZ or snap.settings.config != last_equations)
+                    plot_now = (
+                        self.plots.stale
+                        or self.phase.stale
+                        or (
+                            snap.seq != drawn_seq
+                            and (start - last_plot >= 1.0 / PLOT_HZ or snap.settings.config != last_equations)
+                        )
                     )
                     if snap.seq != last_seq:
                         last_seq = snap.seq
@@ -386,6 +401,8 @@ class Dashboard:
                         last_plot = start
                         drawn_seq = snap.seq
                         self.plots.update(snap)
+                        self.phase.update(snap)
+                        self.instruments.update(snap)
                         self.status.content = status_markdown(snap)
                         self.metrics.content = metrics_markdown(snap, METRICS_WINDOW)
                         if snap.settings.config != last_equations:

@@ -17,7 +17,8 @@ page open in the user's own browser can reach a server bound to 127.0.0.1.
   widget shows the value in force.
 - uploads: only to an upload button, at most `upload_cap` bytes, finished within `upload_timeout`
   seconds, parts consistent with the declared size; anything else is dropped with its buffers.
-- form messages for forms that do not exist are dropped; camera messages must hold finite numbers;
+- form messages for forms that do not exist are dropped; camera and drag (push) messages must hold
+  finite numbers, and a drag a known phase, button and modifier;
   requests to open or close viser's public share tunnel are refused (the Share button is hidden).
 - the same check runs on the server's handlers and on each connection's own; a client frame is at
   most `max_frame` bytes (viser would decode up to 50 MiB before any check).
@@ -44,7 +45,7 @@ import socket
 import threading
 import time
 from collections.abc import Iterable
-from typing import Any
+from typing import Any, get_args
 from urllib.parse import urlsplit
 
 import viser
@@ -170,6 +171,33 @@ def _check_camera(message: _messages.ViewerCameraMessage) -> None:
         _number(getattr(message, name), f"camera {name}")
     if tuple(message.position) == tuple(message.look_at):
         raise Refused("camera position equals its look-at point")
+
+
+def _check_drag(message: _messages.SceneNodeDragMessage) -> None:
+    """A drag (a push on an end effector) must name its phase, button and modifier as viser's page
+    does, with finite positions: the server's drag dispatch trusts them."""
+    if message.phase not in ("start", "update", "end"):
+        raise Refused("drag phase must be start, update or end")
+    if message.button not in ("left", "middle", "right"):
+        raise Refused("unknown drag button")
+    if message.modifier is not None and message.modifier not in get_args(_messages.KeyModifier):
+        raise Refused("unknown drag modifier")
+    if not isinstance(message.name, str) or not (
+        message.instance_index is None
+        or (isinstance(message.instance_index, int) and not isinstance(message.instance_index, bool))
+    ):
+        raise Refused("malformed drag target")
+    for name, size in (
+        ("start_position", 3),
+        ("end_position", 3),
+        ("start_screen_pos", 2),
+        ("end_screen_pos", 2),
+    ):
+        value = getattr(message, name)
+        if not isinstance(value, (list, tuple)) or len(value) != size:
+            raise Refused(f"drag {name} must have {size} numbers")
+        for x in value:
+            _number(x, f"drag {name}")
 
 
 def _host_name(host_header: str) -> str:
@@ -314,6 +342,8 @@ class MessageGuard:
                 raise Refused("sharing through viser's public tunnel is off")
             if isinstance(message, _messages.GuiUpdateMessage):
                 return self._check_update(client_id, message)
+            if isinstance(message, _messages.SceneNodeDragMessage):
+                _check_drag(message)
             if isinstance(message, _messages.FileTransferStartUpload):
                 return self._check_upload_start(client_id, message)
             if isinstance(message, _messages.FileTransferPart):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,13 @@ TRAIL_COLORS: dict[str, tuple[int, int, int]] = {
 }
 TRAIL_POINTS = 100
 """End-effector positions kept in the trail (one per scene frame, ~4 s)."""
+ARROW_M_PER_N = 0.004
+"""Length of the push's force arrow per newton [m/N] (capped at ARROW_MAX)."""
+ARROW_MAX = 0.5
+PUSH_COLOR = (230, 40, 40)
+PullCallback = Callable[[str, "tuple[float, float, float] | None"], None]
+"""What a Ctrl/Cmd-drag on an end effector asks for: (controller, the pointer in that arm's base
+frame [m]), or (controller, None) when the drag ends."""
 
 
 def _mesh_path(urdf: Path):
@@ -70,10 +78,17 @@ class Drawing:
 
 
 class _Arm:
-    def __init__(self, server: viser.ViserServer, drawing: Drawing, name: str, spacing: float, height: float):
-        self.root = server.scene.add_frame(
-            f"/{name}", show_axes=False, position=(0.0, SIDES[name] * spacing, 0.0)
-        )
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        drawing: Drawing,
+        name: str,
+        spacing: float,
+        height: float,
+        on_pull: PullCallback | None = None,
+    ):
+        self.offset = np.array([0.0, SIDES[name] * spacing, 0.0])
+        self.root = server.scene.add_frame(f"/{name}", show_axes=False, position=tuple(self.offset))
         self.urdf = ViserUrdf(server, drawing.urdf, root_node_name=f"/{name}")
         order = self.urdf.get_actuated_joint_names()
         missing = set(order) - set(drawing.joint_names) - set(drawing.lock)
@@ -97,6 +112,28 @@ class _Arm:
             colors=TRAIL_COLORS[name],
             thickness=3.0,
             thickness_units="screen",
+        )
+        # The handle to push the arm with: Ctrl/Cmd-drag it (viser's drag events), like MuJoCo's viewer.
+        self.grab = server.scene.add_icosphere(
+            f"/{name}/grab", radius=0.045, color=(120, 120, 120), opacity=0.35, position=(0.0, 0.0, 0.0)
+        )
+        if on_pull is not None:
+
+            def dragged(event: viser.SceneNodeDragEvent) -> None:
+                if event.phase == "end":
+                    on_pull(name, None)
+                    return
+                pointer = np.asarray(event.end_position, dtype=float) - self.offset
+                on_pull(name, (float(pointer[0]), float(pointer[1]), float(pointer[2])))
+
+            self.grab.on_drag("left", modifier="cmd/ctrl")(dragged)
+        self.arrow = server.scene.add_line_segments(
+            f"/{name}/push",
+            points=np.zeros((3, 2, 3)),
+            colors=PUSH_COLOR,
+            thickness=5.0,
+            thickness_units="screen",
+            visible=False,
         )
         self.trail_points: deque[tuple[float, float, float]] = deque()
         self.last_q: tuple[float, ...] | None = None
@@ -147,6 +184,8 @@ class Scene:
         """Drawings by robot key (LiveSnapshot.robot); filled before the run switches to a robot."""
         self._robot: str | None = None
         self._arms: dict[str, _Arm] = {}
+        self.on_pull: PullCallback | None = None
+        """Called when a page Ctrl/Cmd-drags an end effector (set by the dashboard)."""
         server.scene.set_up_direction("+z")
         server.scene.configure_default_lights(cast_shadow=False)
         server.scene.add_grid(
@@ -170,7 +209,9 @@ class Scene:
         for run in snap.runs:
             arm = self._arms.get(run.name)
             if arm is None:
-                arm = self._arms[run.name] = _Arm(self._server, drawing, run.name, spacing, height)
+                arm = self._arms[run.name] = _Arm(
+                    self._server, drawing, run.name, spacing, height, self.on_pull
+                )
             if arm.path_id != id(snap.path):
                 arm.path.remove()
                 arm.path = self._server.scene.add_spline_catmull_rom(
@@ -187,9 +228,36 @@ class Scene:
                 )
                 arm.last_q = run.state.q
                 arm.target.position = run.ee_des
-                arm.trail_points.append(run.ee)
+                arm.grab.position = run.ee
+                if run.ee_trail is not None:  # scrubbing: the trail up to the shown instant
+                    arm.trail_points = deque(map(tuple, run.ee_trail.tolist()))
+                else:
+                    arm.trail_points.append(run.ee)
                 while len(arm.trail_points) > TRAIL_POINTS:
                     arm.trail_points.popleft()
-                if send_trails and len(arm.trail_points) >= 2:
+                if (send_trails or run.ee_trail is not None) and len(arm.trail_points) >= 2:
                     pts = np.array(arm.trail_points)
                     arm.trail.points = np.stack([pts[:-1], pts[1:]], axis=1)
+            self._draw_force(arm, run.ee, run.push_force)
+
+    @staticmethod
+    def _draw_force(arm: _Arm, ee: tuple[float, float, float], force: tuple[float, float, float]) -> None:
+        """The push's force as an arrow from the end effector (hidden without a push)."""
+        f = np.asarray(force, dtype=float)
+        size = float(np.linalg.norm(f))
+        if size < 1e-6:
+            if arm.arrow.visible:
+                arm.arrow.visible = False
+            return
+        base = np.asarray(ee, dtype=float)
+        length = min(ARROW_M_PER_N * size, ARROW_MAX)
+        direction = f / size
+        tip = base + length * direction
+        side = np.cross(direction, [0.0, 0.0, 1.0])
+        if np.linalg.norm(side) < 1e-3:
+            side = np.cross(direction, [0.0, 1.0, 0.0])
+        side /= np.linalg.norm(side)
+        back = tip - 0.3 * length * direction
+        head = 0.15 * length
+        arm.arrow.points = np.array([[base, tip], [tip, back + head * side], [tip, back - head * side]])
+        arm.arrow.visible = True

@@ -15,8 +15,10 @@ from pathlib import Path
 
 from playwright.sync_api import sync_playwright
 
+from app.controls import PRESETS
 from app.dashboard import Dashboard
 from app.headless import CHROMIUM, CHROMIUM_ARGS
+from smc_core.live import Pause, Pin, Play, Pull, Reset
 
 
 def main() -> None:
@@ -30,14 +32,31 @@ def main() -> None:
     ap.add_argument("--presenter", action="store_true", help="presenter view (larger plots and type)")
     ap.add_argument("--joint", type=int, help="show this joint only (1-based)")
     ap.add_argument("--controllers", help="the Controller menu's choice (default: the letter's two)")
+    ap.add_argument("--tab", help="open this tab of the plot panel (Live plots, Phase plane, Landscape)")
+    ap.add_argument("--phase-scale", help="the phase plane's Scale choice")
+    ap.add_argument(
+        "--pause", action="store_true", help="pause at --seconds (the picture is of that instant)"
+    )
+    ap.add_argument(
+        "--pull", type=float, metavar="DZ", help="pull the end effectors DZ [m] up from --seconds - 0.6 s on"
+    )
+    ap.add_argument(
+        "--pin-at",
+        type=float,
+        metavar="T",
+        help="pin the run at T s, then apply --then, reset and run to --seconds",
+    )
+    ap.add_argument("--then", help="a preset applied after pinning")
     args = ap.parse_args()
-    dash = Dashboard(port=0, verbose=False, presenter=args.presenter)
+    dash = Dashboard(port=0, verbose=False, presenter=args.presenter, playing=False)
     if args.robot != "arm3":
         dash.robot.value = args.robot  # loads it like the dropdown does
     if args.controllers is not None:
         dash.controls.mode.value = args.controllers
     if args.joint is not None:
         dash.joint.value = dash.joint.options[args.joint]
+    if args.phase_scale is not None:
+        dash.phase.scale.value = args.phase_scale
     try:
         with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
             browser = p.chromium.launch_persistent_context(
@@ -53,11 +72,30 @@ def main() -> None:
                 page.wait_for_function(
                     "() => window.__viserTestpoints?.rendererInfo?.render?.triangles > 0", timeout=60_000
                 )
-                deadline = time.time() + 120
-                while (
-                    dash.live.snapshot() is None or dash.live.snapshot().t < args.seconds
-                ) and time.time() < deadline:
-                    time.sleep(0.2)
+                if args.tab is not None:
+                    page.wait_for_function(
+                        "(t) => [...document.querySelectorAll('[role=tab][data-dock-tab]')].some((e) => "
+                        "e.title === t)",
+                        arg=args.tab,
+                        timeout=60_000,
+                    )
+                    page.locator(f'[role=tab][data-dock-tab][title="{args.tab}"]').click()
+                dash.live.submit(Play())  # from t = 0 once the page is ready: --seconds is the run's time
+                if args.pin_at is not None:
+                    _run_to(dash, args.pin_at)
+                    dash.live.submit(Pin())
+                    if args.then:
+                        dash.controls.load(PRESETS[args.then]())
+                    dash.live.submit(Reset())
+                    time.sleep(0.5)
+                if args.pull is not None:
+                    _run_to(dash, args.seconds - 0.6)
+                    ee = dash.live.snapshot().runs[0].ee
+                    dash.live.submit(Pull((ee[0], ee[1], ee[2] + args.pull), 300.0))
+                _run_to(dash, args.seconds)
+                if args.pause:
+                    dash.live.submit(Pause())
+                    time.sleep(1.0)
                 time.sleep(1.5)  # let software WebGL draw a few more frames
                 # The "software WebGL" toast is about the test machine, not the app: close it.
                 page.evaluate(
@@ -72,6 +110,13 @@ def main() -> None:
                 browser.close()
     finally:
         dash.close()
+
+
+def _run_to(dash: Dashboard, t: float) -> None:
+    """Wait until the run has got to t [s] (at most two minutes; it may have got further)."""
+    deadline = time.time() + 120
+    while (dash.live.snapshot() is None or dash.live.snapshot().t_end < t) and time.time() < deadline:
+        time.sleep(0.02)
 
 
 if __name__ == "__main__":

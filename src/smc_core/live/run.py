@@ -52,7 +52,7 @@ log = logging.getLogger(__name__)
 
 REFERENCE_CACHE = 8
 """Joint references kept by a LiveRun (each is 9 floats per control step)."""
-PHASE_POINTS = 240
+PHASE_POINTS = 120
 """States in a phase-plane trail."""
 EE_TRAIL = (4.0, 100)
 """While scrubbing, the end-effector trail: its length [s] and points."""
