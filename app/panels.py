@@ -8,7 +8,7 @@ import numpy as np
 
 from smc_core import PARAMETERS, REGISTRY
 from smc_core.live import MODES, LiveSnapshot
-from smc_core.metrics import metric
+from smc_core.metrics import REACH_THRESHOLD, metric
 
 TITLES = {name: c.label for name, c in REGISTRY.items()}
 MODE_TEXT = {
@@ -26,10 +26,15 @@ def status_markdown(snap: LiveSnapshot | None) -> str:
     dt = snap.settings.config.dt
     # Running, t to 10 ms; otherwise to the control step, so that a Step shows (t = 12.345 s).
     digits = 2 if snap.status == "running" else max(3, math.ceil(-math.log10(dt) - 1e-9))
+    when = f"t = {snap.t:.{digits}f} s"
+    if snap.scrubbing:
+        when = f"t = {snap.t:.{digits}f} s (replay; the run is at {snap.t_end:.{digits}f} s)"
     head = (
-        f"**{snap.status}** · t = {snap.t:.{digits}f} s · {snap.rtf:4.2f}× real time (speed {speed}) · "
+        f"**{snap.status}** · {when} · {snap.rtf:4.2f}× real time (speed {speed}) · "
         f"{MODE_TEXT[snap.settings.mode]} · dt = {snap.settings.config.dt * 1e3:g} ms"
     )
+    if snap.scrubbing:
+        head += f"\n\nPlay goes on from t = {snap.t_end:.2f} s; Resume from here branches the run here."
     if snap.status in ("diverged", "error"):
         return head + f"\n\n<span style='color:#c0392b'>⚠ {snap.message}</span>"
     if snap.message and snap.status != "running" and snap.message != snap.status:
@@ -71,9 +76,30 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
         ("torque variation [N m/s]", "torque_tv_per_s"),
         ("observer RMS δ − δ̂ [rad/s²]", "rms_estimation_error"),
         ("switching, sign changes of s [1/s]", "switch_rate"),
+        ("max \\|s\\| [rad/s]", "max_abs_s"),
+        (f"reaching time [s] (\\|s\\| < {REACH_THRESHOLD:g} rad/s)", "reach_time"),
     ):
-        rows.append(f"| {label} | " + " | ".join(_worst(metric(r.metrics, key)) for r in runs) + " |")
+        rows.append(f"| {label} | " + " | ".join(_cell(r, key) for r in runs) + " |")
+    if snap.pinned_at is not None:
+        rows += [
+            "",
+            f"_(× …): this run over the pinned one (pinned at t = {snap.pinned_at:.1f} s), same time span._",
+        ]
     return "\n".join(rows)
+
+
+def _cell(run, key: str) -> str:
+    """The worst joint's value; "not yet" for a joint off the surface; (× ratio) against the pinned run."""
+    values = metric(run.metrics, key)
+    if key == "reach_time" and any(math.isnan(v) for v in values):
+        return "not yet"
+    text = _worst(values)
+    pinned = metric(run.pinned_metrics, key) if run.pinned is not None else []
+    if values and pinned and not any(math.isnan(v) for v in pinned):
+        new, old = max(values), max(pinned)
+        if old > 0:
+            text += f" (×{new / old:.2g})"
+    return text
 
 
 def _with(config, *names: str) -> str:

@@ -108,6 +108,8 @@ class _Layout:
     view: PlotView
     held: tuple | None
     width: int
+    pinned: tuple[str, ...] = ()
+    """The controllers whose pinned run is drawn faintly in the τ and error charts."""
 
 
 class Plots:
@@ -199,6 +201,12 @@ class Plots:
                 style = {"dash": DASH[name]} if DASH[name] else {}
                 tau.append(series(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **style))
                 error.append(series(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], **style))
+        for name in layout.pinned:  # the pinned run: wide, pale, under the same colours
+            for i, j in enumerate(joints):
+                who = f"pinned {NAMES[name]} " if i == 0 else ""
+                pale = {"width": 5, "alpha": 0.25}
+                tau.append(series(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **pale))
+                error.append(series(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], **pale))
         # One cursor for all the charts (uPlot's cursor sync): the values at one instant, everywhere.
         # Values at the cursor, unless that would wrap the legend: then the legend only names its
         # series (choose a joint for values).
@@ -224,6 +232,7 @@ class Plots:
         est_scale, est_axis = log_axis(ESTIMATE_DECADES, font, y_size)
         err_scale, err_axis = log_axis(ERROR_DECADES, font, y_size)
         x = np.zeros(2)
+        pinned_note = "; pale: the pinned run" if layout.pinned else ""
         charts: dict[str, dict[str, Any]] = {
             "delta": dict(
                 data=(x,) * len(delta),
@@ -246,7 +255,7 @@ class Plots:
             "tau": dict(
                 data=(x,) * len(tau),
                 series=tuple(tau),
-                title="Torques τ [N m]" + _styles(names),
+                title="Torques τ [N m]" + _styles(names) + pinned_note,
                 scales={**xscale, "y": linear(1)},
                 axes=(x_axis, y_axis),
                 legend=legend(tau),
@@ -255,7 +264,7 @@ class Plots:
             "error": dict(
                 data=(x,) * len(error),
                 series=tuple(error),
-                title="Tracking error |φ − φ_d| [rad], log scale",
+                title="Tracking error |φ − φ_d| [rad], log scale" + pinned_note,
                 scales={**xscale, "y": err_scale},
                 axes=(x_axis, err_axis),
                 legend=legend(error),
@@ -293,7 +302,8 @@ class Plots:
                 view = self._view = view._replace(joint=None)
             if view.hold and self._held is None:
                 self._held = self._ranges
-            layout = _Layout(names, n, view, self._held if view.hold else None, self.width)
+            pinned = tuple(r.name for r in runs if r.pinned is not None)
+            layout = _Layout(names, n, view, self._held if view.hold else None, self.width, pinned)
             self.stale = False
         if self._layout != layout:
             self._build(layout)
@@ -317,6 +327,12 @@ class Plots:
                 tau.append(r.window["tau"][-m:, j] if r else np.zeros(m))
                 err.append(log10_clipped(r.window["error"][-m:, j], ERROR_DECADES) if r else np.zeros(m))
         self._ranges = (_padded(delta), _padded(tau))
+        for name in layout.pinned:
+            pin = by_name[name].pinned
+            assert pin is not None
+            for j in joints:
+                tau.append(pin["tau"][-m:, j])
+                err.append(log10_clipped(pin["error"][-m:, j], ERROR_DECADES))
         with self._server.atomic():
             self.handles["delta"].data = (t, *delta)
             self.handles["estimate"].data = (t, *estimate)

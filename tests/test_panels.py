@@ -48,8 +48,8 @@ def test_the_table_has_one_value_per_cell(compare_snapshot):
         if r.startswith("| ") and "---" not in r
     ]
     for row in rows[1:]:
-        cells = [c.strip() for c in row.strip("|").split("|")][1:]
-        assert all(re.fullmatch(r"[-+0-9.e]+|–", c) for c in cells), row
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", row.strip("|"))][1:]  # \| is a pipe in a cell
+        assert all(re.fullmatch(r"[-+0-9.e]+|–|not yet", c) for c in cells), row
 
 
 def test_the_equations_break_lines_and_keep_the_gains_digits(compare_snapshot):

@@ -50,6 +50,9 @@ JS_HELPERS = r"""
     notifications: () => Array.from(document.querySelectorAll(".mantine-Notification-root")).map(
       (n) => n.textContent),
     charts: () => Object.values(window.__viserTestpoints?.uplots || {}).filter((e) => e && e.chart),
+    // The time charts of the Live plots tab (not the phase plane, whose x is e).
+    timeCharts: () => H.charts().filter(
+      (e) => !(e.chart.root.querySelector(".u-title")?.textContent || "").startsWith("Phase plane")),
     chart: (prefix) => H.charts().find(
       (e) => (e.chart.root.querySelector(".u-title")?.textContent || "").startsWith(prefix)) || null,
   };

@@ -45,7 +45,11 @@ TABS = {
     "Presets": ("Preset",),
 }
 """The control panel's tabs (one row) and what each shows."""
-PLOT_TABS = {"Live plots": ("Plot window", "Joints", "Hold y scales"), "Landscape": ("x parameter", "Metric")}
+PLOT_TABS = {
+    "Live plots": ("Plot window", "Joints", "Hold y scales"),
+    "Phase plane": ("Phase joint", "Phase scale"),
+    "Landscape": ("x parameter", "Metric"),
+}
 """The plot panel's tabs."""
 MAIN_LABELS = (
     "Robot",
@@ -57,6 +61,9 @@ MAIN_LABELS = (
     "dt (control period)",
     "Task",
     "Loop the 20 s task",
+    "Timeline t [s]",
+    "Replay",
+    "Compare",
     "Plot window",
     "Joints",
     "Hold y scales",
@@ -499,7 +506,7 @@ def test_the_torque_plot_shows_the_smc_chattering_band_as_logged(restore):
 def test_the_plots_share_one_cursor(ui):
     """Every chart's uPlot cursor is synced under one key, so hovering one shows the instant in all."""
     keys = ui.wait_js(
-        "(H) => { const c = H.charts(); return c.length >= 3 && c.map((e) => e.chart.cursor.sync?.key); }",
+        "(H) => { const c = H.timeCharts(); return c.length >= 3 && c.map((e) => e.chart.cursor.sync?.key); }",
         timeout=20.0,
     )
     assert len(set(keys)) == 1 and keys[0]
@@ -601,7 +608,7 @@ def test_the_plots_and_the_arms_share_the_screen(ui, width, height, plots):
         page.evaluate(ui.helpers)
         boxes = page.wait_for_function(
             """(n) => {
-              const c = window.__smcTest.charts();
+              const c = window.__smcTest.timeCharts();
               if (c.length < 4) return null;
               const r = c.map((e) => e.chart.root.querySelector("canvas").getBoundingClientRect());
               if (r.some((b) => b.width < 100)) return null;  // not laid out yet

@@ -1,0 +1,154 @@
+"""The instruments in a real browser: push the arm, scrub the run, pin a run, read the phase plane."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from geometry import project
+from waiting import wait_for
+
+from app.phase import CORE, SCALES
+from smc_core.live import Pause, Play, Reset, Step
+
+
+def _client(ui):
+    return next(iter(ui.dash.server.get_clients().values()))
+
+
+def _canvas_rect(ui) -> list[float]:
+    """The 3-D canvas's [left, top, width, height] in CSS px (the largest canvas outside the charts)."""
+    return ui.js(
+        """() => { const r = [...document.querySelectorAll('canvas')].filter((c) => !c.closest('.uplot'))
+                     .map((c) => c.getBoundingClientRect()).sort((a, b) => b.width - a.width)[0];
+                   return [r.left, r.top, r.width, r.height]; }"""
+    )
+
+
+def _paused_at(ui, t: float):
+    ui.dash.live.submit(Pause())
+    ui.wait_snapshot(lambda s: s.status == "paused", what="paused")
+    snap = ui.dash.live.snapshot()
+    if snap.t_end < t:
+        ui.dash.live.submit(Step(round((t - snap.t_end) / snap.settings.config.dt)))
+        snap = ui.wait_snapshot(lambda s: s.t_end >= t - 1e-9, what=f"at t = {t}")
+    return snap
+
+
+def test_ctrl_drag_on_an_end_effector_pushes_the_arm_and_draws_the_force(ui):
+    """Ctrl-drag the grey ball at the USOSMO-SMC arm's end effector upwards while the run steps:
+    the log records a nonzero tau_ext and the scene shows the red force arrow; letting go ends it."""
+    ui.dash.live.submit(Reset())
+    snap = _paused_at(ui, 1.0)
+    time.sleep(1.0)  # the page draws the paused arms (software WebGL)
+    run = next(r for r in snap.runs if r.name == "usosmo")
+    arm = ui.dash.scene._arms["usosmo"]
+    ee_world = np.asarray(run.ee) + arm.offset
+    left, top, width, height = _canvas_rect(ui)
+    cam = _client(ui).camera
+    x, y = project(ee_world, cam.position, cam.look_at, width / height, cam.fov)
+    px, py = left + (x + 1) / 2 * width, top + (1 - y) / 2 * height
+    page = ui.page
+    page.keyboard.down("Control")
+    try:
+        page.mouse.move(px, py)
+        page.mouse.down()
+        for i in range(1, 9):
+            page.mouse.move(px, py - 6 * i)
+            time.sleep(0.05)
+        wait_for(lambda: any(s.push is not None for s in ui.dash.live._sims), 10.0, "the push reached the run")
+        ui.dash.live.submit(Step(300))
+        snap = ui.wait_snapshot(lambda s: s.t_end >= 1.3 - 1e-9, what="stepped while pushed")
+        rows = next(s for s in ui.dash.live._sims if s.config.controller == "usosmo").log.array("tau_ext")
+        assert np.abs(rows[-300:]).max() > 0.1
+        assert np.linalg.norm(next(r for r in snap.runs if r.name == "usosmo").push_force) > 0.5
+        wait_for(lambda: arm.arrow.visible, 5.0, "the force arrow is drawn")
+    finally:
+        page.mouse.up()
+        page.keyboard.up("Control")
+    wait_for(lambda: all(s.push is None for s in ui.dash.live._sims), 10.0, "let go")
+    ui.dash.live.submit(Step(2))
+    wait_for(lambda: not arm.arrow.visible, 5.0, "the arrow is gone")
+
+
+def test_scrubbing_the_timeline_moves_the_arms_to_the_logged_state(ui):
+    """Typing an instant into the timeline (paused) shows that step: the drawn joint angles are the
+    log's at that t, and the status says it is a replay."""
+    snap = _paused_at(ui, 2.0)
+
+    def follows() -> bool:  # the page's timeline shows where the run is (the render thread set it)
+        text = ui.number_value("Timeline t [s]")
+        return text not in (None, "") and abs(float(text) - snap.t_end) < 2e-3
+
+    wait_for(follows, 10.0, "the timeline at the run's instant")
+    ui.set_number("Timeline t [s]", "0.75")
+    snap = ui.wait_snapshot(lambda s: s.scrubbing and abs(s.t - 0.75) < 1e-9, what="showing t = 0.75")
+    arm = ui.dash.scene._arms["usosmo"]
+    sim = next(s for s in ui.dash.live._sims if s.config.controller == "usosmo")
+    logged = tuple(sim.log.array("q")[750].tolist())
+    wait_for(lambda: arm.last_q == logged, 5.0, "the arm drawn at the logged q")
+    assert "replay" in ui.wait_js("(H) => H.status()?.includes('replay') && H.status()")
+    ui.click_button("Resume from here")
+    ui.wait_snapshot(lambda s: not s.scrubbing and s.playing, what="running from t = 0.75")
+    assert ui.dash.live.snapshot().t_end < 1.9
+
+
+def test_a_pinned_run_is_drawn_in_the_torque_chart(ui):
+    ui.dash.live.submit(Play())
+    ui.wait_snapshot(lambda s: s.t_end > 1.5 and s.status == "running", what="running")
+    ui.click_button("Pin this run")
+    ui.wait_snapshot(lambda s: s.pinned_at is not None, what="pinned")
+    ui.dash.live.submit(Reset())
+    counts = ui.wait_js(
+        """(H) => { const e = H.chart("Torques"); if (!e) return null;
+             const s = e.chart.series, d = e.chart.data;
+             const pinned = s.map((x, i) => [x.label || '', i]).filter(([l]) => l.includes('pinned'));
+             if (!pinned.length) return null;
+             const i = pinned[0][1];
+             const n = d[i].filter((v) => Number.isFinite(v)).length;
+             return n > 10 ? [pinned.length, n] : null; }""",
+        timeout=20.0,
+    )
+    assert counts[0] >= 1
+    ui.click_button("Unpin")
+    ui.wait_snapshot(lambda s: s.pinned_at is None, what="unpinned")
+
+
+def test_the_phase_planes_points_lie_near_the_sliding_line_once_s_is_small(ui):
+    """Once the 5 s trail starts after the reaching phase (t > 5.6 s), the USOSMO-SMC's states drawn
+    in the phase plane (read back from the chart and mapped back to e, ė) have |s| = |ė + β e|
+    below 1e-3 rad/s (it reaches |s| < 0.03 by 0.35 s)."""
+    ui.dash.live.submit(Play())
+    ui.wait_snapshot(lambda s: s.t_end > 5.6, timeout=30.0, what="past 5.6 s")
+    ui.select_tab("Phase plane")
+    data = ui.wait_js(
+        """(H) => { const e = H.chart("Phase plane"); if (!e || e.chart.data[0].length < 20) return null;
+             return e.chart.data.map((a) => Array.from(a, (v) => (Number.isFinite(v) ? v : null))); }""",
+        timeout=20.0,
+    )
+    ui.select_tab("Live plots")
+    kind, half = SCALES[ui.dash.phase.scale.value]
+    assert kind == "symlog"
+    beta = 10.0
+    x = np.array(data[0])
+    names = [r.name for r in ui.dash.live.snapshot().runs]
+    first = 1 + 4 * names.index("usosmo")  # its four series: three ages of the trail, then now
+    for series in data[first : first + 4]:
+        y = np.array([np.nan if v is None else v for v in series])
+        ok = np.isfinite(y)
+        e = CORE * np.sinh(x[ok] * math.asinh(half / CORE))
+        e_dot = beta * CORE * np.sinh(y[ok] * math.asinh(half / CORE))
+        assert ok.any() and np.abs(e_dot + beta * e).max() < 1e-3, np.abs(e_dot + beta * e).max()
+
+
+def test_nothing_the_page_sent_was_refused(ui):
+    """The drag, the timeline and the buttons passed the guard."""
+    assert ui.dash.guard.refused == 0
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _running_again(ui):
+    yield
+    ui.dash.live.submit(Play())
