@@ -506,7 +506,7 @@ def test_the_torque_plot_shows_the_smc_chattering_band_as_logged(restore):
 def test_the_plots_share_one_cursor(ui):
     """Every chart's uPlot cursor is synced under one key, so hovering one shows the instant in all."""
     keys = ui.wait_js(
-        "(H) => { const c = H.timeCharts(); return c.length >= 3 && c.map((e) => e.chart.cursor.sync?.key); }",
+        "(H) => { const c = H.timeCharts(); return c.length >= 3 && c.map((e) => e.chart.cursor.sync?.key) }",
         timeout=20.0,
     )
     assert len(set(keys)) == 1 and keys[0]

@@ -58,7 +58,7 @@ def test_ctrl_drag_on_an_end_effector_pushes_the_arm_and_draws_the_force(ui):
         for i in range(1, 9):
             page.mouse.move(px, py - 6 * i)
             time.sleep(0.05)
-        wait_for(lambda: any(s.push is not None for s in ui.dash.live._sims), 10.0, "the push reached the run")
+        wait_for(lambda: any(s.push is not None for s in ui.dash.live._sims), 10.0, "the push arrived")
         ui.dash.live.submit(Step(300))
         snap = ui.wait_snapshot(lambda s: s.t_end >= 1.3 - 1e-9, what="stepped while pushed")
         rows = next(s for s in ui.dash.live._sims if s.config.controller == "usosmo").log.array("tau_ext")
