@@ -70,7 +70,7 @@ class Instruments:
             )
             gui.add_markdown(
                 "Ctrl/Cmd-drag the grey ball at an end effector: a spring pulls it (every arm "
-                "alike), drawn as a red arrow; δ sees it, δ̂ must catch it."
+                "alike), drawn as a black arrow; δ sees it, δ̂ must catch it."
             )
         self.timeline.on_update(self._timeline_moved)
         self.replay.on_click(self._replay_clicked)

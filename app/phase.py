@@ -72,7 +72,7 @@ class Scale(NamedTuple):
             return pos, labels
         step = half / 2
         values = [-2 * step, -step, 0.0, step, 2 * step]
-        return [v / half for v in values], [f"{v:.3g}" for v in values]
+        return [v / half for v in values], [f"{v:.3g}".replace("-", "−") for v in values]
 
 
 def _decade(v: float) -> str:

@@ -23,10 +23,10 @@ TRAIL_COLORS: dict[str, tuple[int, int, int]] = {
 }
 TRAIL_POINTS = 100
 """End-effector positions kept in the trail (one per scene frame, ~4 s)."""
-ARROW_M_PER_N = 0.004
+ARROW_M_PER_N = 0.01
 """Length of the push's force arrow per newton [m/N] (capped at ARROW_MAX)."""
 ARROW_MAX = 0.5
-PUSH_COLOR = (230, 40, 40)
+PUSH_COLOR = (20, 20, 20)
 PullCallback = Callable[[str, "tuple[float, float, float] | None"], None]
 """What a Ctrl/Cmd-drag on an end effector asks for: (controller, the pointer in that arm's base
 frame [m]), or (controller, None) when the drag ends."""
@@ -131,7 +131,7 @@ class _Arm:
             f"/{name}/push",
             points=np.zeros((3, 2, 3)),
             colors=PUSH_COLOR,
-            thickness=5.0,
+            thickness=6.0,
             thickness_units="screen",
             visible=False,
         )

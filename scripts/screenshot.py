@@ -1,6 +1,18 @@
-"""Take the README's screenshot of the dashboard in headless Chromium.
+"""Take the README's screenshots of the dashboard in headless Chromium.
 
     .venv/bin/python scripts/screenshot.py [--out docs/dashboard.png] [--seconds 8]
+
+The run starts paused and plays from t = 0 once the page is up, so that --seconds is the run's
+time. The README's sequence of the instruments:
+
+    --out docs/push.png --seconds 7 --pull 0.06 --pause --controllers "USOSMO-SMC (eq. 9)"
+    --out docs/phase-reaching.png --seconds 0.3 --pause --tab "Phase plane" \
+        --phase-scale "linear ±0.3 rad (reaching)"
+    --out docs/phase-sliding.png --seconds 8 --pause --tab "Phase plane"
+    --out docs/pinned.png --pin-at 6 --then "Weak observer (π₁ = 2, π₂ = 4)" --seconds 6 --pause \
+        --controllers "USOSMO-SMC (eq. 9)" --joint 3 --scroll "Tracking error"
+
+(all with --width 1280 --height 720 --scale 1.5, the projector's page).
 
 Starts the dashboard on a free loopback port, lets the run go for a few seconds, and saves a PNG.
 Needs Debian's chromium (/usr/bin/chromium) and the playwright package.
@@ -47,6 +59,7 @@ def main() -> None:
         help="pin the run at T s, then apply --then, reset and run to --seconds",
     )
     ap.add_argument("--then", help="a preset applied after pinning")
+    ap.add_argument("--scroll", metavar="TITLE", help="scroll the plot panel to the chart titled so")
     args = ap.parse_args()
     dash = Dashboard(port=0, verbose=False, presenter=args.presenter, playing=False)
     if args.robot != "arm3":
@@ -86,6 +99,8 @@ def main() -> None:
                     dash.live.submit(Pin())
                     if args.then:
                         dash.controls.load(PRESETS[args.then]())
+                        if args.controllers is not None:  # the preset sets the Controller menu too
+                            dash.controls.mode.value = args.controllers
                     dash.live.submit(Reset())
                     time.sleep(0.5)
                 if args.pull is not None:
@@ -96,6 +111,13 @@ def main() -> None:
                 if args.pause:
                     dash.live.submit(Pause())
                     time.sleep(1.0)
+                if args.scroll:
+                    page.evaluate(
+                        "(t) => Object.values(window.__viserTestpoints?.uplots || {}).find((e) => "
+                        "e?.chart && (e.chart.root.querySelector('.u-title')?.textContent || '').startsWith(t))"
+                        "?.chart.root.scrollIntoView({block: 'end'})",
+                        args.scroll,
+                    )
                 time.sleep(1.5)  # let software WebGL draw a few more frames
                 # The "software WebGL" toast is about the test machine, not the app: close it.
                 page.evaluate(
