@@ -113,8 +113,8 @@ def main() -> None:
                     time.sleep(1.0)
                 if args.scroll:
                     page.evaluate(
-                        "(t) => Object.values(window.__viserTestpoints?.uplots || {}).find((e) => "
-                        "e?.chart && (e.chart.root.querySelector('.u-title')?.textContent || '').startsWith(t))"
+                        "(t) => Object.values(window.__viserTestpoints?.uplots || {}).find((e) => e?.chart"
+                        " && (e.chart.root.querySelector('.u-title')?.textContent || '').startsWith(t))"
                         "?.chart.root.scrollIntoView({block: 'end'})",
                         args.scroll,
                     )
