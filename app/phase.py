@@ -3,7 +3,7 @@
 Why a uPlot chart: the trail must be live (5 Hz) on every page, beside the other charts, and
 uPlot is what viser streams. uPlot wants an ascending x, so the points of all trails are sorted by
 e and each series holds its own points with nan elsewhere (drawn as points, never joined): a
-scatter. A fading trail is three series per controller (older states fainter), plus the current
+scatter. A fading trail is two series per controller (older states fainter), plus the current
 state as a large point. The sliding line and the band are series joined across the gaps.
 
 Scales: "symlog" maps e and ė through asinh with a linear core of 1 µrad (ė: β µrad/s), so that the
@@ -37,8 +37,8 @@ SCALES = {
     "linear ±30 µrad (sliding)": ("linear", 3e-5),
 }
 """The choices of the Scale menu: the kind and the half-range of e [rad]."""
-AGES = (0.15, 0.4, 0.85)
-"""Opacity of the trail's oldest, middle and newest thirds."""
+AGES = (0.2, 0.8)
+"""Opacity of the older and the newer half of the trail."""
 BAND_POINTS = 24
 
 

@@ -276,6 +276,11 @@ class Simulation:
         return self._state[laws.DH, :, 0].copy()
 
     @property
+    def tau_ext(self) -> np.ndarray:
+        """The external torque of the last step taken (a kick or a push; zeros without) [N m]."""
+        return self._work[laws.EXT, :, 0].copy() if self.k else np.zeros(self.model.n)
+
+    @property
     def t(self) -> float:
         """Current simulation time [s]."""
         return self.k * self.config.dt

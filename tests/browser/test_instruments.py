@@ -10,7 +10,7 @@ import pytest
 from geometry import project
 from waiting import wait_for
 
-from app.phase import CORE, SCALES
+from app.phase import AGES, CORE, SCALES
 from smc_core.live import Pause, Play, Reset, Step
 
 
@@ -134,8 +134,9 @@ def test_the_phase_planes_points_lie_near_the_sliding_line_once_s_is_small(ui):
     beta = 10.0
     x = np.array(data[0])
     names = [r.name for r in ui.dash.live.snapshot().runs]
-    first = 1 + 4 * names.index("usosmo")  # its four series: three ages of the trail, then now
-    for series in data[first : first + 4]:
+    per = len(AGES) + 1  # each controller's series: the ages of its trail, then now
+    first = 1 + per * names.index("usosmo")
+    for series in data[first : first + per]:
         y = np.array([np.nan if v is None else v for v in series])
         ok = np.isfinite(y)
         e = CORE * np.sinh(x[ok] * math.asinh(half / CORE))

@@ -52,7 +52,7 @@ log = logging.getLogger(__name__)
 
 REFERENCE_CACHE = 8
 """Joint references kept by a LiveRun (each is 9 floats per control step)."""
-PHASE_POINTS = 120
+PHASE_POINTS = 90
 """States in a phase-plane trail."""
 EE_TRAIL = (4.0, 100)
 """While scrubbing, the end-effector trail: its length [s] and points."""
@@ -538,8 +538,7 @@ class LiveRun:
         ee_trail = None
         if self._shown is None:
             state = sim.snapshot()
-            last = sim.log.tail_matrix(1)
-            tau_ext = tuple(last[0, sim.log.columns("tau_ext")].tolist()) if len(last) else ()
+            tau_ext = tuple(sim.tau_ext.tolist())
             ref_k = min(sim.k, sim.config.steps - 1)
         else:
             k = self._shown
