@@ -53,3 +53,19 @@ def test_a_non_finite_value_is_written_as_python_writes_it():
     rows[1, 2], rows[2, 5] = np.inf, np.nan
     cells = _read(_log(rows, has_estimate=True).to_csv_text(np.zeros((3, 3)), np.zeros((3, 3))))
     assert cells[2][2] == "inf" and cells[3][5] == "nan" and cells[1][2] == "1.0"
+
+
+def test_rows_of_a_stretch_equal_the_whole_logs_rows():
+    """rows(start, stop) across packed blocks and the open rows is the same slice of the log."""
+    from smc_core.log import CHUNK
+
+    data = np.arange((2 * CHUNK + 300) * 21, dtype=float).reshape(-1, 21)
+    log = _log(data, has_estimate=True)
+    for start, stop in (
+        (0, 5),
+        (CHUNK - 3, CHUNK + 4),
+        (10, 2 * CHUNK + 300),
+        (2 * CHUNK + 10, 10**6),
+        (7, 7),
+    ):
+        assert np.array_equal(log.rows(start, stop), data[start:stop]), (start, stop)

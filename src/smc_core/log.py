@@ -95,6 +95,24 @@ class RunLog:
             self._cache = (count, np.concatenate(parts).reshape(count, self.width))
         return self._cache[1]
 
+    def rows(self, start: int, stop: int) -> np.ndarray:
+        """Rows start .. stop - 1 as a fresh (m, 1 + 10n) array, from the blocks that hold them only
+        (no copy of the whole log is made or kept). Safe while another thread appends."""
+        blocks, open_rows = self._state
+        total = len(blocks) * CHUNK + len(open_rows)
+        start, stop = max(0, start), min(stop, total)
+        if stop <= start:
+            return np.empty((0, self.width))
+        parts = []
+        for i in range(start // CHUNK, min(len(blocks), -(-stop // CHUNK))):
+            lo = i * CHUNK
+            parts.append(blocks[i][max(start - lo, 0) : stop - lo])
+        first_open = len(blocks) * CHUNK
+        if stop > first_open:
+            tail = open_rows[max(start - first_open, 0) : stop - first_open]
+            parts.append(np.array(tail, dtype=float).reshape(len(tail), self.width))
+        return np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
+
     def _columns(self, name: str) -> slice:
         if name == "t":
             return slice(0, 1)

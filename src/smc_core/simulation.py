@@ -331,7 +331,7 @@ class Simulation:
             raise ConfigError(f"can resume from a step 0 .. {len(self.log)}, got {k!r}")
         if k == len(self.log):
             return
-        row = self.log.matrix()[k]
+        row = self.log.rows(k, k + 1)[0]
         c = self.log.columns
         for index, block in (
             (laws.Q, "q"),
@@ -342,7 +342,7 @@ class Simulation:
         ):
             self._state[index, :, 0] = row[c(block)]
         if k > 0:
-            prev = self.log.matrix()[k - 1]
+            prev = self.log.rows(k - 1, k)[0]
             self._last = tuple(prev[c(b)].copy() for b in ("tau", "delta", "delta_hat", "s"))
         else:
             self._last = (np.zeros(self.model.n),) * 4

@@ -542,8 +542,10 @@ class LiveRun:
             ref_k = min(sim.k, sim.config.steps - 1)
         else:
             k = self._shown
-            rows = sim.log.matrix()
-            row, c = rows[k], sim.log.columns
+            seconds, points = EE_TRAIL
+            first = max(0, k + 1 - round(seconds / sim.config.dt))
+            rows = sim.log.rows(first, k + 1)  # the trail's rows, ending with the shown one
+            row, c = rows[-1], sim.log.columns
             state = Snapshot(
                 k,
                 k * sim.config.dt,
@@ -551,10 +553,8 @@ class LiveRun:
             )
             tau_ext = tuple(row[c("tau_ext")].tolist())
             ref_k = k
-            seconds, points = EE_TRAIL
-            first = max(0, k + 1 - round(seconds / sim.config.dt))
-            every = max(1, (k + 1 - first) // points)
-            ee_trail = self._model.ee_positions(rows[first : k + 1 : every, c("q")])
+            every = max(1, len(rows) // points)
+            ee_trail = self._model.ee_positions(rows[(len(rows) - 1) % every :: every, c("q")])
         q = np.array(state.q)
         return RunView(
             name,

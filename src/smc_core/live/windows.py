@@ -102,7 +102,7 @@ def aligned(t: np.ndarray, other: dict[str, np.ndarray]) -> dict[str, np.ndarray
 
 def _rows(log: RunLog, count: int, end: int | None) -> np.ndarray:
     """The `count` rows of `log` that end at row `end` (exclusive; None: the newest)."""
-    return log.tail_matrix(count) if end is None else log.matrix()[max(0, end - count) : end]
+    return log.tail_matrix(count) if end is None else log.rows(end - count, end)
 
 
 def phase_trail(
@@ -177,7 +177,7 @@ class ReachTracker:
     def reach_time(self, name: str, log: RunLog, dt: float, end: int | None = None) -> list[float | None]:
         """Per joint [s], as `metrics.reach_time` of the rows before `end` (None: all)."""
         if end is not None and end < len(log):  # scrubbing back: from the whole log, once
-            s = log.matrix()[:end, log.columns("s")]
+            s = log.rows(0, end)[:, log.columns("s")]
             return reach_time(np.arange(end) * dt, s, self.threshold) if end else []
         total = len(log)
         owner, seen, last = self._state.get(name, (None, 0, np.full(log.n, -1)))
