@@ -19,6 +19,7 @@ from smc_core import (
     NUMBERS,
     PARAMETERS,
     REGISTRY,
+    CartesianTask,
     ConfigError,
     JointTask,
     Parameter,
@@ -103,6 +104,8 @@ class Controls:
         self._server = server
         self._live = live
         self._base = base
+        self._path_task = base.task
+        """The arm's Cartesian path (what the Task menu's first choice runs)."""
         self._loading = threading.local()
         self._lock = threading.RLock()
         """Held while the controls are read and submitted or set: viser runs callbacks on a pool, and
@@ -269,9 +272,12 @@ class Controls:
             values = [float(h.value) for h in self.per_joint.get(name, [])] or [float(handle.value)]
             chosen[name] = values[0] if len(set(values)) == 1 else tuple(values)
         base = self._base
-        task = base.task
+        task: CartesianTask | JointTask
         if TASKS[self.task.value] == "joint":
-            task = JointTask(center=tuple(base.posture if base.posture is not None else DEFAULT_SEED))
+            posture = base.posture if base.posture is not None else DEFAULT_SEED
+            task = base.task if isinstance(base.task, JointTask) else JointTask(center=tuple(posture))
+        else:
+            task = base.task if isinstance(base.task, CartesianTask) else self._path_task
         config = dataclasses.replace(
             base,
             task=task,
@@ -287,6 +293,23 @@ class Controls:
             plot_window=WINDOWS[self.window.value],
         )
 
+    def load_config(self, config: SimConfig, mode: Mode) -> None:
+        """Show and run a whole configuration (a settings file's): what no control shows (duration,
+        initial offset, task shape, disturbance, kicks, plant sizing) is taken as it is; nothing
+        is applied if the core refuses it (ConfigError)."""
+        with self._lock:
+            previous = self._base
+            self._base = config
+            try:
+                LiveSettings(mode=mode, config=config)  # the core's own checks, before any control moves
+                self.show(dataclasses.replace(self.applied, mode=mode, config=config))
+                if not self.submit():
+                    raise ConfigError("the settings were refused")
+            except ConfigError:
+                self._base = previous
+                self.show(self.applied)
+                raise
+
     def use_robot(self, base: SimConfig) -> LiveSettings:
         """Take another arm's defaults (its task, plant sizing and gains); returns the settings to run.
 
@@ -300,6 +323,7 @@ class Controls:
             self._loading.active = True
             try:
                 self._base = base
+                self._path_task = base.task
                 # The old arm's per-joint sliders go first: an update queued for one of them in the
                 # same batch as its removal would reach a control the page no longer has.
                 self.build_per_joint(len(base.initial_offset))

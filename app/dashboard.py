@@ -32,6 +32,7 @@ from .panels import equations_markdown, metrics_markdown, status_markdown
 from .phase import PhasePlane
 from .plots import Plots, PlotView
 from .scene import Drawing, Scene, camera_pose, load_urdf
+from .settings_io import SettingsFiles
 
 log = logging.getLogger(__name__)
 
@@ -134,6 +135,7 @@ class Dashboard:
             self.download = gui.add_button(
                 "Download CSV", icon=viser.Icon.DOWNLOAD, hint="same columns as smc-sim run"
             )
+            self.settings_files = SettingsFiles(self)
         self.download.on_click(self._download)
         self.scene = Scene(self.server)
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
@@ -157,6 +159,11 @@ class Dashboard:
         self._render_thread = threading.Thread(target=self._render, name="smc-render", daemon=True)
         self.live.start()
         self._render_thread.start()
+
+    @property
+    def current_model(self) -> RobotModel:
+        """The arm the run simulates now (a copy for this thread's use)."""
+        return self._model
 
     @property
     def url(self) -> str:

@@ -12,7 +12,7 @@ import math
 import os
 from pathlib import Path
 
-from . import parameters, robots, sweep
+from . import parameters, robots, settings_file, sweep
 from .batch import METRIC_NAMES
 from .controllers import REGISTRY
 from .errors import ConfigError
@@ -95,6 +95,14 @@ def _one_controller(text: str) -> tuple[str, ...]:
 
 def _common(p: argparse.ArgumentParser) -> None:
     sim = p.add_argument_group("run")
+    sim.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="run the settings of this file (the dashboard's Save settings): arm, controllers and "
+        "every setting; no other setting flag may be given with it",
+    )
     sim.add_argument(
         "--controller",
         type=_controllers,
@@ -256,6 +264,40 @@ def parser() -> argparse.ArgumentParser:
     )
     sw.add_argument("--out", type=_out_dir, default=Path("sweep"), help="output folder (default: ./sweep)")
     return top
+
+
+FREE_WITH_CONFIG = {"command", "config", "out", "metrics_from", "workers", "chunk", "scheduler"} | {
+    "vary", "samples", "range", "seed", "metric"
+}  # fmt: skip
+"""Flags that may go with --config: where and how to run, and a sweep's own (what it varies)."""
+
+
+def settings_from_args(args: argparse.Namespace) -> tuple[RobotSpec, RobotModel, SimConfig] | None:
+    """With --config FILE: the file's arm and settings (its controllers go into args.controller);
+    ConfigError if another setting flag was given too. None without --config."""
+    if args.config is None:
+        return None
+    defaults = parser().parse_args([args.command])
+    given = [
+        k for k, v in vars(args).items() if k not in FREE_WITH_CONFIG and getattr(defaults, k, None) != v
+    ]
+    if given:
+        flag = "--" + given[0].replace("_", "-")
+        raise ConfigError(f"--config runs the file's settings as they are: drop {flag} (or edit the file)")
+    try:
+        with open(args.config, "rb") as f:
+            text = f.read(settings_file.MAX_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f"cannot read --config {args.config}: {exc.strerror or exc}") from None
+    settings = settings_file.loads(text)
+    robot = settings.robot
+    if robot.urdf is not None:
+        spec, model = robots.resolve(urdf=Path(robot.urdf), ee_frame=robot.ee_frame, lock=dict(robot.lock))
+    else:
+        spec, model = robots.resolve(robot.name, lock=dict(robot.lock) or None)
+    # A sweep runs one controller: the file's last.
+    args.controller = settings.controllers if args.command != "sweep" else settings.controllers[-1:]
+    return spec, model, dataclasses.replace(settings.config, controller=args.controller[-1])
 
 
 def robot_from_args(args: argparse.Namespace) -> tuple[RobotSpec, RobotModel]:

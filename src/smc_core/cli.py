@@ -25,7 +25,7 @@ from pathlib import Path
 
 from . import parameters, sweep
 from ._files import staged
-from .arguments import config_from_args, parser, robot_from_args
+from .arguments import config_from_args, parser, robot_from_args, settings_from_args
 from .controllers import REGISTRY
 from .errors import ConfigError, SmcError
 from .experiment import RunResult, run_controllers
@@ -194,9 +194,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
-    """Build the arm and the config the flags give, then run the subcommand's handler."""
-    spec, model = robot_from_args(args)
-    config = config_from_args(args, spec, model)
+    """Build the arm and the config the flags (or --config FILE) give, then run the subcommand."""
+    from_file = settings_from_args(args)
+    if from_file is not None:
+        _, model, config = from_file
+    else:
+        spec, model = robot_from_args(args)
+        config = config_from_args(args, spec, model)
     return HANDLERS[args.command](args, config, model)
 
 
