@@ -250,6 +250,7 @@ class Dashboard:
 
     def _client_left(self, client: viser.ClientHandle) -> None:
         self._framed_aspect.pop(client.client_id, None)
+        self.instruments.client_left(client.client_id)
 
     def _frame_camera(self, config, clients=None) -> None:
         """Point the cameras at both arms, framed for each browser's 3-D canvas (the space the docked

@@ -80,6 +80,8 @@ class Instruments:
             "Kick", hotkey="K", description="kick the arm (Plant tab: joint and size)"
         ).on_trigger(lambda _: self._kick())
         scene.on_pull = self._pulled
+        self._puller: int | None = None
+        """The page whose drag pulls the arms now."""
         self._shown_t = 0.0
 
     def set_joints(self, n: int) -> None:
@@ -91,8 +93,20 @@ class Instruments:
         joint = None if self.kick_joint.value == KICK_JOINT_ALL else int(self.kick_joint.value)
         self._live.submit(Kick(joint, float(self.kick_size.value)))
 
-    def _pulled(self, name: str, target: tuple[float, float, float] | None) -> None:
+    def _pulled(self, name: str, target: tuple[float, float, float] | None, client_id: int) -> None:
+        with self._lock:
+            if target is None and self._puller not in (None, client_id):
+                return  # another page's drag ended: this one still pulls
+            self._puller = None if target is None else client_id
         self._live.submit(Pull(target, float(self.stiffness.value)))
+
+    def client_left(self, client_id: int) -> None:
+        """A page that left mid-drag sends no end: let go for it."""
+        with self._lock:
+            if self._puller != client_id:
+                return
+            self._puller = None
+        self._live.submit(Pull(None))
 
     def _timeline_moved(self, event: viser.GuiEvent) -> None:
         if event.client is None:  # the render thread following the run

@@ -27,9 +27,9 @@ ARROW_M_PER_N = 0.01
 """Length of the push's force arrow per newton [m/N] (capped at ARROW_MAX)."""
 ARROW_MAX = 0.5
 PUSH_COLOR = (20, 20, 20)
-PullCallback = Callable[[str, "tuple[float, float, float] | None"], None]
+PullCallback = Callable[[str, "tuple[float, float, float] | None", int], None]
 """What a Ctrl/Cmd-drag on an end effector asks for: (controller, the pointer in that arm's base
-frame [m]), or (controller, None) when the drag ends."""
+frame [m], the page's client id), or (controller, None, client id) when the drag ends."""
 
 
 def _mesh_path(urdf: Path):
@@ -121,10 +121,10 @@ class _Arm:
 
             def dragged(event: viser.SceneNodeDragEvent) -> None:
                 if event.phase == "end":
-                    on_pull(name, None)
+                    on_pull(name, None, event.client_id)
                     return
                 pointer = np.asarray(event.end_position, dtype=float) - self.offset
-                on_pull(name, (float(pointer[0]), float(pointer[1]), float(pointer[2])))
+                on_pull(name, (float(pointer[0]), float(pointer[1]), float(pointer[2])), event.client_id)
 
             self.grab.on_drag("left", modifier="cmd/ctrl")(dragged)
         self.arrow = server.scene.add_line_segments(

@@ -55,14 +55,18 @@ def test_a_held_push_is_caught_by_the_observer(model, default_reference):
     assert np.linalg.norm(sim.push_force) > 1.0
 
 
-def test_resuming_from_a_logged_step_repeats_the_run_to_the_bit(model, default_reference):
-    cfg = dataclasses.replace(BASE, controller="sta")
+@pytest.mark.parametrize("at", [317, 4096 + 1111])
+def test_resuming_from_a_logged_step_repeats_the_run_to_the_bit(model, default_reference, at):
+    """Back to a step before or after the first packed block of the log, with kicks on either
+    side of it: the run from there is the forgotten one, to the bit."""
+    kicks = (Kick(0.2, 1, 0.3), Kick(4.0, None, -0.2), Kick(5.5, 3, 0.1))
+    cfg = dataclasses.replace(BASE, controller="sta", kicks=kicks, duration=6.0)
     sim = Simulation(cfg, model, default_reference)
-    sim.advance(900)
+    sim.advance(5800)
     whole = sim.log.matrix().copy()
-    sim.resume_from(317)
-    assert len(sim.log) == 317 and sim.t == pytest.approx(0.317)
-    sim.advance(900 - 317)
+    sim.resume_from(at)
+    assert len(sim.log) == at and sim.t == pytest.approx(at * 1e-3)
+    sim.advance(5800 - at)
     assert np.array_equal(sim.log.matrix(), whole)
 
 

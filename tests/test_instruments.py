@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from waiting import wait_for
 
-from smc_core import SimConfig, Simulation
+from smc_core import ObserverGains, SimConfig, Simulation
 from smc_core.external import Kick as KickAt
-from smc_core.live import Kick, LiveRun, LiveSettings, Pin, Pull, Reset, Resume, Seek, Step, Unpin
+from smc_core.live import Kick, LiveRun, LiveSettings, Pause, Pin, Pull, Reset, Resume, Seek, Step, Unpin
 
 SHORT = SimConfig(duration=3.0)
 
@@ -74,8 +74,56 @@ def test_scrubbing_shows_the_logged_state_and_resume_branches_from_it(paused):
     snap = wait_for(lambda: (s := paused.snapshot()).t == pytest.approx(0.26) and s)
     assert snap.t_end == pytest.approx(0.8)
     paused.submit(Resume())
-    wait_for(lambda: (s := paused.snapshot()) and not s.scrubbing and s.playing)
-    assert min(len(sim.log) for sim in paused._sims) < 800  # the later steps were forgotten
+    paused.submit(Pause())  # applied in the same batch: no step is taken between the two
+    snap = wait_for(lambda: (s := paused.snapshot()) and not s.scrubbing and s.status == "paused" and s)
+    assert snap.t_end == pytest.approx(0.26)
+    assert [len(sim.log) for sim in paused._sims] == [260, 260]  # the later steps were forgotten
+
+
+@pytest.mark.parametrize("how", ["finished", "diverged"])
+def test_resume_branches_a_run_that_had_finished_or_diverged(model, how):
+    """Resume from here goes on from the shown instant, not from t = 0, even after the end of a
+    run that does not loop, or after a divergence."""
+    cfg = (
+        SHORT if how == "finished" else dataclasses.replace(SHORT, dt=5e-3, observer=ObserverGains(pi1=100.0))
+    )
+    run = LiveRun(LiveSettings(config=cfg, loop=False, mode="usosmo"), model.copy(), playing=False).start()
+    try:
+        wait_for(lambda: run.snapshot() is not None and run.snapshot().status == "paused")
+        run.submit(Step(cfg.steps + 1))  # one more than the run has: it finishes
+        stopped = wait_for(lambda: (s := run.snapshot()).status == how and s, 20.0, how)
+        run.submit(Seek(0.5 * stopped.t_end))
+        run.submit(Resume())
+        run.submit(Pause())
+        snap = wait_for(lambda: (s := run.snapshot()).status == "paused" and not s.scrubbing and s, 10.0)
+        assert snap.t_end == pytest.approx(round(0.5 * stopped.t_end / cfg.dt) * cfg.dt)
+    finally:
+        run.stop()
+
+
+def test_the_reaching_time_of_any_stretch_is_the_metrics_one():
+    """ReachTracker keeps each packed block's part: for any end (scrubbing) it equals
+    metrics.reach_time of the rows before it."""
+    from smc_core.live.windows import ReachTracker
+    from smc_core.log import CHUNK, RunLog
+    from smc_core.metrics import reach_time
+
+    rng = np.random.default_rng(0)
+    n_rows = 3 * CHUNK + 500
+    s = np.where(rng.random((n_rows, 3)) < 0.001, 1.0, 0.001)
+    s[-1, 2] = 1.0
+    rows = np.zeros((n_rows, 31))
+    rows[:, 0] = np.arange(n_rows) * 1e-3
+    log = RunLog(3, "smc", has_estimate=False)
+    rows[:, log.columns("s")] = s
+    for r in rows:
+        log.append(r.tolist())
+    tracker = ReachTracker(0.03)
+    for end in (None, 10, CHUNK, CHUNK + 7, 2 * CHUNK + 100, n_rows - 1, n_rows, 5):
+        e = n_rows if end is None else end
+        got = tracker.reach_time("smc", log, 1e-3, end)
+        want = reach_time(rows[:e, 0], s[:e], 0.03)
+        assert got == pytest.approx(want), end
 
 
 def test_a_pinned_run_repeated_with_the_same_settings_draws_on_itself(paused):

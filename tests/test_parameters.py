@@ -4,7 +4,7 @@ import dataclasses
 
 import pytest
 
-from app.controls import PRESETS, SLIDERS, SWITCHINGS
+from app.controls import PRESETS, SWITCHINGS
 from smc_core import NUMBERS, PARAMETERS, ConfigError, SimConfig, laws, set_parameters
 from smc_core.arguments import config_from_args, parser
 from smc_core.param import declared, param, validate
@@ -27,12 +27,34 @@ def test_each_declared_setting_has_a_flag_that_sets_it(name):
     assert p.spec.symbol in parser()._subparsers._group_actions[0].choices["run"].format_help()
 
 
+@pytest.fixture(scope="module")
+def controls():
+    """The dashboard's control panel on a server of its own (no page, no simulation thread)."""
+    import viser
+
+    from app.controls import Controls
+    from smc_core.live import LiveRun, LiveSettings
+
+    server = viser.ViserServer(port=0, verbose=False)
+    live = LiveRun(LiveSettings())
+    try:
+        yield Controls(server, live, SimConfig())
+    finally:
+        live.stop()
+        server.stop()
+
+
 @pytest.mark.parametrize("name", list(NUMBERS))
-def test_each_numeric_setting_is_a_sweep_parameter_and_a_slider(name):
+def test_each_numeric_setting_is_a_sweep_parameter_and_a_slider(name, controls):
+    """The sweep varies it; the panel's slider has its symbol, range, step, hint and default, in
+    its section's tab, with one slider per joint in the "Per joint" folder when it may differ."""
     p = NUMBERS[name]
     assert p.get(apply(SimConfig(), {name: _other(p)})) == pytest.approx(_other(p))
-    assert SWEEP_PARAMETERS[name].spec.label == p.spec.label
-    assert [s.name for s in SLIDERS].count(name) == 1
+    assert name in SWEEP_PARAMETERS
+    slider = controls.sliders[name]
+    assert (slider.label, slider.min, slider.max, slider.step) == (p.title, p.spec.lo, p.spec.hi, p.spec.step)
+    assert slider.value == pytest.approx(p.default) and slider.hint == p.hint
+    assert len(controls.per_joint.get(name, [])) == (3 if p.spec.per_joint else 0)
 
 
 @pytest.mark.parametrize("name", list(NUMBERS))

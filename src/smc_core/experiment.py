@@ -145,33 +145,40 @@ def run_controllers(
         with ProcessPoolExecutor(
             max_workers=min(workers, len(jobs)), mp_context=context, initializer=_worker_start
         ) as pool:
-            return list(pool.map(_run_in_worker, [spec] * len(jobs), jobs))
+            with _interrupts_deferred():  # the workers fork here
+                results = pool.map(_run_in_worker, [spec] * len(jobs), jobs)
+            return list(results)
     return [_run_one(model, *job) for job in jobs]
 
 
 @contextlib.contextmanager
 def _interrupts_deferred() -> Iterator[None]:
-    """Hold a Ctrl-C (SIGINT) back until the block ends, then raise it as usual.
+    """Hold Ctrl-C (SIGINT) and SIGTERM back until the block ends, then raise them as usual.
 
-    numba's loader runs Python callbacks from C: a KeyboardInterrupt raised inside one is printed
-    as "Exception ignored" and lost (the run then ignores Ctrl-C), or leaves CPython set to end the
-    process by SIGINT (exit code -2, not 130) although the CLI handled it.
+    numba's loader and multiprocessing's fork run Python callbacks from C and in finalizers: an
+    exception a signal handler raises inside one is printed as "Exception ignored" and lost (the
+    run then ignores the signal), or leaves CPython set to end the process by SIGINT (exit code -2,
+    not 130) although the CLI handled it.
     """
     main = threading.current_thread() is threading.main_thread()
     if main and hasattr(signal, "pthread_sigmask"):
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        held = {signal.SIGINT, signal.SIGTERM}
+        signal.pthread_sigmask(signal.SIG_BLOCK, held)
         try:
             yield
         finally:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a pending one fires here
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, held)  # a pending one fires here
     else:
         yield
 
 
 def _worker_start() -> None:
     """A forked worker: Ctrl-C is its parent's to handle (which then ends the pool), and the
-    worker ends with its parent."""
+    worker ends with its parent. It was forked with SIGINT and SIGTERM held: let them through."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     exit_with_parent()
 
 

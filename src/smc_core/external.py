@@ -8,7 +8,8 @@ Every log records tau_ext per step (CSV columns tau_ext1..n; zero without one).
   over the control step that starts at round(t / dt) dt. `smc-sim run --kick T:JOINT:IMPULSE`.
 - A push is MuJoCo's viewer perturbation: a spring from the end effector to a target point,
   f = k (x_target - x_ee) - c x_ee' [N] with c = 2 sqrt(k m) (critically damped for a mass m), as
-  tau_ext = J_ee^T f, evaluated at the start of every control step.
+  tau_ext = J_ee^T f, evaluated at the start of every control step. The spring's stretch is capped
+  at MAX_STRETCH, so that a pointer far away pulls no harder than one at that distance.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ from .model import RobotModel
 
 MAX_IMPULSE = 1e4
 """Largest kick [N m s] (a bound against typing mistakes; the letter's arm is shaken by ~1)."""
+MAX_STRETCH = 0.5
+"""Longest stretch of the push's spring [m]."""
 
 
 @dataclass(frozen=True)
@@ -99,7 +102,7 @@ class Push:
     stiffness: float = 100.0
     """k [N/m]."""
     mass: float = 1.0
-    """m for the damping c = 2 sqrt(k m) [kg] (the dashboard uses the arm's whole mass)."""
+    """m for the damping c = 2 sqrt(k m) [kg] (the live run uses the end effector's link's mass)."""
 
     def __post_init__(self) -> None:
         check.numbers("Push", "target", tuple(self.target), length=3)
@@ -110,5 +113,9 @@ class Push:
         """(tau_ext (n,) [N m], f (3,) [N]) at the state (q, v)."""
         x, J = model.ee_kinematics(q)
         damping = 2.0 * math.sqrt(self.stiffness * self.mass)
-        f = self.stiffness * (np.asarray(self.target, dtype=float) - x) - damping * (J @ v)
+        stretch = np.asarray(self.target, dtype=float) - x
+        length = float(np.linalg.norm(stretch))
+        if length > MAX_STRETCH:
+            stretch *= MAX_STRETCH / length
+        f = self.stiffness * stretch - damping * (J @ v)
         return J.T @ f, f

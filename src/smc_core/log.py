@@ -72,13 +72,15 @@ class RunLog:
         return out
 
     def head(self, count: int) -> RunLog:
-        """A log of the first `count` rows (a run resumed from step `count` continues it)."""
-        data = self.matrix()[: max(0, count)]
+        """A log of the first `count` rows (a run resumed from step `count` continues it); it shares
+        the packed blocks before that row (they never change) and copies only the one it ends in."""
+        blocks = self._state[0]
+        count = max(0, min(count, len(self)))
+        whole = count // CHUNK
         out = RunLog(self.n, self.controller, has_estimate=self.has_estimate)
-        full = len(data) // CHUNK * CHUNK
-        blocks = tuple(data[i : i + CHUNK].copy() for i in range(0, full, CHUNK))
-        out._open = [tuple(row) for row in data[full:].tolist()]
-        out._state = (blocks, out._open)
+        rest = self.rows(whole * CHUNK, count)
+        out._open = [tuple(row) for row in rest.tolist()]
+        out._state = (tuple(blocks[:whole]), out._open)
         return out
 
     def __len__(self) -> int:

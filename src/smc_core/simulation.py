@@ -319,6 +319,8 @@ class Simulation:
         """A torque impulse [N m s] on joint `joint` (from 1; None for all) over the next step."""
         tau = Kick(self.t, joint, impulse).torque(self.model.n, self.config.dt)
         if self.k < self.config.steps:
+            # Kicks on steps already taken are in the log; only the coming ones are kept.
+            self._live_kicks = {i: x for i, x in self._live_kicks.items() if i >= self.k}
             prev = self._live_kicks.get(self.k)
             self._live_kicks[self.k] = tau if prev is None else prev + tau
             self._merge_kicks()

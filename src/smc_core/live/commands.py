@@ -114,7 +114,7 @@ class Pull:
     target: tuple[float, float, float] | None
     """[m], or None to let go."""
     stiffness: float = 100.0
-    """k [N/m]; the damping is critical for the arm's whole mass."""
+    """k [N/m]; the damping is critical for the end effector's link's mass (1 kg if it has none)."""
 
 
 @dataclass(frozen=True)

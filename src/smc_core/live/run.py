@@ -110,6 +110,8 @@ class LiveRun:
         self._pull: Pull | None = None
         self._pinned: dict[str, RunLog] | None = None
         self._pinned_at: float | None = None
+        self._pinned_key: tuple | None = None
+        """The pinned run's arm, time grid and task (`_reference_key`)."""
         self._pinned_windows: dict[str, dict[str, np.ndarray]] = {}
         self._pinned_metrics: dict[str, LiveMetrics] = {}
         self._phases: dict[str, dict[str, np.ndarray]] = {}
@@ -262,15 +264,16 @@ class LiveRun:
         elif isinstance(cmd, Step):
             if self._status == "preparing" and self._building is not None:
                 self._deferred.append(cmd)  # applied once the reference is there
+            elif self._shown is not None and not self._running() and self._sims:
+                shown = self._shown + max(1, int(cmd.count))  # replaying: forward through the log
+                self._shown = shown if shown < len(self._sims[0].log) else None
             elif self._status in ("paused", "finished") and not self._playing:
-                if self._shown is not None:  # replaying: forward through the log, then on
-                    shown = self._shown + max(1, int(cmd.count))
-                    self._shown = shown if shown < len(self._sims[0].log) else None
-                    return
                 if self._status == "finished":
                     self._reset()
                     self._set_status("paused", "paused")
-                self._step_all(max(1, int(cmd.count)))
+                self._step_all(
+                    min(max(1, int(cmd.count)), self._sims[0].config.steps + 1 if self._sims else 1)
+                )
         elif isinstance(cmd, Kick):
             try:
                 for sim in self._sims:
@@ -285,24 +288,28 @@ class LiveRun:
         elif isinstance(cmd, Seek):
             if self._sims and not self._running():
                 count = len(self._sims[0].log)
-                t = float(cmd.t) if math.isfinite(float(cmd.t)) else 0.0
-                k = min(max(round(t / self._dt()), 0), count)
+                t = float(cmd.t)
+                t = min(max(t, 0.0), count * self._dt()) if math.isfinite(t) else 0.0
+                k = min(round(t / self._dt()), count)
                 self._shown = k if k < count else None
         elif isinstance(cmd, Resume):
-            if self._shown is not None:
+            if self._shown is not None and self._sims:
                 for sim in self._sims:
-                    sim.resume_from(self._shown)
+                    sim.resume_from(self._shown)  # also clears a divergence after that step
                 self._shown = None
-                self._metrics, self._windows = {}, {}
-            self._apply(Play())
+                self._clear_views()
+                self._playing = True
+                self._set_status("running", "")  # from there, whatever the run had come to
+            else:
+                self._apply(Play())
         elif isinstance(cmd, Pin):
             if self._sims:
+                self._unpin()
                 self._pinned = {sim.config.controller: sim.log.copy() for sim in self._sims}
                 self._pinned_at = self._t()
-                self._pinned_metrics = {}
+                self._pinned_key = self._reference_key(self._settings.config)
         elif isinstance(cmd, Unpin):
-            self._pinned = self._pinned_at = None
-            self._pinned_windows, self._pinned_metrics = {}, {}
+            self._unpin()
         elif isinstance(cmd, Reset):
             self._shown = None
             if self._status in ("diverged", "error") or not self._sims:
@@ -372,17 +379,30 @@ class LiveRun:
             self._path = path
         self._shown = None
         self._set_pull(self._pull)  # a push in progress goes on on the new arms
-        self._metrics = {}
-        self._windows = {}
+        if self._pinned is not None and self._pinned_key != key:
+            self._unpin()  # pinned on another time grid or task: nothing to compare step by step
+            self._events.append(LiveEvent("info", "the pinned run was dropped: dt, duration or task changed"))
+        self._clear_views()
         self._rtf_samples.clear()
         self._set_status("running" if self._playing else "paused", "" if self._playing else "paused")
+
+    def _unpin(self) -> None:
+        for name in self._pinned or {}:
+            self._plot_windows.forget(f"pinned {name}")
+        self._pinned = self._pinned_at = self._pinned_key = None
+        self._pinned_windows, self._pinned_metrics = {}, {}
+
+    def _clear_views(self) -> None:
+        """Forget what was derived from the logs (they were replaced or cut)."""
+        self._metrics, self._windows, self._phases = {}, {}, {}
+        self._pinned_windows, self._pinned_metrics = {}, {}
 
     def _set_pull(self, pull: Pull | None) -> None:
         """Every arm's push: a spring to pull.target (the same in each arm's frame), or none."""
         push = None
         if pull is not None and pull.target is not None:
             x, y, z = (float(c) for c in pull.target)
-            push = Push((x, y, z), float(pull.stiffness), self._model.ee_body_mass())
+            push = Push((x, y, z), float(pull.stiffness), self._model.ee_body_mass() or 1.0)
         self._pull = pull
         for sim in self._sims:
             sim.push = push
@@ -393,8 +413,7 @@ class LiveRun:
         self._shown = None
         for sim in self._sims:
             sim.reset()
-        self._metrics = {}
-        self._windows = {}
+        self._clear_views()
         self._rtf_samples.clear()
 
     def _step_all(self, count: int) -> bool:

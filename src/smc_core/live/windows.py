@@ -10,7 +10,6 @@ from ..metrics import (
     REACH_THRESHOLD,
     LiveMetrics,
     max_abs,
-    reach_time,
     rms,
     switch_rate,
     total_variation_per_second,
@@ -30,8 +29,13 @@ class PlotWindows:
     def __init__(self, points: int) -> None:
         self.points = points
         """About how many rows a window has at most."""
-        self._cache: dict[str, tuple[tuple, dict[int, Fragments]]] = {}
-        """Per controller: (log id, stride) and the buckets of each packed block."""
+        self._cache: dict[str, tuple[RunLog, int, dict[int, Fragments]]] = {}
+        """Per name: the log (the object itself: an id() can be reused by the next log), the stride,
+        and the buckets of each of its packed blocks."""
+
+    def forget(self, name: str) -> None:
+        """Drop what is kept for `name` (a run that is no longer drawn)."""
+        self._cache.pop(name, None)
 
     def window(
         self, name: str, log: RunLog, seconds: float, dt: float, end: int | None = None
@@ -51,11 +55,10 @@ class PlotWindows:
             if end is not None:
                 total = min(total, end)
             first_bucket = max(0, total - count) // stride
-            key = (id(log), stride)
-            owner, cache = self._cache.get(name, (None, {}))
-            if owner != key:  # a new log (reset, restart) or another bucket size
+            owner, owner_stride, cache = self._cache.get(name, (None, 0, {}))
+            if owner is not log or owner_stride != stride:  # a new log (reset, restart), another size
                 cache = {}
-                self._cache[name] = (key, cache)
+                self._cache[name] = (log, stride, cache)
             parts = []
             for i, block in enumerate(blocks):
                 start = i * CHUNK
@@ -167,30 +170,45 @@ def window_metrics(log: RunLog, seconds: float, dt: float, end: int | None = Non
 
 
 class ReachTracker:
-    """The reaching time (`metrics.reach_time`) of growing logs, updated from their new rows only."""
+    """The reaching time (`metrics.reach_time`) of logs: each packed block's part is computed once,
+    so that a growing log or a scrub back through a long one reads only its open rows."""
 
     def __init__(self, threshold: float = REACH_THRESHOLD) -> None:
         self.threshold = threshold
-        self._state: dict[str, tuple[int, int, np.ndarray]] = {}
-        """Per controller: (log id, rows seen, index of the last row outside the band per joint)."""
+        self._cache: dict[str, tuple[RunLog, dict[int, np.ndarray]]] = {}
+        """Per controller: the log (the object itself) and, per packed block, the index of its last
+        row outside the band per joint (-1 if none)."""
+
+    def _last(self, s: np.ndarray, first_row: int) -> np.ndarray:
+        outside = np.abs(s) >= self.threshold
+        any_row = outside.any(axis=0)
+        last = len(s) - 1 - np.argmax(outside[::-1], axis=0)
+        return np.where(any_row, first_row + last, -1)
 
     def reach_time(self, name: str, log: RunLog, dt: float, end: int | None = None) -> list[float | None]:
         """Per joint [s], as `metrics.reach_time` of the rows before `end` (None: all)."""
-        if end is not None and end < len(log):  # scrubbing back: from the whole log, once
-            s = log.rows(0, end)[:, log.columns("s")]
-            return reach_time(np.arange(end) * dt, s, self.threshold) if end else []
-        total = len(log)
-        owner, seen, last = self._state.get(name, (None, 0, np.full(log.n, -1)))
-        if owner != id(log) or seen > total:
-            seen, last = 0, np.full(log.n, -1)
-        if total > seen:
-            s = log.tail_matrix(total - seen)[:, log.columns("s")]
-            outside = np.abs(s) >= self.threshold
-            for j in range(log.n):
-                idx = np.flatnonzero(outside[:, j])
-                if len(idx):
-                    last[j] = seen + idx[-1]
-        self._state[name] = (id(log), total, last)
-        if total == 0:
+        blocks, open_rows = log.pieces()
+        total = len(blocks) * CHUNK + len(open_rows)
+        end = total if end is None else min(end, total)
+        if end <= 0:
             return []
-        return [None if k == total - 1 else (k + 1) * dt for k in last.tolist()]
+        owner, cache = self._cache.get(name, (None, {}))
+        if owner is not log:
+            cache = {}
+            self._cache[name] = (log, cache)
+        sc = log.columns("s")
+        last = np.full(log.n, -1)
+        for i, block in enumerate(blocks):
+            start = i * CHUNK
+            if start >= end:
+                break
+            if start + CHUNK <= end:
+                if i not in cache:
+                    cache[i] = self._last(block[:, sc], start)
+                last = np.maximum(last, cache[i])
+            else:
+                last = np.maximum(last, self._last(block[: end - start, sc], start))
+        start = len(blocks) * CHUNK
+        if end > start:
+            last = np.maximum(last, self._last(open_rows[: end - start, sc], start))
+        return [None if k == end - 1 else (k + 1) * dt for k in last.tolist()]
