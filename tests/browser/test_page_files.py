@@ -30,7 +30,7 @@ def test_saved_settings_load_back_and_a_bad_file_is_refused(ui, tmp_path):
     ui.wait_snapshot(lambda s: s.settings.config.smc.rho == 3.0, what="ρ = 3 applied")
     _upload(ui, saved_path)
     ui.wait_snapshot(lambda s: s.settings.config == saved.config, timeout=20.0, what="the file's settings")
-    assert ui.js("(H) => H.notifications().some((n) => n.includes('Settings loaded'))")
+    ui.wait_js("(H) => H.notifications().some((n) => n.includes('Settings loaded'))", timeout=10.0)
 
     data = json.loads(saved_path.read_text())
     data["config"]["smc"]["beta"] = -2.0
