@@ -163,7 +163,9 @@ class Controls:
                     self.friction = gui.add_checkbox(
                         "Friction f_r", True, hint="f_r = f_c sign(φ̇) + f_v φ̇ [N m], off: none"
                     )
-        with tabs.add_tab("Presets"):
+        self.lessons_tab = tabs.add_tab("Lessons")
+        """The tab of the lessons (app/lessons.py adds them) and of the presets."""
+        with self.lessons_tab:
             self.preset = gui.add_dropdown("Preset", tuple(PRESETS), initial_value="Letter, Table 1")
             self.apply_preset = gui.add_button("Apply preset")
             self.defaults = gui.add_button("Reset to defaults")
@@ -183,7 +185,7 @@ class Controls:
             handle.on_update(self._changed)
         self.build_per_joint(len(base.initial_offset))
         self.run_buttons.on_click(self._run_clicked)
-        self.apply_preset.on_click(lambda _: self.load(PRESETS[self.preset.value]()))
+        self.apply_preset.on_click(lambda _: self._apply_preset())
         self.defaults.on_click(lambda _: self._reset_defaults())
         # Keyboard shortcuts (viser commands; they do not fire while a text field has focus). Not W,
         # A, S, D, Q, E or the arrows: those move viser's camera.
@@ -207,6 +209,9 @@ class Controls:
         """The settings last accepted by the core (what the run uses)."""
         assert self._applied is not None
         return self._applied
+
+    def _apply_preset(self) -> None:
+        self.load(PRESETS[self.preset.value]())
 
     def _reset_defaults(self) -> None:
         with self._lock:
@@ -385,8 +390,9 @@ class Controls:
             finally:
                 self._loading.active = False
 
-    def load(self, values: dict[str, object]) -> None:
-        """Set the controls to a preset's values, then submit the settings once."""
+    def load(self, values: dict[str, object]) -> bool:
+        """Set the controls to a preset's values, then submit the settings once; False (and the
+        settings in force shown again) if the core refused them."""
         with self._lock:
             inverse_modes = {str(v): k for k, v in MODES.items()}
             # Assigning .value runs the callbacks in this thread: hold them back until all are set.
@@ -395,7 +401,24 @@ class Controls:
                 self._set_values(values, inverse_modes)
             finally:
                 self._loading.active = False
-            self.submit()
+            return self.submit()
+
+    def values(self) -> dict[str, object]:
+        """The settings in force as a preset's values (what `load` takes)."""
+        applied = self.applied
+        config = applied.config
+        out: dict[str, object] = {p.name: p.get(config) for p in SLIDERS}
+        out.update(
+            mode=applied.mode,
+            friction=config.plant.friction,
+            switching=config.smc.switching,
+            dt=next((k for k, v in DTS.items() if math.isclose(v, config.dt)), "1 ms"),
+            task="Joint sinusoids (no IK)" if isinstance(config.task, JointTask) else "Cartesian path (IK)",
+            speed=next(k for k, v in SPEEDS.items() if v == applied.speed),
+            loop=applied.loop,
+            window=next((k for k, v in WINDOWS.items() if v == applied.plot_window), "5 s"),
+        )
+        return out
 
     def _set_values(self, values: dict[str, object], inverse_modes: dict[str, str]) -> None:
         with self._server.atomic():

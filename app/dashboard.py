@@ -28,6 +28,7 @@ from .controls import Controls
 from .guard import GuardLimits, MessageGuard
 from .instruments import Instruments
 from .landscape import Landscape
+from .lessons import Lessons
 from .panels import equations_markdown, metrics_markdown, status_markdown
 from .phase import PhasePlane
 from .plots import Plots, PlotView
@@ -141,6 +142,7 @@ class Dashboard:
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
         self.instruments = Instruments(self.server, self.live, self.controls, self.scene)
         self.instruments.set_joints(model.n)
+        self.lessons = Lessons(self)
         self.robot.on_update(self._robot_changed)
         self._frame_camera(base)
         self._framed_aspect: dict[int, float] = {}  # per client: the canvas aspect its camera was framed for

@@ -42,7 +42,7 @@ TABS = {
     ),
     "Observer": ("π₁ observer", "π₂ observer", "α observer"),
     "Plant": ("k_d disturbance", "u model error", "f_c Coulomb", "f_v viscous", "Friction f_r"),
-    "Presets": ("Preset",),
+    "Lessons": ("Lesson", "Preset"),
 }
 """The control panel's tabs (one row) and what each shows."""
 PLOT_TABS = {
@@ -237,7 +237,7 @@ def test_slider_changes_simulation_and_plots(restore):
     assert after["xmax"] != before["xmax"]
     assert after["createCount"] == before["createCount"]  # data pushed into the same chart
 
-    ui.select_tab("Presets")
+    ui.select_tab("Lessons")
     ui.click_button("Reset to defaults")
     ui.wait_snapshot(lambda s: s.settings.config.plant.disturbance_scale == 1.0, 5.0, "k_d back to 1")
     ui.select_tab("Plant")
@@ -340,7 +340,7 @@ def test_landscape_runs_in_the_background_and_loads_a_point(restore):
         "the point's gains in the live run",
     )
     assert snap.status == "running"
-    ui.select_tab("Presets")
+    ui.select_tab("Lessons")
     ui.click_button("Reset to defaults")
     ui.wait_snapshot(lambda s: s.settings.config.observer.pi1 == 10.0, 5.0, "defaults back")
     ui.select_tab("Controller")

@@ -1,4 +1,5 @@
-"""Save settings and Load settings in a real browser: the page's round trip, and a bad file refused."""
+"""Settings files and lessons in a real browser: Save and Load round-trip, a bad file is refused,
+and a lesson runs its steps."""
 
 from __future__ import annotations
 
@@ -42,3 +43,28 @@ def test_saved_settings_load_back_and_a_bad_file_is_refused(ui, tmp_path):
     assert "SmcGains.beta must be > 0" in text
     wait_for(lambda: ui.dash.controls.applied == before, 2.0, "nothing applied")
     assert ui.dash.guard.refused == 0
+
+
+def test_a_lesson_runs_its_steps_as_written(ui):
+    """Lesson 1 from the Lessons tab: Start runs the SMC alone and pauses at 3 s; two Nexts set
+    δ = 4 and pause at 6 s; the tab says which step it is on."""
+    ui.select_tab("Lessons")
+    assert ui.js("(H) => document.getElementById(H.label('Lesson').htmlFor).value").startswith("1. ")
+    ui.click_button("Start")
+    ui.wait_snapshot(
+        lambda s: s.settings.mode == "smc" and s.status == "paused" and abs(s.t_end - 3.0) < 1e-9,
+        timeout=30.0,
+        what="step 1: the SMC alone, paused at 3 s",
+    )
+    ui.click_button("Next ▶")
+    ui.wait_js("(H) => document.body.innerText.includes('step 2 of 4')")
+    ui.click_button("Next ▶")
+    ui.wait_snapshot(
+        lambda s: (
+            s.settings.config.smc.delta_bound == 4.0 and s.status == "paused" and abs(s.t_end - 6.0) < 1e-9
+        ),
+        timeout=30.0,
+        what="step 3: δ = 4, paused at 6 s",
+    )
+    assert ui.wait_js("(H) => document.body.innerText.includes('step 3 of 4')")
+    ui.select_tab("Controller")

@@ -65,7 +65,10 @@ class Apply:
 
 @dataclass(frozen=True)
 class Play:
-    """Run (paced)."""
+    """Run (paced); with `until`, pause when the run reaches that time (a lesson's "run to 2 s")."""
+
+    until: float | None = None
+    """[s] of simulated time, or None to run on."""
 
 
 @dataclass(frozen=True)

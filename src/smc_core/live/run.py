@@ -107,6 +107,8 @@ class LiveRun:
         self._rtf_samples: deque[tuple[float, float]] = deque(maxlen=64)
         self._shown: int | None = None
         """While scrubbing, the step shown (its row of every log); None: the live end."""
+        self._until: float | None = None
+        """Pause when the run reaches this time [s] (Play(until=...)); None: run on."""
         self._pull: Pull | None = None
         self._pinned: dict[str, RunLog] | None = None
         self._pinned_at: float | None = None
@@ -253,12 +255,16 @@ class LiveRun:
         elif isinstance(cmd, Play):
             self._playing = True
             self._shown = None  # on from the live end
+            until = cmd.until
+            ok = isinstance(until, (int, float)) and not isinstance(until, bool) and math.isfinite(until)
+            self._until = float(until) if ok else None  # type: ignore[arg-type]
             if self._status in ("paused", "finished"):
                 if self._status == "finished":
                     self._reset()
                 self._set_status("running", "")
         elif isinstance(cmd, Pause):
             self._playing = False
+            self._until = None
             if self._status == "running":
                 self._set_status("paused", "paused")
         elif isinstance(cmd, Step):
@@ -420,6 +426,11 @@ class LiveRun:
         """Step every simulation `count` times in lockstep; False if the run ended or diverged."""
         sims = self._sims
         for _ in range(count):
+            if self._until is not None and sims[0].k >= round(self._until / sims[0].config.dt):
+                self._until = None
+                self._playing = False
+                self._set_status("paused", f"paused at t = {sims[0].t:.3f} s, as asked")
+                return False
             if sims[0].done:
                 if self._settings.loop:
                     self._reset()

@@ -1,0 +1,220 @@
+"""Guided lessons: data files (app/lessons/*.toml) read at start, stepped through in the Lessons tab.
+
+A lesson file:
+
+    title = "Why the conventional SMC chatters"
+    shows = "One sentence: what the lesson shows."
+
+    [[step]]
+    say = "Two or three sentences: what to watch, and why."
+    equation = "τ = H₀ (φ̈_d − β ė − Γ s − (δ + ρ) sign(s)) + V₀ φ̇ + G₀"   # optional
+    settings = { mode = "smc", delta_bound = 16.0 }   # optional: a preset's keys (see below)
+    run_until = 3.0     # optional: start over from t = 0 and pause at this time [s]
+    robot = "ur5"       # optional: switch the arm first (its own gains, then `settings`)
+
+`settings` takes the keys of a preset (app/controls.py): every setting's name ("beta", "pi2",
+"disturbance_scale", ...), "mode" (compare, all, smc, usosmo, sta, usosmo_sta, smc_sta),
+"switching" (sign, tanh, fraction), "friction" (true or false), and the menus' labels for "dt"
+("1 ms"), "task", "speed" and "window". Starting a lesson puts the letter's settings back first;
+each step then changes only what it names. A file that does not parse, or names an unknown key, is
+listed in the tab with the reason; the other lessons load.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+from smc_core import NUMBERS, robots
+from smc_core.live import MODES, Play, Reset
+
+from .controls import DTS, PRESETS, SPEEDS, SWITCHINGS, TASKS, WINDOWS
+
+if TYPE_CHECKING:
+    from .dashboard import Dashboard
+
+log = logging.getLogger(__name__)
+
+FOLDER = Path(__file__).parent / "lessons"
+"""Where the lessons ship (one file per lesson, read in name order)."""
+STEP_KEYS = {"say", "equation", "settings", "run_until", "robot"}
+CHOICES: dict[str, Any] = {
+    "mode": set(MODES),
+    "switching": set(SWITCHINGS.values()),
+    "dt": set(DTS),
+    "task": set(TASKS),
+    "speed": set(SPEEDS),
+    "window": set(WINDOWS),
+}
+
+
+class LessonError(ValueError):
+    """A lesson file that cannot be used (its path and the reason are in the message)."""
+
+
+@dataclass(frozen=True)
+class Step:
+    say: str
+    equation: str = ""
+    settings: dict[str, Any] = field(default_factory=dict)
+    run_until: float | None = None
+    robot: str | None = None
+
+
+@dataclass(frozen=True)
+class Lesson:
+    title: str
+    shows: str
+    steps: tuple[Step, ...]
+    path: Path
+
+
+def read_lesson(path: Path) -> Lesson:
+    """One lesson file; LessonError naming the file and the problem."""
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise LessonError(f"{path.name}: not a readable TOML file ({exc})") from None
+    unknown = set(data) - {"title", "shows", "step"}
+    if unknown:
+        raise LessonError(f"{path.name}: unknown key {sorted(unknown)[0]!r}")
+    title, shows, steps = data.get("title"), data.get("shows", ""), data.get("step", [])
+    if not isinstance(title, str) or not title.strip() or not isinstance(shows, str):
+        raise LessonError(f"{path.name}: needs a title (and shows, a sentence)")
+    if not isinstance(steps, list) or not 1 <= len(steps) <= 8:
+        raise LessonError(f"{path.name}: needs 1 to 8 [[step]] tables")
+    return Lesson(title.strip(), shows.strip(), tuple(_step(path, i, s) for i, s in enumerate(steps)), path)
+
+
+def _step(path: Path, i: int, data: Any) -> Step:
+    where = f"{path.name}, step {i + 1}"
+    if not isinstance(data, dict):
+        raise LessonError(f"{where}: not a table")
+    unknown = set(data) - STEP_KEYS
+    if unknown:
+        raise LessonError(f"{where}: unknown key {sorted(unknown)[0]!r}")
+    say, equation = data.get("say"), data.get("equation", "")
+    if not isinstance(say, str) or not say.strip() or not isinstance(equation, str):
+        raise LessonError(f'{where}: needs say = "..." (and equation, if any, as text)')
+    settings = data.get("settings", {})
+    if not isinstance(settings, dict):
+        raise LessonError(f"{where}: settings must be a table")
+    for key, value in settings.items():
+        if key in NUMBERS:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise LessonError(f"{where}: {key} must be a number")
+        elif key in CHOICES:
+            if value not in CHOICES[key]:
+                raise LessonError(f"{where}: {key} must be one of {', '.join(sorted(CHOICES[key]))}")
+        elif key in ("friction", "loop"):
+            if not isinstance(value, bool):
+                raise LessonError(f"{where}: {key} must be true or false")
+        else:
+            raise LessonError(f"{where}: unknown setting {key!r}")
+    run_until = data.get("run_until")
+    if run_until is not None and (
+        isinstance(run_until, bool) or not isinstance(run_until, (int, float)) or not 0 < run_until <= 20
+    ):
+        raise LessonError(f"{where}: run_until must be a time in (0, 20] s")
+    robot = data.get("robot")
+    if robot is not None and robot not in robots.ROBOTS:
+        raise LessonError(f"{where}: robot must be one of {', '.join(robots.ROBOTS)}")
+    return Step(say.strip(), equation.strip(), dict(settings), run_until, robot)
+
+
+def read_lessons(folder: Path = FOLDER) -> tuple[list[Lesson], list[str]]:
+    """Every lesson of the folder (in name order), and a line for each file that could not be read."""
+    lessons, problems = [], []
+    for path in sorted(folder.glob("*.toml")):
+        try:
+            lessons.append(read_lesson(path))
+        except LessonError as exc:
+            log.warning("lesson skipped: %s", exc)
+            problems.append(str(exc))
+    return lessons, problems
+
+
+class Lessons:
+    """The lessons in the Lessons tab: pick one, Start, then Next and Previous through its steps."""
+
+    def __init__(self, dash: Dashboard, folder: Path = FOLDER) -> None:
+        self._dash = dash
+        self._lock = threading.Lock()
+        self.lessons, self.problems = read_lessons(folder)
+        self.lesson: Lesson | None = None
+        self.index = 0
+        gui = dash.server.gui
+        titles = tuple(lesson.title for lesson in self.lessons) or ("(no lessons)",)
+        with dash.controls.lessons_tab:
+            self.choice = gui.add_dropdown("Lesson", titles, initial_value=titles[0], order=-2.0)
+            self.nav = gui.add_button_group("Lesson steps", ("Start", "◀ Previous", "Next ▶"), order=-1.9)
+            self.text = gui.add_markdown(self._intro(), order=-1.8)
+            if self.problems:
+                gui.add_markdown(
+                    "**Lessons not loaded**  \n" + "  \n".join(f"⚠ {p}" for p in self.problems), order=-1.7
+                )
+        self.nav.on_click(self._clicked)
+        self.choice.on_update(lambda _: self._picked())
+
+    def _intro(self) -> str:
+        lesson = (
+            next((x for x in self.lessons if x.title == self.choice.value), None) if self.lessons else None
+        )
+        if lesson is None:
+            return "_no lesson files found_"
+        return f"**{lesson.title}**  \n{lesson.shows}  \n_{len(lesson.steps)} steps: press Start._"
+
+    def _picked(self) -> None:
+        with self._lock:
+            self.lesson = None
+            self.text.content = self._intro()
+
+    def _clicked(self, event) -> None:
+        choice = self.nav.value
+        with self._lock:
+            if choice == "Start" or self.lesson is None:
+                lesson = next((x for x in self.lessons if x.title == self.choice.value), None)
+                if lesson is None:
+                    return
+                self.lesson, self.index = lesson, 0
+            elif choice == "Next ▶":
+                self.index = min(self.index + 1, len(self.lesson.steps) - 1)
+            else:
+                self.index = max(self.index - 1, 0)
+            self.go(self.lesson, self.index)
+
+    def go(self, lesson: Lesson, index: int) -> bool:
+        """Show step `index` of `lesson`: the letter's settings, then each step's changes up to this
+        one (so Previous gives what that step showed), then its run. False if the core refused a
+        setting (the page says which)."""
+        dash = self._dash
+        self.lesson, self.index = lesson, index
+        robot = next((s.robot for s in reversed(lesson.steps[: index + 1]) if s.robot), "arm3")
+        if dash.robot.value != robot:
+            dash.robot.value = robot  # loads the arm with its own gains, as the dropdown does
+        values = PRESETS["Letter, Table 1"]() if robot == "arm3" else dash.controls.values()
+        for step in lesson.steps[: index + 1]:
+            values.update(step.settings)
+        values["speed"] = values.get("speed", "1×")
+        ok = dash.controls.load(values)
+        step = lesson.steps[index]
+        if step.run_until is not None:
+            dash.live.submit(Reset())
+            dash.live.submit(Play(until=step.run_until))
+        lines = [f"**{lesson.title}** · step {index + 1} of {len(lesson.steps)}", "", step.say]
+        if step.equation:
+            lines += ["", f"`{step.equation}`"]
+        if step.run_until is not None:
+            lines += ["", f"_It runs from t = 0 and pauses at t = {step.run_until:g} s._"]
+        if not ok:
+            lines += ["", "⚠ a setting of this step was refused (see the notice)."]
+        self.text.content = "\n".join(lines)
+        return ok

@@ -1,0 +1,62 @@
+"""Lessons: the shipped files load, every step of every lesson applies, bad files are reported."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+from waiting import wait_for
+
+from app.dashboard import Dashboard
+from app.lessons import read_lessons
+from smc_core.live import LiveRun, LiveSettings, Play
+from smc_core.simulation import SimConfig
+
+
+def test_the_seven_shipped_lessons_load():
+    lessons, problems = read_lessons()
+    assert problems == []
+    assert len(lessons) >= 7 and all(3 <= len(lesson.steps) <= 6 for lesson in lessons)
+
+
+def test_a_bad_lesson_file_is_reported_and_the_others_load(tmp_path):
+    (tmp_path / "a-good.toml").write_text('title = "Good"\nshows = "x"\n[[step]]\nsay = "hello"\n')
+    (tmp_path / "b-broken.toml").write_text('title = "Broken\n')
+    (tmp_path / "c-typo.toml").write_text('title = "T"\n[[step]]\nsay = "s"\nsettings = { bta = 1 }\n')
+    (tmp_path / "d-mode.toml").write_text('title = "T"\n[[step]]\nsay = "s"\nsettings = { mode = "pid" }\n')
+    lessons, problems = read_lessons(tmp_path)
+    assert [lesson.title for lesson in lessons] == ["Good"]
+    assert len(problems) == 3
+    assert problems[0].startswith("b-broken.toml: not a readable TOML file")
+    assert "unknown setting 'bta'" in problems[1] and "mode must be one of" in problems[2]
+
+
+def test_play_until_pauses_at_that_instant(model):
+    run = LiveRun(LiveSettings(config=SimConfig(duration=3.0)), model.copy(), playing=False).start()
+    try:
+        wait_for(lambda: run.snapshot() is not None and run.snapshot().status == "paused")
+        run.submit(Play(until=0.25))
+        snap = wait_for(lambda: (s := run.snapshot()).status == "paused" and s.t_end > 0 and s, 10.0)
+        assert snap.t_end == pytest.approx(0.25) and not snap.playing
+    finally:
+        run.stop()
+
+
+@pytest.fixture(scope="module")
+def dash() -> Iterator[Dashboard]:
+    d = Dashboard(port=0, verbose=False, playing=False)
+    wait_for(lambda: d.live.snapshot() is not None, 30.0, "first snapshot")
+    yield d
+    d.close()
+
+
+def test_every_step_of_every_lesson_applies_as_written(dash):
+    """Each step's settings are in force after it (on the step's arm), and none is refused."""
+    for lesson in dash.lessons.lessons:
+        for i, step in enumerate(lesson.steps):
+            assert dash.lessons.go(lesson, i), (lesson.title, i)
+            applied = dash.controls.values()
+            for key, value in step.settings.items():
+                assert applied[key] == value, (lesson.title, i, key)
+            assert dash.robot.value == (step.robot or dash.robot.value)
+    dash.robot.value = "arm3"
