@@ -12,15 +12,7 @@ from smc_core import ObserverGains, SimConfig, Simulation
 from smc_core.external import Kick as KickAt
 from smc_core.live import Kick, LiveRun, LiveSettings, Pause, Pin, Pull, Reset, Resume, Seek, Step, Unpin
 
-SHORT = SimConfig(duration=3.0)
-
-
-@pytest.fixture
-def paused(model):
-    run = LiveRun(LiveSettings(config=SHORT), model.copy(), playing=False).start()
-    wait_for(lambda: run.snapshot() is not None and run.snapshot().status == "paused")
-    yield run
-    run.stop()
+SHORT = SimConfig(duration=3.0)  # as the paused fixture (conftest.py) runs
 
 
 def _at(run: LiveRun, step: int):

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
 from waiting import wait_for
 
-from app.dashboard import Dashboard
 from app.lessons import read_lessons
 from smc_core.live import LiveRun, LiveSettings, Play
 from smc_core.simulation import SimConfig
@@ -40,14 +37,6 @@ def test_play_until_pauses_at_that_instant(model):
         assert snap.t_end == pytest.approx(0.25) and not snap.playing
     finally:
         run.stop()
-
-
-@pytest.fixture(scope="module")
-def dash() -> Iterator[Dashboard]:
-    d = Dashboard(port=0, verbose=False, playing=False)
-    wait_for(lambda: d.live.snapshot() is not None, 30.0, "first snapshot")
-    yield d
-    d.close()
 
 
 def test_every_step_of_every_lesson_applies_as_written(dash):

@@ -14,17 +14,7 @@ from smc_core import SimConfig, SmcGains
 from smc_core.live import Apply, LiveRun, LiveSettings, Pause, Play, Reset, Step, steps_due
 from smc_core.simulation import Simulation
 
-SHORT = SimConfig(duration=3.0)
-
-
-@pytest.fixture
-def paused(model):
-    """A LiveRun that starts paused (so that tests step it deterministically)."""
-    run = LiveRun(LiveSettings(config=SHORT), model.copy(), playing=False).start()
-    wait_for(lambda: run.snapshot() is not None and run.snapshot().status == "paused")
-    yield run
-    run.stop()
-    assert not run.alive
+SHORT = SimConfig(duration=3.0)  # as the paused fixture (conftest.py) runs
 
 
 def test_steps_due_keeps_simulated_time_at_wall_time_times_speed():

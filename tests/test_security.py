@@ -24,14 +24,6 @@ from smc_core.live import Pause, Play, Reset
 
 
 @pytest.fixture(scope="module")
-def dash() -> Iterator[Dashboard]:
-    d = Dashboard(port=0, verbose=False, playing=False)
-    wait_for(lambda: d.live.snapshot() is not None, 30.0, "first snapshot")
-    yield d
-    d.close()
-
-
-@pytest.fixture(scope="module")
 def url(dash) -> str:
     return f"ws://127.0.0.1:{dash.server.get_port()}"
 

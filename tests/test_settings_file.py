@@ -5,13 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
 from waiting import wait_for
 
-from app.dashboard import Dashboard
 from smc_core import ConfigError, JointTask, ObserverGains, PlantSettings, SimConfig, SmcGains
 from smc_core.cli import main
 from smc_core.external import Kick
@@ -55,14 +53,6 @@ def test_a_mistake_is_one_message_naming_the_key(edit, message):
     edit(data)
     with pytest.raises(ConfigError, match=message):
         loads(json.dumps(data))
-
-
-@pytest.fixture(scope="module")
-def dash() -> Iterator[Dashboard]:
-    d = Dashboard(port=0, verbose=False, playing=False)
-    wait_for(lambda: d.live.snapshot() is not None and d.live.snapshot().status == "paused", 30.0, "paused")
-    yield d
-    d.close()
 
 
 @pytest.mark.parametrize("joint_task", [False, True])

@@ -80,11 +80,24 @@ def test_scrubbing_the_timeline_moves_the_arms_to_the_logged_state(ui):
 
     def follows() -> bool:  # the page's timeline shows where the run is (the render thread set it)
         text = ui.number_value("Timeline t [s]")
-        return text not in (None, "") and abs(float(text) - snap.t_end) < 2e-3
+        return text not in (None, "") and abs(float(text) - snap.t_end) < 5e-4
 
     wait_for(follows, 10.0, "the timeline at the run's instant")
-    ui.set_number("Timeline t [s]", "0.75")
-    snap = ui.wait_snapshot(lambda s: s.scrubbing and abs(s.t - 0.75) < 1e-9, what="showing t = 0.75")
+    time.sleep(0.5)  # no update of the timeline is on its way to the page any more
+
+    def shown():
+        s = ui.dash.live.snapshot()
+        return s.scrubbing and abs(s.t - 0.75) < 1e-9 and s
+
+    for _ in range(2):  # a keystroke lost by the software-rendered page under load: type it again
+        ui.set_number("Timeline t [s]", "0.75")
+        deadline = time.monotonic() + 5.0
+        while not shown() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if shown():
+            break
+    snap = shown()
+    assert snap, (ui.number_value("Timeline t [s]"), ui.dash.instruments.timeline.value)
     arm = ui.dash.scene._arms["usosmo"]
     sim = next(s for s in ui.dash.live._sims if s.config.controller == "usosmo")
     logged = tuple(sim.log.array("q")[750].tolist())
