@@ -136,8 +136,12 @@ class Dashboard:
             self.download = gui.add_button(
                 "Download CSV", icon=viser.Icon.DOWNLOAD, hint="same columns as smc-sim run"
             )
+            self.png = gui.add_button(
+                "Export PNG", icon=viser.Icon.PHOTO, hint="the plot window at every step, for a slide"
+            )
             self.settings_files = SettingsFiles(self)
         self.download.on_click(self._download)
+        self.png.on_click(self._export_png)
         self.scene = Scene(self.server)
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
         self.instruments = Instruments(self.server, self.live, self.controls, self.scene)
@@ -305,6 +309,52 @@ class Dashboard:
             client.add_notification("Download in progress", busy, auto_close_seconds=5)
             return
         threading.Thread(target=self._send_download, args=(client,), name="smc-download", daemon=True).start()
+
+    def plot_png(self) -> bytes:
+        """The plot window the pages show (ending at the shown instant), drawn with matplotlib
+        from the logs at every step, as PNG bytes."""
+        from smc_core.figures import window_figure
+
+        snap = self.live.snapshot()
+        if snap is None or not snap.runs:
+            raise SmcError("no run to draw yet")
+        logs = self.live.export_logs()
+        t1 = snap.t
+        t0 = max(0.0, t1 - snap.settings.plot_window)
+        names = " and ".join(REGISTRY[r.name].label for r in snap.runs)
+        title = f"{names}, t = {t0:.2f} to {t1:.2f} s, dt = {snap.settings.config.dt * 1e3:g} ms"
+        return window_figure(logs, t0, t1, snap.settings.config.dt, title=title)
+
+    def _export_png(self, event: viser.GuiEvent) -> None:
+        """Draw the PNG on a thread of its own (matplotlib takes a second), then send it."""
+        client = event.client
+        if client is None:
+            return
+
+        def work() -> None:
+            try:
+                data = self.plot_png()
+                if client.client_id in self.server.get_clients():
+                    client.send_file_download("smc-lab-plots.png", data, save_immediately=True)
+            except Exception as exc:  # a page that left, or nothing to draw yet
+                log.warning("Export PNG: %s", exc)
+
+        with self._download_lock:
+            if client.client_id in self._sending:
+                client.add_notification(
+                    "Export in progress", "the previous file is on its way", auto_close_seconds=4
+                )
+                return
+            self._sending.add(client.client_id)
+
+        def send() -> None:
+            try:
+                work()
+            finally:
+                with self._download_lock:
+                    self._sending.discard(client.client_id)
+
+        threading.Thread(target=send, name="smc-png", daemon=True).start()
 
     def _csv_files(self) -> dict[str, bytes]:
         """The current run's CSVs, built once per published snapshot (paused clicks share them)."""

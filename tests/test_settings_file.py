@@ -116,3 +116,21 @@ def test_config_refuses_other_setting_flags(tmp_path, capsys):
     (tmp_path / "bad.json").write_text('{"smc_lab_settings": 1, "config": {"dt": -1}}')
     assert main(["run", "--config", str(tmp_path / "bad.json"), "--out", str(tmp_path / "o2")]) == 2
     assert "dt must be > 0" in capsys.readouterr().err and not (tmp_path / "o2").exists()
+
+
+def test_export_png_draws_the_plot_window_at_every_step(dash, tmp_path):
+    """Export PNG: a picture of the window the pages show, ending at the shown instant."""
+    from smc_core.live import Reset, Seek
+
+    dash.live.submit(Reset())
+    dash.live.submit(Step(1500))
+    wait_for(lambda: dash.live.snapshot().t_end >= 1.5 - 1e-9, 20.0, "1.5 s")
+    dash.live.submit(Seek(1.0))
+    wait_for(lambda: dash.live.snapshot().scrubbing, 10.0, "showing t = 1")
+    png = dash.plot_png()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
+    (tmp_path / "plots.png").write_bytes(png)
+    from matplotlib.image import imread
+
+    height, width = imread(tmp_path / "plots.png").shape[:2]
+    assert width > 1200 and height > 700

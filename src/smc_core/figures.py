@@ -12,6 +12,7 @@ import numpy as np
 from ._files import write_atomic
 from .controllers import REGISTRY
 from .experiment import RunResult
+from .log import RunLog
 from .metrics import metric
 
 COLORS = {**{name: c.color for name, c in REGISTRY.items()}, "desired": "#222222"}
@@ -112,6 +113,59 @@ def figure_torques(results: list[RunResult], path: Path) -> None:
     fig.suptitle("Fig. 6: control torques")
     _save(fig, path)
     plt.close(fig)
+
+
+JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
+DASHES = {"smc": (0, (6, 3)), "usosmo": "-", "sta": (0, (1.5, 2))}
+"""As the dashboard draws them: one colour per joint, SMC dashed, USOSMO-SMC solid, STA dotted."""
+
+
+def window_figure(logs: list[RunLog], t0: float, t1: float, dt: float, *, title: str = "") -> bytes:
+    """The dashboard's four charts over t0 <= t <= t1 as one PNG for a slide, at every logged
+    step (no decimation): delta_hat against delta, |delta - delta_hat| (log), tau, |e| (log).
+    Only the rows of that span are read (`RunLog.rows`); `dt` is the logs' control period [s]."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(12, 6.6), sharex=True)
+    observer = next((x for x in logs if x.controller == "usosmo"), logs[0])
+    (a_delta, a_est), (a_tau, a_err) = axes
+    for log in logs:
+        rows = log.rows(max(0, round(t0 / dt)), round(t1 / dt) + 1)
+        keep = (rows[:, 0] >= t0 - 1e-12) & (rows[:, 0] <= t1 + 1e-12)
+        t, c = rows[keep, 0], log.columns
+        style = DASHES.get(log.controller, "-")
+        for j in range(log.n):
+            color = JOINT_COLORS[j % len(JOINT_COLORS)]
+            if log is observer:
+                a_delta.plot(t, rows[keep, c("delta")][:, j], color=color, lw=3, alpha=0.35)
+                a_delta.plot(t, rows[keep, c("delta_hat")][:, j], color=color, lw=1, ls=(0, (5, 3)))
+                error = np.abs(rows[keep, c("delta")][:, j] - rows[keep, c("delta_hat")][:, j])
+                a_est.semilogy(t, np.maximum(error, 1e-12), color=color, lw=0.8)
+            label = f"{REGISTRY[log.controller].short} joint {j + 1}"
+            a_tau.plot(t, rows[keep, c("tau")][:, j], color=color, lw=0.8, ls=style, label=label)
+            e = np.abs(rows[keep, c("q")][:, j] - rows[keep, c("q_des")][:, j])
+            a_err.semilogy(t, np.maximum(e, 1e-12), color=color, lw=0.8, ls=style)
+    passive = "" if observer.controller == "usosmo" else " (observer beside the SMC, unused)"
+    a_delta.set_title(f"δ̂ (dashed) against true δ [rad/s²]{passive}")
+    a_est.set_title("observer error |δ − δ̂| [rad/s²]")
+    a_tau.set_title(
+        "torques τ [N m]" + (": SMC dashed, USOSMO-SMC solid, STA dotted" if len(logs) > 1 else "")
+    )
+    a_err.set_title("tracking error |φ − φ_d| [rad]")
+    a_tau.legend(fontsize=7, ncol=len(logs), loc="upper right")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+        ax.set_xlim(t0, t1)
+    for ax in axes[1]:
+        ax.set_xlabel("t [s]")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=130)
+    plt.close(fig)
+    return buf.getvalue()
 
 
 def metrics_table(results: list[RunResult]) -> str:

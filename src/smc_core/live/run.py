@@ -167,6 +167,12 @@ class LiveRun:
                 out[run_log.controller] = run_log.to_csv_text(ee, ee_des)
         return out
 
+    def export_logs(self) -> list[RunLog]:
+        """A copy of each running controller's log (cheap: the packed blocks are shared). Safe
+        from any thread."""
+        with self._lock:
+            return [sim.log.copy() for sim in self._sims]
+
     # -- the simulation thread -----------------------------------------------------------------
 
     def _main(self) -> None:
