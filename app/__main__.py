@@ -121,12 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if note:
         print(f"smc-lab: {note}", file=sys.stderr)
-    if args.host not in LOOPBACK:
-        print(
-            f"WARNING: serving on {args.host}: anyone who can reach this machine can open the page "
-            "and change the run.",
-            file=sys.stderr,
-        )
+    classroom = args.host not in LOOPBACK
     from .dashboard import Dashboard  # after the checks: importing viser takes a moment
     from .guard import GuardLimits
 
@@ -140,11 +135,18 @@ def main(argv: list[str] | None = None) -> int:
             verbose=False,
             limits=limits,
             presenter=args.presenter,
+            classroom=classroom,
         )
     except (SmcError, RuntimeError) as exc:
         print(f"smc-lab: error: {exc}", file=sys.stderr)
         return 2
     print(f"smc-lab dashboard: {dash.url}  (Ctrl-C to stop)", flush=True)
+    if dash.classroom is not None:
+        print(
+            f"smc-lab: serving on {args.host}: pages on this machine drive the run; any other page "
+            f"watches until it enters the presenter key {dash.classroom.key}",
+            flush=True,
+        )
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     try:

@@ -24,6 +24,7 @@ import viser
 from smc_core import DEFAULT_URDF, REGISTRY, RobotModel, SmcError, robots
 from smc_core.live import MODES, ChangeRobot, LiveRun, LiveSettings, LiveSnapshot, robot_key
 
+from .classroom import Classroom
 from .controls import Controls
 from .guard import GuardLimits, MessageGuard
 from .instruments import Instruments
@@ -62,6 +63,7 @@ class Dashboard:
         verbose: bool = True,
         limits: GuardLimits | None = None,
         presenter: bool = False,
+        classroom: bool = False,
     ) -> None:
         default = Path(urdf) == DEFAULT_URDF and ee_frame == "ee"
         spec, model = (
@@ -85,6 +87,8 @@ class Dashboard:
             self.server.stop()
             self.live.stop()
             raise
+        self.classroom = Classroom(self.server, self.guard) if classroom else None
+        """Classroom roles (a presenter drives, the other pages watch), or None: every page drives."""
         self.server.gui.configure_theme(
             control_width="medium", dark_mode=False, show_logo=False, show_share_button=False
         )

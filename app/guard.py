@@ -261,6 +261,11 @@ class MessageGuard:
         self._refused_clients: set[int] = set()
         self.refused = 0
         """Messages refused so far (for tests and the log)."""
+        self.may_drive: Any = None
+        """Classroom mode: a callable (client id) -> bool; a client it says no to only watches: its
+        changes to the run (inputs, drags, uploads) are refused, except on `open_inputs`."""
+        self.open_inputs: set[str] = set()
+        """Inputs (uuids) a watching client may still use (its presenter-key box)."""
 
     @classmethod
     def install(cls, server: viser.ViserServer, limits: GuardLimits | None = None) -> MessageGuard:
@@ -340,6 +345,22 @@ class MessageGuard:
         try:
             if isinstance(message, (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect)):
                 raise Refused("sharing through viser's public tunnel is off")
+            watching = self.may_drive is not None and not self.may_drive(client_id)
+            if (
+                watching
+                and not (isinstance(message, _messages.GuiUpdateMessage) and message.uuid in self.open_inputs)
+                and isinstance(
+                    message,
+                    (
+                        _messages.GuiUpdateMessage,
+                        _messages.SceneNodeDragMessage,
+                        _messages.FileTransferStartUpload,
+                        _messages.FileTransferPart,
+                        _messages.GuiFormSubmitMessage,
+                    ),
+                )
+            ):
+                raise Refused("watching: the presenter drives this run (enter the presenter key to drive)")
             if isinstance(message, _messages.GuiUpdateMessage):
                 return self._check_update(client_id, message)
             if isinstance(message, _messages.SceneNodeDragMessage):
@@ -356,7 +377,9 @@ class MessageGuard:
         except Refused as exc:
             # A click on a control that was just disabled (Cancel before the page knew) is not an
             # attack: logged, but nobody is told off.
-            self._refuse(client_id, message, str(exc), tell="disabled" not in str(exc))
+            self._refuse(
+                client_id, message, str(exc), tell=not any(w in str(exc) for w in ("disabled", "watching"))
+            )
             return None
         except Exception as exc:  # a message shaped unlike any control's (wrong field types)
             self._refuse(client_id, message, f"malformed ({type(exc).__name__})")
@@ -364,6 +387,9 @@ class MessageGuard:
 
     def _check_update(self, client_id: int, message: _messages.GuiUpdateMessage) -> _messages.Message:
         handle = self._server.gui._gui_input_handle_from_uuid.get(message.uuid)
+        if handle is None:  # an input of this page's own (client.gui), if it has one so named
+            client = self._server.get_clients().get(client_id)
+            handle = client.gui._gui_input_handle_from_uuid.get(message.uuid) if client is not None else None
         if handle is None or handle._impl.removed:
             raise Refused("no such control")
         try:
@@ -446,6 +472,10 @@ class MessageGuard:
         if not handle._impl.removed:
             ws = self._server._websock_server
             ws.queue_message(_messages.GuiUpdateMessage(handle._impl.uuid, {"value": handle._impl.value}))
+
+    def address(self, client_id: int) -> str:
+        """The remote address a client connected from ("?" if unknown)."""
+        return self._address.get(client_id, "?")
 
     def _log(self, address: str, text: str, *args: Any) -> None:
         """One warning line, at most LOG_BURST per remote address per LOG_PERIOD (then a count)."""

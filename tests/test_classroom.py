@@ -1,0 +1,57 @@
+"""Classroom roles: a watching page cannot change the run; the presenter key makes it drive."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+from viser import _messages
+from waiting import wait_for
+from wsclient import WsClient
+
+from app.classroom import is_loopback
+from app.dashboard import Dashboard
+
+
+@pytest.fixture(scope="module")
+def classroom() -> Iterator[Dashboard]:
+    d = Dashboard(port=0, verbose=False, playing=False, classroom=True)
+    assert d.classroom is not None
+    d.classroom.local_drives = False  # the test's clients are on this machine: make them watch
+    wait_for(lambda: d.live.snapshot() is not None, 30.0, "first snapshot")
+    yield d
+    d.close()
+
+
+def _update(uuid: str, value) -> _messages.GuiUpdateMessage:
+    return _messages.GuiUpdateMessage(uuid, {"value": value})
+
+
+def test_a_watcher_changes_nothing_until_it_enters_the_key(classroom):
+    dash = classroom
+    before = set(dash.server.get_clients())
+    c = WsClient(f"ws://127.0.0.1:{dash.server.get_port()}")
+    try:
+        joined = wait_for(lambda: set(dash.server.get_clients()) - before, 10.0, "joined")
+        (client_id,) = joined  # (the first client's id is 0: not a truthy value to wait for)
+        box = wait_for(lambda: dash.classroom.key_boxes.get(client_id), 10.0, "its key box")
+        beta = dash.controls.sliders["beta"]
+        start = dash.controls.applied.config.smc.beta
+        refused = dash.guard.refused
+        c.send(_update(beta._impl.uuid, start + 5.0))
+        wait_for(lambda: dash.guard.refused > refused, 10.0, "the watcher's change refused")
+        assert dash.controls.applied.config.smc.beta == start and beta.value == start
+        c.send(_update(box._impl.uuid, "not-the-key"))
+        wait_for(lambda: box.value == "not-the-key", 10.0, "the key box takes text")
+        assert not dash.classroom.may_drive(client_id)
+        c.send(_update(box._impl.uuid, dash.classroom.key))
+        wait_for(lambda: dash.classroom.may_drive(client_id), 10.0, "the key makes it drive")
+        c.send(_update(beta._impl.uuid, start + 5.0))
+        wait_for(lambda: dash.controls.applied.config.smc.beta == start + 5.0, 10.0, "the driver's change")
+    finally:
+        c.close()
+
+
+def test_pages_on_this_machine_drive_and_others_watch():
+    assert is_loopback("127.0.0.1") and is_loopback("::1") and is_loopback("::ffff:127.0.0.1")
+    assert not is_loopback("192.168.1.20") and not is_loopback("?")
