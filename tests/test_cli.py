@@ -205,3 +205,9 @@ def test_what_a_tester_found_is_one_line_and_exit_2(tmp_path, capsys, args, mess
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1, err
+
+
+def test_export_html_refuses_a_folder_that_is_not_a_run(tmp_path, capsys):
+    assert main(["export-html", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "is not an smc-sim run folder" in err and err.count("\n") == 1

@@ -263,11 +263,22 @@ def parser() -> argparse.ArgumentParser:
         help="run the chunks on a Dask distributed scheduler (needs the 'dask' extra)",
     )
     sw.add_argument("--out", type=_out_dir, default=Path("sweep"), help="output folder (default: ./sweep)")
+    ex = sub.add_parser(
+        "export-html",
+        help="one self-contained HTML page of a run folder: the arms' playback and the run's plots",
+    )
+    ex.add_argument("folder", type=Path, help="an smc-sim run --out folder")
+    ex.add_argument(
+        "--html", type=Path, default=None, help="the page to write (default: FOLDER/smc-lab.html)"
+    )
+    ex.add_argument("--robot", default="arm3", choices=tuple(ROBOTS), help="the run's arm (default: arm3)")
+    ex.add_argument("--urdf", type=Path, default=None, help="the run's URDF instead of a named arm")
+    ex.add_argument("--ee", default=None, help="end-effector frame of --urdf (default: ee)")
     return top
 
 
 FREE_WITH_CONFIG = {"command", "config", "out", "metrics_from", "workers", "chunk", "scheduler"} | {
-    "vary", "samples", "range", "seed", "metric"
+    "vary", "samples", "ranges", "seed", "metric"
 }  # fmt: skip
 """Flags that may go with --config: where and how to run, and a sweep's own (what it varies)."""
 

@@ -23,7 +23,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from . import parameters, sweep
+from . import parameters, robots, sweep
 from ._files import staged
 from .arguments import config_from_args, parser, robot_from_args, settings_from_args
 from .controllers import REGISTRY
@@ -195,6 +195,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _dispatch(args: argparse.Namespace) -> int:
     """Build the arm and the config the flags (or --config FILE) give, then run the subcommand."""
+    if args.command == "export-html":
+        return _export_html(args)
     from_file = settings_from_args(args)
     if from_file is not None:
         _, model, config = from_file
@@ -243,6 +245,17 @@ def _report(results: list, written: list[str], out: Path) -> int:
     for d in diverged:
         print(f"smc-sim: {d}; its log ends there", file=sys.stderr)
     return 3 if diverged else 0
+
+
+def _export_html(args: argparse.Namespace) -> int:
+    """smc-sim export-html: the page of a run folder (drawn by the dashboard's package, app)."""
+    from app.export_html import export_html
+
+    _, model = robots.resolve(args.robot, urdf=args.urdf, ee_frame=args.ee)
+    target = args.html if args.html is not None else args.folder / "smc-lab.html"
+    export_html(args.folder, model, target)
+    print(f"wrote {target}: open it in a browser (no server needed)")
+    return 0
 
 
 HANDLERS = {

@@ -147,9 +147,9 @@ def window_figure(logs: list[RunLog], t0: float, t1: float, dt: float, *, title:
     passive = "" if observer.controller == "usosmo" else " (observer beside the SMC, unused)"
     a_delta.set_title(f"δ̂ (dashed) against true δ [rad/s²]{passive}")
     a_est.set_title("observer error |δ − δ̂| [rad/s²]")
-    a_tau.set_title(
-        "torques τ [N m]" + (": SMC dashed, USOSMO-SMC solid, STA dotted" if len(logs) > 1 else "")
-    )
+    words = {"smc": "SMC dashed", "usosmo": "USOSMO-SMC solid", "sta": "STA dotted"}
+    styles = ": " + ", ".join(words[x.controller] for x in logs) if len(logs) > 1 else ""
+    a_tau.set_title(f"torques τ [N m]{styles}")
     a_err.set_title("tracking error |φ − φ_d| [rad]")
     a_tau.legend(fontsize=7, ncol=len(logs), loc="upper right")
     for ax in axes.ravel():

@@ -1,0 +1,140 @@
+"""One self-contained HTML page of a finished run, for a course website: `smc-sim export-html DIR`.
+
+DIR is an `smc-sim run` output folder. The page holds viser's playback of the arms moving as the
+run's CSVs logged them (one arm per controller, side by side as in the dashboard; viser's scene
+serializer and its `as_html`, which embeds the viewer itself), followed by the run's plots drawn
+with matplotlib. It opens from disk in a browser, without Python or a server.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import json
+from pathlib import Path
+
+import numpy as np
+
+from smc_core import REGISTRY, ModelError, RobotModel
+from smc_core.errors import ConfigError
+from smc_core.log import CSV_BLOCKS, RunLog
+
+FPS = 25
+"""Frames per second of the arms' playback."""
+
+
+def read_run(folder: Path) -> dict[str, dict[str, np.ndarray]]:
+    """Each controller's t and q from the folder's CSVs (the controllers metrics.json lists)."""
+    try:
+        metrics = json.loads((folder / "metrics.json").read_text())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{folder} is not an smc-sim run folder (metrics.json: {exc})") from None
+    out = {}
+    for name in metrics:
+        if name not in REGISTRY:
+            continue
+        try:
+            with open(folder / f"{name}.csv", newline="") as f:
+                rows = csv.reader(f)
+                header = next(rows)
+                columns = [
+                    i for i, c in enumerate(header) if c == "t" or (c.startswith("q") and c[1:].isdigit())
+                ]
+                data = np.array([[float(r[i]) for i in columns] for r in rows])
+        except (OSError, StopIteration, ValueError, IndexError) as exc:
+            raise ConfigError(f"cannot read {folder / (name + '.csv')}: {exc}") from None
+        out[name] = {"t": data[:, 0], "q": data[:, 1:]}
+    if not out:
+        raise ConfigError(f"{folder}: no controller's CSV to draw")
+    return out
+
+
+def export_html(folder: Path, model: RobotModel, target: Path) -> Path:
+    """Write the page for the run in `folder`, simulated on `model`, to `target`; returns it."""
+    import viser
+    from viser.extras import ViserUrdf
+
+    from smc_core.figures import window_figure
+
+    from .scene import SIDES, TITLES, arm_layout, load_urdf
+
+    runs = read_run(folder)
+    n = next(iter(runs.values()))["q"].shape[1]
+    if n != model.n:
+        raise ModelError(f"the run has {n} joints, the arm {model.n}: pass the run's --robot or --urdf")
+    drawing = load_urdf(model.path)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        server.scene.set_up_direction("+z")
+        server.scene.configure_default_lights(cast_shadow=False)
+        t_any = next(iter(runs.values()))["t"]
+        path = model.ee_positions(next(iter(runs.values()))["q"][:: max(1, len(t_any) // 400)])
+        _, spacing, height = arm_layout(path)
+        server.scene.add_grid("/grid", width=4.0, height=4.0, cell_size=0.1, section_size=0.5)
+        arms = {}
+        for name in runs:
+            server.scene.add_frame(f"/{name}", show_axes=False, position=(0.0, SIDES[name] * spacing, 0.0))
+            arms[name] = ViserUrdf(server, drawing, root_node_name=f"/{name}")
+            server.scene.add_label(f"/{name}/title", TITLES[name], position=(0.0, 0.0, height))
+            server.scene.add_spline_catmull_rom(
+                f"/{name}/path", points=path, color=(60, 60, 60), thickness=0.006
+            )
+        order = arms[next(iter(arms))].get_actuated_joint_names()
+        index = [model.joint_names.index(j) if j in model.joint_names else None for j in order]
+        locked = [model.lock.get(j, 0.0) for j in order]
+
+        def pose(q: np.ndarray) -> np.ndarray:
+            return np.array([q[i] if i is not None else x for i, x in zip(index, locked)])
+
+        serializer = server.get_scene_serializer()
+        dt = float(t_any[1] - t_any[0]) if len(t_any) > 1 else 1e-3
+        every = max(1, round(1.0 / (FPS * dt)))
+        for k in range(0, len(t_any), every):
+            for name, run in runs.items():
+                arms[name].update_cfg(pose(run["q"][min(k, len(run["q"]) - 1)]))
+            serializer.insert_sleep(every * dt)
+        page = serializer.as_html()
+    finally:
+        server.stop()
+    logs = []
+    for name in runs:
+        logs.append(_log_from_csv(folder / f"{name}.csv", name))
+    png = window_figure(logs, float(t_any[0]), float(t_any[-1]), dt, title="the run, every control step")
+    names = " and ".join(REGISTRY[x].label for x in runs)
+    title = f"smc-lab: {names}, {t_any[-1] + dt:g} s at dt = {dt * 1e3:g} ms"
+    picture = base64.b64encode(png).decode()
+    # viser's page fills its window: it goes in a frame of its own (srcdoc: still one file).
+    out = (
+        "<!doctype html><html><head><meta charset='utf-8'>"
+        f"<title>{html.escape(title)}</title></head>"
+        "<body style='font:16px system-ui,sans-serif;max-width:1200px;margin:1em auto;padding:0 1em'>"
+        f"<h2>{html.escape(title)}</h2>"
+        "<p>The arms as the run logged them (viser's playback: press play, drag to orbit), then the "
+        "run's δ̂ against δ, the observer's error, the torques and the tracking errors at every step.</p>"
+        f"<iframe title='the arms' style='width:100%;height:70vh;border:1px solid #ccc' "
+        f'srcdoc="{html.escape(page, quote=True)}"></iframe>'
+        f"<img alt='the run' style='width:100%;margin-top:1em' src='data:image/png;base64,{picture}'>"
+        "</body></html>\n"
+    )
+    target.write_text(out, encoding="utf-8")
+    return target
+
+
+def _log_from_csv(path: Path, name: str) -> RunLog:
+    """A RunLog of a CSV's columns (the blocks a CSV holds; the observer's inner state left 0, an
+    empty delta_hat as nan, so that it is not drawn)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    n = sum(1 for c in header if c.startswith("q") and c[1:].isdigit())
+    log = RunLog(n, name, has_estimate=name == "usosmo")
+    data = np.zeros((len(rows) - 1, log.width))
+    values = np.array([[float(x) if x else np.nan for x in r] for r in rows[1:]])
+    data[:, 0] = values[:, header.index("t")]
+    for block in CSV_BLOCKS:
+        cols = log.columns(block)
+        data[:, cols] = values[:, [header.index(f"{block}{j + 1}") for j in range(n)]]
+    for row in data.tolist():
+        log.append(row)
+    return log
