@@ -143,9 +143,15 @@ class Dashboard:
             self.png = gui.add_button(
                 "Export PNG", icon=viser.Icon.PHOTO, hint="the plot window at every step, for a slide"
             )
+            self.record = gui.add_button(
+                "Record",
+                icon=viser.Icon.PACKAGE,
+                hint="a zip: settings, CSVs, metrics and the arms' recording",
+            )
             self.settings_files = SettingsFiles(self)
         self.download.on_click(self._download)
-        self.png.on_click(self._export_png)
+        self.png.on_click(lambda event: self._send_built(event, "smc-lab-plots.png", self.plot_png))
+        self.record.on_click(lambda event: self._send_built(event, "smc-lab-session.zip", self._bundle))
         self.scene = Scene(self.server)
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
         self.instruments = Instruments(self.server, self.live, self.controls, self.scene)
@@ -329,36 +335,37 @@ class Dashboard:
         title = f"{names}, t = {t0:.2f} to {t1:.2f} s, dt = {snap.settings.config.dt * 1e3:g} ms"
         return window_figure(logs, t0, t1, snap.settings.config.dt, title=title)
 
-    def _export_png(self, event: viser.GuiEvent) -> None:
-        """Draw the PNG on a thread of its own (matplotlib takes a second), then send it."""
+    def _bundle(self) -> bytes:
+        from .bundle import bundle
+
+        return bundle(self)
+
+    def _send_built(self, event: viser.GuiEvent, name: str, build) -> None:
+        """Build a file on a thread of its own (matplotlib or the recording take a second or two),
+        then send it to the page that asked; one at a time per page."""
         client = event.client
         if client is None:
             return
-
-        def work() -> None:
-            try:
-                data = self.plot_png()
-                if client.client_id in self.server.get_clients():
-                    client.send_file_download("smc-lab-plots.png", data, save_immediately=True)
-            except Exception as exc:  # a page that left, or nothing to draw yet
-                log.warning("Export PNG: %s", exc)
-
         with self._download_lock:
             if client.client_id in self._sending:
                 client.add_notification(
-                    "Export in progress", "the previous file is on its way", auto_close_seconds=4
+                    "Export in progress", "the last file is on its way", auto_close_seconds=4
                 )
                 return
             self._sending.add(client.client_id)
 
         def send() -> None:
             try:
-                work()
+                data = build()
+                if client.client_id in self.server.get_clients():
+                    client.send_file_download(name, data, save_immediately=True)
+            except Exception as exc:  # a page that left, or nothing to draw yet
+                log.warning("%s: %s", name, exc)
             finally:
                 with self._download_lock:
                     self._sending.discard(client.client_id)
 
-        threading.Thread(target=send, name="smc-png", daemon=True).start()
+        threading.Thread(target=send, name="smc-export", daemon=True).start()
 
     def _csv_files(self) -> dict[str, bytes]:
         """The current run's CSVs, built once per published snapshot (paused clicks share them)."""

@@ -50,16 +50,15 @@ def read_run(folder: Path) -> dict[str, dict[str, np.ndarray]]:
     return out
 
 
-def export_html(folder: Path, model: RobotModel, target: Path) -> Path:
-    """Write the page for the run in `folder`, simulated on `model`, to `target`; returns it."""
+def scene_recording(runs: dict[str, dict[str, np.ndarray]], model: RobotModel, *, page: bool) -> bytes | str:
+    """The arms moving as `runs` ({controller: {"t", "q"}}) logged them, recorded with viser's scene
+    serializer at FPS frames per second on a server of its own: the .viser file, or with `page`
+    its HTML page (viser's `as_html`; a serializer gives one or the other)."""
     import viser
     from viser.extras import ViserUrdf
 
-    from smc_core.figures import window_figure
-
     from .scene import SIDES, TITLES, arm_layout, load_urdf
 
-    runs = read_run(folder)
     n = next(iter(runs.values()))["q"].shape[1]
     if n != model.n:
         raise ModelError(f"the run has {n} joints, the arm {model.n}: pass the run's --robot or --urdf")
@@ -94,9 +93,19 @@ def export_html(folder: Path, model: RobotModel, target: Path) -> Path:
             for name, run in runs.items():
                 arms[name].update_cfg(pose(run["q"][min(k, len(run["q"]) - 1)]))
             serializer.insert_sleep(every * dt)
-        page = serializer.as_html()
+        return serializer.as_html() if page else serializer.serialize()
     finally:
         server.stop()
+
+
+def export_html(folder: Path, model: RobotModel, target: Path) -> Path:
+    """Write the page for the run in `folder`, simulated on `model`, to `target`; returns it."""
+    from smc_core.figures import window_figure
+
+    runs = read_run(folder)
+    page = str(scene_recording(runs, model, page=True))
+    t_any = next(iter(runs.values()))["t"]
+    dt = float(t_any[1] - t_any[0]) if len(t_any) > 1 else 1e-3
     logs = []
     for name in runs:
         logs.append(_log_from_csv(folder / f"{name}.csv", name))

@@ -134,3 +134,27 @@ def test_export_png_draws_the_plot_window_at_every_step(dash, tmp_path):
 
     height, width = imread(tmp_path / "plots.png").shape[:2]
     assert width > 1200 and height > 700
+
+
+def test_record_bundles_settings_logs_metrics_and_the_arms_recording(dash):
+    """Record's zip: the settings (they load), a CSV per running controller with every step so far,
+    their metrics, and viser's recording of the arms."""
+    import io
+    import zipfile
+
+    from app.bundle import bundle
+    from smc_core.live import Reset
+
+    dash.live.submit(Reset())
+    dash.live.submit(Step(600))
+    wait_for(lambda: dash.live.snapshot().t_end >= 0.6 - 1e-9, 20.0, "0.6 s")
+    with zipfile.ZipFile(io.BytesIO(bundle(dash))) as z:
+        names = set(z.namelist())
+        running = [r.name for r in dash.live.snapshot().runs]
+        assert names == {"settings.json", "metrics.json", "arms.viser", *(f"{n}.csv" for n in running)}
+        assert loads(z.read("settings.json")).config == dash.controls.applied.config
+        for n in running:
+            assert len(z.read(f"{n}.csv").decode().splitlines()) == 601
+        metrics = json.loads(z.read("metrics.json"))
+        assert set(metrics) == set(running) and all(m["steps"] == 600 for m in metrics.values())
+        assert len(z.read("arms.viser")) > 10_000
