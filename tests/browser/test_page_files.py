@@ -70,16 +70,12 @@ def test_a_lesson_runs_its_steps_as_written(ui):
     ui.select_tab("Controller")
 
 
-def test_an_exported_page_opens_from_disk_and_draws_the_arms(tmp_path):
+def test_an_exported_page_opens_from_disk_and_draws_the_arms(ui, tmp_path):
     """smc-sim export-html writes one file that Chromium opens from a file:// URL, without a
     server: viser's playback draws the arms (its renderer counts triangles) and the plots load."""
     import contextlib
-    import tempfile
     import time
 
-    from playwright.sync_api import sync_playwright
-
-    from app.headless import CHROMIUM, CHROMIUM_ARGS
     from smc_core.cli import main
 
     out = tmp_path / "run"
@@ -87,21 +83,17 @@ def test_an_exported_page_opens_from_disk_and_draws_the_arms(tmp_path):
     assert main(["export-html", str(out)]) == 0
     page_path = out / "smc-lab.html"
     assert "<iframe" in page_path.read_text()[:5000]
-    with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
-        context = p.chromium.launch_persistent_context(
-            profile, executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS), offline=True
-        )
-        try:
-            page = context.new_page()
-            page.goto(page_path.as_uri())
-            drawn = "() => window.__viserTestpoints?.rendererInfo?.render?.triangles || 0"
-            deadline, triangles = time.monotonic() + 60, 0
-            while triangles < 1000 and time.monotonic() < deadline:
-                for frame in page.frames:
-                    with contextlib.suppress(Exception):  # a frame still loading
-                        triangles = max(triangles, frame.evaluate(drawn))
-                time.sleep(0.5)
-            assert triangles >= 1000
-            assert page.evaluate("() => document.querySelector('img').naturalWidth") > 1000
-        finally:
-            context.close()
+    page = ui.page.context.new_page()  # the module's browser (one Playwright per module)
+    try:
+        page.goto(page_path.as_uri())
+        drawn = "() => window.__viserTestpoints?.rendererInfo?.render?.triangles || 0"
+        deadline, triangles = time.monotonic() + 60, 0
+        while triangles < 1000 and time.monotonic() < deadline:
+            for frame in page.frames:
+                with contextlib.suppress(Exception):  # a frame still loading
+                    triangles = max(triangles, frame.evaluate(drawn))
+            time.sleep(0.5)
+        assert triangles >= 1000
+        assert page.evaluate("() => document.querySelector('img').naturalWidth") > 1000
+    finally:
+        page.close()
