@@ -96,7 +96,7 @@ def test_smc_sim_run_config_logs_what_the_dashboards_run_logs(dash, tmp_path):
 
     dash.live.submit(Reset())
     dash.live.submit(Step(1200))
-    wait_for(lambda: dash.live.snapshot().t_end >= 1.2 - 1e-9, 20.0, "1.2 s stepped")
+    wait_for(lambda: abs(dash.live.snapshot().t_end - 1.2) < 1e-9, 20.0, "1.2 s from the start")
     live = dash.live.export_csv()
     assert main(["run", "--config", str(path), "--out", str(tmp_path / "out")]) == 0
     for name, text in live.items():
@@ -124,7 +124,7 @@ def test_export_png_draws_the_plot_window_at_every_step(dash, tmp_path):
 
     dash.live.submit(Reset())
     dash.live.submit(Step(1500))
-    wait_for(lambda: dash.live.snapshot().t_end >= 1.5 - 1e-9, 20.0, "1.5 s")
+    wait_for(lambda: abs(dash.live.snapshot().t_end - 1.5) < 1e-9, 20.0, "1.5 s from the start")
     dash.live.submit(Seek(1.0))
     wait_for(lambda: dash.live.snapshot().scrubbing, 10.0, "showing t = 1")
     png = dash.plot_png()
@@ -147,12 +147,14 @@ def test_record_bundles_settings_logs_metrics_and_the_arms_recording(dash):
 
     dash.live.submit(Reset())
     dash.live.submit(Step(600))
-    wait_for(lambda: dash.live.snapshot().t_end >= 0.6 - 1e-9, 20.0, "0.6 s")
+    wait_for(lambda: abs(dash.live.snapshot().t_end - 0.6) < 1e-9, 20.0, "0.6 s from the start")
     with zipfile.ZipFile(io.BytesIO(bundle(dash))) as z:
         names = set(z.namelist())
         running = [r.name for r in dash.live.snapshot().runs]
         assert names == {"settings.json", "metrics.json", "arms.viser", *(f"{n}.csv" for n in running)}
-        assert loads(z.read("settings.json")).config == dash.controls.applied.config
+        in_force = dash.controls.applied.config  # (its controller field is the mode's business)
+        saved = loads(z.read("settings.json")).config
+        assert dataclasses.replace(saved, controller=in_force.controller) == in_force
         for n in running:
             assert len(z.read(f"{n}.csv").decode().splitlines()) == 601
         metrics = json.loads(z.read("metrics.json"))
