@@ -378,6 +378,7 @@ class Simulation:
         a_cmd, tau_eff = work[laws.A, :, 0], work[laws.TE, :, 0]
         q0, v0 = work[laws.Q0, :, 0], work[laws.V0, :, 0]
         ext, kicks, push, model = work[laws.EXT, :, 0], self._kicks, self.push, self.model
+        ext_set = self._ext_set
         row = self._row
         append = self.log.append
         k = self.k
@@ -389,13 +390,13 @@ class Simulation:
                 if push is not None:
                     pulled, self.push_force = push.force(model, q, v)
                     ext[:] = pulled if kicked is None else pulled + kicked
-                    self._ext_set = True
+                    ext_set = True
                 elif kicked is not None:
                     ext[:] = kicked
-                    self._ext_set = True
-                elif self._ext_set:
+                    ext_set = True
+                elif ext_set:
                     ext[:] = 0.0
-                    self._ext_set = False
+                    ext_set = False
                 # 1. Controller (eq. 9 or 12): a_cmd and s, then tau = rnea(q, v, a_cmd).
                 control(k, ref, state, params, work)
                 tau = rnea(q, v, a_cmd)
@@ -419,6 +420,7 @@ class Simulation:
                 append(row.tolist())
                 k += 1
         finally:
+            self._ext_set = ext_set
             if k > self.k:  # tau, delta, delta_hat and s of the last step taken
                 n = len(q)
                 self._last = tuple(row[1 + i * n : 1 + (i + 1) * n].copy() for i in (2, 3, 4, 5))
