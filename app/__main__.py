@@ -103,6 +103,12 @@ def parser() -> argparse.ArgumentParser:
         action="store_true",
         help="start in presenter view: larger plots and type, for a projector (a switch on the page too)",
     )
+    ap.add_argument(
+        "--classroom",
+        action="store_true",
+        help="classroom roles on this machine too: every page watches until it enters the presenter key "
+        "(on by itself with a --host other than loopback, where pages on this machine drive)",
+    )
     return ap
 
 
@@ -121,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if note:
         print(f"smc-lab: {note}", file=sys.stderr)
-    classroom = args.host not in LOOPBACK
+    classroom = args.classroom or args.host not in LOOPBACK
     from .dashboard import Dashboard  # after the checks: importing viser takes a moment
     from .guard import GuardLimits
 
@@ -136,6 +142,7 @@ def main(argv: list[str] | None = None) -> int:
             limits=limits,
             presenter=args.presenter,
             classroom=classroom,
+            local_drives=not args.classroom,
         )
     except (SmcError, RuntimeError) as exc:
         print(f"smc-lab: error: {exc}", file=sys.stderr)
@@ -143,8 +150,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"smc-lab dashboard: {dash.url}  (Ctrl-C to stop)", flush=True)
     if dash.classroom is not None:
         print(
-            f"smc-lab: serving on {args.host}: pages on this machine drive the run; any other page "
-            f"watches until it enters the presenter key {dash.classroom.key}",
+            f"smc-lab: serving on {args.host}: "
+            + ("" if args.classroom else "pages on this machine drive the run; ")
+            + f"{'every' if args.classroom else 'any other'} page watches until it enters the presenter "
+            f"key {dash.classroom.key}",
             flush=True,
         )
     stop = threading.Event()

@@ -2,27 +2,38 @@
 
 A page drives if it entered the presenter key (printed when the server starts) in its own key box,
 or if it is on the server's own machine (a loopback address). Every other page watches: it sees the
-run live, but the guard refuses its changes (a moved slider snaps back), and a line at the top of its
-panel says why. viser's control panel is one for all pages, so a watcher's controls are not greyed
-out; the refusal is on the server, where it cannot be bypassed.
+run live, its controls are greyed out, and a line at the top of its panel says why.
+
+viser's control panel is one for all pages, so the greying is sent to each watching page alone (an
+update of the controls' `disabled` on its own connection); `refresh()` greys controls made since
+(another arm's sliders, say) and ones the server enabled again. The greying is a courtesy: the
+refusal is the guard's, on the server, where a page cannot bypass it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hmac
 import ipaddress
 import secrets
 import threading
+from typing import Any
 
 import viser
+from viser import _messages
 
 from .guard import MessageGuard
 
 WATCHING = (
-    "**Watching**: the presenter drives this run; your controls change nothing here. "
+    "**Watching**: the presenter drives this run, so your controls are greyed out. "
     "Enter the presenter key to drive."
 )
 DRIVING = "**Driving**: you change the run for every page."
+
+
+def _disabled(handle: Any) -> bool:
+    """Whether the server has this control disabled for every page."""
+    return bool(getattr(handle._impl.props, "disabled", False))
 
 
 def is_loopback(address: str) -> bool:
@@ -50,6 +61,9 @@ class Classroom:
         self.key_boxes: dict[int, viser.GuiInputHandle] = {}
         """Each watching page's key box (by client id), for tests."""
         self._lines: dict[int, viser.GuiMarkdownHandle] = {}
+        self._watchers: dict[int, viser.ClientHandle] = {}
+        self._enabled: set[str] = set()
+        """The shared inputs enabled on the server at the last `refresh()` (greyed on watchers)."""
         guard.may_drive = self.may_drive
         server.on_client_connect(self._connected)
         server.on_client_disconnect(self._left)
@@ -68,7 +82,9 @@ class Classroom:
         with self._lock:
             self._lines[client.client_id] = line
             self.key_boxes[client.client_id] = box
+            self._watchers[client.client_id] = client
         self._guard.open_inputs.add(box._impl.uuid)
+        self._send_disabled(client, self._inputs(), True)
 
         def entered(_event: viser.GuiEvent) -> None:
             if not hmac.compare_digest(str(box.value).strip().lower(), self.key):
@@ -76,13 +92,55 @@ class Classroom:
                 return
             with self._lock:
                 self._drivers.add(client.client_id)
+                self._watchers.pop(client.client_id, None)
             line.content = DRIVING
             box.visible = False
+            # Back to the server's own state of each control (some are disabled for everyone).
+            for uuid, handle in self._inputs().items():
+                self._send(client, uuid, {"disabled": _disabled(handle)})
 
         box.on_update(entered)
 
+    def refresh(self) -> None:
+        """Grey out, on every watching page, the shared inputs made or enabled since the last call."""
+        inputs = self._inputs()
+        enabled = {uuid for uuid, handle in inputs.items() if not _disabled(handle)}
+        fresh = {uuid: inputs[uuid] for uuid in enabled - self._enabled}
+        self._enabled = enabled
+        if not fresh:
+            return
+        with self._lock:
+            watchers = list(self._watchers.values())
+        for client in watchers:
+            self._send_disabled(client, fresh, True)
+
+    def watching(self) -> list[int]:
+        """The ids of the pages that watch now."""
+        with self._lock:
+            return sorted(self._watchers)
+
+    def _inputs(self) -> dict[str, Any]:
+        """The shared panel's inputs (server.gui) that can be disabled, by uuid."""
+        handles = dict(self._server.gui._gui_input_handle_from_uuid)
+        return {
+            uuid: h
+            for uuid, h in handles.items()
+            if not h._impl.removed and hasattr(h._impl.props, "disabled")  # button groups cannot
+        }
+
+    def _send_disabled(self, client: viser.ClientHandle, inputs: dict[str, Any], disabled: bool) -> None:
+        for uuid in inputs:
+            self._send(client, uuid, {"disabled": disabled})
+
+    @staticmethod
+    def _send(client: viser.ClientHandle, uuid: str, updates: dict) -> None:
+        """An update of a shared control for this page only (viser 1.1: its own connection)."""
+        with contextlib.suppress(Exception):  # a page that just left
+            client._websock_connection.queue_message(_messages.GuiUpdateMessage(uuid, updates))
+
     def _left(self, client: viser.ClientHandle) -> None:
         with self._lock:
+            self._watchers.pop(client.client_id, None)
             self._drivers.discard(client.client_id)
             self._lines.pop(client.client_id, None)
             box = self.key_boxes.pop(client.client_id, None)

@@ -64,6 +64,7 @@ class Dashboard:
         limits: GuardLimits | None = None,
         presenter: bool = False,
         classroom: bool = False,
+        local_drives: bool = True,
     ) -> None:
         default = Path(urdf) == DEFAULT_URDF and ee_frame == "ee"
         spec, model = (
@@ -87,8 +88,9 @@ class Dashboard:
             self.server.stop()
             self.live.stop()
             raise
-        self.classroom = Classroom(self.server, self.guard) if classroom else None
-        """Classroom roles (a presenter drives, the other pages watch), or None: every page drives."""
+        self.classroom = Classroom(self.server, self.guard, local_drives=local_drives) if classroom else None
+        """Classroom roles (a presenter drives, the other pages watch), or None: every page drives.
+        With `local_drives`, a page on this machine drives without the key."""
         self.server.gui.configure_theme(
             control_width="medium", dark_mode=False, show_logo=False, show_share_button=False
         )
@@ -445,9 +447,13 @@ class Dashboard:
         last_plot = 0.0
         last_equations = None
         framed_mode = None
+        last_grey = 0.0
         while not self._stop.is_set():
             start = time.perf_counter()
             try:
+                if self.classroom is not None and start - last_grey >= 1.0:
+                    last_grey = start
+                    self.classroom.refresh()  # grey out, on watching pages, controls made since
                 snap = self.live.snapshot()
                 self._notify(snap)
                 if snap is not None and snap.settings.mode != framed_mode:

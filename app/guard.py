@@ -360,6 +360,8 @@ class MessageGuard:
                     ),
                 )
             ):
+                if isinstance(message, _messages.GuiUpdateMessage):
+                    self._echo_to(client_id, message.uuid)  # its widget shows the value in force again
                 raise Refused("watching: the presenter drives this run (enter the presenter key to drive)")
             if isinstance(message, _messages.GuiUpdateMessage):
                 return self._check_update(client_id, message)
@@ -472,6 +474,15 @@ class MessageGuard:
         if not handle._impl.removed:
             ws = self._server._websock_server
             ws.queue_message(_messages.GuiUpdateMessage(handle._impl.uuid, {"value": handle._impl.value}))
+
+    def _echo_to(self, client_id: int, uuid: str) -> None:
+        """Send the value in force of a shared input to one browser (after its change was refused)."""
+        handle = self._server.gui._gui_input_handle_from_uuid.get(uuid)
+        client = self._server.get_clients().get(client_id)
+        if handle is None or handle._impl.removed or client is None:
+            return
+        update = _messages.GuiUpdateMessage(uuid, {"value": handle._impl.value})
+        self._server.get_event_loop().call_soon(client._websock_connection.queue_message, update)
 
     def address(self, client_id: int) -> str:
         """The remote address a client connected from ("?" if unknown)."""

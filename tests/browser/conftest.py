@@ -169,6 +169,24 @@ class Ui:
         self.js("() => document.activeElement && document.activeElement.blur()")
         time.sleep(INPUT_GAP)
 
+    def set_text(self, label: str, text: str) -> None:
+        """Type text into a labelled text box (replacing what it holds) and press Enter."""
+        found = self.js(
+            """(H, t) => {
+              // (viser's text input does not carry the id its label points to: take the row's input)
+              let row = H.label(t);
+              while (row && !row.querySelector("input")) row = row.parentElement;
+              const i = row ? row.querySelector("input") : null;
+              if (i) { i.focus(); i.select(); } return !!i;
+            }""",
+            label,
+        )
+        assert found, f"no text box labelled {label!r}"
+        self.page.keyboard.type(text)
+        self.page.keyboard.press("Enter")
+        self.js("() => document.activeElement && document.activeElement.blur()")
+        time.sleep(INPUT_GAP)
+
     def number_value(self, label: str) -> str | None:
         """What a slider row's number box shows."""
         return self.js("(H, t) => H.numberInput(t)?.value ?? null", label)
