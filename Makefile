@@ -1,5 +1,6 @@
 # smc-lab: `make run` serves the dashboard, `make test` checks lint, format and types, then runs
-# every test. Both bootstrap .venv first, with nothing but python3 and pip.
+# every test. Both bootstrap .venv first, with nothing but python3 and pip. `make run ARGS="..."`
+# passes flags to the dashboard (say ARGS="--open out" to replay a run folder).
 
 PYTHON ?= python3
 VENV   := .venv
@@ -15,7 +16,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/python -m app
+	$(BIN)/python -m app $(ARGS)
 
 test: lint
 	$(BIN)/python -m pytest

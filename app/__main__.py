@@ -1,4 +1,5 @@
-"""python -m app [--host 127.0.0.1] [--port 8080] [--urdf PATH] [--ee FRAME]: serve the dashboard."""
+"""python -m app [--host 127.0.0.1] [--port 8080] [--urdf PATH] [--ee FRAME] [--open PATH]: serve the
+dashboard."""
 
 from __future__ import annotations
 
@@ -104,6 +105,13 @@ def parser() -> argparse.ArgumentParser:
         help="start in presenter view: larger plots and type, for a projector (a switch on the page too)",
     )
     ap.add_argument(
+        "--open",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="start on a recording: a smc-sim run output folder, or Record's zip, paused for the timeline",
+    )
+    ap.add_argument(
         "--classroom",
         action="store_true",
         help="classroom roles on this machine too: every page watches until it enters the presenter key "
@@ -128,6 +136,15 @@ def main(argv: list[str] | None = None) -> int:
     if note:
         print(f"smc-lab: {note}", file=sys.stderr)
     classroom = args.classroom or args.host not in LOOPBACK
+    recording = None
+    if args.open is not None:
+        from smc_core.recording import read_recording
+
+        try:
+            recording = read_recording(args.open)
+        except SmcError as exc:
+            print(f"smc-lab: error: --open: {exc}", file=sys.stderr)
+            return 2
     from .dashboard import Dashboard  # after the checks: importing viser takes a moment
     from .guard import GuardLimits
 
@@ -147,7 +164,16 @@ def main(argv: list[str] | None = None) -> int:
     except (SmcError, RuntimeError) as exc:
         print(f"smc-lab: error: {exc}", file=sys.stderr)
         return 2
+    if recording is not None:
+        try:
+            dash.recordings.open(recording)
+        except SmcError as exc:
+            dash.close()
+            print(f"smc-lab: error: --open: {exc}", file=sys.stderr)
+            return 2
     print(f"smc-lab dashboard: {dash.url}  (Ctrl-C to stop)", flush=True)
+    if recording is not None:
+        print(f"smc-lab: replaying {args.open}, paused at its end: scrub the timeline", flush=True)
     if dash.classroom is not None:
         print(
             f"smc-lab: serving on {args.host}: "

@@ -2,7 +2,8 @@
 
 A page drives if it entered the presenter key (printed when the server starts) in its own key box,
 or if it is on the server's own machine (a loopback address). Every other page watches: it sees the
-run live, its controls are greyed out, and a line at the top of its panel says why.
+run live, its controls are greyed out, and a line at the top of its panel says why. The downloads
+(CSV, PNG, Record, Save settings) stay open to it: they change nothing on the server.
 
 viser's control panel is one for all pages, so the greying is sent to each watching page alone (an
 update of the controls' `disabled` on its own connection); `refresh()` greys controls made since
@@ -125,7 +126,9 @@ class Classroom:
         return {
             uuid: h
             for uuid, h in handles.items()
-            if not h._impl.removed and hasattr(h._impl.props, "disabled")  # button groups cannot
+            if not h._impl.removed
+            and hasattr(h._impl.props, "disabled")  # button groups cannot
+            and uuid not in self._guard.open_inputs  # the downloads: a watcher may take the run home
         }
 
     def _send_disabled(self, client: viser.ClientHandle, inputs: dict[str, Any], disabled: bool) -> None:

@@ -33,6 +33,7 @@ from .lessons import Lessons
 from .panels import equations_markdown, metrics_markdown, status_markdown
 from .phase import PhasePlane
 from .plots import Plots, PlotView
+from .recordings import Recordings
 from .scene import Drawing, Scene, camera_pose, load_urdf
 from .settings_io import SettingsFiles
 
@@ -151,9 +152,13 @@ class Dashboard:
                 hint="a zip: settings, CSVs, metrics and the arms' recording",
             )
             self.settings_files = SettingsFiles(self)
+            self.recordings = Recordings(self)
         self.download.on_click(self._download)
         self.png.on_click(lambda event: self._send_built(event, "smc-lab-plots.png", self.plot_png))
         self.record.on_click(lambda event: self._send_built(event, "smc-lab-session.zip", self._bundle))
+        # A watching page may still take the run home: the downloads change nothing on the server.
+        for button in (self.download, self.png, self.record, self.settings_files.save):
+            self.guard.open_inputs.add(button._impl.uuid)
         self.scene = Scene(self.server)
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
         self.instruments = Instruments(self.server, self.live, self.controls, self.scene)
@@ -420,15 +425,21 @@ class Dashboard:
     def _notify(self, snap: LiveSnapshot | None) -> None:
         """Tell every browser about a divergence or an error; take the notice down once recovered."""
         for ev in self.live.events():
-            title = {"diverged": "Simulation diverged", "error": "Simulation error"}.get(ev.kind, "smc-lab")
             text = re.sub(r"\b(smc|usosmo)\b", lambda m: REGISTRY[m.group(1)].label, ev.message).rstrip(".")
-            both = snap is not None and len(snap.runs) > 1
-            text += ". " + ("Both controllers are paused" if both else "The run is paused") + ": press Reset."
+            stopped = ev.kind in ("diverged", "error")
+            if stopped:
+                both = snap is not None and len(snap.runs) > 1
+                paused = "Both controllers are paused" if both else "The run is paused"
+                text += f". {paused}: press Reset."
             for client in self.server.get_clients().values():
                 try:
-                    self._alerts.append(
-                        client.add_notification(title, text, color="red", with_close_button=True)
-                    )
+                    if stopped:
+                        title = "Simulation diverged" if ev.kind == "diverged" else "Simulation error"
+                        self._alerts.append(
+                            client.add_notification(title, text, color="red", with_close_button=True)
+                        )
+                    else:  # a command the run could not take (a kick, a push, a recording)
+                        client.add_notification("smc-lab", text + ".", auto_close_seconds=8)
                 except Exception:  # a browser that just left
                     log.debug("notification to a closed client")
         if not self._alerts or snap is None:

@@ -15,8 +15,9 @@ page open in the user's own browser can reach a server bound to 127.0.0.1.
   bool; a button only `True`; text at most `MAX_TEXT` characters. Progress bars, upload buttons and
   unknown inputs take no value from a client. A clamped value is echoed back so that the sender's
   widget shows the value in force.
-- uploads: only to an upload button, at most `upload_cap` bytes, finished within `upload_timeout`
-  seconds, parts consistent with the declared size; anything else is dropped with its buffers.
+- uploads: only to an upload button, at most `upload_cap` bytes (`recording_cap` for a
+  recording), finished within `upload_timeout` seconds, parts consistent with the declared size;
+  anything else is dropped with its buffers.
 - form messages for forms that do not exist are dropped; camera and drag (push) messages must hold
   finite numbers, and a drag a known phase, button and modifier;
   requests to open or close viser's public share tunnel are refused (the Share button is hidden).
@@ -68,7 +69,9 @@ class GuardLimits:
     """What a client may send besides control values."""
 
     upload_cap: int = 2 * 1024 * 1024
-    """Largest upload accepted [bytes]."""
+    """Largest upload accepted [bytes] (a settings file)."""
+    recording_cap: int = 128 * 1024 * 1024
+    """Largest recording Open recording takes [bytes] (Record's zip of a 20 s run is ~10 MB)."""
     upload_timeout: float = 30.0
     """An upload not finished this long after it started is dropped [s]."""
     allowed_hosts: tuple[str, ...] = ()
@@ -266,6 +269,8 @@ class MessageGuard:
         changes to the run (inputs, drags, uploads) are refused, except on `open_inputs`."""
         self.open_inputs: set[str] = set()
         """Inputs (uuids) a watching client may still use (its presenter-key box)."""
+        self.upload_caps: dict[str, int] = {}
+        """Upload buttons (uuids) that take more than `limits.upload_cap` (Open recording), in bytes."""
 
     @classmethod
     def install(cls, server: viser.ViserServer, limits: GuardLimits | None = None) -> MessageGuard:
@@ -415,8 +420,9 @@ class MessageGuard:
         if getattr(props, "disabled", False) or not getattr(props, "visible", True):
             raise Refused("the upload button is disabled")
         size, parts = message.size_bytes, message.part_count
-        if not (isinstance(size, int) and isinstance(parts, int)) or not 0 <= size <= self.limits.upload_cap:
-            raise Refused(f"uploads are limited to {self.limits.upload_cap} bytes (declared {size!r})")
+        cap = self.upload_caps.get(message.source_component_uuid, self.limits.upload_cap)
+        if not (isinstance(size, int) and isinstance(parts, int)) or not 0 <= size <= cap:
+            raise Refused(f"uploads here are limited to {cap} bytes (declared {size!r})")
         if parts < 0 or parts > max(1, size) or (size > 0) != (parts > 0):
             raise Refused(f"{parts} parts cannot carry {size} bytes")
         with self._lock:

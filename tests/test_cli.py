@@ -10,14 +10,20 @@ import sys
 import pytest
 
 from smc_core.cli import main
+from smc_core.settings_file import loads
 
 
 def test_run_writes_csv_and_metrics(tmp_path, capsys):
-    """`smc-sim run` writes <controller>.csv with the documented columns and metrics.json."""
+    """`smc-sim run` writes <controller>.csv with the documented columns, metrics.json, and the
+    settings.json that reruns it."""
     out = tmp_path / "out"
     code = main(["run", "--duration", "2.5", "--dt", "0.002", "--out", str(out)])
     assert code == 0
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "smc.csv", "usosmo.csv"]
+    names = ["metrics.json", "settings.json", "smc.csv", "usosmo.csv"]
+    assert sorted(p.name for p in out.iterdir()) == names
+    settings = loads((out / "settings.json").read_text())
+    assert settings.robot.name == "arm3" and settings.controllers == ("smc", "usosmo")
+    assert (settings.config.dt, settings.config.duration) == (0.002, 2.5)
     with open(out / "usosmo.csv") as f:
         rows = list(csv.reader(f))
     header = rows[0]
@@ -40,7 +46,7 @@ def test_run_writes_csv_and_metrics(tmp_path, capsys):
 def test_single_controller_run(tmp_path):
     """--controller smc writes only smc.csv and an smc entry."""
     assert main(["run", "--controller", "smc", "--duration", "2.2", "--out", str(tmp_path)]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "smc.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "settings.json", "smc.csv"]
     assert set(json.loads((tmp_path / "metrics.json").read_text())) == {"smc"}
 
 
@@ -98,7 +104,7 @@ def test_the_same_flags_give_the_same_files(tmp_path):
     """No timing in the result files: two runs with the same flags write byte-identical files."""
     for name in ("a", "b"):
         assert main(["run", "--out", str(tmp_path / name), "--duration", "2.5"]) == 0
-    for f in ("smc.csv", "usosmo.csv", "metrics.json"):
+    for f in ("smc.csv", "usosmo.csv", "metrics.json", "settings.json"):
         assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
 
 
@@ -179,9 +185,11 @@ def test_a_signal_leaves_the_old_set_or_the_new_one_and_no_temporary_file(tmp_pa
     proc.send_signal(getattr(signals, f"SIG{sig}"))
     _, err = proc.communicate(timeout=60)
     now = _file_set(out)
-    assert now == old or set(now) == {"smc.csv", "usosmo.csv", "metrics.json"}, sorted(now)
+    assert now == old or set(now) == {"smc.csv", "usosmo.csv", "metrics.json", "settings.json"}, sorted(now)
     if proc.returncode == -signals.SIGTERM:  # it came after the work, as the process exited
-        assert set(now) == {"smc.csv", "usosmo.csv", "metrics.json"} and "Traceback" not in err
+        assert (
+            set(now) == {"smc.csv", "usosmo.csv", "metrics.json", "settings.json"} and "Traceback" not in err
+        )
     elif proc.returncode != 0:  # it came before the end
         assert proc.returncode == code and err.count("\n") == 1 and now == old, err
 

@@ -306,6 +306,7 @@ def settings_from_args(args: argparse.Namespace) -> tuple[RobotSpec, RobotModel,
         spec, model = robots.resolve(urdf=Path(robot.urdf), ee_frame=robot.ee_frame, lock=dict(robot.lock))
     else:
         spec, model = robots.resolve(robot.name, lock=dict(robot.lock) or None)
+    args.robot_choice = robot  # (smc-sim run writes it into the folder's settings.json)
     # A sweep runs one controller: the file's last.
     args.controller = settings.controllers if args.command != "sweep" else settings.controllers[-1:]
     return spec, model, dataclasses.replace(settings.config, controller=args.controller[-1])
@@ -313,7 +314,12 @@ def settings_from_args(args: argparse.Namespace) -> tuple[RobotSpec, RobotModel,
 
 def robot_from_args(args: argparse.Namespace) -> tuple[RobotSpec, RobotModel]:
     """The arm the flags name (--robot, or --urdf/--ee), with --lock applied."""
-    return robots.resolve(args.robot, urdf=args.urdf, ee_frame=args.ee, lock=args.lock)
+    spec, model = robots.resolve(args.robot, urdf=args.urdf, ee_frame=args.ee, lock=args.lock)
+    urdf = str(Path(args.urdf).resolve()) if args.urdf is not None else None
+    ee = (args.ee or "ee") if args.urdf is not None else None
+    lock = tuple(sorted((args.lock or {}).items()))
+    args.robot_choice = settings_file.RobotChoice(spec.name, urdf, ee, lock)
+    return spec, model
 
 
 def config_from_args(

@@ -23,7 +23,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from . import parameters, robots, sweep
+from . import parameters, robots, settings_file, sweep
 from ._files import staged
 from .arguments import config_from_args, parser, robot_from_args, settings_from_args
 from .controllers import REGISTRY
@@ -31,6 +31,8 @@ from .errors import ConfigError, SmcError
 from .experiment import RunResult, run_controllers
 from .metrics import REACH_THRESHOLD
 from .model import RobotModel
+from .recording import SETTINGS
+from .settings_file import Settings
 from .simulation import ControllerName, SimConfig
 
 
@@ -225,7 +227,10 @@ def _run(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:
         )
         metrics = {r.name: r.metrics for r in results}
         (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    return _report(results, [f"{n}.csv" for n in names] + ["metrics.json"], out)
+        # What reruns the folder (smc-sim run --config) and replays it (the dashboard's --open).
+        settings = Settings(args.robot_choice, tuple(names), config)
+        (stage / SETTINGS).write_text(settings_file.dumps(settings))
+    return _report(results, [f"{n}.csv" for n in names] + ["metrics.json", SETTINGS], out)
 
 
 def _figures(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:

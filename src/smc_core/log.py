@@ -63,6 +63,20 @@ class RunLog:
             self._open = []
             self._state = (blocks, self._open)  # one assignment: readers see old or new, whole
 
+    @classmethod
+    def from_rows(cls, rows: np.ndarray, controller: str, *, has_estimate: bool) -> RunLog:
+        """A log holding these rows, an (N, 1 + 10n) array (a recording read back)."""
+        rows = np.asarray(rows, dtype=float)
+        n = (rows.shape[1] - 1) // len(_BLOCKS)
+        out = cls(n, controller, has_estimate=has_estimate)
+        if rows.ndim != 2 or rows.shape[1] != out.width:
+            raise ValueError(f"rows of {rows.shape[1]} floats are not 1 + {len(_BLOCKS)}n")
+        whole = len(rows) // CHUNK * CHUNK
+        blocks = tuple(rows[i : i + CHUNK].copy() for i in range(0, whole, CHUNK))
+        out._open = [tuple(row) for row in rows[whole:].tolist()]
+        out._state = (blocks, out._open)
+        return out
+
     def copy(self) -> RunLog:
         """A log with the rows appended so far (safe while another thread appends)."""
         blocks, rows = self._state

@@ -354,6 +354,20 @@ class Simulation:
         self._live_kicks = {i: tau for i, tau in self._live_kicks.items() if i < k}
         self._merge_kicks()
 
+    def adopt(self, log: RunLog) -> None:
+        """Take a recorded log of this controller, arm and time grid as the steps taken so far, and
+        go on from its last row (`resume_from`): a replayed recording continues from its end."""
+        if log.controller != self.config.controller or log.n != self.model.n:
+            raise ConfigError(
+                f"a log of {log.controller} for {log.n} joints is not this run's ({self.config.controller}, "
+                f"{self.model.n} joints)"
+            )
+        if not 0 < len(log) <= self.config.steps:
+            raise ConfigError(f"a log of {len(log)} rows does not fit a run of {self.config.steps} steps")
+        self.log = log
+        self.k = len(log)
+        self.resume_from(len(log) - 1)
+
     def step(self) -> None:
         """Advance one control step and log it; raises SimulationDiverged when the loop blows up."""
         self.advance(1)

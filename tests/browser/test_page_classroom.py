@@ -1,15 +1,17 @@
 """Classroom roles in a real browser: a watching page's controls are greyed out and change nothing
-on the server; the presenter key makes the same page drive."""
+on the server, its downloads still work; the presenter key makes the same page drive."""
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import pytest
 from waiting import wait_for
 
 from app.headless import CHROMIUM
+from smc_core.settings_file import loads
 
 
 @pytest.fixture(scope="module")
@@ -46,6 +48,12 @@ def test_a_watching_page_is_greyed_out_until_it_enters_the_key(ui):
     wait_for(lambda: dash.guard.refused > refused, 10.0, "the watcher's change refused")
     ui.wait_js("(H, v) => H.numberInput('β slope').value === v", f"{start:g}")
     assert dash.controls.applied.config.smc.beta == start
+
+    # The downloads stay open to a watcher: taking the run home changes nothing on the server.
+    assert ui.js("(H) => H.buttons('Record')[0].disabled") is False
+    with ui.page.expect_download(timeout=20_000) as info:
+        ui.click_button("Save settings")
+    assert loads(Path(info.value.path()).read_bytes()).config == dash.controls.applied.config
 
     ui.set_text("Presenter key", dash.classroom.key)
     wait_for(lambda: dash.classroom.may_drive(client_id), 10.0, "the key makes the page drive")

@@ -97,3 +97,36 @@ def test_an_exported_page_opens_from_disk_and_draws_the_arms(ui, tmp_path):
         assert page.evaluate("() => document.querySelector('img').naturalWidth") > 1000
     finally:
         page.close()
+
+
+def test_a_recorded_bundle_reopens_into_the_timeline(restore):
+    """Record downloads the run as a zip; Open recording takes that zip back after the run went on:
+    the run becomes the recording, paused at its end, its logs the zip's CSVs row for row, and the
+    timeline scrubs it."""
+    import io
+    import zipfile
+
+    from smc_core.live import Pause, Play
+
+    ui = restore
+    ui.dash.live.submit(Pause())
+    recorded = ui.wait_snapshot(lambda s: s.status == "paused" and s.t_end > 1.5, timeout=20.0, what="paused")
+    with ui.page.expect_download(timeout=60_000) as info:
+        ui.click_button("Record")
+    with zipfile.ZipFile(io.BytesIO(Path(info.value.path()).read_bytes())) as z:
+        csvs = {name[:-4]: z.read(name).decode() for name in z.namelist() if name.endswith(".csv")}
+    assert set(csvs) == {"smc", "usosmo"}
+
+    ui.dash.live.submit(Play())
+    ui.wait_snapshot(lambda s: s.t_end > recorded.t_end + 0.5, timeout=20.0, what="the run goes on")
+    with ui.page.expect_file_chooser(timeout=20_000) as chooser:
+        ui.click_button("Open recording")
+    chooser.value.set_files(info.value.path())
+    snap = ui.wait_snapshot(lambda s: s.message.startswith("recording"), timeout=30.0, what="opened")
+    assert snap.status == "paused" and abs(snap.t_end - (recorded.t_end - snap.settings.config.dt)) < 1e-9
+    ui.wait_js("(H) => H.notifications().some((n) => n.includes('Recording opened'))", timeout=10.0)
+    for name, text in ui.dash.live.export_csv().items():  # (the run goes on from the last row)
+        assert text == csvs[name][: csvs[name].rindex("\n", 0, -1) + 1], name
+
+    ui.set_number("Timeline t [s]", "1")
+    ui.wait_snapshot(lambda s: s.scrubbing and abs(s.t - 1.0) < 1e-9, timeout=10.0, what="scrubbed to 1 s")

@@ -17,6 +17,7 @@ from .commands import Command as Command
 from .commands import Kick as Kick
 from .commands import LiveSettings as LiveSettings
 from .commands import Mode as Mode
+from .commands import Open as Open
 from .commands import Pause as Pause
 from .commands import Pin as Pin
 from .commands import Play as Play

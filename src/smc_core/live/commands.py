@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from ..errors import ConfigError
+from ..log import RunLog
 from ..model import RobotModel
 from ..simulation import ControllerName, SimConfig
 
@@ -144,4 +145,17 @@ class Unpin:
     """Drop the pinned run."""
 
 
-Command = Apply | Play | Pause | Step | Reset | ChangeRobot | Kick | Pull | Seek | Resume | Pin | Unpin
+@dataclass(frozen=True, eq=False)
+class Open:
+    """Replay recorded logs (`smc_core.recording`): they become the run, paused at their end, for
+    the timeline to scrub; Play or Resume go on from there. Refused (an info event) unless the
+    settings in force are `config` and the controllers running are the logs'."""
+
+    config: SimConfig
+    """The recording's settings (submitted with Apply before this)."""
+    logs: tuple[RunLog, ...]
+    source: str = ""
+    """Where it came from, for the status line."""
+
+
+Command = Apply | Play | Pause | Step | Reset | ChangeRobot | Kick | Pull | Seek | Resume | Pin | Unpin | Open

@@ -34,6 +34,7 @@ from .commands import (
     Command,
     Kick,
     LiveSettings,
+    Open,
     Pause,
     Pin,
     Play,
@@ -314,6 +315,11 @@ class LiveRun:
                 self._set_status("running", "")  # from there, whatever the run had come to
             else:
                 self._apply(Play())
+        elif isinstance(cmd, Open):
+            if self._status == "preparing" and self._building is not None:
+                self._deferred.append(cmd)  # opened once the reference is there
+            else:
+                self._open(cmd)
         elif isinstance(cmd, Pin):
             if self._sims:
                 self._unpin()
@@ -329,6 +335,32 @@ class LiveRun:
             else:
                 self._reset()
                 self._set_status("running" if self._playing else "paused", "" if self._playing else "paused")
+
+    def _open(self, cmd: Open) -> None:
+        """The recorded logs become the run, paused at their end (see `Open`)."""
+        logs = {log.controller: log for log in cmd.logs}
+        running = {sim.config.controller for sim in self._sims}
+        same = dataclasses.replace(cmd.config, controller="smc") == dataclasses.replace(
+            self._settings.config, controller="smc"
+        )
+        if not self._sims or not same or running != set(logs):
+            why = "the settings changed before it loaded"
+            self._events.append(LiveEvent("info", f"recording not opened: {why}"))
+            return
+        try:
+            for sim in self._sims:
+                sim.adopt(logs[sim.config.controller])
+        except SmcError as exc:
+            self._events.append(LiveEvent("info", f"recording not opened: {exc}"))
+            self._rebuild()
+            return
+        self._shown = None
+        self._playing = False
+        self._until = None
+        self._clear_views()
+        self._rtf_samples.clear()
+        where = f" {cmd.source}" if cmd.source else ""
+        self._set_status("paused", f"recording{where}: scrub the timeline; Play goes on from its end")
 
     def _set_status(self, status: Status, message: str) -> None:
         self._status = status

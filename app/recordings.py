@@ -1,0 +1,60 @@
+"""Open recording: a recorded run back on the timeline, to replay (`smc_core.recording`).
+
+It takes Record's zip, or a `smc-sim run` folder zipped (a page can upload one file, not a folder;
+`python -m app --open DIR` opens a folder as it is). The recording's settings are applied as Load
+settings applies a file (switching the arm if it is another), then its logs become the run, paused
+at their end: the timeline, the plots, the phase plane and the readouts replay it, and Play goes on
+from its end. Anything wrong is one message to the page that sent it, and the run is left as it was.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import TYPE_CHECKING
+
+import viser
+
+from smc_core import SmcError
+from smc_core.live import Open
+from smc_core.recording import Recording, read_recording
+
+if TYPE_CHECKING:
+    from .dashboard import Dashboard
+
+log = logging.getLogger(__name__)
+
+
+class Recordings:
+    """The Open recording button (in the Export folder)."""
+
+    def __init__(self, dash: Dashboard) -> None:
+        self._dash = dash
+        self.button = dash.server.gui.add_upload_button(
+            "Open recording",
+            icon=viser.Icon.FOLDER_OPEN,
+            mime_type="application/zip",
+            hint="Record's zip, or a zipped smc-sim run folder: replay it on the timeline",
+        )
+        dash.guard.upload_caps[self.button._impl.uuid] = dash.guard.limits.recording_cap
+        self.button.on_upload(self._uploaded)
+
+    def open(self, recording: Recording) -> None:
+        """Apply the recording's settings, then replay its logs; ConfigError (nothing changed) if
+        this dashboard cannot show its settings."""
+        self._dash.settings_files.apply(recording.settings)
+        logs = tuple(recording.logs.values())
+        self._dash.live.submit(Open(recording.settings.config, logs, recording.source))
+
+    def _uploaded(self, event: viser.GuiEvent) -> None:
+        client = event.client
+        uploaded = self.button.value
+        try:
+            self.open(read_recording(uploaded.content, uploaded.name))
+        except SmcError as exc:
+            log.info("recording %r refused: %s", uploaded.name, exc)
+            if client is not None:
+                client.add_notification("Recording not opened", str(exc), color="red", auto_close_seconds=10)
+            return
+        if client is not None:
+            text = f"{uploaded.name}: scrub the timeline"
+            client.add_notification("Recording opened", text, auto_close_seconds=5)

@@ -1,0 +1,143 @@
+"""A recorded run read back: a `smc-sim run` folder or the dashboard's Record zip, as RunLogs.
+
+Both hold `settings.json` (the run's settings, `settings_file`) and one `<controller>.csv` per
+controller that ran (`RunLog.write_csv_to`'s columns). `read_recording` checks them whole (the
+settings as Load settings does, each CSV's header, that t is the settings' time grid, that every
+value is a finite number) and gives the logs to replay. The CSV does not hold the observer's x̂₂ nor
+the super-twisting law's ν: the logs read back carry x̂₂ = v and ν = 0, so that a run resumed from a
+recording starts those again (it is close to the original, not identical to it).
+"""
+
+from __future__ import annotations
+
+import io
+import zipfile
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from . import settings_file
+from .controllers import REGISTRY
+from .errors import ConfigError
+from .log import CSV_BLOCKS, RunLog
+from .settings_file import Settings
+
+SETTINGS = "settings.json"
+MAX_CSV_BYTES = 400_000_000
+"""Largest CSV read [bytes] (a 20 s run at 0.1 ms is about 120 MB)."""
+
+
+class Recording(NamedTuple):
+    settings: Settings
+    logs: dict[str, RunLog]
+    """Each controller's log, in the settings' order of controllers."""
+    source: str
+    """Where it was read from (a file or folder name), to show."""
+
+
+def read_recording(source: Path | bytes, name: str = "") -> Recording:
+    """A run folder (a Path to a folder), or a zip (a Path to one, or its bytes); ConfigError, one
+    line that names the file, for anything missing or malformed."""
+    if isinstance(source, Path) and source.is_dir():
+        return _read(_FolderFiles(source), name or source.name)
+    if isinstance(source, bytes):
+        data = source
+    else:
+        try:
+            data = Path(source).read_bytes()
+        except OSError as exc:
+            raise ConfigError(f"cannot read the recording {source}: {exc.strerror or exc}") from None
+    try:
+        archive = zipfile.ZipFile(io.BytesIO(data))
+    except zipfile.BadZipFile:
+        raise ConfigError("recording: not a zip (Record's file) nor a folder of smc-sim run") from None
+    with archive:
+        return _read(_ZipFiles(archive), name or (source.name if isinstance(source, Path) else "recording"))
+
+
+def _read(files: _Files, source: str) -> Recording:
+    settings = settings_file.loads(files.read(SETTINGS, settings_file.MAX_BYTES))
+    config = settings.config
+    n = len(config.initial_offset)
+    logs = {}
+    for controller in settings.controllers:
+        text = files.read(f"{controller}.csv", MAX_CSV_BYTES)
+        logs[controller] = log_from_csv(text, controller, n, config.dt, f"{controller}.csv")
+    lengths = {len(log) for log in logs.values()}
+    if len(lengths) != 1:
+        raise ConfigError(f"recording: the controllers' CSVs differ in length ({sorted(lengths)} rows)")
+    if next(iter(lengths)) > config.steps:
+        raise ConfigError(f"recording: more rows than the settings' {config.steps} control steps")
+    return Recording(settings, logs, source)
+
+
+def log_from_csv(text: bytes, controller: str, n: int, dt: float, where: str) -> RunLog:
+    """The RunLog a CSV of `RunLog.write_csv_to` was written from (x̂₂ = v and ν = 0, see above)."""
+    has_estimate = REGISTRY[controller].uses_observer
+    log = RunLog(n, controller, has_estimate=has_estimate)
+    header, _, body = text.partition(b"\n")
+    if header.decode("ascii", "replace").strip().split(",") != log.csv_header():
+        raise ConfigError(f"recording: {where} has not the columns of smc-sim run for {n} joints")
+    if not has_estimate:  # delta_hat left empty: read it as 0
+        while b",," in body:
+            body = body.replace(b",,", b",0,")
+    try:
+        table = np.loadtxt(io.BytesIO(body), delimiter=",", dtype=float, ndmin=2)
+    except ValueError as exc:
+        raise ConfigError(f"recording: {where}: {str(exc).splitlines()[0]}") from None
+    width = len(log.csv_header())
+    if table.shape[1] != width or not len(table):
+        raise ConfigError(f"recording: {where} has no rows, or rows of the wrong width")
+    if not np.isfinite(table).all():
+        raise ConfigError(f"recording: {where} holds a value that is not a finite number")
+    t = table[:, 0]
+    if not np.allclose(t, np.arange(len(t)) * dt, rtol=0.0, atol=dt * 1e-6):
+        raise ConfigError(f"recording: {where}: t is not the settings' grid of dt = {dt:g} s from 0")
+    rows = np.zeros((len(table), log.width))
+    rows[:, : 1 + len(CSV_BLOCKS) * n] = table[:, : 1 + len(CSV_BLOCKS) * n]
+    rows[:, log.columns("x2")] = rows[:, log.columns("v")]
+    return RunLog.from_rows(rows, controller, has_estimate=has_estimate)
+
+
+class _Files:
+    def read(self, name: str, cap: int) -> bytes:
+        raise NotImplementedError
+
+
+class _FolderFiles(_Files):
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+
+    def read(self, name: str, cap: int) -> bytes:
+        path = self.folder / name
+        try:
+            size = path.stat().st_size
+            if size > cap:
+                raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
+            return path.read_bytes()
+        except FileNotFoundError:
+            raise ConfigError(f"recording: {self.folder} has no {name}") from None
+        except OSError as exc:
+            raise ConfigError(f"recording: cannot read {path}: {exc.strerror or exc}") from None
+
+
+class _ZipFiles(_Files):
+    def __init__(self, archive: zipfile.ZipFile) -> None:
+        self.archive = archive
+
+    def read(self, name: str, cap: int) -> bytes:
+        try:
+            info = self.archive.getinfo(name)
+        except KeyError:
+            raise ConfigError(f"recording: the zip has no {name}") from None
+        if info.file_size > cap:
+            raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
+        try:
+            with self.archive.open(info) as f:
+                data = f.read(cap + 1)  # (a member may claim less than it holds)
+        except (zipfile.BadZipFile, OSError, EOFError, RuntimeError) as exc:
+            raise ConfigError(f"recording: {name} in the zip cannot be read ({exc})") from None
+        if len(data) > cap:
+            raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
+        return data
