@@ -27,6 +27,7 @@ from smc_core import (
     set_parameters,
 )
 from smc_core.ik import DEFAULT_SEED
+from smc_core.live import MODES as RUNS
 from smc_core.live import Apply, Command, LiveRun, LiveSettings, Mode, Pause, Play, Reset, Step
 
 SLIDERS: tuple[Parameter, ...] = tuple(NUMBERS.values())
@@ -283,15 +284,17 @@ class Controls:
             task = base.task if isinstance(base.task, JointTask) else JointTask(center=tuple(posture))
         else:
             task = base.task if isinstance(base.task, CartesianTask) else self._path_task
+        mode = MODES[self.mode.value]
         config = dataclasses.replace(
             base,
+            controller=RUNS[mode][-1],  # (each run sets its own; one value, so equal settings compare equal)
             task=task,
             dt=DTS[self.dt.value],
             plant=dataclasses.replace(base.plant, friction=bool(self.friction.value)),
         )
         config = set_parameters(config, chosen)
         return LiveSettings(
-            mode=MODES[self.mode.value],
+            mode=mode,
             config=config,
             speed=SPEEDS[self.speed.value],
             loop=bool(self.loop.value),

@@ -115,7 +115,7 @@ def test_a_recorded_bundle_reopens_into_the_timeline(restore):
         ui.click_button("Record")
     with zipfile.ZipFile(io.BytesIO(Path(info.value.path()).read_bytes())) as z:
         csvs = {name[:-4]: z.read(name).decode() for name in z.namelist() if name.endswith(".csv")}
-    assert set(csvs) == {"smc", "usosmo"}
+    assert set(csvs) == {run.name for run in recorded.runs}
 
     ui.dash.live.submit(Play())
     ui.wait_snapshot(lambda s: s.t_end > recorded.t_end + 0.5, timeout=20.0, what="the run goes on")
