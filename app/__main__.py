@@ -16,6 +16,8 @@ from smc_core import DEFAULT_URDF, SmcError
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 DEFAULT_PORT = 8080
+DEFAULT_SANDBOXES = 4
+MAX_SANDBOXES = 64
 
 
 class StartError(Exception):
@@ -30,6 +32,16 @@ def _port(text: str) -> int:
     if not 0 <= port <= 65535:
         raise argparse.ArgumentTypeError(f"a port is 0 to 65535, got {port}")
     return port
+
+
+def _sandboxes(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of private runs: {text!r}") from None
+    if not 1 <= n <= MAX_SANDBOXES:
+        raise argparse.ArgumentTypeError(f"--sandbox takes 1 to {MAX_SANDBOXES} private runs, got {n}")
+    return n
 
 
 def _free(host: str, port: int) -> bool:
@@ -112,6 +124,16 @@ def parser() -> argparse.ArgumentParser:
         help="start on a recording: a smc-sim run output folder, or Record's zip, paused for the timeline",
     )
     ap.add_argument(
+        "--sandbox",
+        type=_sandboxes,
+        nargs="?",
+        const=DEFAULT_SANDBOXES,
+        default=0,
+        metavar="N",
+        help="classroom roles, and every page but the presenter's gets a private run of its own, at most "
+        f"N at once (default {DEFAULT_SANDBOXES}; each takes about a third of a core)",
+    )
+    ap.add_argument(
         "--classroom",
         action="store_true",
         help="classroom roles on this machine too: every page watches until it enters the presenter key "
@@ -135,7 +157,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if note:
         print(f"smc-lab: {note}", file=sys.stderr)
-    classroom = args.classroom or args.host not in LOOPBACK
+    classroom = args.classroom or args.host not in LOOPBACK or bool(args.sandbox)
+    if args.sandbox and args.open is not None:
+        print("smc-lab: error: --open and --sandbox do not go together (yet)", file=sys.stderr)
+        return 2
     recording = None
     if args.open is not None:
         from smc_core.recording import read_recording
@@ -160,6 +185,7 @@ def main(argv: list[str] | None = None) -> int:
             presenter=args.presenter,
             classroom=classroom,
             local_drives=not args.classroom,
+            sandbox=args.sandbox,
         )
     except (SmcError, RuntimeError) as exc:
         print(f"smc-lab: error: {exc}", file=sys.stderr)
@@ -175,11 +201,12 @@ def main(argv: list[str] | None = None) -> int:
     if recording is not None:
         print(f"smc-lab: replaying {args.open}, paused at its end: scrub the timeline", flush=True)
     if dash.classroom is not None:
+        others = "every page" if args.classroom else "any other page"
+        does = f"has a private run ({args.sandbox} at most)" if args.sandbox else "watches"
         print(
             f"smc-lab: serving on {args.host}: "
             + ("" if args.classroom else "pages on this machine drive the run; ")
-            + f"{'every' if args.classroom else 'any other'} page watches until it enters the presenter "
-            f"key {dash.classroom.key}",
+            + f"{others} {does} until it enters the presenter key {dash.classroom.key}",
             flush=True,
         )
     stop = threading.Event()

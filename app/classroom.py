@@ -30,6 +30,10 @@ WATCHING = (
     "Enter the presenter key to drive."
 )
 DRIVING = "**Driving**: you change the run for every page."
+SANDBOXED = (
+    "**Your own run**: what you change here changes nothing for anyone else. Enter the presenter key "
+    "to drive the presenter's run instead."
+)
 
 
 def _disabled(handle: Any) -> bool:
@@ -50,7 +54,14 @@ def is_loopback(address: str) -> bool:
 class Classroom:
     """Who drives; installed on the guard (`MessageGuard.may_drive`)."""
 
-    def __init__(self, server: viser.ViserServer, guard: MessageGuard, *, local_drives: bool = True) -> None:
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        guard: MessageGuard,
+        *,
+        local_drives: bool = True,
+        sandbox: bool = False,
+    ) -> None:
         self._server = server
         self._guard = guard
         self.local_drives = local_drives
@@ -63,10 +74,15 @@ class Classroom:
         """Each watching page's key box (by client id), for tests."""
         self._lines: dict[int, viser.GuiMarkdownHandle] = {}
         self._watchers: dict[int, viser.ClientHandle] = {}
+        self.sandbox = sandbox
+        """Whether a page that does not drive has a private run (`Sandbox`) rather than watching."""
+        self.on_driver: list = []
+        """Called with a page's ClientHandle when it becomes a driver (by the key)."""
         self._enabled: set[str] = set()
         """The shared inputs enabled on the server at the last `refresh()` (greyed on watchers)."""
         guard.may_drive = self.may_drive
-        server.on_client_connect(self._connected)
+        if not sandbox:  # (a sandbox admits each page itself, before it builds the page's view)
+            server.on_client_connect(self.admit)
         server.on_client_disconnect(self._left)
 
     def may_drive(self, client_id: int) -> bool:
@@ -75,10 +91,13 @@ class Classroom:
                 return True
         return self.local_drives and is_loopback(self._guard.address(client_id))
 
-    def _connected(self, client: viser.ClientHandle) -> None:
+    def admit(self, client: viser.ClientHandle, text: str | None = None) -> None:
+        """A page that connected: one that does not drive gets the line saying why (`text`, or
+        the mode's own) and the key box, and, watching, its shared controls greyed out."""
         if self.may_drive(client.client_id):
             return
-        line = client.gui.add_markdown(WATCHING, order=-1000.0)
+        first = text or (SANDBOXED if self.sandbox else WATCHING)
+        line = client.gui.add_markdown(first, order=-1000.0)
         box = client.gui.add_text("Presenter key", "", order=-999.0, hint="printed where the server started")
         with self._lock:
             self._lines[client.client_id] = line
@@ -89,7 +108,7 @@ class Classroom:
 
         def entered(_event: viser.GuiEvent) -> None:
             if not hmac.compare_digest(str(box.value).strip().lower(), self.key):
-                line.content = WATCHING + "  \n_That key is not the presenter's._"
+                line.content = first + "  \n_That key is not the presenter's._"
                 return
             with self._lock:
                 self._drivers.add(client.client_id)
@@ -99,6 +118,10 @@ class Classroom:
             # Back to the server's own state of each control (some are disabled for everyone).
             for uuid, handle in self._inputs().items():
                 self._send(client, uuid, {"disabled": _disabled(handle)})
+            for callback in self.on_driver:
+                callback(client)
+            if getattr(line._impl, "removed", False):  # a sandbox took its private view down
+                client.gui.add_markdown(DRIVING, order=-1000.0)
 
         box.on_update(entered)
 

@@ -16,7 +16,9 @@ import logging
 import re
 import threading
 import time
+import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import viser
@@ -31,11 +33,14 @@ from .instruments import Instruments
 from .landscape import Landscape
 from .lessons import Lessons
 from .panels import equations_markdown, metrics_markdown, status_markdown
+from .persist import LastSettings
 from .phase import PhasePlane
 from .plots import Plots, PlotView
 from .recordings import Recordings
+from .sandbox import Sandbox
 from .scene import Drawing, Scene, camera_pose, load_urdf
 from .settings_io import SettingsFiles
+from .target import ClientTarget
 
 log = logging.getLogger(__name__)
 
@@ -66,15 +71,51 @@ class Dashboard:
         presenter: bool = False,
         classroom: bool = False,
         local_drives: bool = True,
+        sandbox: int = 0,
     ) -> None:
+        # A page that leaves may still be drawn once (its camera framed, its view's last frame) before
+        # the server hears it left: viser warns of each message so queued, which is harmless here.
+        warnings.filterwarnings("ignore", r"Queued a \w+ on a closed connection", UserWarning)
         default = Path(urdf) == DEFAULT_URDF and ee_frame == "ee"
         spec, model = (
             robots.resolve("arm3") if default else robots.resolve(urdf=Path(urdf), ee_frame=ee_frame)
         )
         self._specs = {**robots.ROBOTS, spec.name: spec}
-        drawing = load_urdf(model.path)
+        self._spec, self._start_model, self._presenter_at_start = spec, model, presenter
         base = robots.robot_config(spec, model)
-        self.live = LiveRun(
+        live = self._new_live(base, model, playing)
+        server = viser.ViserServer(host=host, port=port, label="smc-lab", verbose=verbose)
+        try:
+            self.guard = MessageGuard.install(server, limits)
+        except RuntimeError:
+            server.stop()
+            live.stop()
+            raise
+        self.classroom = (
+            Classroom(server, self.guard, local_drives=local_drives, sandbox=bool(sandbox))
+            if classroom or sandbox
+            else None
+        )
+        """Classroom roles (a presenter drives, the other pages watch), or None: every page drives.
+        With `local_drives`, a page on this machine drives without the key."""
+        self.sandbox: Sandbox | None = None
+        """With `sandbox`: each page's own view (the presenter's run, or a private one)."""
+        self._owns_live = True
+        if sandbox:
+            # No shared panel: every page gets a view of its own (`Sandbox`), the presenter's of
+            # this run, a student's of a private run.
+            self.server, self.live = server, live
+            self._stop = threading.Event()
+            server.gui.configure_theme(
+                control_width="medium", dark_mode=False, show_logo=False, show_share_button=False
+            )
+            self.live.start()
+            self.sandbox = Sandbox(self, sandbox)
+            return
+        self._build(server, live, spec, model, presenter)
+
+    def _new_live(self, base, model: RobotModel, playing: bool) -> LiveRun:
+        return LiveRun(
             LiveSettings(config=base),
             model,
             metrics_window=METRICS_WINDOW,
@@ -82,16 +123,24 @@ class Dashboard:
             plot_points=PLOT_POINTS,
             playing=playing,
         )
-        self.server = viser.ViserServer(host=host, port=port, label="smc-lab", verbose=verbose)
-        try:
-            self.guard = MessageGuard.install(self.server, limits)
-        except RuntimeError:
-            self.server.stop()
-            self.live.stop()
-            raise
-        self.classroom = Classroom(self.server, self.guard, local_drives=local_drives) if classroom else None
-        """Classroom roles (a presenter drives, the other pages watch), or None: every page drives.
-        With `local_drives`, a page on this machine drives without the key."""
+
+    def view_for(self, client: viser.ClientHandle, *, private: bool) -> Dashboard:
+        """A view of its own for one page (--sandbox): the panel, scene and plots in that page's
+        GUI and scene, over this run (the presenter's) or, if `private`, a new run of its own."""
+        view = Dashboard.__new__(Dashboard)
+        view._specs, view.guard, view.classroom, view.sandbox = self._specs, self.guard, None, None
+        model = self._start_model.copy()
+        live = self._new_live(robots.robot_config(self._spec, model), model, True) if private else self.live
+        view._owns_live = private
+        view._build(ClientTarget(self.server, client), live, self._spec, model, self._presenter_at_start)
+        return view
+
+    def _build(self, server: Any, live: LiveRun, spec, model: RobotModel, presenter: bool) -> None:
+        """The panel, the scene and the plots over `live`, in `server`'s GUI and scene (the server's,
+        for every page; or one page's, a `ClientTarget`), and the render thread."""
+        self.server, self.live = server, live
+        drawing = load_urdf(model.path)
+        base = robots.robot_config(spec, model)
         self.server.gui.configure_theme(
             control_width="medium", dark_mode=False, show_logo=False, show_share_button=False
         )
@@ -164,9 +213,10 @@ class Dashboard:
         self.instruments = Instruments(self.server, self.live, self.controls, self.scene)
         self.instruments.set_joints(model.n)
         self.lessons = Lessons(self)
+        self.last_settings = LastSettings(self)
         self.robot.on_update(self._robot_changed)
-        self._frame_camera(base)
         self._framed_aspect: dict[int, float] = {}  # per client: the canvas aspect its camera was framed for
+        self._frame_camera(base)
         self.server.on_client_connect(self._client_connected)
         self.server.on_client_disconnect(self._client_left)
         self._sending: set[int] = set()  # clients whose download is on its way
@@ -180,7 +230,8 @@ class Dashboard:
         self._alerts_shown = False
         self._stop = threading.Event()
         self._render_thread = threading.Thread(target=self._render, name="smc-render", daemon=True)
-        self.live.start()
+        if not self.live.alive:  # (a second view of the presenter's run finds it started)
+            self.live.start()
         self._render_thread.start()
 
     @property
@@ -196,11 +247,16 @@ class Dashboard:
         return f"http://{shown}:{self.server.get_port()}"
 
     def close(self) -> None:
-        """Stop the render thread, the simulation thread and the server."""
+        """Stop the render thread, the simulation thread and the server (a page's view: its own
+        threads, and its run if it is private)."""
+        if self.sandbox is not None:
+            self.sandbox.close()
         self._stop.set()
-        self._render_thread.join(5.0)
-        self.landscape.close()
-        self.live.stop()
+        if hasattr(self, "_render_thread"):
+            self._render_thread.join(5.0)
+            self.landscape.close()
+        if self._owns_live:
+            self.live.stop()
         self.server.stop()
 
     def _joint_options(self, model: RobotModel) -> None:
@@ -270,10 +326,12 @@ class Dashboard:
 
         client.camera.on_update(reframe)
         reframe(client.camera)
+        self.last_settings.connected(client)
 
     def _client_left(self, client: viser.ClientHandle) -> None:
         self._framed_aspect.pop(client.client_id, None)
         self.instruments.client_left(client.client_id)
+        self.last_settings.left(client.client_id)
 
     def _frame_camera(self, config, clients=None) -> None:
         """Point the cameras at both arms, framed for each browser's 3-D canvas (the space the docked
@@ -465,6 +523,7 @@ class Dashboard:
                 if self.classroom is not None and start - last_grey >= 1.0:
                     last_grey = start
                     self.classroom.refresh()  # grey out, on watching pages, controls made since
+                self.last_settings.tick(start)
                 snap = self.live.snapshot()
                 self._notify(snap)
                 if snap is not None and snap.settings.mode != framed_mode:

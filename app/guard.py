@@ -351,20 +351,7 @@ class MessageGuard:
             if isinstance(message, (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect)):
                 raise Refused("sharing through viser's public tunnel is off")
             watching = self.may_drive is not None and not self.may_drive(client_id)
-            if (
-                watching
-                and not (isinstance(message, _messages.GuiUpdateMessage) and message.uuid in self.open_inputs)
-                and isinstance(
-                    message,
-                    (
-                        _messages.GuiUpdateMessage,
-                        _messages.SceneNodeDragMessage,
-                        _messages.FileTransferStartUpload,
-                        _messages.FileTransferPart,
-                        _messages.GuiFormSubmitMessage,
-                    ),
-                )
-            ):
+            if watching and self._shared(message):
                 if isinstance(message, _messages.GuiUpdateMessage):
                     self._echo_to(client_id, message.uuid)  # its widget shows the value in force again
                 raise Refused("watching: the presenter drives this run (enter the presenter key to drive)")
@@ -392,28 +379,52 @@ class MessageGuard:
             self._refuse(client_id, message, f"malformed ({type(exc).__name__})")
             return None
 
+    def _shared(self, message: _messages.Message) -> bool:
+        """Whether a message acts on what every page shares (the server's GUI and scene), which a
+        watching page may not change; a page's own controls (client.gui, client.scene: a
+        sandbox's private run, the key box) are its to use."""
+        gui = self._server.gui
+        if isinstance(message, _messages.GuiUpdateMessage):
+            return message.uuid in gui._gui_input_handle_from_uuid and message.uuid not in self.open_inputs
+        if isinstance(message, _messages.SceneNodeDragMessage):
+            return message.name in self._server.scene._handle_from_node_name
+        if isinstance(message, _messages.FileTransferStartUpload):
+            return message.source_component_uuid in gui._gui_input_handle_from_uuid
+        if isinstance(message, _messages.GuiFormSubmitMessage):
+            return message.uuid in gui._container_handle_from_uuid
+        return False  # (an upload's parts follow its start, checked above)
+
+    def _own_gui(self, client_id: int) -> Any:
+        """The page's own GUI (client.gui), or None if it left."""
+        client = self._server.get_clients().get(client_id)
+        return client.gui if client is not None else None
+
     def _check_update(self, client_id: int, message: _messages.GuiUpdateMessage) -> _messages.Message:
         handle = self._server.gui._gui_input_handle_from_uuid.get(message.uuid)
-        if handle is None:  # an input of this page's own (client.gui), if it has one so named
-            client = self._server.get_clients().get(client_id)
-            handle = client.gui._gui_input_handle_from_uuid.get(message.uuid) if client is not None else None
+        own = self._own_gui(client_id) if handle is None else None
+        if own is not None:  # an input of this page's own (client.gui), if it has one so named
+            handle = own._gui_input_handle_from_uuid.get(message.uuid)
         if handle is None or handle._impl.removed:
             raise Refused("no such control")
         try:
             value = sanitize(handle, message.updates)
         except Refused:
-            self._echo(handle)  # the sender's widget goes back to the value in force
+            self._echo(handle, client_id)  # the sender's widget goes back to the value in force
             raise
         raw = message.updates["value"]
         if isinstance(handle, viser.GuiNumberHandle):
             pass  # a number box sends every keystroke ("1" on the way to "12"): it clamps on blur itself
         elif value != raw or type(value) is not type(raw):
             # Clamped or rounded: the others get the new value from viser; the sender must see it too.
-            self._server.get_event_loop().call_soon(self._echo, handle)
+            self._server.get_event_loop().call_soon(self._echo, handle, client_id)
         return _messages.GuiUpdateMessage(message.uuid, {"value": value})
 
     def _check_upload_start(self, client_id: int, message: _messages.FileTransferStartUpload):
-        handle = self._server.gui._gui_input_handle_from_uuid.get(message.source_component_uuid)
+        uuid = message.source_component_uuid
+        handle = self._server.gui._gui_input_handle_from_uuid.get(uuid)
+        own = self._own_gui(client_id) if handle is None else None
+        if own is not None:  # an upload button of this page's own
+            handle = own._gui_input_handle_from_uuid.get(uuid)
         if not isinstance(handle, viser.GuiUploadButtonHandle) or handle._impl.removed:
             raise Refused("uploads go only to an upload button")
         props = handle._impl.props
@@ -452,8 +463,11 @@ class MessageGuard:
 
     # Uploads that never finish -----------------------------------------------------------------
     def _drop(self, transfer_uuid: str) -> None:
-        self._uploads.pop(transfer_uuid, None)
+        upload = self._uploads.pop(transfer_uuid, None)
         self._server.gui._current_file_upload_states.pop(transfer_uuid, None)
+        own = self._own_gui(upload.client_id) if upload is not None else None
+        if own is not None:  # (an upload to a page's own button is assembled by its own GUI)
+            own._current_file_upload_states.pop(transfer_uuid, None)
 
     def _drop_expired(self) -> None:
         now = time.monotonic()
@@ -475,11 +489,18 @@ class MessageGuard:
             self._refused_clients.discard(client_id)
 
     # Telling people ----------------------------------------------------------------------------
-    def _echo(self, handle: Any) -> None:
-        """Send the value in force to every browser (the sender's widget snaps back to it)."""
-        if not handle._impl.removed:
-            ws = self._server._websock_server
-            ws.queue_message(_messages.GuiUpdateMessage(handle._impl.uuid, {"value": handle._impl.value}))
+    def _echo(self, handle: Any, client_id: int) -> None:
+        """Send the value in force to the browsers that show the control (the sender's widget
+        snaps back to it): every one for a shared control, the sender alone for its own."""
+        if handle._impl.removed:
+            return
+        update = _messages.GuiUpdateMessage(handle._impl.uuid, {"value": handle._impl.value})
+        if handle._impl.uuid in self._server.gui._gui_input_handle_from_uuid:
+            self._server._websock_server.queue_message(update)
+            return
+        client = self._server.get_clients().get(client_id)
+        if client is not None:
+            client._websock_connection.queue_message(update)
 
     def _echo_to(self, client_id: int, uuid: str) -> None:
         """Send the value in force of a shared input to one browser (after its change was refused)."""

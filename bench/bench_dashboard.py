@@ -115,20 +115,24 @@ def measure(dash, n: int, seconds: float, warmup: float, with_latency: bool) -> 
     proc = mp.get_context("spawn").Process(target=_client_main, args=(url, n, warmup, seconds, slider, child))
     proc.start()
     time.sleep(warmup)
+    # The runs to follow: the one shared run, or (--sandbox) each client's private run.
+    runs = [dash.live] if dash.sandbox is None else [v.live for v in dash.sandbox.views.values()]
     usage0 = resource.getrusage(resource.RUSAGE_SELF)
     wall0 = time.perf_counter()
-    sim_time, last_t = 0.0, dash.live.snapshot().t
+    sim_time = [0.0] * len(runs)
+    last_t = [run.snapshot().t for run in runs]
     while time.perf_counter() - wall0 < seconds:
         time.sleep(0.05)
-        t = dash.live.snapshot().t
-        sim_time += t - last_t if t >= last_t else t  # the run loops every 20 s
-        last_t = t
+        for i, run in enumerate(runs):
+            t = run.snapshot().t
+            sim_time[i] += t - last_t[i] if t >= last_t[i] else t  # the run loops every 20 s
+            last_t[i] = t
     wall = time.perf_counter() - wall0
     usage1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (usage1.ru_utime - usage0.ru_utime) + (usage1.ru_stime - usage0.ru_stime)
     result = parent.recv()
     proc.join()
-    return {"clients": n, "cpu": cpu / wall, "rtf": sim_time / wall, **result}
+    return {"clients": n, "runs": len(runs), "cpu": cpu / wall, "rtf": min(sim_time) / wall, **result}
 
 
 # In the page: note when Enter is pressed in the k_d box, and the δ chart's first redraw after
@@ -215,31 +219,48 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=10.0, help="measurement window per client count")
     ap.add_argument("--clients", default="1,5,20", help="comma-separated client counts")
     ap.add_argument("--no-browser", action="store_true", help="skip the latency measured in Chromium")
+    ap.add_argument(
+        "--sandbox",
+        action="store_true",
+        help="serve --sandbox: every client gets a private run (the real-time factor is the slowest run's)",
+    )
     args = ap.parse_args()
 
     from app.dashboard import Dashboard
 
-    dash = Dashboard(port=0, verbose=False)
+    counts = [int(x) for x in args.clients.split(",")]
+    if args.sandbox:
+        dash = Dashboard(port=0, verbose=False, classroom=True, local_drives=False, sandbox=max(counts))
+    else:
+        dash = Dashboard(port=0, verbose=False)
     try:
         while dash.live.snapshot() is None or dash.live.snapshot().status != "running":
             time.sleep(0.1)
         time.sleep(2.0)
         rows = []
-        for i, n in enumerate(int(x) for x in args.clients.split(",")):
-            rows.append(measure(dash, n, args.seconds, warmup=3.0, with_latency=(i == 0)))
-        print("# Dashboard load (default run, compare mode, 1x; server = this process, all threads)\n")
-        print("| clients | server CPU [% of one core] | real-time factor | KiB/s per client (mean) |")
-        print("|---|---|---|---|")
+        for i, n in enumerate(counts):
+            latency = i == 0 and not args.sandbox
+            rows.append(
+                measure(dash, n, args.seconds, warmup=3.0 + (n if args.sandbox else 0), with_latency=latency)
+            )
+        what = "a private run per client" if args.sandbox else "one shared run"
+        print(
+            f"# Dashboard load (default run, compare mode, 1x, {what}; server = this process, all threads)\n"
+        )
+        print(
+            "| clients | runs | server CPU [% of one core] | real-time factor (slowest) | KiB/s per client |"
+        )
+        print("|---|---|---|---|---|")
         for r in rows:
             per = statistics.mean(r["bytes_per_s"]) / 1024
-            print(f"| {r['clients']} | {100 * r['cpu']:.1f} | {r['rtf']:.3f} | {per:.0f} |")
-        lat = rows[0]["latency_s"]
+            print(f"| {r['clients']} | {r['runs']} | {100 * r['cpu']:.1f} | {r['rtf']:.3f} | {per:.0f} |")
+        lat = rows[0].get("latency_s")
         if lat:
             print(
                 f"\nslider -> plots latency at the client over {len(lat)} moves: median "
                 f"{1e3 * statistics.median(lat):.0f} ms, max {1e3 * max(lat):.0f} ms"
             )
-        seen = [] if args.no_browser else browser_latency(dash)
+        seen = [] if args.no_browser or args.sandbox else browser_latency(dash)
         if seen:
             print(
                 f"slider -> redrawn plot in headless Chromium over {len(seen)} moves (Enter to uPlot draw): "

@@ -130,3 +130,33 @@ def test_a_recorded_bundle_reopens_into_the_timeline(restore):
 
     ui.set_number("Timeline t [s]", "1")
     ui.wait_snapshot(lambda s: s.scrubbing and abs(s.t - 1.0) < 1e-9, timeout=10.0, what="scrubbed to 1 s")
+
+
+def test_the_last_settings_wait_in_the_browser_to_be_restored(restore):
+    """A change is kept in the page's localStorage; when the page comes back to a run gone back to
+    the defaults meanwhile, it offers "Restore my last settings", which puts the change back."""
+    from app.controls import PRESETS
+
+    ui = restore
+    ui.set_number("ρ switching", "3")
+    ui.wait_snapshot(lambda s: s.settings.config.smc.rho == 3.0, what="ρ = 3 applied")
+    ui.wait_js(  # written a second after the change
+        """() => {
+          const key = Object.keys(localStorage).find((k) => k.endsWith("smc-lab-settings"));
+          return key && JSON.parse(localStorage.getItem(key)).config.smc.rho === 3;
+        }""",
+        timeout=10.0,
+    )
+
+    # The page goes away (as a browser closed overnight) while the run goes back to the letter's.
+    ui.page.goto("about:blank")
+    wait_for(lambda: not ui.dash.server.get_clients(), 10.0, "the page left")
+    ui.dash.controls.load(PRESETS["Letter, Table 1"]())
+    ui.wait_snapshot(lambda s: s.settings.config.smc.rho == 0.1, what="back to the letter's ρ")
+    ui.page.goto(ui.dash.url)
+    ui.page.evaluate(ui.helpers)
+    ui.wait_js("(H) => H.label('dt (control period)') && H.status()", timeout=30.0)
+    ui.wait_js("(H) => H.buttons('Restore my last settings').length === 1", timeout=30.0)
+    ui.click_button("Restore my last settings")
+    ui.wait_snapshot(lambda s: s.settings.config.smc.rho == 3.0, what="ρ = 3 restored")
+    ui.wait_js("(H) => H.buttons('Restore my last settings').length === 0", timeout=10.0)
