@@ -131,7 +131,8 @@ def parser() -> argparse.ArgumentParser:
         default=0,
         metavar="N",
         help="classroom roles, and every page but the presenter's gets a private run of its own, at most "
-        f"N at once (default {DEFAULT_SANDBOXES}; each takes about a third of a core)",
+        f"N at once (default {DEFAULT_SANDBOXES}: each takes about a fifth of a core, and about four keep "
+        "real time)",
     )
     ap.add_argument(
         "--classroom",

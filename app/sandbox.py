@@ -5,8 +5,9 @@ GUI and scene, through `ClientTarget`), built when it connects. The presenter's 
 server's machine, or any page once it has entered the presenter key) view the presenter's run; every
 other page views a private run, a LiveRun of its own that starts from the arm's defaults, which
 only that page drives. A page that enters the key gives up its private run for the presenter's.
-At most `limit` private runs go at once (each takes about a third of a core at 1× real time); a
-page beyond that is told so and may enter the key, or reload once a place is free.
+At most `limit` private runs go at once (each takes about a fifth of a core at 1× real time, and
+in one server process about four keep real time); a page beyond that is told so and may enter the
+key, or reload once a place is free.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Benchmark: the dashboard under load, and the latency from a slider to the plots.
 
-    .venv/bin/python bench/bench_dashboard.py [--seconds 10] [--clients 1,5,20]
+    .venv/bin/python bench/bench_dashboard.py [--seconds 10] [--clients 1,5,20] [--classroom | --sandbox]
 
 Serves the dashboard (default run, compare mode, speed 1x) in this process and connects N websocket
 clients from a second process; they speak viser's protocol, so the server does the same work as for
@@ -220,6 +220,11 @@ def main() -> None:
     ap.add_argument("--clients", default="1,5,20", help="comma-separated client counts")
     ap.add_argument("--no-browser", action="store_true", help="skip the latency measured in Chromium")
     ap.add_argument(
+        "--classroom",
+        action="store_true",
+        help="serve classroom roles with every client watching (greyed controls), as a class does",
+    )
+    ap.add_argument(
         "--sandbox",
         action="store_true",
         help="serve --sandbox: every client gets a private run (the real-time factor is the slowest run's)",
@@ -232,18 +237,24 @@ def main() -> None:
     if args.sandbox:
         dash = Dashboard(port=0, verbose=False, classroom=True, local_drives=False, sandbox=max(counts))
     else:
-        dash = Dashboard(port=0, verbose=False)
+        dash = Dashboard(port=0, verbose=False, classroom=args.classroom, local_drives=not args.classroom)
     try:
         while dash.live.snapshot() is None or dash.live.snapshot().status != "running":
             time.sleep(0.1)
         time.sleep(2.0)
         rows = []
         for i, n in enumerate(counts):
-            latency = i == 0 and not args.sandbox
+            latency = i == 0 and not (args.sandbox or args.classroom)  # (a watcher's slider is refused)
             rows.append(
                 measure(dash, n, args.seconds, warmup=3.0 + (n if args.sandbox else 0), with_latency=latency)
             )
-        what = "a private run per client" if args.sandbox else "one shared run"
+        what = (
+            "a private run per client"
+            if args.sandbox
+            else "one shared run, every client watching"
+            if args.classroom
+            else "one shared run"
+        )
         print(
             f"# Dashboard load (default run, compare mode, 1x, {what}; server = this process, all threads)\n"
         )
@@ -260,7 +271,7 @@ def main() -> None:
                 f"\nslider -> plots latency at the client over {len(lat)} moves: median "
                 f"{1e3 * statistics.median(lat):.0f} ms, max {1e3 * max(lat):.0f} ms"
             )
-        seen = [] if args.no_browser or args.sandbox else browser_latency(dash)
+        seen = [] if args.no_browser or args.sandbox or args.classroom else browser_latency(dash)
         if seen:
             print(
                 f"slider -> redrawn plot in headless Chromium over {len(seen)} moves (Enter to uPlot draw): "

@@ -53,6 +53,7 @@ class RunLog:
         self._open: list[Sequence[float]] = []
         self._state: tuple[tuple[np.ndarray, ...], list[Sequence[float]]] = ((), self._open)
         self._cache: tuple[int, np.ndarray] | None = None
+        self._open_cache: tuple[list[Sequence[float]], np.ndarray] | None = None
 
     def append(self, row: Sequence[float]) -> None:
         """Add one row: a flat sequence of 1 + 10n floats (t, then each block's n values)."""
@@ -97,6 +98,18 @@ class RunLog:
         out._state = (tuple(blocks[:whole]), out._open)
         return out
 
+    def _open_array(self, rows: list[Sequence[float]], count: int) -> np.ndarray:
+        """The first `count` open rows as an (count, 1 + 10n) array. The rows already converted for
+        this open list are kept (they never change), so that a reader polling the newest rows
+        converts only those appended since (the views read a log five times a second)."""
+        cached = self._open_cache
+        have = cached[1] if cached is not None and cached[0] is rows else np.empty((0, self.width))
+        if len(have) < count:
+            new = np.array(rows[len(have) : count], dtype=float).reshape(-1, self.width)
+            have = np.concatenate([have, new]) if len(have) else new
+            self._open_cache = (rows, have)  # one assignment: another reader sees old or new
+        return have[:count]
+
     def __len__(self) -> int:
         blocks, rows = self._state
         return len(blocks) * CHUNK + len(rows)
@@ -106,8 +119,7 @@ class RunLog:
         blocks, rows = self._state
         count = len(blocks) * CHUNK + len(rows)
         if self._cache is None or self._cache[0] != count:
-            open_rows = np.array(rows[: count - len(blocks) * CHUNK], dtype=float).reshape(-1, self.width)
-            parts = [*blocks, open_rows]
+            parts = [*blocks, self._open_array(rows, count - len(blocks) * CHUNK)]
             self._cache = (count, np.concatenate(parts).reshape(count, self.width))
         return self._cache[1]
 
@@ -125,8 +137,7 @@ class RunLog:
             parts.append(blocks[i][max(start - lo, 0) : stop - lo])
         first_open = len(blocks) * CHUNK
         if stop > first_open:
-            tail = open_rows[max(start - first_open, 0) : stop - first_open]
-            parts.append(np.array(tail, dtype=float).reshape(len(tail), self.width))
+            parts.append(self._open_array(open_rows, stop - first_open)[max(start - first_open, 0) :])
         return np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
 
     def _columns(self, name: str) -> slice:
@@ -150,8 +161,7 @@ class RunLog:
         are a fresh (m, 1 + 10n) array. Safe while another thread appends.
         """
         blocks, rows = self._state
-        rows = rows[:]
-        return blocks, np.array(rows, dtype=float).reshape(len(rows), self.width)
+        return blocks, self._open_array(rows, len(rows)).copy()
 
     def columns(self, name: str) -> slice:
         """Where block `name` ("t", "q", "q_des", ...) sits in a row."""
@@ -161,10 +171,10 @@ class RunLog:
         """The last `count` rows as one (m, 1 + 10n) array, m <= count (only the blocks that hold
         them are touched). Safe while another thread appends."""
         packed, rows = self._state
-        rows = rows[:]
-        need = max(0, count - len(rows))
+        open_rows = self._open_array(rows, len(rows))
+        need = max(0, count - len(open_rows))
         parts = list(packed[max(0, len(packed) - -(-need // CHUNK)) :]) if need else []
-        tail = np.concatenate([*parts, np.array(rows, dtype=float).reshape(len(rows), self.width)])
+        tail = np.concatenate([*parts, open_rows])
         return tail[len(tail) - min(count, len(tail)) :] if count > 0 else tail[:0]
 
     def tail(

@@ -49,6 +49,9 @@ from .pacing import steps_due
 from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, robot_key
 from .windows import PlotWindows, ReachTracker, aligned, phase_trail, window_metrics
 
+WAKE_PERIOD = 0.002
+"""Shortest sleep of the simulation thread between two batches of steps [s]."""
+
 log = logging.getLogger(__name__)
 
 REFERENCE_CACHE = 8
@@ -199,9 +202,11 @@ class LiveRun:
                     self._publish()
                     last_publish = now
                 if self._running() and self._settings.speed != math.inf:
-                    # Sleep until the next control step is due (at least a little, to yield the GIL).
+                    # Sleep until the next control step is due, and at least WAKE_PERIOD: the steps
+                    # due meanwhile are taken together (a wake costs more than a step; the views
+                    # draw at 20 Hz at most), which also yields the GIL to the other threads.
                     due = anchor_wall + (self._t() + self._dt() - anchor_sim) / self._settings.speed
-                    time.sleep(min(max(due - time.perf_counter(), 0.0005), self._publish_period))
+                    time.sleep(min(max(due - time.perf_counter(), WAKE_PERIOD), self._publish_period))
                 elif self._running():
                     time.sleep(0.0005)
             except Exception as exc:  # never let the thread die; the page and the log say what happened
