@@ -219,3 +219,15 @@ def test_export_html_refuses_a_folder_that_is_not_a_run(tmp_path, capsys):
     assert main(["export-html", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "is not an smc-sim run folder" in err and err.count("\n") == 1
+
+
+def test_export_html_takes_the_arm_from_the_runs_settings(tmp_path):
+    """A UR5 run's folder exports without --robot: its settings.json names the arm (arm3's model
+    would not fit the 6-joint CSVs)."""
+    out = tmp_path / "ur5"
+    assert (
+        main(["run", "--robot", "ur5", "--duration", "0.3", "--controller", "usosmo", "--out", str(out)]) == 0
+    )
+    assert main(["export-html", str(out)]) == 0
+    page = (out / "smc-lab.html").read_text()
+    assert "<iframe" in page and "USOSMO" in page

@@ -271,7 +271,12 @@ def parser() -> argparse.ArgumentParser:
     ex.add_argument(
         "--html", type=Path, default=None, help="the page to write (default: FOLDER/smc-lab.html)"
     )
-    ex.add_argument("--robot", default="arm3", choices=tuple(ROBOTS), help="the run's arm (default: arm3)")
+    ex.add_argument(
+        "--robot",
+        default=None,
+        choices=tuple(ROBOTS),
+        help="the run's arm (default: the one its settings.json names, else arm3)",
+    )
     ex.add_argument("--urdf", type=Path, default=None, help="the run's URDF instead of a named arm")
     ex.add_argument("--ee", default=None, help="end-effector frame of --urdf (default: ee)")
     return top

@@ -256,7 +256,16 @@ def _export_html(args: argparse.Namespace) -> int:
     """smc-sim export-html: the page of a run folder (drawn by the dashboard's package, app)."""
     from app.export_html import export_html
 
-    _, model = robots.resolve(args.robot, urdf=args.urdf, ee_frame=args.ee)
+    robot, urdf, ee = args.robot, args.urdf, args.ee
+    stored = args.folder / SETTINGS
+    if robot is None and urdf is None and stored.is_file():  # the arm the run says it ran
+        choice = settings_file.loads(stored.read_bytes()).robot
+        robot = choice.name if choice.urdf is None else None
+        urdf, ee = (Path(choice.urdf), choice.ee_frame) if choice.urdf is not None else (None, ee)
+        lock = dict(choice.lock) or None
+    else:
+        lock = None
+    _, model = robots.resolve(robot, urdf=urdf, ee_frame=ee, lock=lock)
     target = args.html if args.html is not None else args.folder / "smc-lab.html"
     export_html(args.folder, model, target)
     print(f"wrote {target}: open it in a browser (no server needed)")
