@@ -29,8 +29,10 @@ def status_markdown(snap: LiveSnapshot | None) -> str:
     when = f"t = {snap.t:.{digits}f} s"
     if snap.scrubbing:
         when = f"t = {snap.t:.{digits}f} s (replay; the run is at {snap.t_end:.{digits}f} s)"
+    # The real-time factor means something only while the run goes (paused, it reads 0.00×).
+    pace = f"{snap.rtf:4.2f}× real time (speed {speed})" if snap.status == "running" else f"speed {speed}"
     head = (
-        f"**{snap.status}** · {when} · {snap.rtf:4.2f}× real time (speed {speed}) · "
+        f"**{snap.status}** · {when} · {pace} · "
         f"{MODE_TEXT[snap.settings.mode]} · dt = {snap.settings.config.dt * 1e3:g} ms"
     )
     if snap.scrubbing:

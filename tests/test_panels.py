@@ -73,6 +73,9 @@ def test_paused_the_status_shows_time_to_the_control_step(compare_snapshot):
         compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, config=fine), t=0.0123
     )
     assert "t = 0.0123 s" in status_markdown(finer)
+    assert "real time" not in status_markdown(compare_snapshot)  # (a paused run has no pace)
+    going = dataclasses.replace(compare_snapshot, status="running", rtf=0.98)
+    assert "0.98× real time" in status_markdown(going)
 
 
 def test_every_controller_choice_has_a_status_line(compare_snapshot):
