@@ -13,11 +13,14 @@ refusal is the guard's, on the server, where a page cannot bypass it.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import hmac
 import ipaddress
 import secrets
 import threading
+import time
+from collections.abc import Iterable
 from typing import Any
 
 import viser
@@ -30,6 +33,8 @@ WATCHING = (
     "Enter the presenter key to drive."
 )
 DRIVING = "**Driving**: you change the run for every page."
+MAX_TRIES = 5  # wrong keys an address may enter per TRY_PERIOD
+TRY_PERIOD = 60.0  # [s]
 SANDBOXED = (
     "**Your own run**: what you change here changes nothing for anyone else. Enter the presenter key "
     "to drive the presenter's run instead."
@@ -78,7 +83,10 @@ class Classroom:
         """Whether a page that does not drive has a private run (`Sandbox`) rather than watching."""
         self.on_driver: list = []
         """Called with a page's ClientHandle when it becomes a driver (by the key)."""
+        self._tries: dict[str, collections.deque[float]] = {}
+        """The times of each address's wrong keys in the last TRY_PERIOD."""
         self._enabled: set[str] = set()
+        self._known_commands: set[str] = set()
         """The shared inputs enabled on the server at the last `refresh()` (greyed on watchers)."""
         guard.may_drive = self.may_drive
         if not sandbox:  # (a sandbox admits each page itself, before it builds the page's view)
@@ -105,9 +113,23 @@ class Classroom:
             self._watchers[client.client_id] = client
         self._guard.open_inputs.add(box._impl.uuid)
         self._send_disabled(client, self._inputs(), True)
+        self._send_commands(client, self._commands(), True)
 
         def entered(_event: viser.GuiEvent) -> None:
+            address = self._guard.address(client.client_id)
+            now = time.monotonic()
+            with self._lock:
+                if client.client_id in self._drivers:
+                    return  # it drives already (a second Enter in the box)
+                tries = self._tries.setdefault(address, collections.deque())
+                while tries and now - tries[0] > TRY_PERIOD:
+                    tries.popleft()
+                if len(tries) >= MAX_TRIES:  # 16.7 million keys: guessing takes too long at this pace
+                    line.content = first + f"  \n_Too many wrong keys: wait {TRY_PERIOD:.0f} s._"
+                    return
             if not hmac.compare_digest(str(box.value).strip().lower(), self.key):
+                with self._lock:
+                    tries.append(now)
                 line.content = first + "  \n_That key is not the presenter's._"
                 return
             with self._lock:
@@ -118,6 +140,7 @@ class Classroom:
             # Back to the server's own state of each control (some are disabled for everyone).
             for uuid, handle in self._inputs().items():
                 self._send(client, uuid, {"disabled": _disabled(handle)})
+            self._send_commands(client, self._commands(), False)
             for callback in self.on_driver:
                 callback(client)
             if getattr(line._impl, "removed", False):  # a sandbox took its private view down
@@ -131,12 +154,15 @@ class Classroom:
         enabled = {uuid for uuid, handle in inputs.items() if not _disabled(handle)}
         fresh = {uuid: inputs[uuid] for uuid in enabled - self._enabled}
         self._enabled = enabled
-        if not fresh:
+        commands = set(self._commands())
+        new_commands, self._known_commands = commands - self._known_commands, commands
+        if not fresh and not new_commands:
             return
         with self._lock:
             watchers = list(self._watchers.values())
         for client in watchers:
             self._send_disabled(client, fresh, True)
+            self._send_commands(client, new_commands, True)
 
     def watching(self) -> list[int]:
         """The ids of the pages that watch now."""
@@ -153,6 +179,19 @@ class Classroom:
             and hasattr(h._impl.props, "disabled")  # button groups cannot
             and uuid not in self._guard.open_inputs  # the downloads: a watcher may take the run home
         }
+
+    def _commands(self) -> list[str]:
+        """The shared panel's commands (its hotkeys: space, N, R, K), by uuid."""
+        return list(self._server.gui._command_handle_from_uuid)
+
+    @staticmethod
+    def _send_commands(client: viser.ClientHandle, commands: Iterable[str], disabled: bool) -> None:
+        """Grey out (or back) the shared hotkeys for this page only."""
+        for uuid in commands:
+            with contextlib.suppress(Exception):  # a page that just left
+                client._websock_connection.queue_message(
+                    _messages.CommandUpdateMessage(uuid, {"disabled": disabled})
+                )
 
     def _send_disabled(self, client: viser.ClientHandle, inputs: dict[str, Any], disabled: bool) -> None:
         for uuid in inputs:

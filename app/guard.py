@@ -58,6 +58,7 @@ SUPPORTED_VISER = "1.1."
 MAX_TEXT = 10_000  # [characters] longest text a client may put in a text input
 LOG_BURST = 5  # refusal lines per client per period; the rest are counted
 LOG_PERIOD = 10.0  # [s]
+MAX_VERDICTS = 256  # verdicts kept between a message's two dispatch paths (normally one at a time)
 
 
 class Refused(Exception):
@@ -269,6 +270,8 @@ class MessageGuard:
         changes to the run (inputs, drags, uploads) are refused, except on `open_inputs`."""
         self.open_inputs: set[str] = set()
         """Inputs (uuids) a watching client may still use (its presenter-key box)."""
+        self._verdicts: dict[int, tuple[_messages.Message, _messages.Message | None]] = {}
+        """The check's verdict on each message between its two dispatch paths (see `_wrap`)."""
         self.upload_caps: dict[str, int] = {}
         """Upload buttons (uuids) that take more than `limits.upload_cap` (Open recording), in bytes."""
 
@@ -317,30 +320,32 @@ class MessageGuard:
         return guard
 
     def _wrap(self, dispatch, *, connection: bool = False):
-        """`dispatch` behind the check. viser gives every message to the server's handlers and to
-        the connection's own (the camera's): the first path gets the whole check, the second only
-        the parts that concern it, so that nothing is refused (or counted) twice."""
+        """`dispatch` behind the check. viser gives every message to the server's handlers and then
+        to the connection's own (the camera's, and the page's own GUI and scene: client.gui, a
+        sandbox's view), as two tasks scheduled in that order, each with the same message object.
+        The check runs once, on the first path; the second dispatches the same verdict (the
+        checked message, or nothing), so that nothing is refused or counted twice and a page's
+        own controls get the whole check too."""
 
         async def guarded(client_id: int, message: _messages.Message) -> None:
-            checked = (
-                self.check_connection(client_id, message) if connection else self.check(client_id, message)
-            )
+            if connection:
+                checked = self._verdict(client_id, message)
+            else:
+                checked = self.check(client_id, message)
+                self._verdicts[id(message)] = (message, checked)
+                while len(self._verdicts) > MAX_VERDICTS:  # (one whose connection path never ran)
+                    self._verdicts.pop(next(iter(self._verdicts)))
             if checked is not None:
                 await dispatch(client_id, checked)
 
         return guarded
 
-    def check_connection(self, client_id: int, message: _messages.Message) -> _messages.Message | None:
-        """The check on a connection's own handlers: camera messages, and refused handshakes."""
-        if client_id in self._refused_clients:
-            return None
-        if isinstance(message, _messages.ViewerCameraMessage):
-            try:
-                _check_camera(message)
-            except Exception as exc:
-                self._refuse(client_id, message, str(exc) if isinstance(exc, Refused) else "malformed camera")
-                return None
-        return message
+    def _verdict(self, client_id: int, message: _messages.Message) -> _messages.Message | None:
+        """The server path's verdict on this very message, for the connection's own handlers."""
+        entry = self._verdicts.pop(id(message), None)
+        if entry is not None and entry[0] is message:
+            return entry[1]
+        return self.check(client_id, message)  # (not seen on the server path: check it here)
 
     # The check itself ------------------------------------------------------------------------
     def check(self, client_id: int, message: _messages.Message) -> _messages.Message | None:
@@ -350,6 +355,14 @@ class MessageGuard:
         try:
             if isinstance(message, (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect)):
                 raise Refused("sharing through viser's public tunnel is off")
+            if isinstance(message, _messages.ViewerCameraMessage):
+                try:
+                    _check_camera(message)
+                except Refused:
+                    raise
+                except Exception:
+                    raise Refused("malformed camera") from None
+                return message
             watching = self.may_drive is not None and not self.may_drive(client_id)
             if watching and self._shared(message):
                 if isinstance(message, _messages.GuiUpdateMessage):
@@ -384,8 +397,10 @@ class MessageGuard:
         watching page may not change; a page's own controls (client.gui, client.scene: a
         sandbox's private run, the key box) are its to use."""
         gui = self._server.gui
-        if isinstance(message, _messages.GuiUpdateMessage):
+        if isinstance(message, (_messages.GuiUpdateMessage, _messages.GuiButtonHoldMessage)):
             return message.uuid in gui._gui_input_handle_from_uuid and message.uuid not in self.open_inputs
+        if isinstance(message, _messages.CommandTriggerMessage):  # a hotkey (space, N, R, K)
+            return message.uuid in gui._command_handle_from_uuid
         if isinstance(message, _messages.SceneNodeDragMessage):
             return message.name in self._server.scene._handle_from_node_name
         if isinstance(message, _messages.FileTransferStartUpload):

@@ -55,3 +55,52 @@ def test_a_watcher_changes_nothing_until_it_enters_the_key(classroom):
 def test_pages_on_this_machine_drive_and_others_watch():
     assert is_loopback("127.0.0.1") and is_loopback("::1") and is_loopback("::ffff:127.0.0.1")
     assert not is_loopback("192.168.1.20") and not is_loopback("?")
+
+
+def test_a_watchers_hotkeys_are_greyed_and_refused(classroom):
+    """Space, N, R and K are commands of the shared panel: a watching page gets them greyed out,
+    and a trigger it sends anyway (Play here) changes nothing."""
+    dash = classroom
+    play = next(
+        uuid for uuid, h in dash.server.gui._command_handle_from_uuid.items() if "Play" in h._impl.props.label
+    )
+    before = set(dash.server.get_clients())
+    c = WsClient(f"ws://127.0.0.1:{dash.server.get_port()}")
+    try:
+        wait_for(lambda: set(dash.server.get_clients()) - before, 10.0, "joined")
+        greyed = lambda: any(  # noqa: E731
+            m.get("type") == "CommandUpdateMessage"
+            and m["uuid"] == play
+            and m["updates"] == {"disabled": True}
+            for m in c.messages()
+        )
+        wait_for(greyed, 10.0, "the Play hotkey greyed out on the watcher")
+        refused = dash.guard.refused
+        c.send(_messages.CommandTriggerMessage(play))
+        wait_for(lambda: dash.guard.refused > refused, 10.0, "the trigger refused")
+        assert dash.live.snapshot().status == "paused"
+    finally:
+        c.close()
+
+
+def test_wrong_keys_are_limited_per_address(classroom):
+    """Six hex digits are 16.7 million keys: after five wrong ones a minute, an address is not
+    even checked, the right key included, until the minute is over."""
+    from app.classroom import MAX_TRIES
+
+    dash = classroom
+    before = set(dash.server.get_clients())
+    c = WsClient(f"ws://127.0.0.1:{dash.server.get_port()}")
+    try:
+        (client_id,) = wait_for(lambda: set(dash.server.get_clients()) - before, 10.0, "joined")
+        box = wait_for(lambda: dash.classroom.key_boxes.get(client_id), 10.0, "its key box")
+        for i in range(MAX_TRIES):
+            c.send(_update(box._impl.uuid, f"wrong{i}"))
+            wait_for(lambda i=i: box.value == f"wrong{i}", 10.0, "the key box takes text")
+        c.send(_update(box._impl.uuid, dash.classroom.key))
+        line = dash.classroom._lines[client_id]
+        wait_for(lambda: "Too many wrong keys" in line.content, 10.0, "the right key not even checked")
+        assert not dash.classroom.may_drive(client_id)
+    finally:
+        c.close()
+        dash.classroom._tries.clear()  # (the other tests connect from the same address)
