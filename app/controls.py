@@ -373,6 +373,18 @@ class Controls:
             self._live.submit(Apply(settings))
             return True
 
+    def follow(self, settings: LiveSettings) -> None:
+        """Take settings another view applied to the same run as the ones in force: show them and
+        keep what no control shows (duration, kicks, ...); nothing is submitted."""
+        with self._lock:
+            self._base = settings.config
+            self._loading.active = True
+            try:
+                self.show(settings)
+            finally:
+                self._loading.active = False
+            self._applied = settings
+
     def show(self, settings: LiveSettings) -> None:
         """Set every control to `settings` (nothing is submitted)."""
         with self._lock:

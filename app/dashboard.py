@@ -53,6 +53,8 @@ charts at PLOT_HZ, about 130 KiB/s of plot data per browser."""
 METRICS_WINDOW = 3.0  # [s]
 DOWNLOAD_TIMEOUT = 30.0  # [s] a browser that has not taken a download by then is not reading
 MAX_DOWNLOADS = 4  # downloads on their way at once, over all browsers
+MAX_BUILDS = 2  # PNGs and recordings built at once, over all pages and views (each takes a core)
+_BUILDS = threading.BoundedSemaphore(MAX_BUILDS)
 
 
 class Dashboard:
@@ -82,6 +84,12 @@ class Dashboard:
         )
         self._specs = {**robots.ROBOTS, spec.name: spec}
         self._spec, self._start_model, self._presenter_at_start = spec, model, presenter
+        self._shared_arm = (spec, model)
+        """The arm the presenter's run simulates now (--sandbox: for the views built on it)."""
+        self._owner: Dashboard | None = None
+        """A page's view (--sandbox): the dashboard that serves it."""
+        self.private_view = False
+        """Whether this is a page's view of a private run of its own (--sandbox)."""
         base = robots.robot_config(spec, model)
         live = self._new_live(base, model, playing)
         server = viser.ViserServer(host=host, port=port, label="smc-lab", verbose=verbose)
@@ -129,10 +137,15 @@ class Dashboard:
         GUI and scene, over this run (the presenter's) or, if `private`, a new run of its own."""
         view = Dashboard.__new__(Dashboard)
         view._specs, view.guard, view.classroom, view.sandbox = self._specs, self.guard, None, None
-        model = self._start_model.copy()
-        live = self._new_live(robots.robot_config(self._spec, model), model, True) if private else self.live
+        view._owner, view.private_view = self, private
+        spec, model = (self._spec, self._start_model) if private else self._shared_arm
+        model = model.copy()
+        live = self._new_live(robots.robot_config(spec, model), model, True) if private else self.live
         view._owns_live = private
-        view._build(ClientTarget(self.server, client), live, self._spec, model, self._presenter_at_start)
+        view._build(ClientTarget(self.server, client), live, spec, model, self._presenter_at_start)
+        snap = live.snapshot()
+        if not private and snap is not None:
+            view.controls.follow(snap.settings)  # the presenter's run as it is now, not its defaults
         return view
 
     def _build(self, server: Any, live: LiveRun, spec, model: RobotModel, presenter: bool) -> None:
@@ -206,8 +219,10 @@ class Dashboard:
         self.png.on_click(lambda event: self._send_built(event, "smc-lab-plots.png", self.plot_png))
         self.record.on_click(lambda event: self._send_built(event, "smc-lab-session.zip", self._bundle))
         # A watching page may still take the run home: the downloads change nothing on the server.
-        for button in (self.download, self.png, self.record, self.settings_files.save):
-            self.guard.open_inputs.add(button._impl.uuid)
+        self._open_inputs = [
+            b._impl.uuid for b in (self.download, self.png, self.record, self.settings_files.save)
+        ]
+        self.guard.open_inputs.update(self._open_inputs)
         self.scene = Scene(self.server)
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
         self.instruments = Instruments(self.server, self.live, self.controls, self.scene)
@@ -255,6 +270,8 @@ class Dashboard:
         if hasattr(self, "_render_thread"):
             self._render_thread.join(5.0)
             self.landscape.close()
+            self.guard.open_inputs.difference_update(self._open_inputs)
+            self.guard.upload_caps.pop(self.recordings.button._impl.uuid, None)
         if self._owns_live:
             self.live.stop()
         self.server.stop()
@@ -306,6 +323,10 @@ class Dashboard:
             self.phase.set_joints(model.n)
             self.hold.value = False  # a range held for the old arm means nothing for this one
             self._frame_camera(base)
+            owner = self._owner
+            if owner is not None and not self.private_view and owner.sandbox is not None:
+                owner._shared_arm = (spec, model.copy())
+                owner.sandbox.rebuild_shared(but=self)  # the other presenter pages: this arm too
         # The gains, plant sizing and task are the new arm's: say so, since the sliders just moved.
         for client in self.server.get_clients().values():
             with contextlib.suppress(Exception):  # a browser that just left
@@ -417,6 +438,13 @@ class Dashboard:
                     "Export in progress", "the last file is on its way", auto_close_seconds=4
                 )
                 return
+            if not _BUILDS.acquire(blocking=False):
+                client.add_notification(
+                    "Exports busy",
+                    f"{MAX_BUILDS} files are being built for other pages; try again in a moment",
+                    auto_close_seconds=5,
+                )
+                return
             self._sending.add(client.client_id)
 
         def send() -> None:
@@ -427,6 +455,7 @@ class Dashboard:
             except Exception as exc:  # a page that left, or nothing to draw yet
                 log.warning("%s: %s", name, exc)
             finally:
+                _BUILDS.release()
                 with self._download_lock:
                     self._sending.discard(client.client_id)
 
@@ -517,14 +546,24 @@ class Dashboard:
         last_equations = None
         framed_mode = None
         last_grey = 0.0
+        seen_settings = None  # the run's settings at the last look (a shared view follows others')
+        follows = self._owner is not None and not self.private_view
         while not self._stop.is_set():
             start = time.perf_counter()
+            if isinstance(self.server, ClientTarget) and not self.server.get_clients():
+                break  # its page left (the sandbox closes the view too)
             try:
                 if self.classroom is not None and start - last_grey >= 1.0:
                     last_grey = start
                     self.classroom.refresh()  # grey out, on watching pages, controls made since
                 self.last_settings.tick(start)
                 snap = self.live.snapshot()
+                if follows and snap is not None and snap.settings is not seen_settings:
+                    # Another presenter page applied settings: show them here (else a change made
+                    # here would send this page's stale ones back).
+                    if seen_settings is not None and snap.settings != self.controls.applied:
+                        self.controls.follow(snap.settings)
+                    seen_settings = snap.settings
                 self._notify(snap)
                 if snap is not None and snap.settings.mode != framed_mode:
                     framed_mode = snap.settings.mode

@@ -44,8 +44,9 @@ class LastSettings:
         """Each page's Restore button, while it is offered (by client id)."""
 
     def _may_drive(self, client_id: int) -> bool:
+        """Whether the page drives the run this view shows (a private run is its page's own)."""
         guard = self._dash.guard
-        return guard.may_drive is None or bool(guard.may_drive(client_id))
+        return self._dash.private_view or guard.may_drive is None or bool(guard.may_drive(client_id))
 
     def tick(self, now: float) -> None:
         """From the render loop: write the settings once they have settled."""

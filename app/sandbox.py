@@ -8,6 +8,9 @@ only that page drives. A page that enters the key gives up its private run for t
 At most `limit` private runs go at once (each takes about a fifth of a core at 1× real time, and
 in one server process about four keep real time); a page beyond that is told so and may enter the
 key, or reload once a place is free.
+
+Each page's view is built, traded for the presenter's and closed under that page's own lock, so
+that a key entered while the view is being built, or a page leaving meanwhile, waits its turn.
 """
 
 from __future__ import annotations
@@ -36,28 +39,40 @@ class Sandbox:
         assert owner.classroom is not None
         self._owner = owner
         self.limit = limit
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # guards the maps below (held briefly)
+        self._page_locks: dict[int, threading.Lock] = {}  # one per page: its view's life
         self.views: dict[int, Dashboard] = {}
         """Each page's view (by client id)."""
         self.private: set[int] = set()
         """The pages whose view is a private run."""
+        self._gone: set[int] = set()
         owner.classroom.on_driver.append(self._promoted)
         owner.server.on_client_connect(self._connected)
         owner.server.on_client_disconnect(self._left)
 
+    def _page_lock(self, client_id: int) -> threading.Lock:
+        with self._lock:
+            return self._page_locks.setdefault(client_id, threading.Lock())
+
     def _connected(self, client: viser.ClientHandle) -> None:
         classroom = self._owner.classroom
         assert classroom is not None
-        presenter = classroom.may_drive(client.client_id)
-        with self._lock:
-            full = not presenter and len(self.private) >= self.limit
-            if not presenter and not full:
-                self.private.add(client.client_id)  # (held while the view builds)
-        classroom.admit(client, FULL.format(limit=self.limit) if full else None)
-        if not full:
-            self._open(client, private=not presenter)
+        with self._page_lock(client.client_id):
+            presenter = classroom.may_drive(client.client_id)
+            with self._lock:
+                full = not presenter and len(self.private) >= self.limit
+                if not presenter and not full:
+                    self.private.add(client.client_id)  # (held while the view builds)
+            classroom.admit(client, FULL.format(limit=self.limit) if full else None)
+            if not full:
+                self._open(client, private=not presenter)
 
     def _open(self, client: viser.ClientHandle, *, private: bool) -> None:
+        """Build the page's view (its page lock held)."""
+        with self._lock:
+            if client.client_id in self._gone:
+                self.private.discard(client.client_id)
+                return
         try:
             view = self._owner.view_for(client, private=private)
         except Exception:  # a page that left while its view was built, say
@@ -67,25 +82,53 @@ class Sandbox:
             return
         with self._lock:
             self.views[client.client_id] = view
-        if client.client_id not in self._owner.server.get_clients():
-            self._left(client)  # it left meanwhile
+            if not private:
+                self.private.discard(client.client_id)
 
     def _promoted(self, client: viser.ClientHandle) -> None:
         """The page entered the presenter key: its private run gives way to the presenter's."""
+        with self._page_lock(client.client_id):
+            with self._lock:
+                view = self.views.pop(client.client_id, None)
+                self.private.discard(client.client_id)
+            if view is not None:
+                view.close()
+            self._open(client, private=False)
+
+    def rebuild_shared(self, *, but: Dashboard) -> None:
+        """The presenter's run changed its arm from one page: the other pages that view it get a
+        view of the new arm (on a thread of their own, one after another)."""
         with self._lock:
-            view = self.views.pop(client.client_id, None)
-            self.private.discard(client.client_id)
-        if view is not None:
-            view.close()
-        self._open(client, private=False)
+            pages = [cid for cid, view in self.views.items() if not view.private_view and view is not but]
+        clients = self._owner.server.get_clients()
+
+        def rebuild() -> None:
+            for cid in pages:
+                client = clients.get(cid)
+                if client is None:
+                    continue
+                with self._page_lock(cid):
+                    with self._lock:
+                        view = self.views.pop(cid, None)
+                    if view is None or view.private_view:
+                        continue
+                    view.close()
+                    self._open(client, private=False)
+
+        threading.Thread(target=rebuild, name="smc-sandbox-rebuild", daemon=True).start()
 
     def _left(self, client: viser.ClientHandle) -> None:
         with self._lock:
-            view = self.views.pop(client.client_id, None)
-            self.private.discard(client.client_id)
-        if view is not None:
-            view.server.client_left()  # type: ignore[attr-defined]
-            view.close()
+            self._gone.add(client.client_id)
+        with self._page_lock(client.client_id):
+            with self._lock:
+                view = self.views.pop(client.client_id, None)
+                self.private.discard(client.client_id)
+                self._page_locks.pop(client.client_id, None)
+                self._gone.discard(client.client_id)
+            if view is not None:
+                view.server.client_left()  # type: ignore[attr-defined]
+                view.close()
 
     def close(self) -> None:
         with self._lock:

@@ -51,3 +51,91 @@ def test_private_runs_up_to_the_limit_and_their_threads_end_with_their_page(sand
     assert sandbox.live.alive  # the presenter's run goes on
     names = [t.name for t in threading.enumerate()]
     assert names.count("smc-render") == 0, names  # (no shared view in sandbox mode; the page's is gone)
+
+
+def _joined(dash: Dashboard, before: set[int]) -> int:
+    (client_id,) = wait_for(lambda: set(dash.server.get_clients()) - before or None, 10.0, "joined")
+    return client_id
+
+
+def test_a_students_own_controls_are_checked_like_shared_ones(sandbox):
+    """A private view's inputs live in the page's own GUI: a value beyond a slider's range is
+    clamped there too, and an upload larger than its button takes is refused."""
+    from viser import _messages
+
+    c = WsClient(f"ws://127.0.0.1:{sandbox.server.get_port()}")
+    try:
+        page = _joined(sandbox, set())
+        view = wait_for(lambda: sandbox.sandbox.views.get(page), 30.0, "its view")
+        beta = view.controls.sliders["beta"]
+        c.send(_messages.GuiUpdateMessage(beta._impl.uuid, {"value": 1e12}))
+        wait_for(lambda: view.controls.applied.config.smc.beta == beta._impl.props.max, 10.0, "clamped")
+        refused = sandbox.guard.refused
+        upload = _messages.FileTransferStartUpload(
+            view.settings_files.load._impl.uuid, "t1", "huge.json", "application/json", 1 << 20, 1 << 40
+        )
+        c.send(upload)
+        wait_for(lambda: sandbox.guard.refused > refused, 10.0, "the oversized upload refused")
+        assert "t1" not in sandbox.guard._uploads
+    finally:
+        c.close()
+    wait_for(lambda: not sandbox.sandbox.views, 30.0, "closed")
+
+
+def test_a_key_entered_while_the_view_builds_leaves_one_view(sandbox):
+    """The key box comes before the private view is built: a key sent at once waits for the build,
+    then trades the private run for the presenter's; no second view or thread is left."""
+    from viser import _messages
+
+    c = WsClient(f"ws://127.0.0.1:{sandbox.server.get_port()}")
+    try:
+        page = _joined(sandbox, set())
+        box = wait_for(lambda: sandbox.classroom.key_boxes.get(page), 10.0, "its key box")
+        c.send(_messages.GuiUpdateMessage(box._impl.uuid, {"value": sandbox.classroom.key}))
+        view = wait_for(
+            lambda: (v := sandbox.sandbox.views.get(page)) is not None and v.live is sandbox.live and v,
+            30.0,
+            "the presenter's run",
+        )
+        assert sandbox.sandbox.private == set()
+        renders = [t for t in threading.enumerate() if t.name == "smc-render"]
+        wait_for(lambda: len([t for t in threading.enumerate() if t.name == "smc-render"]) == 1, 10.0, "one")
+        assert view._render_thread in renders
+    finally:
+        c.close()
+    wait_for(lambda: not sandbox.sandbox.views, 30.0, "closed")
+    wait_for(lambda: not [t for t in threading.enumerate() if t.name == "smc-render"], 10.0, "no render left")
+
+
+def test_two_presenter_pages_follow_each_other(sandbox):
+    """Two pages that drive the presenter's run: what one applies, the other's controls show (so
+    that its next change does not send its stale settings back)."""
+    from viser import _messages
+
+    url = f"ws://127.0.0.1:{sandbox.server.get_port()}"
+    pages, clients = [], []
+    try:
+        for _ in range(2):
+            before = set(sandbox.server.get_clients())
+            clients.append(WsClient(url))
+            page = _joined(sandbox, before)
+            box = wait_for(lambda page=page: sandbox.classroom.key_boxes.get(page), 10.0, "key box")
+            clients[-1].send(_messages.GuiUpdateMessage(box._impl.uuid, {"value": sandbox.classroom.key}))
+            wait_for(
+                lambda page=page: (
+                    (v := sandbox.sandbox.views.get(page)) is not None and v.live is sandbox.live
+                ),
+                30.0,
+                "driving",
+            )
+            pages.append(page)
+        a, b = (sandbox.sandbox.views[p] for p in pages)
+        rho = a.controls.sliders["rho"]
+        clients[0].send(_messages.GuiUpdateMessage(rho._impl.uuid, {"value": 2.5}))
+        wait_for(lambda: sandbox.live.snapshot().settings.config.smc.rho == 2.5, 10.0, "applied")
+        wait_for(lambda: b.controls.applied.config.smc.rho == 2.5, 10.0, "the other page follows")
+        assert b.controls.sliders["rho"].value == 2.5
+    finally:
+        for c in clients:
+            c.close()
+    wait_for(lambda: not sandbox.sandbox.views, 30.0, "closed")
