@@ -3,8 +3,10 @@
 It takes Record's zip, or a `smc-sim run` folder zipped (a page can upload one file, not a folder;
 `python -m app --open DIR` opens a folder as it is). The recording's settings are applied as Load
 settings applies a file (switching the arm if it is another), then its logs become the run, paused
-at their end: the timeline, the plots, the phase plane and the readouts replay it, and Play goes on
-from its end. Anything wrong is one message to the page that sent it, and the run is left as it was.
+at their end (the last row becomes the state the run goes on from): the timeline, the plots, the
+phase plane and the readouts replay it, and Play goes on from its end. A file that cannot be read
+is one message to the page that sent it, and the run is left as it was; if the run cannot take the
+logs once their settings are applied (it changed meanwhile), every page is told and the settings stay.
 """
 
 from __future__ import annotations
@@ -50,10 +52,15 @@ class Recordings:
         uploaded = self.button.value
         try:
             self.open(read_recording(uploaded.content, uploaded.name))
-        except SmcError as exc:
+        except Exception as exc:  # SmcError says why; anything else is a fault here, logged
+            if not isinstance(exc, SmcError):
+                log.exception("recording %r", uploaded.name)
             log.info("recording %r refused: %s", uploaded.name, exc)
             if client is not None:
-                client.add_notification("Recording not opened", str(exc), color="red", auto_close_seconds=10)
+                why = (
+                    str(exc) if isinstance(exc, SmcError) else f"it could not be read ({type(exc).__name__})"
+                )
+                client.add_notification("Recording not opened", why, color="red", auto_close_seconds=10)
             return
         if client is not None:
             text = f"{uploaded.name}: scrub the timeline"

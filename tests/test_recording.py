@@ -162,3 +162,38 @@ def test_the_dashboard_opens_a_run_folder_and_refuses_a_missing_one(dash, folder
     )
     assert snap.settings.config.duration == 0.6 and snap.t_end == pytest.approx(0.6 - 0.001)
     assert {run.name for run in snap.runs} == {"smc", "usosmo"}
+
+
+def test_a_recording_too_big_for_its_settings_or_corrupt_is_refused_before_it_is_parsed(folder):
+    """A small zip may inflate to a huge CSV: one longer than its settings' steps can be is refused
+    before a row is parsed; a corrupt member and a settings file nested too deep are one line too."""
+    settings = (folder / "settings.json").read_bytes()
+    header = (folder / "usosmo.csv").read_bytes().split(b"\n", 1)[0]
+    row = b"0.0" + b",0.0" * (header.count(b",")) + b"\n"
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        z.writestr("settings.json", settings)
+        for name in ("smc", "usosmo"):
+            # 600 steps allowed; a parser that read it all would stop at the last line's text.
+            z.writestr(f"{name}.csv", header + b"\n" + row * 200_000 + b"not a number\n")
+    assert len(out.getvalue()) < 1_000_000
+    with pytest.raises(ConfigError, match=r"larger than|more rows than"):
+        read_recording(out.getvalue())
+
+    good = io.BytesIO()
+    with zipfile.ZipFile(good, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for path in sorted(folder.iterdir()):
+            z.write(path, path.name)
+    good = good.getvalue()
+    with zipfile.ZipFile(io.BytesIO(good)) as z:
+        info = z.getinfo("usosmo.csv")
+    corrupt = bytearray(good)
+    at = info.header_offset + 30 + len(info.filename) + 200  # inside the member's data
+    corrupt[at : at + 64] = bytes(64)
+    with pytest.raises(ConfigError, match=r"^recording: ") as caught:
+        read_recording(bytes(corrupt))
+    assert "\n" not in str(caught.value)
+
+    nested = _zip(folder, edit=("settings.json", b"[" * 100_000 + b"]" * 100_000))
+    with pytest.raises(ConfigError, match="settings file"):
+        read_recording(nested)

@@ -26,6 +26,9 @@ from .settings_file import Settings
 SETTINGS = "settings.json"
 MAX_CSV_BYTES = 400_000_000
 """Largest CSV read [bytes] (a 20 s run at 0.1 ms is about 120 MB)."""
+CELL_BYTES = 26
+"""Most bytes a CSV cell takes (a float's shortest round-trip text, its sign and a comma), to bound
+what a CSV of the settings' steps can hold before it is read."""
 
 
 class Recording(NamedTuple):
@@ -61,9 +64,11 @@ def _read(files: _Files, source: str) -> Recording:
     config = settings.config
     n = len(config.initial_offset)
     logs = {}
+    columns = len(RunLog(n, "smc", has_estimate=True).csv_header())
+    cap = min(MAX_CSV_BYTES, 1000 + (config.steps + 1) * columns * CELL_BYTES)  # (before it is inflated)
     for controller in settings.controllers:
-        text = files.read(f"{controller}.csv", MAX_CSV_BYTES)
-        logs[controller] = log_from_csv(text, controller, n, config.dt, f"{controller}.csv")
+        text = files.read(f"{controller}.csv", cap)
+        logs[controller] = log_from_csv(text, controller, n, config.dt, f"{controller}.csv", config.steps)
     lengths = {len(log) for log in logs.values()}
     if len(lengths) != 1:
         raise ConfigError(f"recording: the controllers' CSVs differ in length ({sorted(lengths)} rows)")
@@ -72,13 +77,18 @@ def _read(files: _Files, source: str) -> Recording:
     return Recording(settings, logs, source)
 
 
-def log_from_csv(text: bytes, controller: str, n: int, dt: float, where: str) -> RunLog:
-    """The RunLog a CSV of `RunLog.write_csv_to` was written from (x̂₂ = v and ν = 0, see above)."""
+def log_from_csv(
+    text: bytes, controller: str, n: int, dt: float, where: str, max_rows: int | None = None
+) -> RunLog:
+    """The RunLog a CSV of `RunLog.write_csv_to` was written from (x̂₂ = v and ν = 0, see above);
+    more than `max_rows` rows are refused before any is parsed."""
     has_estimate = REGISTRY[controller].uses_observer
     log = RunLog(n, controller, has_estimate=has_estimate)
     header, _, body = text.partition(b"\n")
     if header.decode("ascii", "replace").strip().split(",") != log.csv_header():
         raise ConfigError(f"recording: {where} has not the columns of smc-sim run for {n} joints")
+    if max_rows is not None and body.count(b"\n") > max_rows:
+        raise ConfigError(f"recording: {where} has more rows than the settings' {max_rows} control steps")
     if not has_estimate:  # delta_hat left empty: read it as 0
         while b",," in body:
             body = body.replace(b",,", b",0,")
@@ -136,8 +146,9 @@ class _ZipFiles(_Files):
         try:
             with self.archive.open(info) as f:
                 data = f.read(cap + 1)  # (a member may claim less than it holds)
-        except (zipfile.BadZipFile, OSError, EOFError, RuntimeError) as exc:
-            raise ConfigError(f"recording: {name} in the zip cannot be read ({exc})") from None
+        except Exception as exc:  # a corrupt member: zipfile, zlib, bz2 or lzma say so their own ways
+            why = (str(exc).splitlines() or [type(exc).__name__])[0][:100]
+            raise ConfigError(f"recording: {name} in the zip is damaged ({why})") from None
         if len(data) > cap:
             raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
         return data

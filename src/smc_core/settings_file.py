@@ -79,6 +79,8 @@ def loads(text: str | bytes) -> Settings:
         data = json.loads(text)
     except (ValueError, UnicodeDecodeError) as exc:
         raise ConfigError(f"settings file: not JSON ({exc})") from None
+    except RecursionError:
+        raise ConfigError("settings file: nested too deeply to be settings") from None
     if not isinstance(data, dict) or data.get("smc_lab_settings") != VERSION:
         raise ConfigError(f'settings file: not smc-lab settings (no "smc_lab_settings": {VERSION})')
     unknown = set(data) - {"smc_lab_settings", "robot", "controllers", "config"}
