@@ -10,6 +10,7 @@ import contextlib
 import dataclasses
 import math
 import threading
+import time
 from collections.abc import Callable
 from typing import Any, Literal
 
@@ -109,6 +110,7 @@ class Controls:
         """The arm's Cartesian path (what the Task menu's first choice runs)."""
         self._loading = threading.local()
         self._lock = threading.RLock()
+        self._submitted = -math.inf  # when submit() last sent settings [time.monotonic()]
         """Held while the controls are read and submitted or set: viser runs callbacks on a pool, and
         a read interleaved with another callback's writes would submit values no control shows."""
         self._applied: LiveSettings | None = None
@@ -370,17 +372,26 @@ class Controls:
                     client.add_notification("Setting refused", str(exc), color="red", auto_close_seconds=8)
                 return False
             self._applied = settings
+            self._submitted = time.monotonic()
             self._live.submit(Apply(settings))
             return True
+
+    def submitted_within(self, seconds: float) -> bool:
+        """Whether these controls submitted settings in the last `seconds`."""
+        return time.monotonic() - self._submitted < seconds
 
     def follow(self, settings: LiveSettings) -> None:
         """Take settings another view applied to the same run as the ones in force: show them and
         keep what no control shows (duration, kicks, ...); nothing is submitted."""
         with self._lock:
+            previous = self._base
             self._base = settings.config
             self._loading.active = True
             try:
                 self.show(settings)
+            except Exception:
+                self._base = previous
+                raise
             finally:
                 self._loading.active = False
             self._applied = settings

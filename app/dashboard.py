@@ -53,6 +53,7 @@ charts at PLOT_HZ, about 130 KiB/s of plot data per browser."""
 METRICS_WINDOW = 3.0  # [s]
 DOWNLOAD_TIMEOUT = 30.0  # [s] a browser that has not taken a download by then is not reading
 MAX_DOWNLOADS = 4  # downloads on their way at once, over all browsers
+FOLLOW_GRACE = 1.0  # [s] a view's own submission is this long on its way before it follows others'
 MAX_BUILDS = 2  # PNGs and recordings built at once, over all pages and views (each takes a core)
 _BUILDS = threading.BoundedSemaphore(MAX_BUILDS)
 
@@ -546,8 +547,7 @@ class Dashboard:
         last_equations = None
         framed_mode = None
         last_grey = 0.0
-        seen_settings = None  # the run's settings at the last look (a shared view follows others')
-        follows = self._owner is not None and not self.private_view
+        follows = self._owner is not None and not self.private_view  # (a view of the presenter's run)
         while not self._stop.is_set():
             start = time.perf_counter()
             if isinstance(self.server, ClientTarget) and not self.server.get_clients():
@@ -558,12 +558,16 @@ class Dashboard:
                     self.classroom.refresh()  # grey out, on watching pages, controls made since
                 self.last_settings.tick(start)
                 snap = self.live.snapshot()
-                if follows and snap is not None and snap.settings is not seen_settings:
-                    # Another presenter page applied settings: show them here (else a change made
-                    # here would send this page's stale ones back).
-                    if seen_settings is not None and snap.settings != self.controls.applied:
-                        self.controls.follow(snap.settings)
-                    seen_settings = snap.settings
+                if (
+                    follows
+                    and snap is not None
+                    and snap.settings != self.controls.applied
+                    and not self.controls.submitted_within(FOLLOW_GRACE)
+                    and len(snap.settings.config.initial_offset) == self._model.n
+                ):
+                    # Another presenter page applied settings (not this page's own, still on its
+                    # way): show them here, else a change made here would send stale ones back.
+                    self.controls.follow(snap.settings)
                 self._notify(snap)
                 if snap is not None and snap.settings.mode != framed_mode:
                     framed_mode = snap.settings.mode

@@ -46,6 +46,7 @@ class Sandbox:
         self.private: set[int] = set()
         """The pages whose view is a private run."""
         self._gone: set[int] = set()
+        """The pages that have left (a view still being built for one is closed once built)."""
         owner.classroom.on_driver.append(self._promoted)
         owner.server.on_client_connect(self._connected)
         owner.server.on_client_disconnect(self._left)
@@ -81,9 +82,13 @@ class Sandbox:
                 self.private.discard(client.client_id)
             return
         with self._lock:
-            self.views[client.client_id] = view
-            if not private:
+            gone = client.client_id in self._gone
+            if not gone:
+                self.views[client.client_id] = view
+            if not private or gone:
                 self.private.discard(client.client_id)
+        if gone:  # it left while its view was built (its leaving found no view to close)
+            view.close()
 
     def _promoted(self, client: viser.ClientHandle) -> None:
         """The page entered the presenter key: its private run gives way to the presenter's."""
@@ -124,8 +129,7 @@ class Sandbox:
             with self._lock:
                 view = self.views.pop(client.client_id, None)
                 self.private.discard(client.client_id)
-                self._page_locks.pop(client.client_id, None)
-                self._gone.discard(client.client_id)
+                self._page_locks.pop(client.client_id, None)  # (ids are not reused: it stays gone)
             if view is not None:
                 view.server.client_left()  # type: ignore[attr-defined]
                 view.close()
