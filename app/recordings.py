@@ -12,6 +12,7 @@ logs once their settings are applied (it changed meanwhile), every page is told 
 from __future__ import annotations
 
 import logging
+import threading
 from typing import TYPE_CHECKING
 
 import viser
@@ -24,6 +25,11 @@ if TYPE_CHECKING:
     from .dashboard import Dashboard
 
 log = logging.getLogger(__name__)
+
+MAX_RECORDING_STEPS = 200_000
+"""Longest recording opened here, in control steps: the dashboard's own longest run (20 s at
+0.1 ms). A recording's settings say how much its CSVs may hold, so they are checked first."""
+_OPENING = threading.BoundedSemaphore(1)  # one recording read at a time, over all pages
 
 
 class Recordings:
@@ -50,8 +56,13 @@ class Recordings:
     def _uploaded(self, event: viser.GuiEvent) -> None:
         client = event.client
         uploaded = self.button.value
+        if not _OPENING.acquire(blocking=False):
+            if client is not None:
+                text = "another recording is being read; try again in a moment"
+                client.add_notification("Recording not opened", text, color="red", auto_close_seconds=6)
+            return
         try:
-            self.open(read_recording(uploaded.content, uploaded.name))
+            self.open(read_recording(uploaded.content, uploaded.name, max_steps=MAX_RECORDING_STEPS))
         except Exception as exc:  # SmcError says why; anything else is a fault here, logged
             if not isinstance(exc, SmcError):
                 log.exception("recording %r", uploaded.name)
@@ -62,6 +73,8 @@ class Recordings:
                 )
                 client.add_notification("Recording not opened", why, color="red", auto_close_seconds=10)
             return
+        finally:
+            _OPENING.release()
         if client is not None:
             text = f"{uploaded.name}: scrub the timeline"
             client.add_notification("Recording opened", text, auto_close_seconds=5)

@@ -39,11 +39,12 @@ class Recording(NamedTuple):
     """Where it was read from (a file or folder name), to show."""
 
 
-def read_recording(source: Path | bytes, name: str = "") -> Recording:
+def read_recording(source: Path | bytes, name: str = "", *, max_steps: int | None = None) -> Recording:
     """A run folder (a Path to a folder), or a zip (a Path to one, or its bytes); ConfigError, one
-    line that names the file, for anything missing or malformed."""
+    line that names the file, for anything missing or malformed. With `max_steps`, settings of a
+    longer run are refused before any CSV is read (the settings say how much a CSV may hold)."""
     if isinstance(source, Path) and source.is_dir():
-        return _read(_FolderFiles(source), name or source.name)
+        return _read(_FolderFiles(source), name or source.name, max_steps)
     if isinstance(source, bytes):
         data = source
     else:
@@ -56,18 +57,23 @@ def read_recording(source: Path | bytes, name: str = "") -> Recording:
     except zipfile.BadZipFile:
         raise ConfigError("recording: not a zip (Record's file) nor a folder of smc-sim run") from None
     with archive:
-        return _read(_ZipFiles(archive), name or (source.name if isinstance(source, Path) else "recording"))
+        where = name or (source.name if isinstance(source, Path) else "recording")
+        return _read(_ZipFiles(archive), where, max_steps)
 
 
-def _read(files: _Files, source: str) -> Recording:
+def _read(files: _Files, source: str, max_steps: int | None) -> Recording:
     settings = settings_file.loads(files.read(SETTINGS, settings_file.MAX_BYTES))
     config = settings.config
+    if max_steps is not None and config.steps > max_steps:
+        raise ConfigError(
+            f"recording: its settings run {config.steps} control steps; at most {max_steps} open here"
+        )
     n = len(config.initial_offset)
     logs = {}
     columns = len(RunLog(n, "smc", has_estimate=True).csv_header())
     cap = min(MAX_CSV_BYTES, 1000 + (config.steps + 1) * columns * CELL_BYTES)  # (before it is inflated)
     for controller in settings.controllers:
-        text = files.read(f"{controller}.csv", cap)
+        text = files.read(f"{controller}.csv", cap, max_lines=config.steps + 1)
         logs[controller] = log_from_csv(text, controller, n, config.dt, f"{controller}.csv", config.steps)
     lengths = {len(log) for log in logs.values()}
     if len(lengths) != 1:
@@ -111,7 +117,7 @@ def log_from_csv(
 
 
 class _Files:
-    def read(self, name: str, cap: int) -> bytes:
+    def read(self, name: str, cap: int, max_lines: int | None = None) -> bytes:
         raise NotImplementedError
 
 
@@ -119,7 +125,7 @@ class _FolderFiles(_Files):
     def __init__(self, folder: Path) -> None:
         self.folder = folder
 
-    def read(self, name: str, cap: int) -> bytes:
+    def read(self, name: str, cap: int, max_lines: int | None = None) -> bytes:
         path = self.folder / name
         try:
             size = path.stat().st_size
@@ -136,19 +142,30 @@ class _ZipFiles(_Files):
     def __init__(self, archive: zipfile.ZipFile) -> None:
         self.archive = archive
 
-    def read(self, name: str, cap: int) -> bytes:
+    def read(self, name: str, cap: int, max_lines: int | None = None) -> bytes:
+        """The member, inflated a megabyte at a time: more than `cap` bytes or `max_lines` lines
+        stop it there (a small zip may inflate to gigabytes)."""
         try:
             info = self.archive.getinfo(name)
         except KeyError:
             raise ConfigError(f"recording: the zip has no {name}") from None
         if info.file_size > cap:
             raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
+        chunks: list[bytes] = []
+        size = lines = 0
         try:
             with self.archive.open(info) as f:
-                data = f.read(cap + 1)  # (a member may claim less than it holds)
+                while chunk := f.read(1 << 20):  # (a member may claim less than it holds)
+                    chunks.append(chunk)
+                    size += len(chunk)
+                    lines += chunk.count(b"\n") if max_lines is not None else 0
+                    if size > cap:
+                        raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
+                    if max_lines is not None and lines > max_lines:
+                        raise ConfigError(f"recording: {name} has more rows than its settings' steps")
+        except ConfigError:
+            raise
         except Exception as exc:  # a corrupt member: zipfile, zlib, bz2 or lzma say so their own ways
             why = (str(exc).splitlines() or [type(exc).__name__])[0][:100]
             raise ConfigError(f"recording: {name} in the zip is damaged ({why})") from None
-        if len(data) > cap:
-            raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
-        return data
+        return b"".join(chunks)
