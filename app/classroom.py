@@ -33,7 +33,8 @@ WATCHING = (
     "Enter the presenter key to drive."
 )
 DRIVING = "**Driving**: you change the run for every page."
-MAX_TRIES = 5  # wrong keys an address may enter per TRY_PERIOD
+MAX_TRIES = 5  # wrong keys a page may enter per TRY_PERIOD
+MAX_ADDRESS_TRIES = 30  # ... and all the pages of one address
 TRY_PERIOD = 60.0  # [s]
 SANDBOXED = (
     "**Your own run**: what you change here changes nothing for anyone else. Enter the presenter key "
@@ -83,8 +84,8 @@ class Classroom:
         """Whether a page that does not drive has a private run (`Sandbox`) rather than watching."""
         self.on_driver: list = []
         """Called with a page's ClientHandle when it becomes a driver (by the key)."""
-        self._tries: dict[str, collections.deque[float]] = {}
-        """The times of each address's wrong keys in the last TRY_PERIOD."""
+        self._tries: dict[int | str, collections.deque[float]] = {}
+        """The times of each page's (by id) and each address's tries in the last TRY_PERIOD."""
         self._enabled: set[str] = set()
         self._known_commands: set[str] = set()
         """The shared inputs enabled on the server at the last `refresh()` (greyed on watchers)."""
@@ -116,22 +117,37 @@ class Classroom:
         self._send_commands(client, self._commands(), True)
 
         def entered(_event: viser.GuiEvent) -> None:
-            address = self._guard.address(client.client_id)
             now = time.monotonic()
+            # Each try is counted before it is compared (tries from many pages at once all count),
+            # for the page (MAX_TRIES) and for its address (MAX_ADDRESS_TRIES: pages behind one
+            # proxy share it, so one student guessing does not lock the others out).
+            budgets = (
+                (client.client_id, MAX_TRIES),
+                (self._guard.address(client.client_id), MAX_ADDRESS_TRIES),
+            )
             with self._lock:
                 if client.client_id in self._drivers:
                     return  # it drives already (a second Enter in the box)
-                tries = self._tries.setdefault(address, collections.deque())
-                while tries and now - tries[0] > TRY_PERIOD:
-                    tries.popleft()
-                if len(tries) >= MAX_TRIES:  # 16.7 million keys: guessing takes too long at this pace
-                    line.content = first + f"  \n_Too many wrong keys: wait {TRY_PERIOD:.0f} s._"
-                    return
+                counted = []
+                for who, most in budgets:
+                    tries = self._tries.setdefault(who, collections.deque())
+                    while tries and now - tries[0] > TRY_PERIOD:
+                        tries.popleft()
+                    counted.append((tries, most))
+                full = any(len(tries) >= most for tries, most in counted)
+                if not full:
+                    for tries, _ in counted:
+                        tries.append(now)
+            if full:  # 16.7 million keys: guessing takes too long at this pace
+                line.content = first + f"  \n_Too many wrong keys: wait {TRY_PERIOD:.0f} s._"
+                return
             if not hmac.compare_digest(str(box.value).strip().lower(), self.key):
-                with self._lock:
-                    tries.append(now)
                 line.content = first + "  \n_That key is not the presenter's._"
                 return
+            with self._lock:
+                for tries, _ in counted:  # the right key does not count against anyone
+                    with contextlib.suppress(ValueError):
+                        tries.remove(now)
             with self._lock:
                 self._drivers.add(client.client_id)
                 self._watchers.pop(client.client_id, None)

@@ -83,8 +83,8 @@ def test_a_watchers_hotkeys_are_greyed_and_refused(classroom):
         c.close()
 
 
-def test_wrong_keys_are_limited_per_address(classroom):
-    """Six hex digits are 16.7 million keys: after five wrong ones a minute, an address is not
+def test_wrong_keys_are_limited_per_page(classroom):
+    """Six hex digits are 16.7 million keys: after five wrong ones a minute, a page's key is not
     even checked, the right key included, until the minute is over."""
     from app.classroom import MAX_TRIES
 
@@ -103,4 +103,4 @@ def test_wrong_keys_are_limited_per_address(classroom):
         assert not dash.classroom.may_drive(client_id)
     finally:
         c.close()
-        dash.classroom._tries.clear()  # (the other tests connect from the same address)
+        dash.classroom._tries.clear()  # (the other tests' pages share the address's budget)

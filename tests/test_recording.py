@@ -197,3 +197,11 @@ def test_a_recording_too_big_for_its_settings_or_corrupt_is_refused_before_it_is
     nested = _zip(folder, edit=("settings.json", b"[" * 100_000 + b"]" * 100_000))
     with pytest.raises(ConfigError, match="settings file"):
         read_recording(nested)
+
+
+def test_the_dashboard_opens_no_recording_longer_than_its_own_runs(folder):
+    """A recording's settings say how much its CSVs may hold: with `max_steps` (the dashboard's
+    200 000), settings of a longer run are refused before a CSV is read."""
+    with pytest.raises(ConfigError, match="at most 100 open here"):
+        read_recording(_zip(folder), max_steps=100)
+    assert len(read_recording(_zip(folder), max_steps=CONFIG.steps).logs["smc"]) == CONFIG.steps
