@@ -87,6 +87,8 @@ class Dashboard:
         self._spec, self._start_model, self._presenter_at_start = spec, model, presenter
         self._shared_arm = (spec, model)
         """The arm the presenter's run simulates now (--sandbox: for the views built on it)."""
+        self._shared_robot_lock = threading.Lock()
+        """Held by a view of the presenter's run while it changes the arm (one change at a time)."""
         self._owner: Dashboard | None = None
         """A page's view (--sandbox): the dashboard that serves it."""
         self.private_view = False
@@ -144,6 +146,8 @@ class Dashboard:
         live = self._new_live(robots.robot_config(spec, model), model, True) if private else self.live
         view._owns_live = private
         view._build(ClientTarget(self.server, client), live, spec, model, self._presenter_at_start)
+        if not private:  # two presenter pages changing the arm at once take turns
+            view._robot_lock = self._shared_robot_lock
         snap = live.snapshot()
         if not private and snap is not None:
             view.controls.follow(snap.settings)  # the presenter's run as it is now, not its defaults
