@@ -159,9 +159,6 @@ def main(argv: list[str] | None = None) -> int:
     if note:
         print(f"smc-lab: {note}", file=sys.stderr)
     classroom = args.classroom or args.host not in LOOPBACK or bool(args.sandbox)
-    if args.sandbox and args.open is not None:
-        print("smc-lab: error: --open and --sandbox do not go together (yet)", file=sys.stderr)
-        return 2
     recording = None
     if args.open is not None:
         from smc_core.recording import read_recording
@@ -193,7 +190,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if recording is not None:
         try:
-            dash.recordings.open(recording)
+            if dash.sandbox is not None:
+                dash.open_shared(recording)  # (no shared panel: straight into the presenter's run)
+            else:
+                dash.recordings.open(recording)
         except SmcError as exc:
             dash.close()
             print(f"smc-lab: error: --open: {exc}", file=sys.stderr)

@@ -13,6 +13,7 @@ import collections
 import contextlib
 import dataclasses
 import logging
+import math
 import re
 import threading
 import time
@@ -23,11 +24,12 @@ from typing import Any
 import numpy as np
 import viser
 
-from smc_core import DEFAULT_URDF, REGISTRY, RobotModel, SmcError, robots
-from smc_core.live import MODES, ChangeRobot, LiveRun, LiveSettings, LiveSnapshot, robot_key
+from smc_core import DEFAULT_URDF, REGISTRY, ConfigError, RobotModel, SmcError, robots
+from smc_core.live import MODES, Apply, ChangeRobot, LiveRun, LiveSettings, LiveSnapshot, Open, robot_key
+from smc_core.recording import Recording
 
 from .classroom import Classroom
-from .controls import Controls
+from .controls import DTS, Controls
 from .guard import GuardLimits, MessageGuard
 from .instruments import Instruments
 from .landscape import Landscape
@@ -39,7 +41,7 @@ from .plots import Plots, PlotView
 from .recordings import Recordings
 from .sandbox import Sandbox
 from .scene import Drawing, Scene, camera_pose, load_urdf
-from .settings_io import SettingsFiles
+from .settings_io import SettingsFiles, mode_for
 from .target import ClientTarget
 
 log = logging.getLogger(__name__)
@@ -124,6 +126,29 @@ class Dashboard:
             self.sandbox = Sandbox(self, sandbox)
             return
         self._build(server, live, spec, model, presenter)
+
+    def open_shared(self, recording: Recording) -> None:
+        """--sandbox --open: the recording becomes the presenter's run (there is no shared panel
+        to load it through); the presenter pages' views follow its settings and arm. ConfigError,
+        nothing changed, for a recording this dashboard cannot show."""
+        settings = recording.settings
+        mode = mode_for(settings.controllers)
+        robot = settings.robot
+        if robot.urdf is not None or robot.lock or robot.name not in robots.ROBOTS:
+            raise ConfigError("with --sandbox, --open takes a recording of one of the named arms")
+        if not any(math.isclose(v, settings.config.dt, rel_tol=1e-12) for v in DTS.values()):
+            raise ConfigError(
+                f"the recording's dt = {settings.config.dt * 1e3:g} ms is not one of the dashboard's"
+            )
+        live = LiveSettings(mode=mode, config=settings.config)  # type: ignore[arg-type]
+        if robot.name != self._shared_arm[0].name:
+            spec, model = robots.resolve(robot.name)
+            with self._shared_robot_lock:
+                self._shared_arm = (spec, model.copy())
+                self.live.submit(ChangeRobot(model, live))
+        else:
+            self.live.submit(Apply(live))
+        self.live.submit(Open(settings.config, tuple(recording.logs.values()), recording.source))
 
     def _new_live(self, base, model: RobotModel, playing: bool) -> LiveRun:
         return LiveRun(

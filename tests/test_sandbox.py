@@ -139,3 +139,35 @@ def test_two_presenter_pages_follow_each_other(sandbox):
         for c in clients:
             c.close()
     wait_for(lambda: not sandbox.sandbox.views, 30.0, "closed")
+
+
+def test_a_recording_opened_at_start_becomes_the_presenters_run(sandbox, tmp_path):
+    """`--sandbox --open DIR`: no shared panel to load it through, so the recording goes straight
+    into the presenter's run (a UR5 one here: the arm changes with it), paused at its end; a
+    presenter page then gets a view of that arm and those settings."""
+    from viser import _messages
+
+    from smc_core.cli import main
+    from smc_core.recording import read_recording
+
+    out = tmp_path / "ur5"
+    assert main(["run", "--robot", "ur5", "--duration", "0.5", "--out", str(out)]) == 0
+    sandbox.open_shared(read_recording(out))
+    snap = wait_for(
+        lambda: (s := sandbox.live.snapshot()) and s.message.startswith("recording") and s, 30.0, "opened"
+    )
+    assert len(snap.settings.config.initial_offset) == 6 and snap.status == "paused"
+    c = WsClient(f"ws://127.0.0.1:{sandbox.server.get_port()}")
+    try:
+        page = _joined(sandbox, set())
+        box = wait_for(lambda: sandbox.classroom.key_boxes.get(page), 10.0, "its key box")
+        c.send(_messages.GuiUpdateMessage(box._impl.uuid, {"value": sandbox.classroom.key}))
+        view = wait_for(
+            lambda: (v := sandbox.sandbox.views.get(page)) is not None and v.live is sandbox.live and v,
+            30.0,
+            "the presenter's run",
+        )
+        assert view.current_model.n == 6 and view.controls.applied == snap.settings
+    finally:
+        c.close()
+    wait_for(lambda: not sandbox.sandbox.views, 30.0, "closed")
