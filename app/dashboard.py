@@ -13,7 +13,6 @@ import collections
 import contextlib
 import dataclasses
 import logging
-import math
 import re
 import threading
 import time
@@ -29,7 +28,7 @@ from smc_core.live import MODES, Apply, ChangeRobot, LiveRun, LiveSettings, Live
 from smc_core.recording import Recording
 
 from .classroom import Classroom
-from .controls import DTS, Controls
+from .controls import Controls
 from .guard import GuardLimits, MessageGuard
 from .instruments import Instruments
 from .landscape import Landscape
@@ -41,7 +40,7 @@ from .plots import Plots, PlotView
 from .recordings import Recordings
 from .sandbox import Sandbox
 from .scene import Drawing, Scene, camera_pose, load_urdf
-from .settings_io import SettingsFiles, mode_for
+from .settings_io import SettingsFiles, live_settings
 from .target import ClientTarget
 
 log = logging.getLogger(__name__)
@@ -132,15 +131,10 @@ class Dashboard:
         to load it through); the presenter pages' views follow its settings and arm. ConfigError,
         nothing changed, for a recording this dashboard cannot show."""
         settings = recording.settings
-        mode = mode_for(settings.controllers)
+        live = live_settings(settings)
         robot = settings.robot
         if robot.urdf is not None or robot.lock or robot.name not in robots.ROBOTS:
             raise ConfigError("with --sandbox, --open takes a recording of one of the named arms")
-        if not any(math.isclose(v, settings.config.dt, rel_tol=1e-12) for v in DTS.values()):
-            raise ConfigError(
-                f"the recording's dt = {settings.config.dt * 1e3:g} ms is not one of the dashboard's"
-            )
-        live = LiveSettings(mode=mode, config=settings.config)  # type: ignore[arg-type]
         if robot.name != self._shared_arm[0].name:
             spec, model = robots.resolve(robot.name)
             with self._shared_robot_lock:

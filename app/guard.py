@@ -414,11 +414,15 @@ class MessageGuard:
         client = self._server.get_clients().get(client_id)
         return client.gui if client is not None else None
 
-    def _check_update(self, client_id: int, message: _messages.GuiUpdateMessage) -> _messages.Message:
-        handle = self._server.gui._gui_input_handle_from_uuid.get(message.uuid)
+    def _input(self, client_id: int, uuid: str) -> Any:
+        """The input a page's message names: a shared one (server.gui), else one of the page's own
+        (client.gui: a sandbox's view, its key box); None if neither has it."""
+        handle = self._server.gui._gui_input_handle_from_uuid.get(uuid)
         own = self._own_gui(client_id) if handle is None else None
-        if own is not None:  # an input of this page's own (client.gui), if it has one so named
-            handle = own._gui_input_handle_from_uuid.get(message.uuid)
+        return own._gui_input_handle_from_uuid.get(uuid) if own is not None else handle
+
+    def _check_update(self, client_id: int, message: _messages.GuiUpdateMessage) -> _messages.Message:
+        handle = self._input(client_id, message.uuid)
         if handle is None or handle._impl.removed:
             raise Refused("no such control")
         try:
@@ -436,10 +440,7 @@ class MessageGuard:
 
     def _check_upload_start(self, client_id: int, message: _messages.FileTransferStartUpload):
         uuid = message.source_component_uuid
-        handle = self._server.gui._gui_input_handle_from_uuid.get(uuid)
-        own = self._own_gui(client_id) if handle is None else None
-        if own is not None:  # an upload button of this page's own
-            handle = own._gui_input_handle_from_uuid.get(uuid)
+        handle = self._input(client_id, uuid)
         if not isinstance(handle, viser.GuiUploadButtonHandle) or handle._impl.removed:
             raise Refused("uploads go only to an upload button")
         props = handle._impl.props

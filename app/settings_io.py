@@ -37,6 +37,20 @@ def mode_for(controllers: tuple[str, ...]) -> str:
     raise ConfigError(f"settings file: the dashboard cannot run {', '.join(controllers)} together")
 
 
+def live_settings(settings: Settings) -> LiveSettings:
+    """The live run's settings for a file's, if this dashboard can run them (the core's checks,
+    and a dt of the menu's); ConfigError otherwise. The arm is the caller's to check."""
+    mode = mode_for(settings.controllers)
+    config = settings.config
+    live = LiveSettings(mode=mode, config=config)  # type: ignore[arg-type]  # the core's checks first
+    if not any(math.isclose(v, config.dt, rel_tol=1e-12) for v in DTS.values()):
+        raise ConfigError(
+            f"settings file: dt = {config.dt * 1e3:g} ms is not one of the dashboard's "
+            f"({', '.join(DTS)}); smc-sim run --config runs it"
+        )
+    return live
+
+
 class SettingsFiles:
     """The Save settings and Load settings buttons (in the Export folder)."""
 
@@ -89,14 +103,8 @@ class SettingsFiles:
         """Run these settings (switching the arm if the file is for another); ConfigError, with
         nothing changed, if this dashboard cannot."""
         dash = self._dash
-        mode = mode_for(settings.controllers)
+        mode = live_settings(settings).mode
         config = settings.config
-        LiveSettings(mode=mode, config=config)  # type: ignore[arg-type]  # the core's checks first
-        if not any(math.isclose(v, config.dt, rel_tol=1e-12) for v in DTS.values()):
-            raise ConfigError(
-                f"settings file: dt = {config.dt * 1e3:g} ms is not one of the dashboard's "
-                f"({', '.join(DTS)}); smc-sim run --config runs it"
-            )
         robot = settings.robot
         if robot.name not in dash.robot.options:
             raise ConfigError(f"settings file: the arm {robot.name!r} is not one this dashboard serves")

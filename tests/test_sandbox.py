@@ -58,6 +58,19 @@ def _joined(dash: Dashboard, before: set[int]) -> int:
     return client_id
 
 
+def _enter_key(dash: Dashboard, client: WsClient, page: int) -> Dashboard:
+    """Type the presenter key into the page's key box; its view once it is of the presenter's run."""
+    from viser import _messages
+
+    box = wait_for(lambda: dash.classroom.key_boxes.get(page), 10.0, "its key box")
+    client.send(_messages.GuiUpdateMessage(box._impl.uuid, {"value": dash.classroom.key}))
+    return wait_for(
+        lambda: (v := dash.sandbox.views.get(page)) is not None and v.live is dash.live and v,
+        30.0,
+        "the presenter's run",
+    )
+
+
 def test_a_students_own_controls_are_checked_like_shared_ones(sandbox):
     """A private view's inputs live in the page's own GUI: a value beyond a slider's range is
     clamped there too, and an upload larger than its button takes is refused."""
@@ -85,18 +98,11 @@ def test_a_students_own_controls_are_checked_like_shared_ones(sandbox):
 def test_a_key_entered_while_the_view_builds_leaves_one_view(sandbox):
     """The key box comes before the private view is built: a key sent at once waits for the build,
     then trades the private run for the presenter's; no second view or thread is left."""
-    from viser import _messages
 
     c = WsClient(f"ws://127.0.0.1:{sandbox.server.get_port()}")
     try:
         page = _joined(sandbox, set())
-        box = wait_for(lambda: sandbox.classroom.key_boxes.get(page), 10.0, "its key box")
-        c.send(_messages.GuiUpdateMessage(box._impl.uuid, {"value": sandbox.classroom.key}))
-        view = wait_for(
-            lambda: (v := sandbox.sandbox.views.get(page)) is not None and v.live is sandbox.live and v,
-            30.0,
-            "the presenter's run",
-        )
+        view = _enter_key(sandbox, c, page)
         assert sandbox.sandbox.private == set()
         renders = [t for t in threading.enumerate() if t.name == "smc-render"]
         wait_for(lambda: len([t for t in threading.enumerate() if t.name == "smc-render"]) == 1, 10.0, "one")
@@ -119,15 +125,7 @@ def test_two_presenter_pages_follow_each_other(sandbox):
             before = set(sandbox.server.get_clients())
             clients.append(WsClient(url))
             page = _joined(sandbox, before)
-            box = wait_for(lambda page=page: sandbox.classroom.key_boxes.get(page), 10.0, "key box")
-            clients[-1].send(_messages.GuiUpdateMessage(box._impl.uuid, {"value": sandbox.classroom.key}))
-            wait_for(
-                lambda page=page: (
-                    (v := sandbox.sandbox.views.get(page)) is not None and v.live is sandbox.live
-                ),
-                30.0,
-                "driving",
-            )
+            _enter_key(sandbox, clients[-1], page)
             pages.append(page)
         a, b = (sandbox.sandbox.views[p] for p in pages)
         rho = a.controls.sliders["rho"]
@@ -145,7 +143,6 @@ def test_a_recording_opened_at_start_becomes_the_presenters_run(sandbox, tmp_pat
     """`--sandbox --open DIR`: no shared panel to load it through, so the recording goes straight
     into the presenter's run (a UR5 one here: the arm changes with it), paused at its end; a
     presenter page then gets a view of that arm and those settings."""
-    from viser import _messages
 
     from smc_core.cli import main
     from smc_core.recording import read_recording
@@ -160,13 +157,7 @@ def test_a_recording_opened_at_start_becomes_the_presenters_run(sandbox, tmp_pat
     c = WsClient(f"ws://127.0.0.1:{sandbox.server.get_port()}")
     try:
         page = _joined(sandbox, set())
-        box = wait_for(lambda: sandbox.classroom.key_boxes.get(page), 10.0, "its key box")
-        c.send(_messages.GuiUpdateMessage(box._impl.uuid, {"value": sandbox.classroom.key}))
-        view = wait_for(
-            lambda: (v := sandbox.sandbox.views.get(page)) is not None and v.live is sandbox.live and v,
-            30.0,
-            "the presenter's run",
-        )
+        view = _enter_key(sandbox, c, page)
         assert view.current_model.n == 6 and view.controls.applied == snap.settings
     finally:
         c.close()
