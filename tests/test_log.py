@@ -2,6 +2,7 @@
 
 import csv
 import io
+import pickle
 
 import numpy as np
 
@@ -69,3 +70,15 @@ def test_rows_of_a_stretch_equal_the_whole_logs_rows():
         (7, 7),
     ):
         assert np.array_equal(log.rows(start, stop), data[start:stop]), (start, stop)
+
+
+def test_a_pickled_log_has_every_row_and_none_of_the_readers_caches():
+    """A worker's log reaches its parent whole, without the arrays cached for readers."""
+    rows = np.random.default_rng(3).normal(size=(5000, 21))
+    log = _log(rows, has_estimate=True)
+    log.matrix()  # fills the cache
+    back = pickle.loads(pickle.dumps(log))
+    assert back._cache is None and back._open_cache is None
+    assert np.array_equal(back.matrix(), rows)
+    back.append(rows[0].tolist())  # the open rows are still the list the state holds
+    assert len(back) == len(rows) + 1 and np.array_equal(back.matrix()[-1], rows[0])

@@ -18,7 +18,9 @@ from .errors import SimulationDiverged as SimulationDiverged
 from .errors import SmcError as SmcError
 from .errors import TaskUnreachable as TaskUnreachable
 from .experiment import RunResult as RunResult
+from .experiment import RunSummary as RunSummary
 from .experiment import run_controllers as run_controllers
+from .experiment import write_runs as write_runs
 from .ik import IkResult as IkResult
 from .ik import joint_reference as joint_reference
 from .ik import solve_position_ik as solve_position_ik
@@ -72,6 +74,7 @@ __all__ = [
     "RobotModel",
     "RunLog",
     "RunResult",
+    "RunSummary",
     "SimConfig",
     "Simulation",
     "SimulationDiverged",
@@ -94,4 +97,5 @@ __all__ = [
     "sliding_surface",
     "solve_position_ik",
     "true_acceleration",
+    "write_runs",
 ]

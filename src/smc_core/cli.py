@@ -14,6 +14,7 @@ Nothing here is random and the files hold no timing: the same flags give the sam
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import signal
@@ -22,13 +23,14 @@ import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from . import parameters, robots, settings_file, sweep
 from ._files import staged
 from .arguments import config_from_args, parser, robot_from_args, settings_from_args
 from .controllers import REGISTRY
 from .errors import ConfigError, SmcError
-from .experiment import RunResult, run_controllers
+from .experiment import RunSummary, run_controllers, write_runs
 from .metrics import REACH_THRESHOLD
 from .model import RobotModel
 from .recording import SETTINGS
@@ -36,7 +38,7 @@ from .settings_file import Settings
 from .simulation import ControllerName, SimConfig
 
 
-def _table(results: list[RunResult]) -> str:
+def _table(results: Sequence[RunSummary]) -> str:
     def vec(values: list[float]) -> str:
         return " ".join(f"{v:9.2e}" for v in values) if values else "–"
 
@@ -222,8 +224,8 @@ def _run(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:
     # metrics.json no longer describes another controller's CSV: do not leave it looking current.
     stale = [f"{n}.csv" for n in REGISTRY if n not in names]
     with staged(out, remove=stale) as stage:
-        results = run_controllers(
-            config, names, model, metrics_from=args.metrics_from, csv_dir=stage, workers=os.cpu_count() or 1
+        results = write_runs(
+            config, names, model, stage, metrics_from=args.metrics_from, workers=os.cpu_count() or 1
         )
         metrics = {r.name: r.metrics for r in results}
         (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
@@ -239,10 +241,11 @@ def _figures(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> 
 
     names, out = _outputs(args)
     results = run_controllers(config, names, model, metrics_from=args.metrics_from)
-    return _report(results, [p.name for p in write_figures(results, out)], out)
+    written = [p.name for p in write_figures(results, out)]
+    return _report([r.summary() for r in results], written, out)
 
 
-def _report(results: list, written: list[str], out: Path) -> int:
+def _report(results: Sequence[RunSummary], written: list[str], out: Path) -> int:
     """The metrics table and what was written; exit 3 (with one line each) if a run diverged."""
     print(_table(results))
     print(f"wrote {', '.join(written)} in {out}")
@@ -291,5 +294,18 @@ def _make_folder(out: Path) -> None:
         raise ConfigError(f"cannot write to the output folder {out}: permission denied")
 
 
+def script() -> NoReturn:
+    """The console script: main(), then exit without the interpreter's last garbage collection.
+
+    That collection walks every object numba and pinocchio made (0.2 s, a sixth of a whole run,
+    measured) only to free memory the exit frees anyway; gc.freeze() takes them out of its sight.
+    The files are written and closed by then, and the interpreter's shutdown otherwise runs as usual
+    (atexit, flushing the streams). Tests call main(), which leaves the collector alone.
+    """
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    script()

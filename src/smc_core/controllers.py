@@ -142,10 +142,7 @@ class Controller(Protocol):
 
 def switch(s: np.ndarray, width) -> np.ndarray:
     """sign(s) where width == 0 (the letter's choice), else the boundary layer sat(s / width)."""
-    return _switch(s, width)
-
-
-_switch = np.vectorize(laws.switch, otypes=[float])
+    return np.vectorize(laws.switch, otypes=[float])(s, width)
 
 
 def switching_gain(name: str, gains: SmcGains) -> np.ndarray:

@@ -30,6 +30,21 @@ from .simulation import ControllerName, SimConfig, Simulation, make_reference
 from .workers import exit_with_parent
 
 
+class RunSummary(NamedTuple):
+    """A run summed up without its arrays (`write_runs`; `RunResult.summary`)."""
+
+    name: str
+    """Controller short name ("smc", "usosmo")."""
+    config: SimConfig
+    """The settings it ran with."""
+    metrics: RunMetrics
+    """metrics.json's entry (see RunResult.metrics)."""
+    wall_time_s: float
+    """How long the simulation took [s] (varies from run to run: not part of the metrics)."""
+    diverged: SimulationDiverged | None
+    """Where the run blew up, or None."""
+
+
 class RunResult(NamedTuple):
     """One finished (or diverged) run."""
 
@@ -50,6 +65,10 @@ class RunResult(NamedTuple):
     """How long the simulation took [s] (varies from run to run: not part of the metrics)."""
     diverged: SimulationDiverged | None
     """Where the run blew up, or None."""
+
+    def summary(self) -> RunSummary:
+        """This run without its log and positions."""
+        return RunSummary(self.name, self.config, self.metrics, self.wall_time_s, self.diverged)
 
     def write_csv(self, path) -> None:
         """The log as CSV, written atomically (columns of `smc-sim run`)."""
@@ -120,35 +139,78 @@ def run_controllers(
 
     A controller that diverges stops there; the others still run to the end. With `csv_dir`, each
     run's log is also written there as `<name>.csv`. With `workers` > 1 (and a platform that can
-    fork), the controllers run in that many processes at once, each simulating and writing its CSV;
-    the results are the same to the bit.
+    fork), the controllers run in that many processes at once (this one included), each simulating
+    and writing its CSV; the results are the same to the bit.
     """
+    return _run_all(config, controllers, model, metrics_from, csv_dir, workers, summaries=False)
+
+
+def write_runs(
+    config: SimConfig,
+    controllers: Sequence[ControllerName],
+    model: RobotModel | None,
+    csv_dir: Path,
+    *,
+    metrics_from: float = STEADY_STATE_FROM,
+    workers: int = 1,
+) -> list[RunSummary]:
+    """`run_controllers` for a caller that needs the CSVs in `csv_dir` and not the logs in memory
+    (`smc-sim run`): each run is summed up as its RunSummary, and a worker sends only that back
+    (the log of the letter's run is 5 MB to pickle, send and unpickle: 0.04 s)."""
+    return _run_all(config, controllers, model, metrics_from, csv_dir, workers, summaries=True)
+
+
+def _run_all(
+    config: SimConfig,
+    controllers: Sequence[ControllerName],
+    model: RobotModel | None,
+    metrics_from: float,
+    csv_dir: Path | None,
+    workers: int,
+    *,
+    summaries: bool,
+) -> list:
     model = model if model is not None else RobotModel()
     forking = workers > 1 and len(controllers) > 1 and "fork" in multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("fork") if forking else None
-    spec = (str(model.path), model.ee_frame, dict(model.lock))
-    if forking:
-        # numba's start-up (~0.3 s, loading the cached laws) here, once, while a child computes the
-        # reference (the IK, ~0.2 s); the workers forked below inherit the loaded laws.
-        with ProcessPoolExecutor(1, mp_context=context, initializer=_worker_start) as helper:
-            with _interrupts_deferred():
-                pending = helper.submit(_reference_in_worker, spec, config)
-                laws.warm_up()
-            reference = pending.result()
-    else:
+    if not forking:
+        laws.warm_up()  # the quicker start (its docstring) for a single run too
         reference = make_reference(model, config)
-    jobs = [
+        return [
+            _run_one(model, job, summaries)
+            for job in _jobs(config, controllers, reference, metrics_from, csv_dir)
+        ]
+    context = multiprocessing.get_context("fork")
+    spec = (str(model.path), model.ee_frame, dict(model.lock))
+    # numba's start-up (~0.3 s: its import, and loading the cached laws) here, once, while a child
+    # computes the reference (the IK, ~0.2 s); the workers forked below inherit the loaded laws.
+    # (Importing smc_core imports no numba, so that the child is forked without it, sooner.)
+    with ProcessPoolExecutor(1, mp_context=context, initializer=_worker_start) as helper:
+        with _interrupts_deferred():
+            pending = helper.submit(_reference_in_worker, spec, config)
+            laws.warm_up()
+        reference = pending.result()
+    first, *rest = _jobs(config, controllers, reference, metrics_from, csv_dir)
+    # This process runs the first controller itself, and workers the others meanwhile.
+    with ProcessPoolExecutor(
+        max_workers=min(workers - 1, len(rest)), mp_context=context, initializer=_worker_start
+    ) as pool:
+        with _interrupts_deferred():  # the workers fork here
+            others = [pool.submit(_run_in_worker, spec, job, summaries) for job in rest]
+        mine = _run_one(model, first, summaries)
+        return [mine, *(f.result() for f in others)]
+
+
+def _jobs(
+    config: SimConfig,
+    controllers: Sequence[ControllerName],
+    reference: Reference,
+    metrics_from: float,
+    csv_dir: Path | None,
+) -> list[tuple]:
+    return [
         (dataclasses.replace(config, controller=name), reference, metrics_from, csv_dir)
         for name in controllers
     ]
-    if forking:
-        with ProcessPoolExecutor(
-            max_workers=min(workers, len(jobs)), mp_context=context, initializer=_worker_start
-        ) as pool:
-            with _interrupts_deferred():  # the workers fork here
-                results = pool.map(_run_in_worker, [spec] * len(jobs), jobs)
-            return list(results)
-    return [_run_one(model, *job) for job in jobs]
 
 
 @contextlib.contextmanager
@@ -191,13 +253,12 @@ def _reference_in_worker(spec: tuple[str, str, dict], config: SimConfig) -> Refe
     return make_reference(_model(spec), config)
 
 
-def _run_in_worker(spec: tuple[str, str, dict], job: tuple) -> RunResult:
-    return _run_one(_model(spec), *job)
+def _run_in_worker(spec: tuple[str, str, dict], job: tuple, summary: bool) -> RunResult | RunSummary:
+    return _run_one(_model(spec), job, summary)
 
 
-def _run_one(
-    model: RobotModel, cfg: SimConfig, reference: Reference, metrics_from: float, csv_dir: Path | None
-) -> RunResult:
+def _run_one(model: RobotModel, job: tuple, summary: bool) -> RunResult | RunSummary:
+    cfg, reference, metrics_from, csv_dir = job
     sim = Simulation(cfg, model, reference)
     start = time.perf_counter()
     try:
@@ -214,4 +275,4 @@ def _run_one(
     if csv_dir is not None:
         with open(Path(csv_dir) / f"{cfg.controller}.csv", "w", newline="", encoding="utf-8") as f:
             result.write_csv_to(f)
-    return result
+    return result.summary() if summary else result

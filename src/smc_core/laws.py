@@ -20,15 +20,36 @@ step is `control`, the nominal rnea, then per plant sub-step `plant_input`, the 
 Measured with bench/bench_core.py (README "Speed"). The compiled code is cached on disk
 (`cache=True`): the first run on a machine compiles for a few seconds, later ones load it.
 
+The laws are compiled when one is first looked up (`laws.control`, say), not when this module is
+imported: importing smc_core does not import numba (0.17 s), so that `smc-sim run` can start the
+IK reference in a worker meanwhile, and commands that simulate nothing start quicker.
+
 Notation (docs/letter.md): s = e_dot + beta e with e = q - q_des; [x]^p = |x|^p sign(x).
 """
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import math
+import sys
+import threading
+from collections.abc import Callable, Iterator
+from typing import Any, TypeVar
 
 import numpy as np
-from numba import njit
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+_LAWS: dict[str, Callable[..., Any]] = {}
+"""The laws' Python source functions, by name, in the order they are defined (a law's callees
+before it). `_compile` replaces each name in this module by its numba.njit(cache=True) dispatcher."""
+
+
+def _law(fn: _F) -> _F:
+    """A compiled law: numba.njit(cache=True), applied when a law is first looked up."""
+    _LAWS[fn.__name__] = fn
+    return fn
+
 
 OBSERVER_BOUND = 1e100
 """An estimate beyond this [rad/s^2] means the observer diverged (its gains are far too high)."""
@@ -48,7 +69,7 @@ ROW_BLOCKS = ("q", "q_des", "tau", "delta", "delta_hat", "s", "tau_ext", "v", "x
 """The blocks of n values of a log row after t, in the order `observe` writes them (RunLog's)."""
 
 
-@njit(cache=True)
+@_law
 def _check(state, params, work) -> None:
     """The compiled code does not check bounds: refuse arrays of the wrong shapes here, in words."""
     n, B = state.shape[1], state.shape[2]
@@ -58,7 +79,7 @@ def _check(state, params, work) -> None:
         raise ValueError("laws: state, params and work need the same (n, B)")
 
 
-@njit(cache=True)
+@_law
 def switch(s: float, width: float, kind: float = 0.0) -> float:
     """The switching function psi(s): with kind 0, sign(s) when width == 0 (the letter's choice),
     else the boundary layer sat(s / width); kind 1, tanh(s / width); kind 2, s / (|s| + width)."""
@@ -72,7 +93,7 @@ def switch(s: float, width: float, kind: float = 0.0) -> float:
     return 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
 
 
-@njit(cache=True)
+@_law
 def psi1(e: float, alpha: float) -> float:
     """The observer's Psi1(e) = [e]^1/2 + alpha [e]^3/2 (eq. 5)."""
     m = abs(e)
@@ -80,7 +101,7 @@ def psi1(e: float, alpha: float) -> float:
     return r if e > 0.0 else (-r if e < 0.0 else 0.0)
 
 
-@njit(cache=True)
+@_law
 def psi2(e: float, alpha: float) -> float:
     """Psi2(e) = 1/2 [e]^0 + 2 alpha e + 3/2 alpha^2 [e]^2 (eq. 5; = Psi1' Psi1)."""
     m = abs(e)
@@ -88,7 +109,7 @@ def psi2(e: float, alpha: float) -> float:
     return r if e > 0.0 else (-r if e < 0.0 else 0.0)
 
 
-@njit(cache=True)
+@_law
 def control(k, ref, state, params, work):
     """Step 1, the sliding-mode laws' commanded acceleration (the torque is then rnea(q, v, a_cmd)):
 
@@ -129,7 +150,7 @@ def control(k, ref, state, params, work):
             work[QD, j, b] = q_des
 
 
-@njit(cache=True)
+@_law
 def plant_input(wave, tau, state, params, work):
     """Step 2, per sub-step: TE = (tau + tau_ext - tau_d - f_r) / (1 + u), the torque that gives the
     true q'' through the nominal aba (docs/letter.md §1), with tau_d = k_d (wave + g [q]^p),
@@ -152,7 +173,7 @@ def plant_input(wave, tau, state, params, work):
             work[TE, j, b] = (work[TAU, j, b] + work[EXT, j, b] - tau_d - friction) * params[INV_1U, j, b]
 
 
-@njit(cache=True)
+@_law
 def integrate(state, acc, h, max_speed) -> bool:
     """Step 2, per sub-step: semi-implicit Euler, v += h acc then q += h v, with the acceleration
     aba gave, (n,) or (n, B); False if some |v| reached max_speed (or is not finite)."""
@@ -171,7 +192,7 @@ def integrate(state, acc, h, max_speed) -> bool:
     return ok
 
 
-@njit(cache=True)
+@_law
 def observe(state, params, work, dt, t, row) -> bool:
     """Steps 3 and 4: the step's true lumped uncertainty into DELTA, and the observer's explicit-Euler
     step on the measured v of the step's start (eq. 4-5, with the sign of pi2 fixed):
@@ -218,6 +239,30 @@ def observe(state, params, work, dt, t, row) -> bool:
     return ok
 
 
+for _name in _LAWS:  # looked up, they are compiled (module __getattr__ below)
+    del globals()[_name]
+
+_compiling = threading.Lock()
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAWS:
+        _compile()
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _compile() -> None:
+    """Put every law's dispatcher in this module (once; numba compiles each on its first call)."""
+    with _compiling:
+        if all(name in globals() for name in _LAWS):
+            return
+        from numba import njit
+
+        for name, fn in _LAWS.items():
+            globals()[name] = njit(cache=True)(fn)
+
+
 def pack_params(columns: dict[str, np.ndarray], n: int, B: int) -> np.ndarray:
     """The params array from, per name of PARAMS, a number, n values (one per joint, the same for
     every variant) or an (n, B) array."""
@@ -243,7 +288,50 @@ def columns(x, n: int) -> np.ndarray:
 
 
 def warm_up() -> None:
-    """Load (or compile) every law now: a process that forks workers does it once, before."""
+    """Import numba and load (or compile) every law now: a process that forks workers does it
+    once, before; a single run, before it starts.
+
+    Most of it is numba's import and the set-up of its CPU target on the first call. Two things
+    are kept out of it, which together make it 0.25-0.34 s instead of 0.42-0.48 s (five runs each,
+    on the machine of README "Speed"):
+
+    - the cyclic garbage collector, paused meanwhile: numba makes some hundred thousand objects and
+      no cycles worth collecting;
+    - the import of scipy.linalg (0.1 s), which numba makes only to decide whether np.correlate and
+      np.convolve take their inner products from BLAS (`numba.np.arraymath._HAVE_BLAS`). The laws
+      use neither. In this process those two then use numba's own loop (the same sums, in another
+      order); np.dot and np.linalg in numba code still find BLAS, as they import it when compiled.
+      Where scipy.linalg or numba's target is already loaded, nothing changes.
+    """
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        _compile()
+        with _blas_check_skipped():
+            _call_every_law()
+    finally:
+        if collecting:
+            gc.enable()
+
+
+_BLAS_MODULE = "scipy.linalg.cython_blas"
+
+
+@contextlib.contextmanager
+def _blas_check_skipped() -> Iterator[None]:
+    """Make numba's start-up check for BLAS (an import of scipy.linalg.cython_blas) fail quickly."""
+    if any(name in sys.modules for name in ("numba.np.arraymath", "scipy.linalg", _BLAS_MODULE)):
+        yield
+        return
+    sys.modules[_BLAS_MODULE] = None  # type: ignore[assignment]  # import raises ModuleNotFoundError
+    try:
+        yield
+    finally:
+        if sys.modules.get(_BLAS_MODULE, 0) is None:
+            del sys.modules[_BLAS_MODULE]
+
+
+def _call_every_law() -> None:
     state, params, work = np.zeros((5, 1, 1)), params_for(1), np.zeros((WORK_ROWS, 1, 1))
     control(0, np.zeros((3, 1, 1)), state, params, work)
     plant_input(np.zeros(1), np.zeros(1), state, params, work)

@@ -110,6 +110,13 @@ class RunLog:
             self._open_cache = (rows, have)  # one assignment: another reader sees old or new
         return have[:count]
 
+    def __getstate__(self) -> dict:
+        """Pickled (a worker's log sent to its parent) without the arrays cached for readers, which
+        are as big as the log itself: half the bytes to send."""
+        state = self.__dict__.copy()
+        state["_cache"] = state["_open_cache"] = None
+        return state
+
     def __len__(self) -> int:
         blocks, rows = self._state
         return len(blocks) * CHUNK + len(rows)

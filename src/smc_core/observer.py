@@ -62,16 +62,12 @@ class ObserverGains:
 
 def psi1(eps: np.ndarray, alpha: float | np.ndarray) -> np.ndarray:
     """Psi1(eps) = [eps]^0.5 + alpha [eps]^1.5, elementwise (`laws.psi1`)."""
-    return _psi1(eps, alpha)
+    return np.vectorize(laws.psi1, otypes=[float])(eps, alpha)
 
 
 def psi2(eps: np.ndarray, alpha: float | np.ndarray) -> np.ndarray:
     """Psi2(eps) = 0.5 [eps]^0 + 2 alpha eps + 1.5 alpha^2 [eps]^2, elementwise (= Psi1' Psi1)."""
-    return _psi2(eps, alpha)
-
-
-_psi1 = np.vectorize(laws.psi1, otypes=[float])
-_psi2 = np.vectorize(laws.psi2, otypes=[float])
+    return np.vectorize(laws.psi2, otypes=[float])(eps, alpha)
 
 
 def observer_step(
