@@ -4,12 +4,24 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pickle
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from smc_core import ObserverGains, PlantSettings, SimConfig, Simulation, SmcError, SmcGains
+from smc_core import (
+    ConfigError,
+    ModelError,
+    ObserverGains,
+    PlantSettings,
+    SimConfig,
+    Simulation,
+    SimulationDiverged,
+    SmcError,
+    SmcGains,
+    TaskUnreachable,
+)
 from smc_core.plant import Disturbance
 from smc_core.trajectory import CartesianTask, JointTask
 
@@ -84,3 +96,24 @@ def test_a_short_run_with_extreme_gains_ends_or_diverges_and_logs_only_finite_nu
     except SmcError:
         assert sim.diverged is not None
     assert all(math.isfinite(x) for x in sim.log.matrix().ravel()) if len(sim.log) else True
+
+
+ERRORS = [
+    SmcError("a"),
+    ConfigError("b"),
+    ModelError("c"),
+    TaskUnreachable("d", t=21.5, point=(1.0, 0.2, 0.3)),
+    SimulationDiverged("e", t=3.0, joint=2, value=math.inf),
+]
+
+
+def _subclasses(cls: type) -> set[type]:
+    return {cls}.union(*(_subclasses(sub) for sub in cls.__subclasses__()))
+
+
+def test_every_error_crosses_a_process_boundary_whole():
+    """Workers (the reference's, a controller's, a sweep's) send errors back pickled."""
+    assert {type(e) for e in ERRORS} == _subclasses(SmcError)
+    for error in ERRORS:
+        back = pickle.loads(pickle.dumps(error))
+        assert type(back) is type(error) and str(back) == str(error) and vars(back) == vars(error)

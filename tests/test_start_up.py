@@ -10,6 +10,7 @@ import sys
 import textwrap
 
 import numpy as np
+import pytest
 
 from smc_core import RunSummary, SimConfig, run_controllers, write_runs
 from smc_core.experiment import RunResult
@@ -37,13 +38,14 @@ def test_importing_the_cli_imports_no_numba_until_a_law_is_looked_up():
     assert out.split() == ["False", "True", "True"]
 
 
-def test_warm_up_loads_the_laws_without_scipy_and_numba_code_still_finds_blas():
+def test_skip_blas_check_keeps_scipy_out_of_numbas_start_up_and_numba_code_still_finds_blas():
     out = _python(
         """
         import sys
         import numba
         import numpy as np
         from smc_core import laws
+        laws.skip_blas_check()
         laws.warm_up()
         print("scipy.linalg" in sys.modules, "scipy.linalg.cython_blas" in sys.modules)
         dot = numba.njit(lambda a, b: np.dot(a, b))
@@ -52,6 +54,20 @@ def test_warm_up_loads_the_laws_without_scipy_and_numba_code_still_finds_blas():
         """
     )
     assert out.split() == ["False", "False", "True", "True"]
+
+
+def test_warm_up_alone_leaves_numbas_blas_check_as_numba_makes_it():
+    """Only a process that asks for it (the console script) skips the check."""
+    out = _python(
+        """
+        import importlib.util
+        from smc_core import laws
+        laws.warm_up()
+        import numba.np.arraymath
+        print(numba.np.arraymath._HAVE_BLAS == (importlib.util.find_spec("scipy") is not None))
+        """
+    )
+    assert out.split() == ["True"]
 
 
 def test_parallel_runs_write_what_serial_runs_write(model, tmp_path):
@@ -72,3 +88,12 @@ def test_parallel_results_hold_the_serial_logs_to_the_bit(model):
     assert all(type(r) is RunResult for r in parallel)
     for s, p in zip(serial, parallel, strict=True):
         assert s.name == p.name and np.array_equal(s.log.matrix(), p.log.matrix())
+
+
+def test_an_unreachable_task_found_by_the_reference_worker_is_the_same_one_line_error(model, tmp_path):
+    """The IK runs in a worker when the controllers run in parallel: its error crosses back whole."""
+    from smc_core import TaskUnreachable
+
+    with pytest.raises(TaskUnreachable, match="out of reach") as caught:
+        write_runs(SimConfig(duration=200.0), ("smc", "usosmo"), model, tmp_path, workers=2)
+    assert caught.value.t > 20.0 and len(caught.value.point) == 3

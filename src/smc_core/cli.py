@@ -25,7 +25,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from . import parameters, robots, settings_file, sweep
+from . import laws, parameters, robots, settings_file, sweep
 from ._files import staged
 from .arguments import config_from_args, parser, robot_from_args, settings_from_args
 from .controllers import REGISTRY
@@ -295,14 +295,20 @@ def _make_folder(out: Path) -> None:
 
 
 def script() -> NoReturn:
-    """The console script: main(), then exit without the interpreter's last garbage collection.
+    """The console script: main() in a process that is smc-sim's alone, which it sets up for a
+    quick start and end (tests call main(), which changes neither):
 
-    That collection walks every object numba and pinocchio made (0.2 s, a sixth of a whole run,
-    measured) only to free memory the exit frees anyway; gc.freeze() takes them out of its sight.
-    The files are written and closed by then, and the interpreter's shutdown otherwise runs as usual
-    (atexit, flushing the streams). Tests call main(), which leaves the collector alone.
+    - numba's start-up skips its BLAS check (`laws.skip_blas_check`: 0.1 s);
+    - the interpreter exits without its last garbage collection, which walks every object numba
+      and pinocchio made (0.2 s, a sixth of a whole run, measured) only to free memory the exit
+      frees anyway: gc.freeze() takes them out of its sight. The files are written and closed by
+      then, and the shutdown otherwise runs as usual (atexit, flushing the streams).
     """
+    laws.skip_blas_check()
     code = main()
+    # Done (the files are in place or untouched): a Ctrl-C now would only turn the exit code into
+    # death by SIGINT, with no message.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     gc.freeze()
     sys.exit(code)
 

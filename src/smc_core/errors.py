@@ -25,6 +25,13 @@ class TaskUnreachable(SmcError):
         self.point = point
         """That point, in the world frame [m]."""
 
+    def __reduce__(self):  # picklable (keyword-only arguments): it crosses process boundaries
+        return (_unreachable, (str(self), self.t, self.point))
+
+
+def _unreachable(message: str, t: float, point: tuple[float, float, float]) -> TaskUnreachable:
+    return TaskUnreachable(message, t=t, point=point)
+
 
 class SimulationDiverged(SmcError):
     """The closed loop left the sane region: a non-finite state, or a speed beyond the configured bound."""

@@ -16,7 +16,7 @@ import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, Literal, NamedTuple, overload
 
 import numpy as np
 
@@ -160,6 +160,32 @@ def write_runs(
     return _run_all(config, controllers, model, metrics_from, csv_dir, workers, summaries=True)
 
 
+@overload
+def _run_all(
+    config: SimConfig,
+    controllers: Sequence[ControllerName],
+    model: RobotModel | None,
+    metrics_from: float,
+    csv_dir: Path | None,
+    workers: int,
+    *,
+    summaries: Literal[False],
+) -> list[RunResult]: ...
+
+
+@overload
+def _run_all(
+    config: SimConfig,
+    controllers: Sequence[ControllerName],
+    model: RobotModel | None,
+    metrics_from: float,
+    csv_dir: Path | None,
+    workers: int,
+    *,
+    summaries: Literal[True],
+) -> list[RunSummary]: ...
+
+
 def _run_all(
     config: SimConfig,
     controllers: Sequence[ControllerName],
@@ -169,11 +195,13 @@ def _run_all(
     workers: int,
     *,
     summaries: bool,
-) -> list:
+) -> list[Any]:
+    """The runs of `run_controllers` (RunResults) or `write_runs` (`summaries`: RunSummaries)."""
     model = model if model is not None else RobotModel()
     forking = workers > 1 and len(controllers) > 1 and "fork" in multiprocessing.get_all_start_methods()
     if not forking:
-        laws.warm_up()  # the quicker start (its docstring) for a single run too
+        with _interrupts_deferred():
+            laws.warm_up()  # numba's start-up, as in the forking path
         reference = make_reference(model, config)
         return [
             _run_one(model, job, summaries)
@@ -253,11 +281,11 @@ def _reference_in_worker(spec: tuple[str, str, dict], config: SimConfig) -> Refe
     return make_reference(_model(spec), config)
 
 
-def _run_in_worker(spec: tuple[str, str, dict], job: tuple, summary: bool) -> RunResult | RunSummary:
-    return _run_one(_model(spec), job, summary)
+def _run_in_worker(spec: tuple[str, str, dict], job: tuple, summaries: bool) -> RunResult | RunSummary:
+    return _run_one(_model(spec), job, summaries)
 
 
-def _run_one(model: RobotModel, job: tuple, summary: bool) -> RunResult | RunSummary:
+def _run_one(model: RobotModel, job: tuple, summaries: bool) -> RunResult | RunSummary:
     cfg, reference, metrics_from, csv_dir = job
     sim = Simulation(cfg, model, reference)
     start = time.perf_counter()
@@ -275,4 +303,4 @@ def _run_one(model: RobotModel, job: tuple, summary: bool) -> RunResult | RunSum
     if csv_dir is not None:
         with open(Path(csv_dir) / f"{cfg.controller}.csv", "w", newline="", encoding="utf-8") as f:
             result.write_csv_to(f)
-    return result.summary() if summary else result
+    return result.summary() if summaries else result

@@ -35,7 +35,7 @@ import math
 import sys
 import threading
 from collections.abc import Callable, Iterator
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
@@ -243,13 +243,19 @@ for _name in _LAWS:  # looked up, they are compiled (module __getattr__ below)
     del globals()[_name]
 
 _compiling = threading.Lock()
+_blas_check = True  # see skip_blas_check
+
+if not TYPE_CHECKING:  # mypy checks the laws against their definitions above
+
+    def __getattr__(name: str) -> Any:
+        if name in _LAWS:
+            _compile()
+            return globals()[name]
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAWS:
-        _compile()
-        return globals()[name]
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAWS})
 
 
 def _compile() -> None:
@@ -259,8 +265,8 @@ def _compile() -> None:
             return
         from numba import njit
 
-        for name, fn in _LAWS.items():
-            globals()[name] = njit(cache=True)(fn)
+        # All at once: a law's callees are looked up in this module when it is first compiled.
+        globals().update({name: njit(cache=True)(fn) for name, fn in _LAWS.items()})
 
 
 def pack_params(columns: dict[str, np.ndarray], n: int, B: int) -> np.ndarray:
@@ -291,27 +297,37 @@ def warm_up() -> None:
     """Import numba and load (or compile) every law now: a process that forks workers does it
     once, before; a single run, before it starts.
 
-    Most of it is numba's import and the set-up of its CPU target on the first call. Two things
-    are kept out of it, which together make it 0.25-0.34 s instead of 0.42-0.48 s (five runs each,
-    on the machine of README "Speed"):
-
-    - the cyclic garbage collector, paused meanwhile: numba makes some hundred thousand objects and
-      no cycles worth collecting;
-    - the import of scipy.linalg (0.1 s), which numba makes only to decide whether np.correlate and
-      np.convolve take their inner products from BLAS (`numba.np.arraymath._HAVE_BLAS`). The laws
-      use neither. In this process those two then use numba's own loop (the same sums, in another
-      order); np.dot and np.linalg in numba code still find BLAS, as they import it when compiled.
-      Where scipy.linalg or numba's target is already loaded, nothing changes.
+    Most of it is numba's import and the set-up of its CPU target on the first call. The cyclic
+    garbage collector is paused meanwhile: numba makes some hundred thousand objects and no cycles
+    worth collecting (0.08 s of collections in a whole `smc-sim run`).
     """
     collecting = gc.isenabled()
     gc.disable()
     try:
         _compile()
-        with _blas_check_skipped():
-            _call_every_law()
+        if not _blas_check:
+            with _blas_check_skipped():
+                import numba.np.arraymath  # noqa: F401  # where numba checks for BLAS, once
+        _call_every_law()
     finally:
         if collecting:
             gc.enable()
+
+
+def skip_blas_check() -> None:
+    """Keep scipy.linalg out of numba's start-up in this process (0.1 s of a 0.9 s `smc-sim run`).
+
+    numba imports scipy.linalg when its CPU target is set up only to decide whether np.correlate
+    and np.convolve take their inner products from BLAS (`numba.np.arraymath._HAVE_BLAS`). The laws
+    use neither. After this call, `warm_up` makes that check fail quickly, and in this process
+    those two then use numba's own loop (the same sums, in another order, so the last bits may
+    differ); np.dot and np.linalg in numba code still find BLAS, as they import it when compiled.
+    For a process that runs nothing else, like the smc-sim console script (`cli.script`); call it
+    before the first law runs. Where scipy.linalg or numba's target is loaded already, it changes
+    nothing.
+    """
+    global _blas_check
+    _blas_check = False
 
 
 _BLAS_MODULE = "scipy.linalg.cython_blas"

@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import laws
 from ._files import write_atomic
 from .batch import METRIC_NAMES, BatchSimulation
 from .errors import ConfigError
@@ -204,6 +205,7 @@ def run_sweep(
     out_csv = Path(out_csv)
     own_executor = executor is None and workers > 1
     if own_executor:
+        laws.warm_up()  # once here: the workers fork with the loaded laws
         executor = ProcessPoolExecutor(max_workers=workers, initializer=exit_with_parent)
     complete = False
     partial = out_csv.with_name(out_csv.stem + ".partial.csv")
