@@ -16,7 +16,7 @@ import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Literal, NamedTuple, overload
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -160,32 +160,6 @@ def write_runs(
     return _run_all(config, controllers, model, metrics_from, csv_dir, workers, summaries=True)
 
 
-@overload
-def _run_all(
-    config: SimConfig,
-    controllers: Sequence[ControllerName],
-    model: RobotModel | None,
-    metrics_from: float,
-    csv_dir: Path | None,
-    workers: int,
-    *,
-    summaries: Literal[False],
-) -> list[RunResult]: ...
-
-
-@overload
-def _run_all(
-    config: SimConfig,
-    controllers: Sequence[ControllerName],
-    model: RobotModel | None,
-    metrics_from: float,
-    csv_dir: Path | None,
-    workers: int,
-    *,
-    summaries: Literal[True],
-) -> list[RunSummary]: ...
-
-
 def _run_all(
     config: SimConfig,
     controllers: Sequence[ControllerName],
@@ -196,7 +170,8 @@ def _run_all(
     *,
     summaries: bool,
 ) -> list[Any]:
-    """The runs of `run_controllers` (RunResults) or `write_runs` (`summaries`: RunSummaries)."""
+    """The runs of `run_controllers` (RunResults) or `write_runs` (`summaries`: RunSummaries); their
+    declared return types are what the callers check."""
     model = model if model is not None else RobotModel()
     forking = workers > 1 and len(controllers) > 1 and "fork" in multiprocessing.get_all_start_methods()
     if not forking:

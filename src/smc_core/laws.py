@@ -41,8 +41,8 @@ import numpy as np
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 _LAWS: dict[str, Callable[..., Any]] = {}
-"""The laws' Python source functions, by name, in the order they are defined (a law's callees
-before it). `_compile` replaces each name in this module by its numba.njit(cache=True) dispatcher."""
+"""The laws' Python source functions, by name. `_compile` replaces each name in this module by its
+numba.njit(cache=True) dispatcher."""
 
 
 def _law(fn: _F) -> _F:
