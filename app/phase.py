@@ -24,7 +24,7 @@ import viser
 from smc_core import REGISTRY
 from smc_core.live import LiveSnapshot
 
-from .plots import FONT_PX, RETIRE_AFTER, SUPERSCRIPTS
+from .plots import FONT_PX, RETIRE_AFTER, SUPERSCRIPTS, rgba
 
 CORE = 1e-6
 """The linear core of the symlog scale [rad]."""
@@ -149,8 +149,8 @@ class PhasePlane:
                     {
                         "label": f"{REGISTRY[name].short}" if i == len(AGES) - 1 else "",
                         "stroke": "rgba(0,0,0,0)",
-                        "points": {"show": True, "size": 4 + 2 * i, "stroke": _rgba(color, alpha),
-                                   "fill": _rgba(color, alpha), "width": 0.5},
+                        "points": {"show": True, "size": 4 + 2 * i, "stroke": rgba(color, alpha),
+                                   "fill": rgba(color, alpha), "width": 0.5},
                     }
                 )  # fmt: skip
             series.append(
@@ -253,8 +253,3 @@ class PhasePlane:
         x, series = scatter(trails, lines)
         assert self.handle is not None
         self.handle.data = (x, *series)
-
-
-def _rgba(color: str, alpha: float) -> str:
-    r, g, b = int(color[1:3], 16), int(color[3:5], 16), int(color[5:7], 16)
-    return f"rgba({r},{g},{b},{alpha})"

@@ -21,6 +21,8 @@ import viser
 from smc_core import REGISTRY
 from smc_core.live import LiveSnapshot
 
+from .page_script import page_script_html
+
 JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
 NAMES = {name: c.short for name, c in REGISTRY.items()}
 DASH = {"smc": [7, 4], "usosmo": None, "sta": [2, 3]}
@@ -97,7 +99,7 @@ def style_html(presenter: bool) -> str:
         ".uplot .u-legend .u-series{margin-right:0.45em !important}"
         # The time at the cursor is on the x axis already: the legend keeps its row for the series.
         ".uplot .u-legend.u-live .u-series:first-child{display:none !important}"
-        "</style>"
+        "</style>" + page_script_html()
     )
 
 
@@ -110,6 +112,8 @@ class _Layout:
     width: int
     pinned: tuple[str, ...] = ()
     """The controllers whose pinned run is drawn faintly in the τ and error charts."""
+    banded: bool = False
+    """Whether a bucket holds more than one sample (each signal is drawn as a band and a line)."""
 
 
 class Plots:
@@ -180,40 +184,36 @@ class Plots:
         observer_run = "usosmo" if "usosmo" in names else names[0]
         passive = "" if observer_run == "usosmo" else ": the observer runs passively, not used by the SMC"
 
-        def series(label, color, **style):
-            return {"label": label, "stroke": color, "width": 1.5, **style}
-
         def sub(j: int) -> str:
             return str(j + 1).translate(SUBSCRIPTS)
 
-        t = {"label": "t [s]"}
-        delta = [t]
-        estimate = [t]
+        delta, estimate = _Chart(layout.banded), _Chart(layout.banded)
         for j in joints:
             c = JOINT_COLORS[j % 7]
-            delta += [series(f"δ{sub(j)}", c, width=4, alpha=0.35), series(f"δ̂{sub(j)}", c, dash=[6, 3])]
-            estimate.append(series(f"joint {j + 1}", c))
-        tau, error = [t], [t]
+            delta.signal(f"δ{sub(j)}", c, width=4, alpha=0.35)
+            delta.signal(f"δ̂{sub(j)}", c, dash=[6, 3])
+            estimate.signal(f"joint {j + 1}", c, log10=("rad/s²", ESTIMATE_DECADES))
+        tau, error = _Chart(layout.banded), _Chart(layout.banded)
         for name in names:
             for i, j in enumerate(joints):
                 # The controller is named once, at the first of its series: "SMC τ₁ τ₂ τ₃ USOSMO τ₁ …".
                 who = f"{NAMES[name]} " if i == 0 else ""
-                style = {"dash": DASH[name]} if DASH[name] else {}
-                tau.append(series(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **style))
-                error.append(series(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], **style))
+                style: dict[str, Any] = {"dash": DASH[name]} if DASH[name] else {}
+                tau.signal(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **style)
+                error.signal(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], log10=("rad", ERROR_DECADES), **style)
         for name in layout.pinned:  # the pinned run: wide, pale, under the same colours
             for i, j in enumerate(joints):
                 who = f"pinned {NAMES[name]} " if i == 0 else ""
-                pale = {"width": 5, "alpha": 0.25}
-                tau.append(series(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **pale))
-                error.append(series(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], **pale))
+                pale: dict[str, Any] = {"width": 5, "alpha": 0.25, "band_alpha": 0.1}
+                tau.signal(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **pale)
+                error.signal(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], log10=("rad", ERROR_DECADES), **pale)
         # One cursor for all the charts (uPlot's cursor sync): the values at one instant, everywhere.
         # Values at the cursor, unless that would wrap the legend: then the legend only names its
         # series (choose a joint for values).
         width = layout.width - 40
 
-        def legend(entries) -> dict:
-            return {"show": True, "live": legend_width(entries[1:], px, live=True) <= width}
+        def legend(chart: _Chart) -> dict:
+            return {"show": True, "live": legend_width(chart.lines, px, live=True) <= width}
 
         common = {
             "aspect": 2.6 if view.presenter else 3.6,
@@ -231,46 +231,37 @@ class Plots:
 
         est_scale, est_axis = log_axis(ESTIMATE_DECADES, font, y_size)
         err_scale, err_axis = log_axis(ERROR_DECADES, font, y_size)
-        x = np.zeros(2)
         pinned_note = "; pale: the pinned run" if layout.pinned else ""
-        charts: dict[str, dict[str, Any]] = {
-            "delta": dict(
-                data=(x,) * len(delta),
-                series=tuple(delta),
-                title=f"δ̂ (dashed) against true δ [rad/s²]{passive or ', USOSMO-SMC run'}",
-                scales={**xscale, "y": linear(0)},
-                axes=(x_axis, y_axis),
-                legend=legend(delta),
-                **common,
+        band_note = "; bands: each bucket's range" if layout.banded else ""
+        specs = {
+            "delta": (
+                delta,
+                f"δ̂ (dashed) against true δ [rad/s²]{passive or ', USOSMO-SMC run'}",
+                linear(0),
+                y_axis,
             ),
-            "estimate": dict(
-                data=(x,) * len(estimate),
-                series=tuple(estimate),
-                title=f"Observer error |δ − δ̂| [rad/s²], log scale{passive}",
-                scales={**xscale, "y": est_scale},
-                axes=(x_axis, est_axis),
-                legend=legend(estimate),
-                **common,
+            "estimate": (
+                estimate,
+                f"Observer error |δ − δ̂| [rad/s²], log scale{passive}",
+                est_scale,
+                est_axis,
             ),
-            "tau": dict(
-                data=(x,) * len(tau),
-                series=tuple(tau),
-                title="Torques τ [N m]" + _styles(names) + pinned_note,
-                scales={**xscale, "y": linear(1)},
-                axes=(x_axis, y_axis),
-                legend=legend(tau),
-                **common,
-            ),
-            "error": dict(
-                data=(x,) * len(error),
-                series=tuple(error),
-                title="Tracking error |φ − φ_d| [rad], log scale" + pinned_note,
-                scales={**xscale, "y": err_scale},
-                axes=(x_axis, err_axis),
-                legend=legend(error),
-                **common,
-            ),
+            "tau": (tau, "Torques τ [N m]" + _styles(names) + pinned_note + band_note, linear(1), y_axis),
+            "error": (error, "Tracking error |φ − φ_d| [rad], log scale" + pinned_note, err_scale, err_axis),
         }
+        charts: dict[str, dict[str, Any]] = {}
+        for key, (chart, title, yscale, axis) in specs.items():
+            series = chart.series()
+            charts[key] = dict(
+                data=(np.zeros(2),) * len(series),
+                series=series,
+                bands=chart.bands() or None,
+                title=title,
+                scales={**xscale, "y": yscale},
+                axes=(x_axis, axis),
+                legend=legend(chart),
+                **common,
+            )
         # New charts replace the old ones, which are hidden now and removed a moment later: a chart
         # removed at once can still be sent an update already on its way (the page reports an
         # error), and one reshaped in place keeps the old one's x range (viser's client).
@@ -296,6 +287,7 @@ class Plots:
             return
         names = tuple(r.name for r in snap.runs)
         n = runs[0].window["delta"].shape[1]
+        banded = any(int(r.window["stride"]) > 1 for r in runs)
         with self._lock:
             view = self._view
             if view.joint is not None and view.joint >= n:
@@ -303,41 +295,127 @@ class Plots:
             if view.hold and self._held is None:
                 self._held = self._ranges
             pinned = tuple(r.name for r in runs if r.pinned is not None)
-            layout = _Layout(names, n, view, self._held if view.hold else None, self.width, pinned)
+            layout = _Layout(names, n, view, self._held if view.hold else None, self.width, pinned, banded)
             self.stale = False
         if self._layout != layout:
             self._build(layout)
             self._layout = layout
             self.note.visible = False
-        joints = range(n) if view.joint is None else [view.joint]
+        joints = list(range(n) if view.joint is None else [view.joint])
         by_name = {r.name: r for r in runs}
         obs = by_name.get(self._observer_run, runs[0])
         # All charts share the time axis of the shortest window, so their series have one length.
         m = min(len(r.window["t"]) for r in runs)
         t = obs.window["t"][-m:]
+
+        def part(window: dict[str, np.ndarray] | None, key: str, log10=None) -> list[Signal]:
+            """The signal `key` of each shown joint: (mean, lo, hi) over the last m buckets."""
+            out = []
+            for j in joints:
+                if window is None:
+                    zero = np.zeros(m)
+                    out.append((zero, zero, zero))
+                    continue
+                columns = (window[key][-m:, j], window[f"{key}_lo"][-m:, j], window[f"{key}_hi"][-m:, j])
+                if log10:
+                    columns = (
+                        log10_clipped(columns[0], log10),
+                        log10_clipped(columns[1], log10),
+                        log10_clipped(columns[2], log10),
+                    )
+                out.append(columns)
+            return out
+
+        delta, estimate, tau, err = [], [], [], []
         w = obs.window
-        delta, estimate = [], []
-        for j in joints:
-            delta += [w["delta"][-m:, j], w["delta_hat"][-m:, j]]
-            estimate.append(log10_clipped(w["estimation_error"][-m:, j], ESTIMATE_DECADES))
-        tau, err = [], []
+        for a, b in zip(part(w, "delta"), part(w, "delta_hat")):
+            delta += [a, b]
+        estimate = part(w, "estimation_error", ESTIMATE_DECADES)
         for name in names:
             r = by_name.get(name)
-            for j in joints:
-                tau.append(r.window["tau"][-m:, j] if r else np.zeros(m))
-                err.append(log10_clipped(r.window["error"][-m:, j], ERROR_DECADES) if r else np.zeros(m))
-        self._ranges = (_padded(delta), _padded(tau))
+            tau += part(r.window if r else None, "tau")
+            err += part(r.window if r else None, "error", ERROR_DECADES)
+        self._ranges = (_padded([x for s in delta for x in s[1:]]), _padded([x for s in tau for x in s[1:]]))
         for name in layout.pinned:
             pin = by_name[name].pinned
             assert pin is not None
-            for j in joints:
-                tau.append(pin["tau"][-m:, j])
-                err.append(log10_clipped(pin["error"][-m:, j], ERROR_DECADES))
+            tau += part(pin, "tau")
+            err += part(pin, "error", ERROR_DECADES)
         with self._server.atomic():
-            self.handles["delta"].data = (t, *delta)
-            self.handles["estimate"].data = (t, *estimate)
-            self.handles["tau"].data = (t, *tau)
-            self.handles["error"].data = (t, *err)
+            for key, signals in (("delta", delta), ("estimate", estimate), ("tau", tau), ("error", err)):
+                self.handles[key].data = _data(t, signals, banded, stairs=key == "tau")
+
+
+Signal = tuple[Any, Any, Any]
+"""One signal of a chart over the window's buckets: (mean, minimum, maximum)."""
+
+
+class _Chart:
+    """The series of one chart: for each signal its line and, when the window is decimated, its band
+    (two series, min and max, with uPlot's band fill between them). Every band comes before every
+    line, so that uPlot draws the lines on top of all the bands (one controller's band never hides
+    another's line)."""
+
+    def __init__(self, banded: bool) -> None:
+        self.banded = banded
+        self.lines: list[dict] = []
+        self._fills: list[str] = []
+
+    def signal(
+        self,
+        label: str,
+        color: str,
+        *,
+        width: float = 1.5,
+        alpha: float = 1.0,
+        band_alpha: float = 0.28,
+        log10: tuple[str, tuple[int, int]] | None = None,
+        **style,
+    ) -> None:
+        line = {"label": label, "stroke": color, "width": width, **style}
+        if alpha != 1.0:
+            line["alpha"] = alpha
+        if log10:  # the page script shows 10^value in this unit at the cursor (app/page_script.py)
+            line.update(smcLog10=log10[0], smcFloor=log10[1][0], smcCeil=log10[1][1])
+        self.lines.append(line)
+        self._fills.append(rgba(color, band_alpha))
+
+    def series(self) -> tuple[dict, ...]:
+        out: list[dict] = [{"label": "t [s]"}]
+        if self.banded:
+            for fill in self._fills:
+                # The page script hides a band's edges from the legend (it names only the lines).
+                edge = {"label": "band", "stroke": fill, "width": 0.5, "points": {"show": False}}
+                edge["smcBand"] = True
+                out += [dict(edge), dict(edge)]  # the bucket's max, then its min
+        return (*out, *self.lines)
+
+    def bands(self) -> list[dict]:
+        """uPlot bands: fill between series 2k+1 (max) and 2k+2 (min)."""
+        if not self.banded:
+            return []
+        return [{"series": [2 * k + 1, 2 * k + 2], "fill": fill} for k, fill in enumerate(self._fills)]
+
+
+def _data(t: np.ndarray, signals: list[Signal], banded: bool, *, stairs: bool) -> tuple[np.ndarray, ...]:
+    """A chart's data tuple in `_Chart.series` order. At full rate (not banded) a chart of held
+    values (the torque is held over each control period) is drawn as stairs: each sample twice, at
+    its instant and just before the next, so that zooming in shows the steps a scope shows."""
+    if banded:
+        columns = [c for s in signals for c in (s[2], s[1])] + [s[0] for s in signals]
+        return (t, *(c.astype(np.float32) for c in columns))
+    lines = [s[0] for s in signals]
+    if stairs and len(t) >= 2:
+        before_next = t[1:] - 1e-3 * np.diff(t)
+        t = np.r_[np.column_stack([t[:-1], before_next]).ravel(), t[-1]]
+        lines = [np.r_[np.repeat(c[:-1], 2), c[-1]] for c in lines]
+    return (t, *(c.astype(np.float32) for c in lines))
+
+
+def rgba(color: str, alpha: float) -> str:
+    """#rrggbb and an opacity as a CSS rgba()."""
+    r, g, b = (int(color[i : i + 2], 16) for i in (1, 3, 5))
+    return f"rgba({r},{g},{b},{alpha:g})"
 
 
 def _styles(names: tuple[str, ...]) -> str:

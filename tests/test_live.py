@@ -212,8 +212,9 @@ def test_a_slow_reference_does_not_block_the_simulation_thread(model, monkeypatc
 
 
 def test_plot_windows_keep_the_chattering_band_and_the_switching_rate_is_live(paused):
-    """After 2 s of the SMC, the plotted torque window holds the log's min and max over its span,
-    in at most plot_points rows; a 0.1 s window is every sample; s switches hundreds of times a second."""
+    """After 2 s of the SMC, the plotted torque window's band holds the log's min and max over its
+    span, in at most plot_points buckets; a 0.1 s window is every sample; s switches hundreds of
+    times a second."""
     settings = LiveSettings(mode="smc", config=SHORT)
     paused.submit(Apply(settings))
     paused.submit(Step(2000))
@@ -221,21 +222,39 @@ def test_plot_windows_keep_the_chattering_band_and_the_switching_rate_is_live(pa
         lambda: paused.snapshot().runs and paused.snapshot().runs[0].state.step == 2000 and paused.snapshot()
     )
     window = snap.runs[0].window
-    log = paused._sims[0].log
-    span = (log.array("t") >= window["t"][0]) & (log.array("t") <= window["t"][-1])  # whole buckets
+    log = paused.export_logs()[0]
+    first = int(round(window["t"][0] / SHORT.dt)) - int(window["stride"]) + 1  # its first bucket's start
+    span = (log.array("t") >= first * SHORT.dt - 1e-9) & (log.array("t") <= window["t"][-1] + 1e-9)
     sim_tau = log.array("tau")[span]
-    assert np.array_equal(window["tau"].max(axis=0), sim_tau.max(axis=0))
-    assert np.array_equal(window["tau"].min(axis=0), sim_tau.min(axis=0))
+    assert int(window["stride"]) > 1
+    assert np.array_equal(window["tau_hi"].max(axis=0), sim_tau.max(axis=0))
+    assert np.array_equal(window["tau_lo"].min(axis=0), sim_tau.min(axis=0))
     # The observer's error is decimated as a distance: its peak is the log's, not one of the
     # decimated δ and δ̂ (whose buckets keep their own extremes, not their difference's).
     sim_miss = np.abs(log.array("delta") - log.array("delta_hat"))[span]
-    assert np.array_equal(window["estimation_error"].max(axis=0), sim_miss.max(axis=0))
-    assert len(window["t"]) <= 152 and np.all(np.diff(window["t"]) > 0)
+    assert np.array_equal(window["estimation_error_hi"].max(axis=0), sim_miss.max(axis=0))
+    assert len(window["t"]) <= 150 and np.all(np.diff(window["t"]) > 0)
     assert min(snap.runs[0].metrics["switch_rate"]) > 100.0
     short = dataclasses.replace(settings, plot_window=0.1)
     paused.submit(Apply(short))
     snap = wait_for(lambda: paused.snapshot().settings == short and paused.snapshot())
     assert len(snap.runs[0].window["t"]) == 100  # every sample of the last 0.1 s at 1 ms
+    assert int(snap.runs[0].window["stride"]) == 1
+
+
+def test_the_first_second_of_a_window_is_cut_for_one_second(model):
+    """A 5 s window over a run that has gone 1 s has buckets sized for that second (8 steps at
+    150 buckets), not for five (64): the reaching phase is drawn at the resolution it allows."""
+    from smc_core.live.windows import PlotWindows
+
+    sim = Simulation(SimConfig(duration=5.0, dt=1e-3), model)
+    windows = PlotWindows(150)
+    sim.advance(1000)
+    early = windows.window("usosmo", sim.log, 5.0, 1e-3)
+    sim.advance(4000)
+    late = windows.window("usosmo", sim.log, 5.0, 1e-3)
+    assert int(early["stride"]) == 8 and 100 <= len(early["t"]) <= 150
+    assert int(late["stride"]) == 64 and len(late["t"]) <= 150
 
 
 def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
@@ -247,19 +266,20 @@ def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
     config = SimConfig(duration=20.0, dt=1e-3)
     windows = PlotWindows(150)
     sim = Simulation(config, model)
-    stride = -(-20_000 // 75)  # 20 s at 1 ms in buckets for 150 points
     for steps in (3000, 5000, 4100, 7000):
         sim.advance(steps)
         window = windows.window("usosmo", sim.log, 20.0, config.dt)
+        stride = int(window["stride"])
         rows = sim.log.matrix()
-        start = round(window["t"][0] / config.dt)
-        t, columns = envelope(
+        start = round(window["t"][0] / config.dt) - stride + 1
+        env = envelope(
             np.arange(start, len(rows)), rows[start:, 0], plot_columns(sim.log, rows[start:]), stride
         )
-        assert np.array_equal(window["t"], t)
-        assert np.array_equal(window["tau"], columns[:, 6:9])
-        assert np.array_equal(window["error"], columns[:, 9:12])
-        assert np.array_equal(window["estimation_error"], columns[:, 12:])
+        assert np.array_equal(window["t"], env.t)
+        assert np.array_equal(window["tau"], env.mean[:, 6:9])
+        assert np.array_equal(window["tau_lo"], env.lo[:, 6:9])
+        assert np.array_equal(window["error_hi"], env.hi[:, 9:12])
+        assert np.array_equal(window["estimation_error"], env.mean[:, 12:])
 
 
 def test_all_three_controllers_run_side_by_side(paused):

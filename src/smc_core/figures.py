@@ -104,7 +104,15 @@ def figure_torques(results: list[RunResult], path: Path) -> None:
     for r in results:
         t, tau = r.log.array("t"), r.log.array("tau")
         for j, ax in enumerate(np.atleast_1d(axes)):
-            ax.plot(t, tau[:, j], color=COLORS[r.name], lw=0.6, alpha=0.85, label=LABELS[r.name])
+            ax.plot(
+                t,
+                tau[:, j],
+                color=COLORS[r.name],
+                lw=0.6,
+                alpha=0.85,
+                label=LABELS[r.name],
+                zorder=_z(r.name),
+            )
     for j, ax in enumerate(np.atleast_1d(axes)):
         ax.set_ylabel(f"tau {j + 1} [N m]")
         ax.grid(alpha=0.3)
@@ -113,6 +121,12 @@ def figure_torques(results: list[RunResult], path: Path) -> None:
     fig.suptitle("Fig. 6: control torques")
     _save(fig, path)
     plt.close(fig)
+
+
+def _z(controller: str) -> float:
+    """Drawing order: the SMC's switching fills a band that would hide the smoother laws' lines
+    drawn under it, so it goes below them."""
+    return 1.5 if controller == "smc" else 2.5
 
 
 JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
@@ -141,9 +155,10 @@ def window_figure(logs: list[RunLog], t0: float, t1: float, dt: float, *, title:
                 error = np.abs(rows[keep, c("delta")][:, j] - rows[keep, c("delta_hat")][:, j])
                 a_est.semilogy(t, np.maximum(error, 1e-12), color=color, lw=0.8)
             label = f"{REGISTRY[log.controller].short} joint {j + 1}"
-            a_tau.plot(t, rows[keep, c("tau")][:, j], color=color, lw=0.8, ls=style, label=label)
+            z = _z(log.controller)
+            a_tau.plot(t, rows[keep, c("tau")][:, j], color=color, lw=0.8, ls=style, label=label, zorder=z)
             e = np.abs(rows[keep, c("q")][:, j] - rows[keep, c("q_des")][:, j])
-            a_err.semilogy(t, np.maximum(e, 1e-12), color=color, lw=0.8, ls=style)
+            a_err.semilogy(t, np.maximum(e, 1e-12), color=color, lw=0.8, ls=style, zorder=z)
     passive = "" if observer.controller == "usosmo" else " (observer beside the SMC, unused)"
     a_delta.set_title(f"δ̂ (dashed) against true δ [rad/s²]{passive}")
     a_est.set_title("observer error |δ − δ̂| [rad/s²]")

@@ -471,36 +471,101 @@ def _viser_version() -> str:
     return viser.__version__
 
 
-def test_the_torque_plot_shows_the_smc_chattering_band_as_logged(restore):
-    """Paused, the plotted SMC torque's min and max per joint equal the log's over the plotted span
-    (the envelope keeps each bucket's extremes: the band does not alias into a slow square wave)."""
+def test_the_torque_plot_draws_the_smc_switching_as_a_band_of_each_buckets_extremes(restore):
+    """At the 5 s window, paused after 3 s: each SMC torque is a band (uPlot's band fill between two
+    series) whose edges at every bucket equal the log's min and max over that bucket's control steps,
+    and the line on it (the bucket's mean) lies inside the band; never one polyline through min and
+    max. The band is wide (the SMC switches every step) and the lines come after every band."""
     from smc_core.live import Pause
 
     ui = restore
-    ui.wait_snapshot(lambda s: s.status == "running" and s.t > 2.0, timeout=15.0, what="2 s of run")
+    ui.wait_snapshot(lambda s: s.status == "running" and s.t > 3.0, timeout=30.0, what="3 s of run")
     ui.dash.live.submit(Pause())
     snap = ui.wait_snapshot(lambda s: s.status == "paused", timeout=10.0, what="paused")
-    stats = ui.wait_js(
+    chart = ui.wait_js(
         """(H, t) => {
           const e = H.chart("Torques"); if (!e) return null;
-          const d = e.chart.data, x = d[0];
-          if (Math.abs(x[x.length - 1] - t) > 0.0015) return null;  // the log's last row is t - dt
-          const out = {x0: x[0], x1: x[x.length - 1], lo: [], hi: []};
-          for (let i = 1; i < d.length; i++) {
-            if (!e.chart.series[i].dash) continue;  // SMC's series are the dashed ones
-            out.lo.push(Math.min(...d[i])); out.hi.push(Math.max(...d[i]));
-          }
-          return out;
+          const u = e.chart, x = u.data[0];
+          if (!u.bands || !u.bands.length || Math.abs(x[x.length - 1] - t) > 0.0015) return null;
+          const arr = (a) => Array.from(a);
+          return {x: arr(x), bands: u.bands.map((b) => [arr(u.data[b.series[0]]), arr(u.data[b.series[1]])]),
+                  lines: u.series.map((s, i) => [s.label, i]).filter(([l]) => l !== "band" && l !== "t [s]")
+                           .map(([l, i]) => [l, arr(u.data[i])]),
+                  firstLine: u.series.findIndex((s, i) => i > 0 && s.label !== "band"),
+                  lastBand: Math.max(...u.bands.map((b) => Math.max(...b.series)))};
         }""",
         snap.t,
-        timeout=10.0,
+        timeout=15.0,
     )
-    sim = next(s for s in ui.dash.live._sims if s.config.controller == "smc")
-    t, tau = sim.log.array("t"), sim.log.array("tau")
-    span = (t >= stats["x0"] - 1e-9) & (t <= stats["x1"] + 1e-9)
-    assert stats["lo"] == tau[span].min(axis=0).tolist()
-    assert stats["hi"] == tau[span].max(axis=0).tolist()
-    assert max(stats["hi"]) - min(stats["lo"]) > 10.0  # the band is wide: the SMC switches every step
+    log = next(r for r in ui.dash.live.export_logs() if r.controller == "smc")
+    t, tau = log.array("t"), log.array("tau")
+    x = np.array(chart["x"])
+    n = tau.shape[1]
+    assert chart["firstLine"] > chart["lastBand"]  # every line is drawn over every band
+    widths = []
+    for j in range(n):  # the SMC's bands come first: its joints in order
+        hi, lo = (np.array(v) for v in chart["bands"][j])
+        mean = np.array(chart["lines"][j][1])
+        for k in range(1, len(x)):
+            rows = (t > x[k - 1] + 1e-9) & (t <= x[k] + 1e-9)
+            assert rows.sum() > 1
+            assert lo[k] == np.float32(tau[rows, j].min()) and hi[k] == np.float32(tau[rows, j].max())
+        assert np.all(lo <= mean + 1e-3) and np.all(mean <= hi + 1e-3)
+        widths.append(float(np.median(hi - lo)))
+    assert min(widths) > 10.0, widths  # a band tens of N m wide, not a line
+
+
+def test_the_log_charts_legends_show_values_in_their_units(restore):
+    """Hovering the tracking-error chart of joint 3, its legend reads each controller's |e₃| as
+    m.m·10ⁿ rad, the value the chart plots as log₁₀ (never the exponent -3.67 as if it were the
+    error)."""
+    from smc_core.live import Pause
+
+    ui = restore
+    ui.dash.joint.value = ui.dash.joint.options[3]  # one joint: the legend has room for values
+    ui.wait_snapshot(lambda s: s.status == "running" and s.t > 1.5, timeout=30.0, what="1.5 s of run")
+    ui.dash.live.submit(Pause())
+    ui.wait_snapshot(lambda s: s.status == "paused", timeout=10.0, what="paused")
+    shown = ui.wait_js(
+        """(H) => {
+          const e = H.chart("Tracking error"); if (!e) return null;
+          const u = e.chart, i = Math.floor(u.data[0].length / 2);
+          u.setCursor({left: u.valToPos(u.data[0][i], "x"), top: 10});
+          const rows = Array.from(u.root.querySelectorAll(".u-legend .u-series"))
+            .filter((r) => r.style.display !== "none" && r.querySelector(".u-label")?.textContent !== "t [s]");
+          const values = rows.map((r) => r.querySelector(".u-value")?.textContent || "");
+          if (!values.length || values.some((v) => v === "" || v === "--")) return null;
+          const plotted = u.series.map((s, k) => [s.label, k]).filter(([l]) => l !== "band" && l !== "t [s]")
+            .map(([_, k]) => u.data[k][u.cursor.idx]);
+          return u.cursor.idx == null ? null : {values, plotted};
+        }""",
+        timeout=15.0,
+    )
+    assert shown["values"] and len(shown["values"]) == len(shown["plotted"])
+    superscript = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
+    for text, plotted in zip(shown["values"], shown["plotted"]):
+        match = re.fullmatch(r"(\d\.\d)·10([⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+) rad", text)
+        assert match, text
+        value = float(match[1]) * 10.0 ** int(match[2].translate(superscript))
+        assert value == pytest.approx(10.0**plotted, rel=0.06), (text, plotted)
+
+
+def test_the_phase_plane_has_ticks_the_first_time_its_tab_opens(restore):
+    """The phase plane is built while its tab is hidden; when the tab is first opened, both its axes
+    carry tick labels (uPlot computed them at size 0 and showed none until a resize)."""
+    ui = restore
+    ui.wait_snapshot(lambda s: s.t > 0.5, timeout=30.0, what="the run going")
+    ui.select_tab("Phase plane")
+    try:
+        labels = ui.wait_js(
+            """(H) => { const e = H.chart("Phase plane"); if (!e || !e.chart.root.offsetWidth) return null;
+                 const v = e.chart.axes.map((a) => (a._values || []).filter((x) => x !== "" && x != null));
+                 return v.length >= 2 && v[0].length >= 3 && v[1].length >= 3 ? v : null; }""",
+            timeout=15.0,
+        )
+    finally:
+        ui.select_tab("Live plots")
+    assert all(len(axis) >= 3 for axis in labels)
 
 
 def test_the_plots_share_one_cursor(ui):

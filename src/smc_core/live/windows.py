@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..decimate import Fragments, fragments, merge
+from ..decimate import Envelope, Fragments, bucket_stride, envelope, fragments, merge
 from ..log import CHUNK, RunLog
 from ..metrics import (
     REACH_THRESHOLD,
@@ -15,20 +15,25 @@ from ..metrics import (
     total_variation_per_second,
 )
 
+SIGNALS = ("delta", "delta_hat", "tau", "error", "estimation_error")
+"""The signals of a plot window, in the order of `plot_columns`."""
+
 
 class PlotWindows:
-    """The plot window of each controller's log, in at most about `points` rows.
+    """The plot window of each controller's log, in at most `points` buckets.
 
-    Decimated by envelope (each bucket's min and max, buckets anchored to the step index), so that
-    switching at every step shows as the band it fills; a window of at most `points` steps is every
-    sample. The buckets of a log's packed blocks are computed once and kept (a 20 s window at 0.1 ms
-    is 200 000 rows: only the open rows are reduced at each redraw); the window starts at a whole
-    bucket. Used by the simulation thread only.
+    Decimated by envelope (each bucket's min, max and last value, buckets anchored to the step
+    index), so that switching at every step shows as the band it fills. The stride is the power of
+    two that fits the rows the window holds (`decimate.bucket_stride`): a window of at most `points`
+    steps, and so the first steps of every run, is every sample, and the first second of a 5 s window
+    is drawn at the resolution of one second, not of five. The buckets of a log's packed blocks are
+    computed once and kept (a 20 s window at 0.1 ms is 200 000 rows: only the open rows are reduced
+    at each redraw); the window starts at a whole bucket. Used by the simulation thread only.
     """
 
     def __init__(self, points: int) -> None:
         self.points = points
-        """About how many rows a window has at most."""
+        """How many buckets a window has at most."""
         self._cache: dict[str, tuple[RunLog, int, dict[int, Fragments]]] = {}
         """Per name: the log (the object itself: an id() can be reused by the next log), the stride,
         and the buckets of each of its packed blocks."""
@@ -41,19 +46,21 @@ class PlotWindows:
         self, name: str, log: RunLog, seconds: float, dt: float, end: int | None = None
     ) -> dict[str, np.ndarray]:
         """The `seconds` of `log` (controller `name`, control period `dt`) that end at row `end`
-        (exclusive; None: the newest): t, delta, delta_hat, tau, error (|q - q_des|) and
-        estimation_error (|delta - delta_hat|)."""
+        (exclusive; None: the newest). Keys: t (each bucket's last instant), stride (0-d: control
+        steps per bucket) and, per signal of SIGNALS (delta, delta_hat, tau, error = |q - q_des| and
+        estimation_error = |delta - delta_hat|), its mean per bucket and `<signal>_lo`,
+        `<signal>_hi`, the bucket's minimum and maximum (equal to it where the stride is 1)."""
         n = log.n
+        blocks, open_rows = log.pieces()
+        total = len(blocks) * CHUNK + len(open_rows)
+        if end is not None:
+            total = min(total, end)
         count = max(1, round(seconds / dt))
-        stride = 1 if count <= self.points else -(-count // (self.points // 2))
+        stride = bucket_stride(min(count, max(total, 1)), self.points)
         if stride == 1:
             rows = _rows(log, count, end)
-            t, columns = rows[:, 0], plot_columns(log, rows)
+            env = envelope(np.arange(len(rows)), rows[:, 0], plot_columns(log, rows), 1)
         else:
-            blocks, open_rows = log.pieces()
-            total = len(blocks) * CHUNK + len(open_rows)
-            if end is not None:
-                total = min(total, end)
             first_bucket = max(0, total - count) // stride
             owner, owner_stride, cache = self._cache.get(name, (None, 0, {}))
             if owner is not log or owner_stride != stride:  # a new log (reset, restart), another size
@@ -76,15 +83,13 @@ class PlotWindows:
             keep = [
                 p._replace(**{f: getattr(p, f)[p.bucket >= first_bucket] for f in p._fields}) for p in parts
             ]
-            t, columns = merge(keep) if keep else (np.empty(0), np.empty((0, 5 * n)))
-        return {
-            "t": t,
-            "delta": columns[:, :n],
-            "delta_hat": columns[:, n : 2 * n],
-            "tau": columns[:, 2 * n : 3 * n],
-            "error": columns[:, 3 * n : 4 * n],
-            "estimation_error": columns[:, 4 * n :],
-        }
+            empty = np.empty((0, 5 * n))
+            env = merge(keep) if keep else Envelope(np.empty(0), empty, empty, empty)
+        out: dict[str, np.ndarray] = {"t": env.t, "stride": np.array(stride)}
+        for i, key in enumerate(SIGNALS):
+            part = env.take(slice(i * n, (i + 1) * n))
+            out[key], out[f"{key}_lo"], out[f"{key}_hi"] = part.mean, part.lo, part.hi
+        return out
 
 
 def aligned(t: np.ndarray, other: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -93,9 +98,9 @@ def aligned(t: np.ndarray, other: dict[str, np.ndarray]) -> dict[str, np.ndarray
     t_other = other["t"]
     idx = np.minimum(np.searchsorted(t_other, t), max(len(t_other) - 1, 0))
     ok = (idx < len(t_other)) & (t_other[idx] == t) if len(t_other) else np.zeros(len(t), bool)
-    out = {"t": t}
+    out = {"t": t, "stride": other.get("stride", np.array(1))}
     for key, values in other.items():
-        if key == "t":
+        if values.ndim != 2:
             continue
         column = np.full((len(t), values.shape[1]), np.nan)
         column[ok] = values[idx[ok]]

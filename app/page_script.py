@@ -1,0 +1,78 @@
+"""What the page does that viser's JSON options cannot say: a few lines of JavaScript, sent once.
+
+uPlot takes functions for two things the charts need, and viser passes its options as data only:
+- the cursor legend of a log chart must show 10^value in its unit (2.1·10⁻⁴ rad), not the log₁₀
+  value that the chart plots: series that carry `smcLog10` (the unit) and `smcFloor`/`smcCeil`
+  (the axis's decades) get a `value` formatter that does so;
+- a band's two edges are series of their own, labelled "band": their legend entries are hidden
+  (the legend names the lines);
+- a chart built in a hidden tab (the Phase plane) computes its axes at size 0 and shows no ticks
+  until it is resized: a visible chart whose axes have no ticks is resized by a pixel (and back on
+  the next look, if it needs one), which recomputes them (`redraw(false, true)` does not).
+
+viser's HTML element sets innerHTML, where a <script> does not run but an image's onerror does; the
+script finds the charts in `window.__viserTestpoints.uplots`, where viser's client registers every
+chart it draws (its own end-to-end hook). It runs once per page and only formats and redraws:
+nothing it does reaches the server.
+"""
+
+from __future__ import annotations
+
+import html
+
+_SCRIPT = r"""
+(function () {
+  if (window.__smcLabPage) return;
+  window.__smcLabPage = true;
+  var SUP = {"-": "⁻", "0": "⁰", "1": "¹", "2": "²", "3": "³", "4": "⁴", "5": "⁵", "6": "⁶",
+             "7": "⁷", "8": "⁸", "9": "⁹"};
+  function power(e) {
+    if (e === 0) return "1";
+    if (e === 1) return "10";
+    return "10" + String(e).split("").map(function (c) { return SUP[c] || c; }).join("");
+  }
+  function formatter(s) {
+    var unit = s.smcLog10, floor = s.smcFloor, ceil = s.smcCeil;
+    return function (u, v) {
+      if (v == null || !isFinite(v)) return "–";
+      if (floor != null && v <= floor) return "≤ " + power(floor) + " " + unit;
+      if (ceil != null && v >= ceil) return "≥ " + power(ceil) + " " + unit;
+      var e = Math.floor(v), m = Math.pow(10, v - e);
+      if (m >= 9.95) { m = 1; e += 1; }
+      return m.toFixed(1) + "·" + power(e) + " " + unit;
+    };
+  }
+  function look() {
+    var charts = ((window.__viserTestpoints || {}).uplots) || {};
+    Object.keys(charts).forEach(function (key) {
+      try { fix(charts[key] && charts[key].chart); } catch (err) { /* a chart being torn down */ }
+    });
+  }
+  function fix(u) {
+      if (!u || !u.series || !u.root) return;
+      if (!u.__smcFormatted) {
+        u.__smcFormatted = true;
+        u.series.forEach(function (s) { if (s.smcLog10) s.value = formatter(s); });
+        u.root.querySelectorAll(".u-legend .u-series").forEach(function (row) {
+          var label = row.querySelector(".u-label");
+          if (label && label.textContent === "band") row.style.display = "none";
+        });
+      }
+      var shown = u.root.offsetWidth > 0 && u.root.offsetHeight > 0;
+      var blank = u.axes.some(function (a) { return a.show !== false && !a._values; });
+      if (shown && blank && (u.__smcResized || 0) < 40) {
+        // A resize recomputes the axes (redraw(false, true) does not): a pixel narrower, then back.
+        u.__smcResized = (u.__smcResized || 0) + 1;
+        u.setSize({width: u.width + (u.__smcResized % 2 ? -1 : 1), height: u.height});
+      }
+  }
+  look();
+  setInterval(look, 250);
+})();
+"""
+
+
+def page_script_html() -> str:
+    """An HTML fragment that runs the page script once (an image that fails to load, invisibly)."""
+    code = "\n".join(line.strip() for line in _SCRIPT.strip().splitlines())  # (// comments end at a line)
+    return f'<img alt="" src="data:," style="display:none" onerror="{html.escape(code, quote=True)}">'
