@@ -592,6 +592,7 @@ class Dashboard:
                     # way): show them here, else a change made here would send stale ones back.
                     self.controls.follow(snap.settings)
                 self._notify(snap)
+                self.lessons.update(snap)
                 if snap is not None and snap.settings.mode != framed_mode:
                     framed_mode = snap.settings.mode
                     self._frame_camera(snap.settings.config)  # the arms of these controllers

@@ -11,6 +11,14 @@ A lesson file:
     settings = { mode = "smc", delta_bound = 16.0 }   # optional: a preset's keys (see below)
     run_until = 3.0     # optional: start over from t = 0 and pause at this time [s]
     robot = "ur5"       # optional: switch the arm first (its own gains, then `settings`)
+    expect = ["usosmo.rms_error < 1e-5", "smc.torque_tv / usosmo.torque_tv > 50"]   # optional
+
+`expect` lists what the step's run must show when it pauses, as claims over the Live metrics
+(app/claims.py has the syntax), and `say` may quote the run's numbers as placeholders such as
+`{smc.reach_time:.2f}`, filled in when the run pauses. Both need `run_until`. The page lists the
+claims under the text with their measured values; tests/test_lesson_claims.py runs every step of
+every shipped lesson headless and fails, naming the lesson, the step and the value, on a claim
+that its run does not bear out.
 
 `settings` takes the keys of a preset (app/controls.py): every setting's name ("beta", "pi2",
 "disturbance_scale", ...), "mode" (compare, all, smc, usosmo, sta, usosmo_sta, smc_sta),
@@ -34,8 +42,9 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
 from smc_core import NUMBERS, robots
-from smc_core.live import MODES, Play, Reset
+from smc_core.live import MODES, LiveSnapshot, Play, Reset, Unpin
 
+from .claims import PLACEHOLDER, Claim, ClaimError, fill, measure, placeholders
 from .controls import DTS, PRESETS, SPEEDS, SWITCHINGS, TASKS, WINDOWS
 
 if TYPE_CHECKING:
@@ -45,7 +54,7 @@ log = logging.getLogger(__name__)
 
 FOLDER = Path(__file__).parent / "lessons"
 """Where the lessons ship (one file per lesson, read in name order)."""
-STEP_KEYS = {"say", "equation", "settings", "run_until", "robot"}
+STEP_KEYS = {"say", "equation", "settings", "run_until", "robot", "expect"}
 CHOICES: dict[str, Any] = {
     "mode": set(MODES),
     "switching": set(SWITCHINGS.values()),
@@ -67,6 +76,12 @@ class Step:
     settings: dict[str, Any] = field(default_factory=dict)
     run_until: float | None = None
     robot: str | None = None
+    expect: tuple[Claim, ...] = ()
+    """What the run must show at its pause (checked by the tests, shown on the page)."""
+
+    def checked(self) -> bool:
+        """Whether the step quotes or claims anything of its run."""
+        return bool(self.expect) or bool(PLACEHOLDER.search(self.say))
 
 
 @dataclass(frozen=True)
@@ -127,7 +142,18 @@ def _step(path: Path, i: int, data: Any) -> Step:
     robot = data.get("robot")
     if robot is not None and robot not in robots.ROBOTS:
         raise LessonError(f"{where}: robot must be one of {', '.join(robots.ROBOTS)}")
-    return Step(say.strip(), equation.strip(), dict(settings), run_until, robot)
+    expect = data.get("expect", [])
+    if not isinstance(expect, list) or not all(isinstance(x, str) for x in expect):
+        raise LessonError(f'{where}: expect must be a list of claims, such as ["smc.rms_error > 1e-3"]')
+    try:
+        claims = tuple(Claim.parse(x) for x in expect)
+        placeholders(say)
+    except ClaimError as exc:
+        raise LessonError(f"{where}: {exc}") from None
+    step = Step(say.strip(), equation.strip(), dict(settings), run_until, robot, claims)
+    if step.checked() and run_until is None:
+        raise LessonError(f"{where}: a step that quotes or claims its run's numbers needs run_until")
+    return step
 
 
 def read_lessons(folder: Path = FOLDER) -> tuple[list[Lesson], list[str]]:
@@ -151,6 +177,11 @@ class Lessons:
         self.lessons, self.problems = read_lessons(folder)
         self.lesson: Lesson | None = None
         self.index = 0
+        self._ok = True
+        self._shown: tuple | None = None
+        """What the text shows: (lesson, step index, state), state "started" until the run has been
+        seen before the step's pause (after its Reset), then "running", then the seq it was filled
+        in from."""
         gui = dash.server.gui
         titles = tuple(lesson.title for lesson in self.lessons) or ("(no lessons)",)
         with dash.controls.lessons_tab:
@@ -185,6 +216,7 @@ class Lessons:
                 if lesson is None:
                     return
                 self.lesson, self.index = lesson, 0
+                self._dash.live.submit(Unpin())  # a pin from another lesson compares nothing here
             elif choice == "Next ▶":
                 self.index = min(self.index + 1, len(self.lesson.steps) - 1)
             else:
@@ -209,12 +241,50 @@ class Lessons:
         if step.run_until is not None:
             dash.live.submit(Reset())
             dash.live.submit(Play(until=step.run_until))
-        lines = [f"**{lesson.title}** · step {index + 1} of {len(lesson.steps)}", "", step.say]
+        self._ok = ok
+        self._shown = (lesson, index, "started")
+        self.text.content = self._markdown(lesson, index, None)
+        return ok
+
+    def _markdown(self, lesson: Lesson, index: int, snap: LiveSnapshot | None) -> str:
+        """The step's text; with `snap` (its run paused where the step pauses), its numbers filled
+        in and its claims checked against that run."""
+        step = lesson.steps[index]
+        values = measure(snap) if snap is not None else None
+        lines = [f"**{lesson.title}** · step {index + 1} of {len(lesson.steps)}", "", fill(step.say, values)]
         if step.equation:
             lines += ["", f"`{step.equation}`"]
         if step.run_until is not None:
             lines += ["", f"_It runs from t = 0 and pauses at t = {step.run_until:g} s._"]
-        if not ok:
+        if step.expect and values is not None:
+            lines += ["", "Checked on this run:"]
+            for claim in step.expect:
+                try:
+                    holds, a, _ = claim.check(values)
+                    lines.append(f"{'✓' if holds else '✗'} `{claim.text}` ({claim.left.text} = {a:.3g})  ")
+                except (KeyError, ZeroDivisionError):
+                    lines.append(f"– `{claim.text}` (not measured in this run)  ")
+        if not self._ok:
             lines += ["", "⚠ a setting of this step was refused (see the notice)."]
-        self.text.content = "\n".join(lines)
-        return ok
+        return "\n".join(lines)
+
+    def update(self, snap: LiveSnapshot | None) -> None:
+        """Fill in the step's numbers once its run has paused where the step pauses (the render
+        loop calls this with every snapshot)."""
+        shown = self._shown
+        if shown is None or snap is None or shown[2] not in ("started", "running"):
+            return
+        lesson, index, state = shown
+        step = lesson.steps[index]
+        if not step.checked() or step.run_until is None or snap.scrubbing or not snap.runs:
+            return
+        at_pause = abs(snap.t_end - step.run_until) <= 1.5 * snap.settings.config.dt
+        with self._lock:
+            if self._shown is not shown:
+                return
+            if state == "started":  # the previous step's pause may still be the snapshot
+                if snap.t_end < step.run_until - 1.5 * snap.settings.config.dt:
+                    self._shown = (lesson, index, "running")
+            elif at_pause and snap.status == "paused":
+                self._shown = (lesson, index, snap.seq)
+                self.text.content = self._markdown(lesson, index, snap)

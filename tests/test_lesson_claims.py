@@ -1,0 +1,145 @@
+"""Lessons that cannot lie: every step of every shipped lesson is applied as the page applies it, run
+to its pause headless, and each claim it makes is checked against that run's readouts."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+from waiting import wait_for
+
+from app.claims import Claim, ClaimError, fill, measure, placeholders
+from app.lessons import LessonError, read_lesson, read_lessons
+from smc_core.live import Apply, LiveRun, Pause, Play, Reset
+
+
+class Runs:
+    """One fast headless LiveRun per arm: a step's settings at full speed, to its pause."""
+
+    def __init__(self) -> None:
+        self._runs: dict[str, LiveRun] = {}
+
+    def pause_at(self, key: str, model, settings, until: float):
+        run = self._runs.get(key)
+        if run is None:
+            run = self._runs[key] = LiveRun(settings, model.copy(), playing=False).start()
+        run.submit(Pause())
+        run.submit(Apply(dataclasses.replace(settings, speed=math.inf)))
+        run.submit(Reset())
+        run.submit(Play(until=until))
+        dt = settings.config.dt
+        return wait_for(
+            lambda: (
+                (s := run.snapshot()) is not None
+                and s.status == "paused"
+                and abs(s.t_end - until) <= 1.5 * dt
+                and s.settings.config == settings.config
+                and all(r.metrics for r in s.runs)
+                and s
+            ),
+            120.0,
+            f"the run paused at {until} s",
+        )
+
+    def close(self) -> None:
+        for run in self._runs.values():
+            run.stop()
+
+
+def test_every_claim_of_every_lesson_holds_on_its_own_run(dash):
+    """Each step's settings, as Start/Next apply them, run to the step's pause; every `expect` claim
+    holds on those readouts and every placeholder of its text has a value. A failure names the
+    lesson, the step, the claim and the measured values."""
+    runs = Runs()
+    failures, checked = [], 0
+    try:
+        for lesson in dash.lessons.lessons:
+            for i, step in enumerate(lesson.steps):
+                assert dash.lessons.go(lesson, i), (lesson.title, i + 1)
+                if not step.checked():
+                    continue
+                settings = dash.controls.applied
+                snap = runs.pause_at(dash.robot.value, dash.current_model, settings, step.run_until)
+                values = measure(snap)
+                for claim in step.expect:
+                    checked += 1
+                    holds, a, b = claim.check(values)
+                    if not holds:
+                        failures.append(
+                            f"{lesson.path.name} step {i + 1}: {claim.text} (measured {a:.4g} vs {b:.4g})"
+                        )
+                text = fill(step.say, values)
+                if text.count("–") > step.say.count("–"):  # fill() writes – for a name not measured
+                    failures.append(f"{lesson.path.name} step {i + 1}: a placeholder has no value: {text}")
+    finally:
+        runs.close()
+        dash.live.submit(Pause())
+        dash.robot.value = "arm3"
+    assert not failures, "\n".join(failures)
+    assert checked >= 20  # the lessons claim what they show
+
+
+def test_a_false_claim_fails_and_names_its_value():
+    """A claim the run contradicts is False, with the value measured; a name the run lacks is a
+    KeyError; a malformed claim is refused when the file is read."""
+    values = {"smc.rms_error": 3e-4, "usosmo.rms_error": 2e-6, "usosmo.reach_time": math.inf}
+    holds, a, b = Claim.parse("usosmo.rms_error > 1e-3").check(values)
+    assert not holds and a == 2e-6 and b == 1e-3
+    assert Claim.parse("smc.rms_error / usosmo.rms_error > 100").check(values)[0]
+    assert not Claim.parse("usosmo.reach_time < 0.5").check(values)[0]  # "not yet" is later than any time
+    with pytest.raises(KeyError):
+        Claim.parse("sta.rms_error < 1").check(values)
+    for bad in (
+        "smc.rms_error",
+        "smc.rms_error < 1 < 2",
+        "__import__('os') < 1",
+        "smc.rmse < 1",
+        "pid.rms_error < 1",
+    ):
+        with pytest.raises(ClaimError):
+            Claim.parse(bad)
+    with pytest.raises(ClaimError):
+        placeholders("error {smc.rms_error:.2q}")
+    assert fill("{usosmo.rms_error:.1e} rad, {usosmo.reach_time}", values) == "2.0e-06 rad, not yet"
+    assert fill("{usosmo.rms_error:.1e} rad", None) == "… rad"
+
+
+def test_measure_reads_the_tables_worst_joint_and_each_joint(paused):
+    """measure() gives the worst joint under the metric's name (as the Live metrics table shows it)
+    and each joint under name[j]; a joint that has not reached reads as not yet (inf)."""
+    from smc_core.live import Step
+
+    paused.submit(Step(300))
+    snap = wait_for(
+        lambda: (s := paused.snapshot()).runs and s.runs[0].state.step == 300 and s.runs[0].metrics and s
+    )
+    values = measure(snap)
+    run = snap.runs[0]
+    assert values[f"{run.name}.rms_error"] == max(run.metrics["rms_error_joint"])
+    assert values[f"{run.name}.rms_error[2]"] == run.metrics["rms_error_joint"][1]
+    reach = run.metrics["reach_time"]
+    assert values[f"{run.name}.reach_time"] == (math.inf if None in reach else max(reach))
+
+
+def test_a_claim_or_a_quoted_number_needs_a_run_to_pause(tmp_path):
+    """A step that claims or quotes its run's numbers without run_until is refused when read."""
+    path = tmp_path / "x.toml"
+    path.write_text('title = "T"\n[[step]]\nsay = "its error is {smc.rms_error}"\n')
+    with pytest.raises(LessonError, match="needs run_until"):
+        read_lesson(path)
+    path.write_text('title = "T"\n[[step]]\nsay = "s"\nrun_until = 1.0\nexpect = ["smc.rms_error <"]\n')
+    with pytest.raises(LessonError, match="step 1: claim"):
+        read_lesson(path)
+
+
+def test_every_step_that_changes_the_controller_runs_or_says_press_play():
+    """A step that switches the controller or the arm either runs to a pause or tells the class to
+    press Play (else the run sits paused at t = 0 and the step shows nothing)."""
+    lessons, problems = read_lessons()
+    assert problems == []
+    for lesson in lessons:
+        for i, step in enumerate(lesson.steps):
+            changes = "mode" in step.settings or step.robot is not None
+            if changes and step.run_until is None:
+                assert "press Play" in step.say, (lesson.title, i + 1)
