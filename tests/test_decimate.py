@@ -1,4 +1,5 @@
-"""Envelope decimation keeps every bucket's extremes and mean, anchored to the step index; switch_rate counts."""
+"""Envelope decimation keeps every bucket's extremes and mean, anchored to the step index; switch_rate
+counts."""
 
 from __future__ import annotations
 

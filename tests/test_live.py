@@ -223,7 +223,7 @@ def test_plot_windows_keep_the_chattering_band_and_the_switching_rate_is_live(pa
     )
     window = snap.runs[0].window
     log = paused.export_logs()[0]
-    first = int(round(window["t"][0] / SHORT.dt)) - int(window["stride"]) + 1  # its first bucket's start
+    first = round(float(window["t"][0]) / SHORT.dt) - int(window["stride"]) + 1  # its first bucket's start
     span = (log.array("t") >= first * SHORT.dt - 1e-9) & (log.array("t") <= window["t"][-1] + 1e-9)
     sim_tau = log.array("tau")[span]
     assert int(window["stride"]) > 1

@@ -532,7 +532,8 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
           const u = e.chart, i = Math.floor(u.data[0].length / 2);
           u.setCursor({left: u.valToPos(u.data[0][i], "x"), top: 10});
           const rows = Array.from(u.root.querySelectorAll(".u-legend .u-series"))
-            .filter((r) => r.style.display !== "none" && r.querySelector(".u-label")?.textContent !== "t [s]");
+            .filter((r) => r.style.display !== "none"
+                           && r.querySelector(".u-label")?.textContent !== "t [s]");
           const values = rows.map((r) => r.querySelector(".u-value")?.textContent || "");
           if (!values.length || values.some((v) => v === "" || v === "--")) return null;
           const plotted = u.series.map((s, k) => [s.label, k]).filter(([l]) => l !== "band" && l !== "t [s]")
