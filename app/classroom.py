@@ -117,6 +117,10 @@ class Classroom:
         self._send_commands(client, self._commands(), True)
 
         def entered(_event: viser.GuiEvent) -> None:
+            # The box sends every keystroke: only a whole key's length is a try, so that typing
+            # it (or mending a typo) spends none of the page's tries on its first characters.
+            if len(str(box.value).strip()) < len(self.key):
+                return
             now = time.monotonic()
             # Each try is counted before it is compared (tries from many pages at once all count),
             # for the page (MAX_TRIES) and for its address (MAX_ADDRESS_TRIES: pages behind one

@@ -44,12 +44,37 @@ def status_markdown(snap: LiveSnapshot | None) -> str:
     return head
 
 
+def factor(x: float) -> str:
+    """A ratio for reading: 1.3, 18, 146, 3000, 1.2·10⁵ (never 2.1e+03)."""
+    if not math.isfinite(x):
+        return "∞"
+    if x < 10:
+        return f"{x:.1f}"
+    if x < 1e4:
+        return f"{float(f'{x:.2g}') if x >= 1000 else x:.0f}"
+    exponent = math.floor(math.log10(x))
+    return f"{x / 10**exponent:.1f}·10{str(exponent).translate(_SUPERSCRIPTS)}"
+
+
+_SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def compared(ratio: float, above: str, below: str) -> str:
+    """ "146× lower" for a ratio a/b of 146 (above = "lower"), "3000× higher" for 1/3000: always a
+    factor of at least 1, and "about the same" within 5 %."""
+    if ratio <= 0 or math.isnan(ratio):
+        return "–"
+    if abs(ratio - 1.0) < 0.05:
+        return "about the same"
+    return f"{factor(ratio)}× {above}" if ratio > 1 else f"{factor(1 / ratio)}× {below}"
+
+
 def _worst(values: list[float]) -> str:
     return f"{max(values):.3g}" if values else "–"
 
 
 def headline(snap: LiveSnapshot) -> str | None:
-    """ "USOSMO-SMC: joint error ×N lower, torque variation ×M lower" when both run, else None."""
+    """ "USOSMO-SMC: joint error 146× lower, torque variation 1.3× higher" when both run, else None."""
     by = {r.name: r.metrics for r in snap.runs if r.metrics}
     if not {"smc", "usosmo"} <= set(by):
         return None
@@ -57,7 +82,7 @@ def headline(snap: LiveSnapshot) -> str | None:
     for what, key in (("joint error", "rms_error_joint"), ("torque variation", "torque_tv_per_s")):
         a, b = float(np.linalg.norm(metric(by["smc"], key))), float(np.linalg.norm(metric(by["usosmo"], key)))
         ratio = a / b if b > 0 else math.inf
-        words.append(f"{what} ×{ratio:.0f} lower" if ratio >= 1 else f"{what} ×{1 / ratio:.0f} higher")
+        words.append(f"{what} {compared(ratio, 'lower', 'higher')}")
     return "### USOSMO-SMC: " + ", ".join(words)
 
 
@@ -85,7 +110,7 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
     if snap.pinned_at is not None:
         rows += [
             "",
-            f"_(× …): this run over the pinned one (pinned at t = {snap.pinned_at:.1f} s), same time span._",
+            f"_( … ): this run against the pinned one (pinned at t = {snap.pinned_at:.1f} s), same span._",
         ]
     return "\n".join(rows)
 
@@ -100,7 +125,7 @@ def _cell(run, key: str) -> str:
     if values and pinned and not any(math.isnan(v) for v in pinned):
         new, old = max(values), max(pinned)
         if old > 0:
-            text += f" (×{new / old:.2g})"
+            text += f" ({compared(new / old, 'higher', 'lower')})"
     return text
 
 

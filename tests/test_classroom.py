@@ -104,3 +104,24 @@ def test_wrong_keys_are_limited_per_page(classroom):
     finally:
         c.close()
         dash.classroom._tries.clear()  # (the other tests' pages share the address's budget)
+
+
+def test_typing_the_key_with_a_typo_spends_one_try_not_one_per_keystroke(classroom):
+    """The box sends each keystroke: its first characters are no try, one wrong whole key is one,
+    and after mending the typo the right key drives (a page had been locked out by its own typing)."""
+    dash = classroom
+    key = dash.classroom.key
+    before = set(dash.server.get_clients())
+    c = WsClient(f"ws://127.0.0.1:{dash.server.get_port()}")
+    try:
+        (client_id,) = wait_for(lambda: set(dash.server.get_clients()) - before, 10.0, "joined")
+        box = wait_for(lambda: dash.classroom.key_boxes.get(client_id), 10.0, "its key box")
+        typo = key[:-1] + ("0" if key[-1] != "0" else "1")
+        for typed in [key[:i] for i in range(1, len(key))] + [typo, key[:-1], key]:
+            c.send(_update(box._impl.uuid, typed))
+            wait_for(lambda typed=typed: box.value == typed, 10.0, "the key box takes the keystroke")
+        wait_for(lambda: dash.classroom.may_drive(client_id), 10.0, "the right key drives")
+        assert sum(len(t) for t in dash.classroom._tries.values()) <= 2  # the typo, per page and address
+    finally:
+        c.close()
+        dash.classroom._tries.clear()

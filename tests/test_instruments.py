@@ -137,7 +137,7 @@ def test_a_pinned_run_repeated_with_the_same_settings_draws_on_itself(paused):
     from app.panels import metrics_markdown
 
     table = metrics_markdown(snap, 3.0)
-    assert table.count("(×1)") >= 4 and "pinned at t = 1.5 s" in table, table
+    assert table.count("(about the same)") >= 4 and "pinned at t = 1.5 s" in table, table
     paused.submit(Unpin())
     paused.submit(Step(1))
     snap = _at(paused, 1201)

@@ -34,9 +34,9 @@ def compare_snapshot(model):
 
 
 def test_the_headline_says_how_much_better_the_observer_fed_controller_is(compare_snapshot):
-    """Both controllers: "USOSMO-SMC: joint error ×N lower, torque variation ×M lower", N, M >= 10."""
+    """Both controllers: "USOSMO-SMC: joint error N× lower, torque variation M× lower", N, M >= 10."""
     text = metrics_markdown(compare_snapshot, 3.0)
-    m = re.search(r"USOSMO-SMC: joint error ×(\d+) lower, torque variation ×(\d+) lower", text)
+    m = re.search(r"USOSMO-SMC: joint error (\d+)× lower, torque variation (\d+)× lower", text)
     assert m and int(m.group(1)) >= 10 and int(m.group(2)) >= 10, text
 
 
@@ -91,3 +91,16 @@ def test_every_controller_choice_has_a_status_line(compare_snapshot):
         compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, mode="all")
     )
     assert "SMC and USOSMO-SMC and STA-SMC" in status_markdown(three)
+
+
+def test_ratios_read_as_factors_of_at_least_one():
+    """1.3 is "1.3× higher" (not "×1 higher"), 1/3000 is "3000× lower" (not "×0.00033"), 2100 is
+    "2100×" (not "×2.1e+03"), and a ratio within 5 % of one is "about the same"."""
+    from app.panels import compared
+
+    assert compared(1.3, "higher", "lower") == "1.3× higher"
+    assert compared(1 / 3000, "higher", "lower") == "3000× lower"
+    assert compared(2100.0, "lower", "higher") == "2100× lower"
+    assert compared(146.4, "lower", "higher") == "146× lower"
+    assert compared(1.2e5, "lower", "higher") == "1.2·10⁵× lower"
+    assert compared(1.02, "lower", "higher") == "about the same"
