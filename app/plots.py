@@ -232,7 +232,6 @@ class Plots:
         est_scale, est_axis = log_axis(ESTIMATE_DECADES, font, y_size)
         err_scale, err_axis = log_axis(ERROR_DECADES, font, y_size)
         pinned_note = "; pale: the pinned run" if layout.pinned else ""
-        band_note = "; bands: each bucket's range" if layout.banded else ""
         specs = {
             "delta": (
                 delta,
@@ -246,7 +245,7 @@ class Plots:
                 est_scale,
                 est_axis,
             ),
-            "tau": (tau, "Torques τ [N m]" + _styles(names) + pinned_note + band_note, linear(1), y_axis),
+            "tau": (tau, "Torques τ [N m]" + _styles(names) + pinned_note, linear(1), y_axis),
             "error": (error, "Tracking error |φ − φ_d| [rad], log scale" + pinned_note, err_scale, err_axis),
         }
         charts: dict[str, dict[str, Any]] = {}

@@ -53,6 +53,8 @@ JS_HELPERS = r"""
     // The time charts of the Live plots tab (not the phase plane, whose x is e).
     timeCharts: () => H.charts().filter(
       (e) => !(e.chart.root.querySelector(".u-title")?.textContent || "").startsWith("Phase plane")),
+    // A chart's lines: its series but the x axis and the bands' edges (labelled "band").
+    lines: (e) => e.chart.series.slice(1).filter((s) => s.label !== "band"),
     chart: (prefix) => H.charts().find(
       (e) => (e.chart.root.querySelector(".u-title")?.textContent || "").startsWith(prefix)) || null,
   };

@@ -359,16 +359,16 @@ def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
         "(H, n) => window.__viserTestpoints.rendererInfo.render.triangles > n", triangles * 3, timeout=60.0
     )
     series = ui.wait_js(
-        "(H, title) => { const e = H.chart(title); return e && e.chart.series.length === 13 && 13; }",
+        "(H, title) => { const e = H.chart(title); const n = e && H.lines(e).length; return n === 12 && n; }",
         DELTA_TITLE,
         timeout=30.0,
     )
-    assert series == 13  # t, then delta and delta_hat for each of the 6 joints
+    assert series == 12  # delta and delta_hat for each of the 6 joints (each with its band)
     assert ui.dash.joint.options[-1] == "6 wrist_3_joint"
     ui.select_option("Robot", "arm3")
     ui.wait_snapshot(lambda s: len(s.joint_names) == 3 and s.status == "running", 60.0, "back to arm3")
     ui.wait_js(
-        "(H, title) => { const e = H.chart(title); return e && e.chart.series.length === 7; }",
+        "(H, title) => { const e = H.chart(title); return e && H.lines(e).length === 6; }",
         DELTA_TITLE,
         30.0,
     )
@@ -610,7 +610,7 @@ def test_one_joint_held_scales_and_presenter_view(restore):
     ui = restore
     ui.dash.joint.value = "2 joint2"
     labels = ui.wait_js(
-        """(H) => { const e = H.chart("Torques"); const l = e && e.chart.series.slice(1).map((s) => s.label);
+        """(H) => { const e = H.chart("Torques"); const l = e && H.lines(e).map((s) => s.label);
                     return l && l.length === 2 && l; }""",
         timeout=20.0,
     )
