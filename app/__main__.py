@@ -4,7 +4,9 @@ dashboard."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import errno
+import itertools
 import logging
 import signal
 import socket
@@ -143,6 +145,22 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+def lan_addresses() -> list[str]:
+    """This machine's IPv4 addresses other than loopback, from its own name and (on Linux) the
+    kernel's table of local addresses: nothing is sent; empty if it knows none."""
+    found: set[str] = set()
+    with contextlib.suppress(OSError):
+        found.update(str(i[4][0]) for i in socket.getaddrinfo(socket.gethostname(), None, socket.AF_INET))
+    try:  # Linux: the kernel's own table of local addresses
+        lines = Path("/proc/net/fib_trie").read_text(encoding="ascii", errors="replace").splitlines()
+    except OSError:
+        lines = []
+    for before, line in itertools.pairwise(lines):
+        if line.strip() == "/32 host LOCAL":
+            found.add(before.split()[-1])
+    return sorted(a for a in found if not a.startswith("127."))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Parse the flags, serve until Ctrl-C or SIGTERM; returns the exit code."""
     ap = parser()
@@ -199,6 +217,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"smc-lab: error: --open: {exc}", file=sys.stderr)
             return 2
     print(f"smc-lab dashboard: {dash.url}  (Ctrl-C to stop)", flush=True)
+    if args.host in ("0.0.0.0", "::"):  # every interface: the address students type is the LAN's
+        found = lan_addresses()
+        where = ", ".join(f"http://{a}:{dash.server.get_port()}" for a in found)
+        print(f"smc-lab: on the network: {where or 'this machine’s address on the network'}", flush=True)
     if recording is not None:
         print(f"smc-lab: replaying {args.open}, paused at its end: scrub the timeline", flush=True)
     if dash.classroom is not None:

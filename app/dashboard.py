@@ -13,7 +13,6 @@ import collections
 import contextlib
 import dataclasses
 import logging
-import re
 import threading
 import time
 import warnings
@@ -536,7 +535,7 @@ class Dashboard:
     def _notify(self, snap: LiveSnapshot | None) -> None:
         """Tell every browser about a divergence or an error; take the notice down once recovered."""
         for ev in self.live.events():
-            text = re.sub(r"\b(smc|usosmo)\b", lambda m: REGISTRY[m.group(1)].label, ev.message).rstrip(".")
+            text = ev.message.rstrip(".")  # (the core names each controller by its label)
             stopped = ev.kind in ("diverged", "error")
             if stopped:
                 both = snap is not None and len(snap.runs) > 1

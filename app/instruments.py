@@ -41,7 +41,11 @@ class Instruments:
             hint="drag to pause and show that instant of the run",
         )
         self.replay = gui.add_button_group(
-            "Replay", ("◀ Back", "Forward ▶", "Resume from here"), order=after + 0.02
+            "Replay",
+            ("◀ Back", "Forward ▶", "Resume from here"),
+            order=after + 0.02,
+            hint="while replaying, Play goes on from the live end; Resume from here branches the run "
+            "at the instant shown",
         )
         self.compare = gui.add_button_group("Compare", ("Pin this run", "Unpin"), order=after + 0.03)
         with controls.plant_tab, gui.add_folder("Kick and push", expand_by_default=True):

@@ -12,6 +12,11 @@ A lesson file:
     run_until = 3.0     # optional: start over from t = 0 and pause at this time [s]
     robot = "ur5"       # optional: switch the arm first (its own gains, then `settings`)
     expect = ["usosmo.rms_error < 1e-5", "smc.torque_tv / usosmo.torque_tv > 50"]   # optional
+    view = { tab = "Phase plane", phase_joint = 2, phase_scale = "linear ±0.03 rad", hold = true }
+
+`view` (optional) sets what the page shows for the step: the plot panel's tab (Live plots, Phase
+plane, Landscape), the charts' joint (`joint`, 1-based, or 0 for all), the phase plane's joint
+and scale (one of its Scale menu's entries), and whether the linear charts hold their y scales.
 
 `expect` lists what the step's run must show when it pauses, as claims over the Live metrics
 (app/claims.py has the syntax), and `say` may quote the run's numbers as placeholders such as
@@ -54,7 +59,11 @@ log = logging.getLogger(__name__)
 
 FOLDER = Path(__file__).parent / "lessons"
 """Where the lessons ship (one file per lesson, read in name order)."""
-STEP_KEYS = {"say", "equation", "settings", "run_until", "robot", "expect"}
+STEP_KEYS = {"say", "equation", "settings", "run_until", "robot", "expect", "view"}
+TABS = ("Live plots", "Phase plane", "Landscape")
+DEFAULT_SCALE = "symlog, 1 µrad to 0.3 rad"
+"""The phase plane's scale when a step names none (its menu's first entry)."""
+"""The plot panel's tabs, which a step's view may open."""
 CHOICES: dict[str, Any] = {
     "mode": set(MODES),
     "switching": set(SWITCHINGS.values()),
@@ -78,6 +87,8 @@ class Step:
     robot: str | None = None
     expect: tuple[Claim, ...] = ()
     """What the run must show at its pause (checked by the tests, shown on the page)."""
+    view: dict[str, Any] = field(default_factory=dict)
+    """What the page shows: tab, joint, phase_joint, phase_scale, hold."""
 
     def checked(self) -> bool:
         """Whether the step quotes or claims anything of its run."""
@@ -150,10 +161,34 @@ def _step(path: Path, i: int, data: Any) -> Step:
         placeholders(say)
     except ClaimError as exc:
         raise LessonError(f"{where}: {exc}") from None
-    step = Step(say.strip(), equation.strip(), dict(settings), run_until, robot, claims)
+    step = Step(say.strip(), equation.strip(), dict(settings), run_until, robot, claims, _view(where, data))
     if step.checked() and run_until is None:
         raise LessonError(f"{where}: a step that quotes or claims its run's numbers needs run_until")
     return step
+
+
+def _view(where: str, data: dict) -> dict[str, Any]:
+    from .phase import SCALES
+
+    view = data.get("view", {})
+    if not isinstance(view, dict):
+        raise LessonError(f'{where}: view must be a table, such as {{ tab = "Phase plane" }}')
+    for key, value in view.items():
+        if key == "tab":
+            ok = value in TABS
+        elif key in ("joint", "phase_joint"):
+            ok = type(value) is int and 0 <= value <= 7 and (key == "joint" or value >= 1)
+        elif key == "phase_scale":
+            ok = value in SCALES
+        elif key == "hold":
+            ok = isinstance(value, bool)
+        else:
+            raise LessonError(
+                f"{where}: unknown view key {key!r} (tab, joint, phase_joint, phase_scale, hold)"
+            )
+        if not ok:
+            raise LessonError(f"{where}: view {key} = {value!r} is not one of its choices")
+    return dict(view)
 
 
 def read_lessons(folder: Path = FOLDER) -> tuple[list[Lesson], list[str]]:
@@ -241,10 +276,31 @@ class Lessons:
         if step.run_until is not None:
             dash.live.submit(Reset())
             dash.live.submit(Play(until=step.run_until))
+        # Each step's view from a plain one (Previous shows what that step showed); the tab only
+        # where this step names it (a page may have opened another since).
+        view: dict[str, Any] = {"joint": 0, "hold": False, "phase_joint": 1, "phase_scale": DEFAULT_SCALE}
+        for earlier in lesson.steps[: index + 1]:
+            view.update({k: v for k, v in earlier.view.items() if k != "tab"})
+        view.update({k: v for k, v in step.view.items() if k == "tab"})
+        self._show_view(view)
         self._ok = ok
         self._shown = (lesson, index, "started")
         self.text.content = self._markdown(lesson, index, None)
         return ok
+
+    def _show_view(self, view: dict[str, Any]) -> None:
+        """Put the step's view on the page (joints beyond the arm's are left as they are)."""
+        dash = self._dash
+        if "joint" in view and view["joint"] < len(dash.joint.options):
+            dash.joint.value = dash.joint.options[view["joint"]]
+        if "phase_joint" in view and str(view["phase_joint"]) in dash.phase.joint.options:
+            dash.phase.joint.value = str(view["phase_joint"])
+        if "phase_scale" in view:
+            dash.phase.scale.value = view["phase_scale"]
+        if "hold" in view:
+            dash.hold.value = bool(view["hold"])
+        if "tab" in view:
+            dash.plots.page.open_tab(view["tab"])
 
     def _markdown(self, lesson: Lesson, index: int, snap: LiveSnapshot | None) -> str:
         """The step's text; with `snap` (its run paused where the step pauses), its numbers filled

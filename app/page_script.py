@@ -10,6 +10,10 @@ uPlot takes functions for two things the charts need, and viser passes its optio
   until it is resized: a visible chart whose axes have no ticks is resized by a pixel (and back on
   the next look, if it needs one), which recomputes them (`redraw(false, true)` does not).
 
+It also carries what the server asks of every page that viser has no call for: `PageCommands`
+writes a hidden element (`data-smc-tab`, with a sequence number), and the script opens that tab of
+the plot panel once per number (a lesson step that shows the phase plane opens it).
+
 viser's HTML element sets innerHTML, where a <script> does not run but an image's onerror does; the
 script finds the charts in `window.__viserTestpoints.uplots`, where viser's client registers every
 chart it draws (its own end-to-end hook). It runs once per page and only formats and redraws:
@@ -19,6 +23,10 @@ nothing it does reaches the server.
 from __future__ import annotations
 
 import html
+import itertools
+import threading
+
+import viser
 
 _SCRIPT = r"""
 (function () {
@@ -66,8 +74,27 @@ _SCRIPT = r"""
         u.setSize({width: u.width + (u.__smcResized % 2 ? -1 : 1), height: u.height});
       }
   }
+  var opened = {};
+  function commands() {
+    document.querySelectorAll("[data-smc-tab]").forEach(function (e) {
+      var seq = e.getAttribute("data-smc-seq");
+      if (opened[seq]) return;
+      opened[seq] = true;
+      var title = e.getAttribute("data-smc-tab");
+      var tab = Array.prototype.find.call(document.querySelectorAll("[role=tab][data-dock-tab]"),
+                                          function (t) { return t.title === title; });
+      if (!tab) return;  // the dock's tab answers a key or a pointer press, not a bare click()
+      tab.dispatchEvent(new KeyboardEvent("keydown", {key: "Enter", code: "Enter", bubbles: true}));
+      if (tab.getAttribute("aria-selected") !== "true") {
+        ["pointerdown", "mousedown", "pointerup", "mouseup", "click"].forEach(function (kind) {
+          var Make = kind.indexOf("pointer") === 0 ? PointerEvent : MouseEvent;
+          tab.dispatchEvent(new Make(kind, {bubbles: true, button: 0, isPrimary: true}));
+        });
+      }
+    });
+  }
   look();
-  setInterval(look, 250);
+  setInterval(function () { look(); commands(); }, 250);
 })();
 """
 
@@ -76,3 +103,20 @@ def page_script_html() -> str:
     """An HTML fragment that runs the page script once (an image that fails to load, invisibly)."""
     code = "\n".join(line.strip() for line in _SCRIPT.strip().splitlines())  # (// comments end at a line)
     return f'<img alt="" src="data:," style="display:none" onerror="{html.escape(code, quote=True)}">'
+
+
+class PageCommands:
+    """What the server asks every page to do that viser has no call for (read by the page script)."""
+
+    def __init__(self, gui: viser.GuiApi) -> None:
+        self._html = gui.add_html("")
+        self._seq = itertools.count(1)
+        self._lock = threading.Lock()
+
+    def open_tab(self, title: str) -> None:
+        """Open the plot panel's tab of this title on every page (once; a page may then leave it)."""
+        with self._lock:
+            seq = next(self._seq)
+            self._html.content = (
+                f'<span hidden data-smc-tab="{html.escape(title, quote=True)}" data-smc-seq="{seq}"></span>'
+            )

@@ -35,8 +35,8 @@ def status_markdown(snap: LiveSnapshot | None) -> str:
         f"**{snap.status}** · {when} · {pace} · "
         f"{MODE_TEXT[snap.settings.mode]} · dt = {snap.settings.config.dt * 1e3:g} ms"
     )
-    if snap.scrubbing:
-        head += f"\n\nPlay goes on from t = {snap.t_end:.2f} s; Resume from here branches the run here."
+    # While scrubbing the line says so and no more: a line that grew under a dragged timeline moved
+    # the panel under the pointer (what Play and Resume do is in the Replay row's hint).
     if snap.status in ("diverged", "error"):
         return head + f"\n\n<span style='color:#c0392b'>⚠ {snap.message}</span>"
     if snap.message and snap.status != "running" and snap.message != snap.status:

@@ -21,7 +21,7 @@ import viser
 from smc_core import REGISTRY
 from smc_core.live import LiveSnapshot
 
-from .page_script import page_script_html
+from .page_script import PageCommands, page_script_html
 
 JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
 NAMES = {name: c.short for name, c in REGISTRY.items()}
@@ -137,6 +137,8 @@ class Plots:
         with container:
             self.style = server.gui.add_html(style_html(view.presenter))
             self.note = server.gui.add_markdown("_the plots appear once the run starts_")
+            self.page = PageCommands(server.gui)
+            """Asks of every page (open a tab): the page script carries them out."""
 
     @property
     def view(self) -> PlotView:

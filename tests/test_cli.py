@@ -77,7 +77,7 @@ def test_a_diverging_run_keeps_every_log_and_exits_3(tmp_path, capsys):
     code = main(["run", "--out", str(out), "--duration", "3", "--pi1", "100", "--dt", "0.005"])
     err = capsys.readouterr().err
     assert code == 3
-    assert err.count("\n") == 1 and "usosmo diverged at t =" in err and "joint" in err
+    assert err.count("\n") == 1 and "USOSMO-SMC diverged at t =" in err and "joint" in err
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["smc"]["diverged"] is None and metrics["smc"]["steps"] == 600
     d = metrics["usosmo"]["diverged"]

@@ -40,7 +40,7 @@ def test_play_until_pauses_at_that_instant(model):
 
 
 def test_every_step_of_every_lesson_applies_as_written(dash):
-    """Each step's settings are in force after it (on the step's arm), and none is refused."""
+    """Each step's settings and view are in force after it (on the step's arm), none is refused."""
     for lesson in dash.lessons.lessons:
         for i, step in enumerate(lesson.steps):
             assert dash.lessons.go(lesson, i), (lesson.title, i)
@@ -48,4 +48,11 @@ def test_every_step_of_every_lesson_applies_as_written(dash):
             for key, value in step.settings.items():
                 assert applied[key] == value, (lesson.title, i, key)
             assert dash.robot.value == (step.robot or dash.robot.value)
+            view = step.view
+            if "joint" in view:
+                assert dash.joint.value == dash.joint.options[view["joint"]], (lesson.title, i)
+            if "phase_scale" in view:
+                assert dash.phase.scale.value == view["phase_scale"], (lesson.title, i)
+            if "hold" in view:
+                assert dash.hold.value == view["hold"], (lesson.title, i)
     dash.robot.value = "arm3"

@@ -93,3 +93,20 @@ def test_the_server_moves_to_a_free_port_only_when_allowed_and_says_so_and_sigte
     assert proc.returncode == 0, err
     assert f"port {taken} is in use: serving on port {port}" in err
     assert "Traceback" not in err, err
+
+
+def test_the_lan_addresses_come_from_the_kernels_table_without_loopback(monkeypatch):
+    """--host 0.0.0.0 prints the addresses students type: the local ones of /proc/net/fib_trie and
+    the machine's own name, never 127.x (the dashboard printed http://0.0.0.0:PORT)."""
+    import socket
+    from pathlib import Path
+
+    from app.__main__ import lan_addresses
+
+    table = "\n".join(
+        ["Main:", "  +-- 0.0.0.0/0 3 0 5", "     |-- 127.0.0.1", "        /32 host LOCAL",
+         "     |-- 10.1.2.3", "        /32 host LOCAL", "     |-- 10.1.2.255", "        /32 link BROADCAST"]
+    )  # fmt: skip
+    monkeypatch.setattr(Path, "read_text", lambda self, **_: table)
+    monkeypatch.setattr(socket, "getaddrinfo", lambda *a, **k: [(2, 1, 6, "", ("127.0.1.1", 0))])
+    assert lan_addresses() == ["10.1.2.3"]

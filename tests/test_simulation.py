@@ -107,7 +107,7 @@ def test_divergence_is_reported_with_time_and_joint(model, default_reference):
         plant=PlantSettings(disturbance_scale=30.0),
     )
     sim = Simulation(cfg, model, default_reference)
-    with pytest.raises(SimulationDiverged, match=r"smc diverged at t = \d+\.\d+ s: joint \d reached") as info:
+    with pytest.raises(SimulationDiverged, match=r"SMC diverged at t = \d+\.\d+ s: joint \d reached") as info:
         sim.run()
     err = info.value
     assert 0.0 < err.t < 5.0 and abs(err.value) >= 20.0 and err.joint in (0, 1, 2)

@@ -27,7 +27,7 @@ import numpy as np
 
 from . import _validate as check
 from . import laws
-from .controllers import CONTROLLERS, SmcGains
+from .controllers import CONTROLLERS, REGISTRY, SmcGains
 from .errors import ConfigError, SimulationDiverged
 from .external import Kick, Push, kick_torques
 from .ik import DEFAULT_SEED, joint_reference
@@ -447,8 +447,9 @@ class Simulation:
         what = (
             "a non-finite speed" if not math.isfinite(value) else f"|v| = {abs(value):.3g} rad/s > {bound:g}"
         )
+        who = REGISTRY[self.config.controller].label
         self.diverged = SimulationDiverged(
-            f"{self.config.controller} diverged at t = {t:.4f} s: joint {joint + 1} reached {what}",
+            f"{who} diverged at t = {t:.4f} s: joint {joint + 1} reached {what}",
             t=t,
             joint=joint,
             value=value,
@@ -458,8 +459,9 @@ class Simulation:
     def _diverge_observer(self, t: float, delta_hat: list[float]) -> None:
         joint = next(j for j, x in enumerate(delta_hat) if not abs(x) < laws.OBSERVER_BOUND)
         value = delta_hat[joint]
+        who = REGISTRY[self.config.controller].label
         self.diverged = SimulationDiverged(
-            f"the observer of the {self.config.controller} run diverged at t = {t:.4f} s: joint "
+            f"the observer of the {who} run diverged at t = {t:.4f} s: joint "
             f"{joint + 1}'s estimate reached {value:.3g} rad/s^2 (lower pi1, pi2)",
             t=t,
             joint=joint,

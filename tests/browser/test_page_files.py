@@ -46,8 +46,10 @@ def test_saved_settings_load_back_and_a_bad_file_is_refused(ui, tmp_path):
 
 
 def test_a_lesson_runs_its_steps_as_written(ui):
-    """Lesson 1 from the Lessons tab: Start runs the SMC alone and pauses at 3 s; two Nexts set
-    δ = 4 and pause at 6 s; the tab says which step it is on."""
+    """Lesson 1 from the Lessons tab: Start runs the SMC alone and pauses at 3 s, then its text
+    quotes the run's switching rate and ticks its claims; Next opens the Phase plane tab on the
+    page; Next again sets δ = 4, pauses at 6 s and goes back to the Live plots; the tab says which
+    step it is on."""
     ui.select_tab("Lessons")
     assert ui.js("(H) => document.getElementById(H.label('Lesson').htmlFor).value").startswith("1. ")
     ui.click_button("Start")
@@ -56,8 +58,17 @@ def test_a_lesson_runs_its_steps_as_written(ui):
         timeout=30.0,
         what="step 1: the SMC alone, paused at 3 s",
     )
+    rate = ui.wait_js(
+        "(H) => { const m = document.body.innerText.match(/changed sign (\\d+) times a second/);"
+        " return m && document.body.innerText.includes('✓') && m[1]; }",
+        timeout=20.0,
+    )
+    snap = ui.dash.live.snapshot()
+    assert int(rate) == round(max(snap.runs[0].metrics["switch_rate"]))  # the readout's value, filled in
+    active = "(H, t) => H.tabs().some((e) => e.title === t && e.getAttribute('aria-selected') === 'true')"
     ui.click_button("Next ▶")
     ui.wait_js("(H) => document.body.innerText.includes('step 2 of 4')")
+    ui.wait_js(active, "Phase plane", timeout=10.0)  # the step opened it on the page
     ui.click_button("Next ▶")
     ui.wait_snapshot(
         lambda s: (
@@ -67,6 +78,9 @@ def test_a_lesson_runs_its_steps_as_written(ui):
         what="step 3: δ = 4, paused at 6 s",
     )
     assert ui.wait_js("(H) => document.body.innerText.includes('step 3 of 4')")
+    ui.wait_js(active, "Live plots", timeout=10.0)
+    assert ui.dash.joint.value == ui.dash.joint.options[2]  # the step shows joint 2, where it happens
+    ui.dash.joint.value = "all"
     ui.select_tab("Controller")
 
 
