@@ -35,7 +35,7 @@ from .lessons import Lessons
 from .panels import equations_markdown, metrics_markdown, status_markdown
 from .persist import LastSettings
 from .phase import PhasePlane
-from .plots import Plots, PlotView
+from .plots import CHARTS, Plots, PlotView
 from .recordings import Recordings
 from .sandbox import Sandbox
 from .scene import Drawing, Scene, camera_pose, load_urdf
@@ -210,11 +210,18 @@ class Dashboard:
             self.hold = gui.add_checkbox(
                 "Hold y scales", False, hint="keep the δ and τ plots' ranges (a spike does not rescale them)"
             )
+            shown = PlotView().charts
+            self.chart_boxes = {
+                key: gui.add_checkbox(f"Chart: {words}", key in shown, hint="show this chart in the panel")
+                for key, words in CHARTS.items()
+            }
         self.plots = Plots(self.server, self.plots_tab, PlotView(presenter=presenter))
         self.plots.width = PLOT_PANEL_WIDTH[presenter]
         self._joint_options(model)
         self.joint.on_update(lambda _: self.plots.set_view(joint=self._joint_index()))
         self.hold.on_update(lambda _: self.plots.set_view(hold=bool(self.hold.value)))
+        for box in self.chart_boxes.values():
+            box.on_update(lambda _: self.plots.set_view(charts=self.shown_charts()))
         self.presenter.on_update(lambda _: self._set_presenter(bool(self.presenter.value)))
         self.phase = PhasePlane(self.server, phase_tab, presenter)
         self.phase.set_joints(model.n)
@@ -304,6 +311,15 @@ class Dashboard:
         options = ("all", *(f"{j + 1} {name}" for j, name in enumerate(model.joint_names)))
         self.joint.options = options
         self.joint.value = "all"
+
+    def shown_charts(self) -> tuple[str, ...]:
+        """The charts ticked in Plot options, in the panel's order."""
+        return tuple(key for key, box in self.chart_boxes.items() if box.value)
+
+    def show_charts(self, keys) -> None:
+        """Tick exactly these charts (a lesson step's view)."""
+        for key, box in self.chart_boxes.items():
+            box.value = key in keys
 
     def _joint_index(self) -> int | None:
         value = self.joint.value

@@ -15,8 +15,9 @@ A lesson file:
     view = { tab = "Phase plane", phase_joint = 2, phase_scale = "linear ±0.03 rad", hold = true }
 
 `view` (optional) sets what the page shows for the step: the plot panel's tab (Live plots, Phase
-plane, Landscape), the charts' joint (`joint`, 1-based, or 0 for all), the phase plane's joint
-and scale (one of its Scale menu's entries), and whether the linear charts hold their y scales.
+plane, Landscape), which charts it shows (`charts`, a list of delta, estimate, tau, error, s,
+tau_ext), the charts' joint (`joint`, 1-based, or 0 for all), the phase plane's joint and scale
+(one of its Scale menu's entries), and whether the linear charts hold their y scales.
 
 `expect` lists what the step's run must show when it pauses, as claims over the Live metrics
 (app/claims.py has the syntax), and `say` may quote the run's numbers as placeholders such as
@@ -51,6 +52,7 @@ from smc_core.live import MODES, LiveSnapshot, Play, Reset, Unpin
 
 from .claims import PLACEHOLDER, Claim, ClaimError, fill, measure, placeholders
 from .controls import DTS, PRESETS, SPEEDS, SWITCHINGS, TASKS, WINDOWS
+from .plots import CHARTS, PlotView
 
 if TYPE_CHECKING:
     from .dashboard import Dashboard
@@ -182,9 +184,12 @@ def _view(where: str, data: dict) -> dict[str, Any]:
             ok = value in SCALES
         elif key == "hold":
             ok = isinstance(value, bool)
+        elif key == "charts":
+            ok = isinstance(value, list) and len(value) > 0
+            ok = ok and all(type(v) is str and v in CHARTS for v in value)
         else:
             raise LessonError(
-                f"{where}: unknown view key {key!r} (tab, joint, phase_joint, phase_scale, hold)"
+                f"{where}: unknown view key {key!r} (tab, charts, joint, phase_joint, phase_scale, hold)"
             )
         if not ok:
             raise LessonError(f"{where}: view {key} = {value!r} is not one of its choices")
@@ -223,6 +228,8 @@ class Lessons:
             self.choice = gui.add_dropdown("Lesson", titles, initial_value=titles[0], order=-2.0)
             self.nav = gui.add_button_group("Lesson steps", ("Start", "◀ Previous", "Next ▶"), order=-1.9)
             self.text = gui.add_markdown(self._intro(), order=-1.8)
+        with dash.plots_tab:  # the step again above the charts it names, with its checked numbers
+            self.card = gui.add_markdown("", order=-100.0, visible=False)
             if self.problems:
                 gui.add_markdown(
                     "**Lessons not loaded**  \n" + "  \n".join(f"⚠ {p}" for p in self.problems), order=-1.7
@@ -241,7 +248,9 @@ class Lessons:
     def _picked(self) -> None:
         with self._lock:
             self.lesson = None
+            self._shown = None
             self.text.content = self._intro()
+            self.card.visible = False
 
     def _clicked(self, event) -> None:
         choice = self.nav.value
@@ -279,14 +288,20 @@ class Lessons:
         # Each step's view from a plain one (Previous shows what that step showed); the tab only
         # where this step names it (a page may have opened another since).
         view: dict[str, Any] = {"joint": 0, "hold": False, "phase_joint": 1, "phase_scale": DEFAULT_SCALE}
+        view["charts"] = list(PlotView().charts)
         for earlier in lesson.steps[: index + 1]:
             view.update({k: v for k, v in earlier.view.items() if k != "tab"})
         view.update({k: v for k, v in step.view.items() if k == "tab"})
         self._show_view(view)
         self._ok = ok
         self._shown = (lesson, index, "started")
-        self.text.content = self._markdown(lesson, index, None)
+        self._set_text(self._markdown(lesson, index, None))
         return ok
+
+    def _set_text(self, texts: tuple[str, str]) -> None:
+        """The step in the Lessons tab, and as a card above the plots."""
+        self.text.content, self.card.content = texts
+        self.card.visible = True
 
     def _show_view(self, view: dict[str, Any]) -> None:
         """Put the step's view on the page (joints beyond the arm's are left as they are)."""
@@ -299,30 +314,40 @@ class Lessons:
             dash.phase.scale.value = view["phase_scale"]
         if "hold" in view:
             dash.hold.value = bool(view["hold"])
+        if "charts" in view:
+            dash.show_charts(view["charts"])
         if "tab" in view:
             dash.plots.page.open_tab(view["tab"])
 
-    def _markdown(self, lesson: Lesson, index: int, snap: LiveSnapshot | None) -> str:
-        """The step's text; with `snap` (its run paused where the step pauses), its numbers filled
-        in and its claims checked against that run."""
+    def _markdown(self, lesson: Lesson, index: int, snap: LiveSnapshot | None) -> tuple[str, str]:
+        """The step's text for the Lessons tab, and the shorter card above the plots; with `snap`
+        (its run paused where the step pauses), its numbers filled in and its claims checked
+        against that run."""
         step = lesson.steps[index]
         values = measure(snap) if snap is not None else None
-        lines = [f"**{lesson.title}** · step {index + 1} of {len(lesson.steps)}", "", fill(step.say, values)]
+        say = fill(step.say, values)
+        lines = [f"**{lesson.title}** · step {index + 1} of {len(lesson.steps)}", "", say]
+        card = [f"**Lesson {lesson.title.split('.')[0]} · step {index + 1}/{len(lesson.steps)}** · {say}"]
         if step.equation:
             lines += ["", f"`{step.equation}`"]
         if step.run_until is not None:
             lines += ["", f"_It runs from t = 0 and pauses at t = {step.run_until:g} s._"]
+            if values is None:
+                card.append(f"_running to t = {step.run_until:g} s…_")
         if step.expect and values is not None:
-            lines += ["", "Checked on this run:"]
+            checks = []
             for claim in step.expect:
                 try:
                     holds, a, _ = claim.check(values)
-                    lines.append(f"{'✓' if holds else '✗'} `{claim.text}` ({claim.left.text} = {a:.3g})  ")
+                    checks.append(f"{'✓' if holds else '✗'} `{claim.text}` ({claim.left.text} = {a:.3g})")
                 except (KeyError, ZeroDivisionError):
-                    lines.append(f"– `{claim.text}` (not measured in this run)  ")
+                    checks.append(f"– `{claim.text}` (not measured in this run)")
+            lines += ["", "Checked on this run:", *(c + "  " for c in checks)]
+            card.append("Checked on this run: " + "; ".join(checks))
         if not self._ok:
             lines += ["", "⚠ a setting of this step was refused (see the notice)."]
-        return "\n".join(lines)
+            card.append("⚠ a setting of this step was refused (see the notice).")
+        return "\n".join(lines), "  \n".join(card)
 
     def update(self, snap: LiveSnapshot | None) -> None:
         """Fill in the step's numbers once its run has paused where the step pauses (the render
@@ -343,4 +368,4 @@ class Lessons:
                     self._shown = (lesson, index, "running")
             elif at_pause and snap.status == "paused":
                 self._shown = (lesson, index, snap.seq)
-                self.text.content = self._markdown(lesson, index, snap)
+                self._set_text(self._markdown(lesson, index, snap))

@@ -34,6 +34,12 @@ FONT_PX = {False: 14, True: 20}
 ERROR_DECADES = (-9, 1)
 """The tracking-error axis, log₁₀ [rad]: 1 nrad to 10 rad (values outside are drawn at its edges)."""
 ESTIMATE_DECADES = (-6, 3)
+ASPECTS = (2.2, 2.9, 3.3, 3.6, 4.2, 4.8)
+"""A chart's width over height when the panel shows 1, 2, ... 6 charts (presenter view: 2.6/3.6 of
+it): fewer charts are taller, so that two with a lesson's card above them fill a 1280 × 720 page."""
+S_DECADES = (-8, 1)
+"""The sliding variable's axis, log₁₀ |s| [rad/s]: the SMC's band (δ + ρ)·dt ≈ 0.016 and the
+USOSMO-SMC's ρ·dt ≈ 1e-4 both sit inside it."""
 RETIRE_AFTER = 2.0
 """A replaced chart is removed this long after it was hidden (its last updates have left) [s]."""
 """The observer-error axis, log₁₀ [rad/s²]."""
@@ -48,6 +54,19 @@ class PlotView(NamedTuple):
     """Keep the linear charts' y ranges as they were when set (a divergence spike does not rescale them)."""
     presenter: bool = False
     """Larger type and taller charts, for a projector."""
+    charts: tuple[str, ...] = ("delta", "estimate", "tau", "error")
+    """Which charts the panel shows, of CHARTS, in that order."""
+
+
+CHARTS = {
+    "delta": "δ̂ against δ",
+    "estimate": "observer error |δ − δ̂|",
+    "tau": "torques τ",
+    "error": "tracking error |e|",
+    "s": "sliding variable |s|",
+    "tau_ext": "external torque τ_ext",
+}
+"""The charts a panel can show (their keys, as lessons name them, and the menu's words)."""
 
 
 def decade_label(exponent: int) -> str:
@@ -196,6 +215,7 @@ class Plots:
             delta.signal(f"δ̂{sub(j)}", c, dash=[6, 3])
             estimate.signal(f"joint {j + 1}", c, log10=("rad/s²", ESTIMATE_DECADES))
         tau, error = _Chart(layout.banded), _Chart(layout.banded)
+        sliding, external = _Chart(layout.banded), _Chart(layout.banded)
         for name in names:
             for i, j in enumerate(joints):
                 # The controller is named once, at the first of its series: "SMC τ₁ τ₂ τ₃ USOSMO τ₁ …".
@@ -203,6 +223,8 @@ class Plots:
                 style: dict[str, Any] = {"dash": DASH[name]} if DASH[name] else {}
                 tau.signal(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **style)
                 error.signal(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], log10=("rad", ERROR_DECADES), **style)
+                sliding.signal(f"{who}s{sub(j)}", JOINT_COLORS[j % 7], log10=("rad/s", S_DECADES), **style)
+                external.signal(f"{who}τ_ext{sub(j)}", JOINT_COLORS[j % 7], **style)
         for name in layout.pinned:  # the pinned run: wide, pale, under the same colours
             for i, j in enumerate(joints):
                 who = f"pinned {NAMES[name]} " if i == 0 else ""
@@ -217,8 +239,12 @@ class Plots:
         def legend(chart: _Chart) -> dict:
             return {"show": True, "live": legend_width(chart.lines, px, live=True) <= width}
 
+        # Fewer charts, taller ones: four fill the panel at the base aspect, one or two take the height
+        # the others would have had (within what keeps a chart readable).
+        shown = [key for key in view.charts if key in CHARTS] or list(CHARTS)[:4]
+        aspect = ASPECTS[min(len(shown), len(ASPECTS)) - 1] * (2.6 / 3.6 if view.presenter else 1.0)
         common = {
-            "aspect": 2.6 if view.presenter else 3.6,
+            "aspect": aspect,
             "cursor": {"sync": {"key": "smc-lab"}},
             # [top, right, bottom, left] CSS px: the top tick's label stays clear of the title.
             "padding": (px // 2 + 2, 16, 0, 0),
@@ -233,6 +259,7 @@ class Plots:
 
         est_scale, est_axis = log_axis(ESTIMATE_DECADES, font, y_size)
         err_scale, err_axis = log_axis(ERROR_DECADES, font, y_size)
+        s_scale, s_axis = log_axis(S_DECADES, font, y_size)
         pinned_note = "; pale: the pinned run" if layout.pinned else ""
         specs = {
             "delta": (
@@ -249,9 +276,12 @@ class Plots:
             ),
             "tau": (tau, "Torques τ [N m]" + _styles(names) + pinned_note, linear(1), y_axis),
             "error": (error, "Tracking error |φ − φ_d| [rad], log scale" + pinned_note, err_scale, err_axis),
+            "s": (sliding, "Sliding variable |s| = |ė + β e| [rad/s], log scale", s_scale, s_axis),
+            "tau_ext": (external, "External torque τ_ext (kick, push) [N m]", {"auto": True}, y_axis),
         }
         charts: dict[str, dict[str, Any]] = {}
-        for key, (chart, title, yscale, axis) in specs.items():
+        for key in shown:
+            chart, title, yscale, axis = specs[key]
             series = chart.series()
             charts[key] = dict(
                 data=(np.zeros(2),) * len(series),
@@ -327,7 +357,7 @@ class Plots:
                 out.append(columns)
             return out
 
-        delta, estimate, tau, err = [], [], [], []
+        delta, estimate, tau, err, sliding, external = [], [], [], [], [], []
         w = obs.window
         for a, b in zip(part(w, "delta"), part(w, "delta_hat")):
             delta += [a, b]
@@ -336,15 +366,19 @@ class Plots:
             r = by_name.get(name)
             tau += part(r.window if r else None, "tau")
             err += part(r.window if r else None, "error", ERROR_DECADES)
+            sliding += part(r.window if r else None, "abs_s", S_DECADES)
+            external += part(r.window if r else None, "tau_ext")
         self._ranges = (_padded([x for s in delta for x in s[1:]]), _padded([x for s in tau for x in s[1:]]))
         for name in layout.pinned:
             pin = by_name[name].pinned
             assert pin is not None
             tau += part(pin, "tau")
             err += part(pin, "error", ERROR_DECADES)
+        signals = {"delta": delta, "estimate": estimate, "tau": tau, "error": err, "s": sliding}
+        signals["tau_ext"] = external
         with self._server.atomic():
-            for key, signals in (("delta", delta), ("estimate", estimate), ("tau", tau), ("error", err)):
-                self.handles[key].data = _data(t, signals, banded, stairs=key == "tau")
+            for key, handle in self.handles.items():
+                handle.data = _data(t, signals[key], banded, stairs=key in ("tau", "tau_ext"))
 
 
 Signal = tuple[Any, Any, Any]

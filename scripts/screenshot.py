@@ -60,6 +60,11 @@ def main() -> None:
     )
     ap.add_argument("--then", help="a preset applied after pinning")
     ap.add_argument("--scroll", metavar="TITLE", help="scroll the plot panel to the chart titled so")
+    ap.add_argument(
+        "--lesson",
+        metavar="N.K",
+        help="start lesson N at its step K (as Start and Next do) and wait for its pause (1.1: the first)",
+    )
     args = ap.parse_args()
     dash = Dashboard(port=0, verbose=False, presenter=args.presenter, playing=False)
     if args.robot != "arm3":
@@ -93,7 +98,17 @@ def main() -> None:
                         timeout=60_000,
                     )
                     page.locator(f'[role=tab][data-dock-tab][title="{args.tab}"]').click()
-                dash.live.submit(Play())  # from t = 0 once the page is ready: --seconds is the run's time
+                if args.lesson is not None:
+                    number, step = (int(x) for x in args.lesson.split("."))
+                    lesson = dash.lessons.lessons[number - 1]
+                    dash.lessons.go(lesson, step - 1)
+                    until = lesson.steps[step - 1].run_until
+                    if until is not None:
+                        _run_to(dash, until)
+                        time.sleep(1.5)  # the pause, then the text filled in from it
+                    args.seconds = 0.0
+                else:
+                    dash.live.submit(Play())  # from t = 0 once the page is ready: --seconds is the run's time
                 if args.pin_at is not None:
                     _run_to(dash, args.pin_at)
                     dash.live.submit(Pin())

@@ -55,4 +55,6 @@ def test_every_step_of_every_lesson_applies_as_written(dash):
                 assert dash.phase.scale.value == view["phase_scale"], (lesson.title, i)
             if "hold" in view:
                 assert dash.hold.value == view["hold"], (lesson.title, i)
+            if "charts" in view:
+                assert dash.shown_charts() == tuple(k for k in dash.chart_boxes if k in view["charts"])
     dash.robot.value = "arm3"

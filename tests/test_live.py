@@ -279,7 +279,8 @@ def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
         assert np.array_equal(window["tau"], env.mean[:, 6:9])
         assert np.array_equal(window["tau_lo"], env.lo[:, 6:9])
         assert np.array_equal(window["error_hi"], env.hi[:, 9:12])
-        assert np.array_equal(window["estimation_error"], env.mean[:, 12:])
+        assert np.array_equal(window["estimation_error"], env.mean[:, 12:15])
+        assert np.array_equal(window["abs_s_hi"], env.hi[:, 15:18])
 
 
 def test_all_three_controllers_run_side_by_side(paused):

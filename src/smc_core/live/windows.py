@@ -15,7 +15,7 @@ from ..metrics import (
     total_variation_per_second,
 )
 
-SIGNALS = ("delta", "delta_hat", "tau", "error", "estimation_error")
+SIGNALS = ("delta", "delta_hat", "tau", "error", "estimation_error", "abs_s", "tau_ext")
 """The signals of a plot window, in the order of `plot_columns`."""
 
 
@@ -49,7 +49,8 @@ class PlotWindows:
         (exclusive; None: the newest). Keys: t (each bucket's last instant), stride (0-d: control
         steps per bucket) and, per signal of SIGNALS (delta, delta_hat, tau, error = |q - q_des| and
         estimation_error = |delta - delta_hat|), its mean per bucket and `<signal>_lo`,
-        `<signal>_hi`, the bucket's minimum and maximum (equal to it where the stride is 1)."""
+        `<signal>_hi`, the bucket's minimum and maximum (equal to it where the stride is 1); also
+        abs_s = |s| (the sliding variable) and tau_ext (a kick's or a push's torque)."""
         n = log.n
         blocks, open_rows = log.pieces()
         total = len(blocks) * CHUNK + len(open_rows)
@@ -83,7 +84,7 @@ class PlotWindows:
             keep = [
                 p._replace(**{f: getattr(p, f)[p.bucket >= first_bucket] for f in p._fields}) for p in parts
             ]
-            empty = np.empty((0, 5 * n))
+            empty = np.empty((0, len(SIGNALS) * n))
             env = merge(keep) if keep else Envelope(np.empty(0), empty, empty, empty)
         out: dict[str, np.ndarray] = {"t": env.t, "stride": np.array(stride)}
         for i, key in enumerate(SIGNALS):
@@ -133,9 +134,10 @@ def phase_trail(
 
 
 def plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
-    """delta, delta_hat, tau, |q - q_des| and |delta - delta_hat| of log rows, side by side (N, 5n).
+    """delta, delta_hat, tau, |q - q_des|, |delta - delta_hat|, |s| and tau_ext of log rows, side by
+    side (N, 7n), in the order of SIGNALS.
 
-    The two distances are taken before decimation, so that each bucket keeps their true extremes.
+    The distances are taken before decimation, so that each bucket keeps their true extremes.
     """
     c = log.columns
     delta, delta_hat = rows[:, c("delta")], rows[:, c("delta_hat")]
@@ -146,6 +148,8 @@ def plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
             rows[:, c("tau")],
             np.abs(rows[:, c("q")] - rows[:, c("q_des")]),
             np.abs(delta - delta_hat),
+            np.abs(rows[:, c("s")]),
+            rows[:, c("tau_ext")],
         ]
     )
 
