@@ -41,6 +41,7 @@ from .sandbox import Sandbox
 from .scene import Drawing, Scene, camera_pose, load_urdf
 from .settings_io import SettingsFiles, live_settings
 from .target import ClientTarget
+from .zoom import Zooms
 
 log = logging.getLogger(__name__)
 
@@ -217,6 +218,7 @@ class Dashboard:
             }
         self.plots = Plots(self.server, self.plots_tab, PlotView(presenter=presenter))
         self.plots.width = PLOT_PANEL_WIDTH[presenter]
+        self.zooms = Zooms(self.server, self.live, self.guard.open_inputs, lambda: self.plots.view)
         self._joint_options(model)
         self.joint.on_update(lambda _: self.plots.set_view(joint=self._joint_index()))
         self.hold.on_update(lambda _: self.plots.set_view(hold=bool(self.hold.value)))
@@ -387,11 +389,13 @@ class Dashboard:
         client.camera.on_update(reframe)
         reframe(client.camera)
         self.last_settings.connected(client)
+        self.zooms.connected(client)
 
     def _client_left(self, client: viser.ClientHandle) -> None:
         self._framed_aspect.pop(client.client_id, None)
         self.instruments.client_left(client.client_id)
         self.last_settings.left(client.client_id)
+        self.zooms.left(client.client_id)
 
     def _frame_camera(self, config, clients=None) -> None:
         """Point the cameras at both arms, framed for each browser's 3-D canvas (the space the docked
@@ -630,6 +634,7 @@ class Dashboard:
                         last_plot = start
                         drawn_seq = snap.seq
                         self.plots.update(snap)
+                        self.zooms.update(snap)
                         self.phase.update(snap)
                         self.instruments.update(snap)
                         self.status.content = status_markdown(snap)

@@ -10,6 +10,10 @@ uPlot takes functions for two things the charts need, and viser passes its optio
   until it is resized: a visible chart whose axes have no ticks is resized by a pixel (and back on
   the next look, if it needs one), which recomputes them (`redraw(false, true)` does not).
 
+A drag-zoom on a time chart is the one thing the script tells the server: it writes the chart and
+the range ("tau 6.78 6.80") into the page's own hidden text box (`ZOOM_LABEL`, app/zoom.py), and
+the server answers that page alone with the range at every control step.
+
 It also carries what the server asks of every page that viser has no call for: `PageCommands`
 writes a hidden element (`data-smc-tab`, with a sequence number), and the script opens that tab of
 the plot panel once per number (a lesson step that shows the phase plane opens it).
@@ -17,13 +21,14 @@ the plot panel once per number (a lesson step that shows the phase plane opens i
 viser's HTML element sets innerHTML, where a <script> does not run but an image's onerror does; the
 script finds the charts in `window.__viserTestpoints.uplots`, where viser's client registers every
 chart it draws (its own end-to-end hook). It runs once per page and only formats and redraws:
-nothing it does reaches the server.
+apart from the zoom box, nothing it does reaches the server.
 """
 
 from __future__ import annotations
 
 import html
 import itertools
+import json
 import threading
 
 import viser
@@ -93,15 +98,59 @@ _SCRIPT = r"""
       }
     });
   }
+  // A drag-zoom on a time chart: "key t0 t1" into the page's own hidden text box (app/zoom.py),
+  // which the server answers with that range at every control step; "" once it is zoomed out.
+  var pressed = null, reported = "";
+  document.addEventListener("pointerdown", function (ev) {
+    var charts = ((window.__viserTestpoints || {}).uplots) || {};
+    Object.keys(charts).forEach(function (key) {
+      var u = charts[key] && charts[key].chart;
+      if (u && u.root && u.root.contains(ev.target)) pressed = u;
+    });
+  }, true);
+  function zoomBox() {
+    var label = Array.prototype.find.call(document.querySelectorAll("label"),
+                                          function (l) { return l.textContent === ZOOM_LABEL; });
+    var row = label;
+    while (row && !row.querySelector("input")) row = row.parentElement;
+    if (row) row.style.display = "none";
+    return row ? row.querySelector("input") : null;
+  }
+  function zoom() {
+    var box = zoomBox();
+    if (!box) return;
+    var found = null;
+    var charts = ((window.__viserTestpoints || {}).uplots) || {};
+    Object.keys(charts).forEach(function (key) {
+      var u = charts[key] && charts[key].chart;
+      if (!u || !u.series || !u.series[0] || !u.series[0].smcChart || u.series[0].smcDetail) return;
+      var x = u.data && u.data[0];
+      if (!x || x.length < 2 || !(u.root.offsetWidth > 0)) return;
+      var span = x[x.length - 1] - x[0], min = u.scales.x.min, max = u.scales.x.max;
+      if (min == null || max == null || max - min > 0.98 * span) return;
+      if (!found || u === pressed) found = {key: u.series[0].smcChart, min: min, max: max};
+    });
+    var text = found ? found.key + " " + found.min.toFixed(6) + " " + found.max.toFixed(6) : "";
+    if (text === reported) return;
+    reported = text;
+    var setter = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set;
+    setter.call(box, text);
+    box.dispatchEvent(new Event("input", {bubbles: true}));
+  }
   look();
-  setInterval(function () { look(); commands(); }, 250);
+  setInterval(function () { look(); commands(); zoom(); }, 250);
 })();
 """
 
 
+ZOOM_LABEL = "smc-zoom"
+"""The label of each page's hidden text box that carries its drag-zoom to the server."""
+
+
 def page_script_html() -> str:
     """An HTML fragment that runs the page script once (an image that fails to load, invisibly)."""
-    code = "\n".join(line.strip() for line in _SCRIPT.strip().splitlines())  # (// comments end at a line)
+    lines = [f"var ZOOM_LABEL = {json.dumps(ZOOM_LABEL)};", *(x.strip() for x in _SCRIPT.splitlines())]
+    code = "\n".join(lines)  # one statement a line: a // comment ends at its line
     return f'<img alt="" src="data:," style="display:none" onerror="{html.escape(code, quote=True)}">'
 
 

@@ -138,8 +138,12 @@ class _Layout:
 class Plots:
     """Four charts in `container`, drawn from snapshots by the dashboard's render thread."""
 
-    def __init__(self, server: viser.ViserServer, container, view: PlotView | None = None) -> None:
+    def __init__(
+        self, server: viser.ViserServer, container, view: PlotView | None = None, *, detail: bool = False
+    ) -> None:
         self._server = server
+        self.detail = detail
+        """A zoomed chart's detail (app/zoom.py): its own cursor, and not a zoom the page reports."""
         self._container = container
         self._lock = threading.Lock()
         self._view = view = view or PlotView()
@@ -245,7 +249,7 @@ class Plots:
         aspect = ASPECTS[min(len(shown), len(ASPECTS)) - 1] * (2.6 / 3.6 if view.presenter else 1.0)
         common = {
             "aspect": aspect,
-            "cursor": {"sync": {"key": "smc-lab"}},
+            "cursor": {"sync": {"key": "smc-lab-detail" if self.detail else "smc-lab"}},
             # [top, right, bottom, left] CSS px: the top tick's label stays clear of the title.
             "padding": (px // 2 + 2, 16, 0, 0),
         }
@@ -283,6 +287,8 @@ class Plots:
         for key in shown:
             chart, title, yscale, axis = specs[key]
             series = chart.series()
+            # The page script reads which chart a drag-zoom was in (app/page_script.py, app/zoom.py).
+            series = ({**series[0], "smcChart": key, "smcDetail": self.detail}, *series[1:])
             charts[key] = dict(
                 data=(np.zeros(2),) * len(series),
                 series=series,

@@ -166,3 +166,59 @@ def test_nothing_the_page_sent_was_refused(ui):
 def _running_again(ui):
     yield
     ui.dash.live.submit(Play())
+
+
+SHARED_CHART = """(H, t) => { const e = H.charts().find((x) => !x.chart.series[0].smcDetail
+                     && (x.chart.root.querySelector('.u-title')?.textContent || '').startsWith(t));
+                   e.chart.root.scrollIntoView({block: 'center'});
+                   const r = e.chart.over.getBoundingClientRect();
+                   return [r.left, r.top, r.width, r.height]; }"""
+"""The plot area of the shared chart whose title starts so, scrolled into view: [left, top, w, h]."""
+
+
+def _drag_zoom(ui, title: str, start: float, end: float) -> None:
+    """Drag the mouse across a chart from `start` to `end` of its plot's width (uPlot's drag-zoom)."""
+    left, top, width, height = ui.js(SHARED_CHART, title)
+    y = top + height / 2
+    ui.page.mouse.move(left + start * width, y)
+    ui.page.mouse.down()
+    ui.page.mouse.move(left + (start + end) / 2 * width, y, steps=4)
+    ui.page.mouse.move(left + end * width, y, steps=4)
+    ui.page.mouse.up()
+    time.sleep(0.5)
+
+
+def test_a_drag_zoom_to_20_ms_gives_that_page_every_control_step(ui):
+    """Paused at 7 s, two drag-zooms on the torque chart (the 5 s window, then a sliver of it) narrow
+    it to tens of milliseconds; the page then gets a Zoom panel of its own whose SMC torque is every
+    control step of the zoomed range, drawn as held steps, equal to the log; a double-click zooms
+    out and the panel goes."""
+    _paused_at(ui, 7.0)
+    ui.wait_js("(H) => H.chart('Torques') && H.chart('Torques').chart.data[0].length > 40", timeout=20.0)
+    _drag_zoom(ui, "Torques", 0.40, 0.50)  # 0.5 s of the 5 s window
+    _drag_zoom(ui, "Torques", 0.30, 0.34)  # then 4 % of it: 20 ms
+    client_id = _client(ui).client_id
+    detail = ui.wait_js(
+        """(H) => { const e = H.charts().find((x) => x.chart.series[0].smcDetail); if (!e) return null;
+             const u = e.chart, x = Array.from(u.data[0]);
+             const lines = u.series.map((s, i) => [s.label, i])
+               .filter(([l]) => l !== 'band' && l !== 't [s]');
+             const [label, i] = lines[0];
+             return x.length > 10 ? {x, tau: Array.from(u.data[i]), label} : null; }""",
+        timeout=20.0,
+    )
+    zoom = ui.dash.zooms._details[client_id].request
+    assert zoom[0] == "tau" and 0.005 < zoom[2] - zoom[1] < 0.1, zoom
+    assert detail["label"] == "SMC τ₁"
+    x, tau = np.array(detail["x"]), np.array(detail["tau"])
+    # Held steps: each sample twice (at its instant and just before the next), then the last once.
+    samples_t, samples_tau = x[0::2], tau[0::2]
+    assert np.all(tau[1::2] == tau[0:-1:2])
+    log = next(r for r in ui.dash.live.export_logs() if r.controller == "smc")
+    t = log.array("t")
+    rows = (t >= samples_t[0] - 1e-9) & (t <= samples_t[-1] + 1e-9)
+    assert rows.sum() == len(samples_t) >= 5  # every control step of the range, none skipped
+    assert np.array_equal(samples_tau, log.array("tau")[rows, 0].astype(np.float32))
+    left, top, width, height = ui.js(SHARED_CHART, "Torques")
+    ui.page.mouse.dblclick(left + width / 2, top + height / 2)
+    wait_for(lambda: ui.dash.zooms.detail(client_id) is None, 10.0, "the detail closed on zooming out")

@@ -86,11 +86,27 @@ class PlotWindows:
             ]
             empty = np.empty((0, len(SIGNALS) * n))
             env = merge(keep) if keep else Envelope(np.empty(0), empty, empty, empty)
-        out: dict[str, np.ndarray] = {"t": env.t, "stride": np.array(stride)}
-        for i, key in enumerate(SIGNALS):
-            part = env.take(slice(i * n, (i + 1) * n))
-            out[key], out[f"{key}_lo"], out[f"{key}_hi"] = part.mean, part.lo, part.hi
-        return out
+        return _as_window(env, n, stride)
+
+
+def detail_window(log: RunLog, t0: float, t1: float, dt: float, points: int) -> dict[str, np.ndarray]:
+    """The rows of `log` from t0 to t1 [s] as a plot window (the keys of `PlotWindows.window`): every
+    control step when there are at most `points`, else in buckets of the power of two that fits
+    (a zoomed chart's detail: its bound is `points` rows)."""
+    first = max(0, int(np.floor(t0 / dt + 1e-9)))
+    end = max(first, min(len(log), int(np.ceil(t1 / dt - 1e-9)) + 1))
+    rows = log.rows(first, end)
+    stride = bucket_stride(max(len(rows), 1), points)
+    env = envelope(np.arange(first, first + len(rows)), rows[:, 0], plot_columns(log, rows), stride)
+    return _as_window(env, log.n, stride)
+
+
+def _as_window(env: Envelope, n: int, stride: int) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {"t": env.t, "stride": np.array(stride)}
+    for i, key in enumerate(SIGNALS):
+        part = env.take(slice(i * n, (i + 1) * n))
+        out[key], out[f"{key}_lo"], out[f"{key}_hi"] = part.mean, part.lo, part.hi
+    return out
 
 
 def aligned(t: np.ndarray, other: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
