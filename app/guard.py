@@ -270,6 +270,9 @@ class MessageGuard:
         changes to the run (inputs, drags, uploads) are refused, except on `open_inputs`."""
         self.open_inputs: set[str] = set()
         """Inputs (uuids) a watching client may still use (its presenter-key box)."""
+        self.read_only: set[int] = set()
+        """Watching pages whose own view (client.gui) is of a run they may not change (a page beyond
+        --sandbox N views the presenter's run): their own controls are refused as shared ones are."""
         self._verdicts: dict[int, tuple[_messages.Message, _messages.Message | None]] = {}
         """The check's verdict on each message between its two dispatch paths (see `_wrap`)."""
         self.upload_caps: dict[str, int] = {}
@@ -364,7 +367,7 @@ class MessageGuard:
                     raise Refused("malformed camera") from None
                 return message
             watching = self.may_drive is not None and not self.may_drive(client_id)
-            if watching and self._shared(message):
+            if watching and (self._shared(message) or (client_id in self.read_only and self._acts(message))):
                 if isinstance(message, _messages.GuiUpdateMessage):
                     self._echo_to(client_id, message.uuid)  # its widget shows the value in force again
                 raise Refused("watching: the presenter drives this run (enter the presenter key to drive)")
@@ -408,6 +411,21 @@ class MessageGuard:
         if isinstance(message, _messages.GuiFormSubmitMessage):
             return message.uuid in gui._container_handle_from_uuid
         return False  # (an upload's parts follow its start, checked above)
+
+    def _acts(self, message: _messages.Message) -> bool:
+        """Whether a message changes anything, on any GUI or scene (the zoom, key and download
+        boxes, `open_inputs`, do not)."""
+        if isinstance(message, (_messages.GuiUpdateMessage, _messages.GuiButtonHoldMessage)):
+            return message.uuid not in self.open_inputs
+        return isinstance(
+            message,
+            (
+                _messages.CommandTriggerMessage,
+                _messages.SceneNodeDragMessage,
+                _messages.FileTransferStartUpload,
+                _messages.GuiFormSubmitMessage,
+            ),
+        )
 
     def _own_gui(self, client_id: int) -> Any:
         """The page's own GUI (client.gui), or None if it left."""
@@ -519,8 +537,9 @@ class MessageGuard:
             client._websock_connection.queue_message(update)
 
     def _echo_to(self, client_id: int, uuid: str) -> None:
-        """Send the value in force of a shared input to one browser (after its change was refused)."""
-        handle = self._server.gui._gui_input_handle_from_uuid.get(uuid)
+        """Send the value in force of an input (shared, or the page's own) to one browser, after its
+        change was refused."""
+        handle = self._input(client_id, uuid)
         client = self._server.get_clients().get(client_id)
         if handle is None or handle._impl.removed or client is None:
             return

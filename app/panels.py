@@ -107,12 +107,34 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
         (f"reaching time [s] (\\|s\\| < {REACH_THRESHOLD:g} rad/s)", "reach_time"),
     ):
         rows.append(f"| {label} | " + " | ".join(_cell(r, key) for r in runs) + " |")
+    rows += _reach_notes(snap)
     if snap.pinned_at is not None:
         rows += [
             "",
             f"_( … ): this run against the pinned one (pinned at t = {snap.pinned_at:.1f} s), same span._",
         ]
     return "\n".join(rows)
+
+
+def _reach_notes(snap: LiveSnapshot) -> list[str]:
+    """Why a reaching time reads "not yet" or late where the settings make |s| < REACH_THRESHOLD
+    unreachable: a boundary layer wider than that band, or the SMC's switching step wider."""
+    config = snap.settings.config
+    notes = []
+    layer = float(np.max(config.smc.boundary_layer))
+    if layer > REACH_THRESHOLD:
+        notes.append(
+            f"the layer φ_b = {layer:g} rad/s is wider than the band \\|s\\| < {REACH_THRESHOLD:g}: inside "
+            "it s need not fall below the band"
+        )
+    names = {r.name for r in snap.runs}
+    step = float(np.max(np.add(config.smc.delta_bound, config.smc.rho))) * config.dt
+    if "smc" in names and step > REACH_THRESHOLD:
+        notes.append(
+            f"the SMC's switching throws s by about (δ + ρ)·dt = {step:.2g} rad/s each step, more than "
+            f"the band {REACH_THRESHOLD:g}: its reaching time reads late or not yet"
+        )
+    return ["", "_Reaching time: " + "; ".join(notes) + "._"] if notes else []
 
 
 def _cell(run, key: str) -> str:

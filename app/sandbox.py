@@ -6,8 +6,9 @@ server's machine, or any page once it has entered the presenter key) view the pr
 other page views a private run, a LiveRun of its own that starts from the arm's defaults, which
 only that page drives. A page that enters the key gives up its private run for the presenter's.
 At most `limit` private runs go at once (each takes about a fifth of a core at 1× real time, and
-in one server process about four keep real time); a page beyond that is told so and may enter the
-key, or reload once a place is free.
+in one server process about four keep real time); a page beyond that is told so and watches the
+presenter's run (a view whose controls are greyed and refused, `MessageGuard.read_only`) until it
+enters the key, or reloads once a place is free.
 
 Each page's view is built, traded for the presenter's and closed under that page's own lock, so
 that a key entered while the view is being built, or a page leaving meanwhile, waits its turn.
@@ -15,6 +16,7 @@ that a key entered while the view is being built, or a page leaving meanwhile, w
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 from typing import TYPE_CHECKING
@@ -27,8 +29,8 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 FULL = (
-    "**No private run is free** (this server runs {limit} at most). Reload this page once a student "
-    "has left, or enter the presenter key to view the presenter's run."
+    "**No private run is free** (this server runs {limit} at most): this page watches the "
+    "presenter's run. Reload it once a student has left, or enter the presenter key to drive."
 )
 
 
@@ -65,8 +67,11 @@ class Sandbox:
                 if not presenter and not full:
                     self.private.add(client.client_id)  # (held while the view builds)
             classroom.admit(client, FULL.format(limit=self.limit) if full else None)
-            if not full:
-                self._open(client, private=not presenter)
+            if full:  # it watches the presenter's run: its view's own controls change nothing
+                self._owner.guard.read_only.add(client.client_id)
+            self._open(client, private=not presenter and not full)
+            if full:
+                _grey(client)
 
     def _open(self, client: viser.ClientHandle, *, private: bool) -> None:
         """Build the page's view (its page lock held)."""
@@ -92,6 +97,7 @@ class Sandbox:
 
     def _promoted(self, client: viser.ClientHandle) -> None:
         """The page entered the presenter key: its private run gives way to the presenter's."""
+        self._owner.guard.read_only.discard(client.client_id)
         with self._page_lock(client.client_id):
             with self._lock:
                 view = self.views.pop(client.client_id, None)
@@ -133,9 +139,23 @@ class Sandbox:
             if view is not None:
                 view.server.client_left()  # type: ignore[attr-defined]
                 view.close()
+        self._owner.guard.read_only.discard(client.client_id)
 
     def close(self) -> None:
         with self._lock:
             views, self.views = list(self.views.values()), {}
         for view in views:
             view.close()
+
+
+def _grey(client: viser.ClientHandle) -> None:
+    """Grey out a watching page's own controls (they are refused anyway), but for the boxes it may
+    still use (the presenter key, its zoom)."""
+    from .page_script import ZOOM_LABEL
+
+    for handle in list(client.gui._gui_input_handle_from_uuid.values()):
+        label = getattr(handle, "label", "")
+        if label in ("Presenter key", ZOOM_LABEL) or getattr(handle, "disabled", True):
+            continue
+        with contextlib.suppress(Exception):  # (viser's button groups cannot be disabled)
+            handle.disabled = True

@@ -104,3 +104,21 @@ def test_ratios_read_as_factors_of_at_least_one():
     assert compared(146.4, "lower", "higher") == "146× lower"
     assert compared(1.2e5, "lower", "higher") == "1.2·10⁵× lower"
     assert compared(1.02, "lower", "higher") == "about the same"
+
+
+def test_the_table_says_why_a_reaching_time_cannot_come(compare_snapshot):
+    """A boundary layer wider than the reaching band, or an SMC step (δ + ρ)·dt wider than it, is
+    named under the table (the readout read "not yet" or "6" with no reason); the letter's
+    setting has no such note."""
+    assert "Reaching time:" not in metrics_markdown(compare_snapshot, 3.0)
+    config = compare_snapshot.settings.config
+    wide = dataclasses.replace(config, smc=dataclasses.replace(config.smc, boundary_layer=0.5))
+    snap = dataclasses.replace(
+        compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, config=wide)
+    )
+    assert "the layer φ_b = 0.5 rad/s is wider than the band" in metrics_markdown(snap, 3.0)
+    big = dataclasses.replace(config, smc=dataclasses.replace(config.smc, delta_bound=60.0))
+    snap = dataclasses.replace(
+        compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, config=big)
+    )
+    assert "(δ + ρ)·dt = 0.06 rad/s" in metrics_markdown(snap, 3.0)

@@ -1,5 +1,6 @@
 """--sandbox with protocol-level clients: each page gets a private run up to the limit, a page beyond
-it is told so, and a page that leaves takes its run's threads with it."""
+it is told so and watches the presenter's run, and a page that leaves takes its run's threads with
+it."""
 
 from __future__ import annotations
 
@@ -27,6 +28,11 @@ def _texts(client: WsClient) -> str:
 
 
 def test_private_runs_up_to_the_limit_and_their_threads_end_with_their_page(sandbox):
+    """Up to the limit each page has a private run; a page beyond it is told so and watches the
+    presenter's run through a view whose controls are greyed and refused; each run's threads end
+    with its page."""
+    from viser import _messages
+
     url = f"ws://127.0.0.1:{sandbox.server.get_port()}"
     first = WsClient(url)
     try:
@@ -38,10 +44,20 @@ def test_private_runs_up_to_the_limit_and_their_threads_end_with_their_page(sand
             30.0,
             "runs",
         )
+        before = set(sandbox.server.get_clients())
         second = WsClient(url)
         try:
             wait_for(lambda: "No private run is free" in _texts(second), 30.0, "the second page told")
-            assert sorted(sandbox.sandbox.views) == [page] and sandbox.sandbox.private == {page}
+            other = _joined(sandbox, before)
+            # It watches the presenter's run (not a blank page): a view of it, its own controls refused.
+            watcher = wait_for(lambda: sandbox.sandbox.views.get(other), 30.0, "the second page's view")
+            assert watcher.live is sandbox.live and sandbox.sandbox.private == {page}
+            rho = watcher.controls.sliders["rho"]
+            assert rho.disabled  # greyed on that page
+            refused, before_rho = sandbox.guard.refused, sandbox.live.snapshot().settings.config.smc.rho
+            second.send(_messages.GuiUpdateMessage(rho._impl.uuid, {"value": 7.0}))
+            wait_for(lambda: sandbox.guard.refused > refused, 10.0, "its own slider refused")
+            assert sandbox.live.snapshot().settings.config.smc.rho == before_rho
         finally:
             second.close()
     finally:
