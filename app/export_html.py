@@ -9,8 +9,10 @@ with matplotlib. It opens from disk in a browser, without Python or a server.
 from __future__ import annotations
 
 import base64
+import contextlib
 import csv
 import html
+import io
 import json
 from pathlib import Path
 
@@ -22,6 +24,9 @@ from smc_core.log import CSV_BLOCKS, RunLog
 
 FPS = 25
 """Frames per second of the arms' playback."""
+PLAYBACK_ASPECT = 1.7
+"""The playback frame's width over height, for framing the camera (the page's frame is 100 % of a
+page at most 1200 px wide by 70 % of the window's height)."""
 
 
 def read_run(folder: Path) -> dict[str, dict[str, np.ndarray]]:
@@ -54,15 +59,23 @@ def scene_recording(runs: dict[str, dict[str, np.ndarray]], model: RobotModel, *
     """The arms moving as `runs` ({controller: {"t", "q"}}) logged them, recorded with viser's scene
     serializer at FPS frames per second on a server of its own: the .viser file, or with `page`
     its HTML page (viser's `as_html`; a serializer gives one or the other)."""
-    import viser
-    from viser.extras import ViserUrdf
-
-    from .scene import SIDES, TITLES, arm_layout, load_urdf
+    from .scene import load_urdf
 
     n = next(iter(runs.values()))["q"].shape[1]
     if n != model.n:
         raise ModelError(f"the run has {n} joints, the arm {model.n}: pass the run's --robot or --urdf")
     drawing = load_urdf(model.path)
+    # The server only records (nothing connects): viser's banner and its address would mislead.
+    with contextlib.redirect_stdout(io.StringIO()):
+        return _record(runs, model, drawing, page=page)
+
+
+def _record(runs, model: RobotModel, drawing, *, page: bool) -> bytes | str:
+    import viser
+    from viser.extras import ViserUrdf
+
+    from .scene import SIDES, TITLES, arm_layout, camera_pose
+
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
         server.scene.set_up_direction("+z")
@@ -79,6 +92,11 @@ def scene_recording(runs: dict[str, dict[str, np.ndarray]], model: RobotModel, *
             server.scene.add_spline_catmull_rom(
                 f"/{name}/path", points=path, color=(60, 60, 60), thickness=0.006
             )
+        # Framed as the dashboard frames its arms, for the page's frame (about 16:9, viser's 75° view).
+        position, look_at = camera_pose(path, PLAYBACK_ASPECT, np.radians(75.0), tuple(runs))
+        server.initial_camera.position = position
+        server.initial_camera.look_at = look_at
+        server.initial_camera.up = (0.0, 0.0, 1.0)
         order = arms[next(iter(arms))].get_actuated_joint_names()
         index = [model.joint_names.index(j) if j in model.joint_names else None for j in order]
         locked = [model.lock.get(j, 0.0) for j in order]
