@@ -43,6 +43,9 @@ from .settings_io import SettingsFiles, live_settings
 from .target import ClientTarget
 from .zoom import Zooms
 
+PRESENTER_CHARTS = ("tau", "error")
+"""What presenter view shows: the torques and the tracking errors, the letter's comparison."""
+
 log = logging.getLogger(__name__)
 
 PLOT_PANEL_WIDTH = {False: 500, True: 660}  # [CSS px], normal and presenter view (the user can drag its edge)
@@ -211,12 +214,12 @@ class Dashboard:
             self.hold = gui.add_checkbox(
                 "Hold y scales", False, hint="keep the δ and τ plots' ranges (a spike does not rescale them)"
             )
-            shown = PlotView().charts
+            shown = PRESENTER_CHARTS if presenter else PlotView().charts
             self.chart_boxes = {
                 key: gui.add_checkbox(f"Chart: {words}", key in shown, hint="show this chart in the panel")
                 for key, words in CHARTS.items()
             }
-        self.plots = Plots(self.server, self.plots_tab, PlotView(presenter=presenter))
+        self.plots = Plots(self.server, self.plots_tab, PlotView(presenter=presenter, charts=shown))
         self.plots.width = PLOT_PANEL_WIDTH[presenter]
         self.zooms = Zooms(self.server, self.live, self.guard.open_inputs, lambda: self.plots.view)
         self._joint_options(model)
@@ -332,6 +335,8 @@ class Dashboard:
         self.plot_panel.set_width(PLOT_PANEL_WIDTH[on])
         self.plots.width = PLOT_PANEL_WIDTH[on]
         self.plots.set_view(presenter=on)
+        # The two charts that carry the comparison, large; Plot options give back the others.
+        self.show_charts(PRESENTER_CHARTS if on else PlotView().charts)
         self.phase.presenter = on
         self.phase.stale = True
         self._frame_camera(self.controls.applied.config)

@@ -30,13 +30,16 @@ DASH = {"smc": [7, 4], "usosmo": None, "sta": [2, 3]}
 SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 FONT_PX = {False: 14, True: 20}
+PANEL_TEXT_PX = 17
+"""The panels' text in presenter view [CSS px] (viser's markdown is 13 px)."""
 """Tick, legend and title size [CSS px], normal and presenter view."""
 ERROR_DECADES = (-9, 1)
 """The tracking-error axis, log₁₀ [rad]: 1 nrad to 10 rad (values outside are drawn at its edges)."""
 ESTIMATE_DECADES = (-6, 3)
 ASPECTS = (2.2, 2.9, 3.3, 3.6, 4.2, 4.8)
-"""A chart's width over height when the panel shows 1, 2, ... 6 charts (presenter view: 2.6/3.6 of
-it): fewer charts are taller, so that two with a lesson's card above them fill a 1280 × 720 page."""
+"""A chart's width over height when the panel shows 1, 2, ... 6 charts (presenter view, with more
+than two: 2.6/3.6 of it): fewer charts are taller, so that two with a lesson's card above them fill
+a 1280 × 720 page."""
 S_DECADES = (-8, 1)
 """The sliding variable's axis, log₁₀ |s| [rad/s]: the SMC's band (δ + ρ)·dt ≈ 0.016 and the
 USOSMO-SMC's ρ·dt ≈ 1e-4 both sit inside it."""
@@ -109,17 +112,22 @@ def legend_width(series: list[dict], px: int, *, live: bool) -> float:
 
 
 def style_html(presenter: bool) -> str:
-    """CSS for the charts' DOM text (titles and legends; the ticks are drawn on the canvas)."""
+    """CSS for the charts' DOM text (titles and legends; the ticks are drawn on the canvas), and in
+    presenter view for the panels' text (status, lesson, headline, table), then the page script."""
     px = FONT_PX[presenter]
-    return (
-        "<style>"
+    css = (
         f".uplot .u-title{{font-size:{px + 1}px !important;line-height:1.25}}"
         f".uplot .u-legend{{font-size:{px}px !important;margin:0 !important}}"
         ".uplot .u-legend .u-series{margin-right:0.45em !important}"
         # The time at the cursor is on the x axis already: the legend keeps its row for the series.
         ".uplot .u-legend.u-live .u-series:first-child{display:none !important}"
-        "</style>" + page_script_html()
     )
+    if presenter:
+        css += (
+            "p.mantine-Text-root,.mantine-ScrollArea-content td,.mantine-ScrollArea-content th,"
+            f".mantine-ScrollArea-content li{{font-size:{PANEL_TEXT_PX}px !important;line-height:1.35}}"
+        )
+    return f"<style>{css}</style>" + page_script_html()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -246,7 +254,9 @@ class Plots:
         # Fewer charts, taller ones: four fill the panel at the base aspect, one or two take the height
         # the others would have had (within what keeps a chart readable).
         shown = [key for key in view.charts if key in CHARTS] or list(CHARTS)[:4]
-        aspect = ASPECTS[min(len(shown), len(ASPECTS)) - 1] * (2.6 / 3.6 if view.presenter else 1.0)
+        aspect = ASPECTS[min(len(shown), len(ASPECTS)) - 1] * (
+            2.6 / 3.6 if view.presenter and len(shown) > 2 else 1.0
+        )
         common = {
             "aspect": aspect,
             "cursor": {"sync": {"key": "smc-lab-detail" if self.detail else "smc-lab"}},

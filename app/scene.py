@@ -17,6 +17,8 @@ from smc_core.live import LiveSnapshot
 # Which side each controller's arm stands on (times the arm's spacing), and its colour.
 SIDES = {"usosmo": 0.0, "smc": -1.0, "sta": 1.0}
 TITLES = {name: c.title for name, c in REGISTRY.items()}
+TITLE_STAGGER = 0.3
+"""How much higher (a fraction of the title height) the outer arms' titles stand than the middle one's."""
 TRAIL_COLORS: dict[str, tuple[int, int, int]] = {
     name: (int(c.color[1:3], 16), int(c.color[3:5], 16), int(c.color[5:7], 16))
     for name, c in REGISTRY.items()
@@ -97,8 +99,11 @@ class _Arm:
         # For each drawn joint: its index in the simulated q, or its locked value.
         self.index = [drawing.joint_names.index(j) if j in drawing.joint_names else None for j in order]
         self.locked = [drawing.lock.get(j, 0.0) for j in order]
+        # Neighbours' titles at two heights: in a narrow canvas (presenter view at 1280 px) they
+        # would otherwise run into one another ("SMC (eq. 12)USOSMO-SMC (eq. 9)").
+        raised = height * (1.0 + TITLE_STAGGER * (abs(SIDES[name]) % 2))
         self.label = server.scene.add_label(
-            f"/{name}/title", TITLES[name], position=(0.0, 0.0, height), anchor="bottom-center"
+            f"/{name}/title", TITLES[name], position=(0.0, 0.0, raised), anchor="bottom-center"
         )
         self.path = server.scene.add_spline_catmull_rom(
             f"/{name}/path", points=np.zeros((2, 3)), color=(60, 60, 60), thickness=0.006
@@ -165,9 +170,10 @@ def camera_pose(
     canvas (the panels leave little room) moves the camera back until the arms fit its width."""
     reach, spacing, height = arm_layout(path)
     sides = [SIDES[name] * spacing for name in names]
-    look_at = np.array([0.0, 0.5 * (min(sides) + max(sides)), 0.5 * height])
+    top = height * (1.0 + TITLE_STAGGER * max(abs(SIDES[name]) % 2 for name in names))  # the raised titles
+    look_at = np.array([0.0, 0.5 * (min(sides) + max(sides)), 0.5 * top])
     half_width = 0.5 * (max(sides) - min(sides)) + 1.3 * reach  # the arms, their paths and titles
-    half_height = 0.5 * height + 0.15
+    half_height = 0.5 * top + 0.15
     aspect = min(max(aspect, 0.1), 10.0)
     tan_v = np.tan(0.5 * fov)
     distance = max(1.35 * half_height / tan_v, 1.15 * half_width / (tan_v * aspect))

@@ -9,7 +9,7 @@ import pytest
 from geometry import project
 
 from app.plots import ERROR_DECADES, FONT_PX, decade_label, log10_clipped, log_axis, style_html
-from app.scene import arm_layout, camera_pose
+from app.scene import TITLE_STAGGER, arm_layout, camera_pose
 from smc_core import SimConfig
 
 
@@ -50,7 +50,8 @@ def test_the_camera_frames_both_arms_in_any_canvas(aspect):
     _, spacing, height = arm_layout(path)
     fov = np.radians(75.0)
     position, look_at = camera_pose(path, aspect, fov)
-    points = [(0.0, 0.0, 0.0), (0.0, -spacing, 0.0), (0.0, 0.0, height), (0.0, -spacing, height)]
+    raised = height * (1.0 + TITLE_STAGGER)  # the SMC's title stands above the USOSMO-SMC's
+    points = [(0.0, 0.0, 0.0), (0.0, -spacing, 0.0), (0.0, 0.0, height), (0.0, -spacing, raised)]
     points += [p + np.array([0.0, y, 0.0]) for p in path[::20] for y in (0.0, -spacing)]
     for p in points:
         x, y = project(p, position, look_at, aspect, fov)
