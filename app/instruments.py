@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 
 import viser
 
@@ -19,6 +20,10 @@ from .controls import STEPS, Controls
 from .scene import Scene
 
 KICK_JOINT_ALL = "all joints"
+
+
+TYPING_GRACE = 0.6
+"""How long after a page moved the timeline the render thread does not set it [s]."""
 
 
 class Instruments:
@@ -87,6 +92,9 @@ class Instruments:
         self._puller: int | None = None
         """The page whose drag pulls the arms now."""
         self._shown_t = 0.0
+        self._moved_at = -math.inf
+        """When a page last moved the timeline (time.monotonic()): the render thread leaves it alone
+        for TYPING_GRACE, so that a value being typed is not overwritten under the cursor."""
 
     def set_joints(self, n: int) -> None:
         """The kick's joint choices for an arm of n joints."""
@@ -116,6 +124,11 @@ class Instruments:
         if event.client is None:  # the render thread following the run
             return
         t = float(self.timeline.value)
+        with self._lock:
+            # What the page shows now: the seek it asks for will not be pushed back to it (the box
+            # showed "2" after "2.5" was typed: the push of "2" arrived, and "2.5", equal to the
+            # value already held, was never sent again).
+            self._shown_t, self._moved_at = t, time.monotonic()
         snap = self._live.snapshot()
         if snap is not None and snap.playing:
             self._live.submit(Pause())
@@ -148,6 +161,7 @@ class Instruments:
             if self.timeline.max != duration:
                 self.timeline.max = duration
             t = round(min(snap.t, duration), 3)
-            if not math.isclose(t, self._shown_t):
+            typing = time.monotonic() - self._moved_at < TYPING_GRACE
+            if not typing and not math.isclose(t, self._shown_t):
                 self._shown_t = t
                 self.timeline.value = t

@@ -139,8 +139,6 @@ class _Layout:
     width: int
     pinned: tuple[str, ...] = ()
     """The controllers whose pinned run is drawn faintly in the τ and error charts."""
-    banded: bool = False
-    """Whether a bucket holds more than one sample (each signal is drawn as a band and a line)."""
 
 
 class Plots:
@@ -220,14 +218,14 @@ class Plots:
         def sub(j: int) -> str:
             return str(j + 1).translate(SUBSCRIPTS)
 
-        delta, estimate = _Chart(layout.banded), _Chart(layout.banded)
+        delta, estimate = _Chart(), _Chart()
         for j in joints:
             c = JOINT_COLORS[j % 7]
             delta.signal(f"δ{sub(j)}", c, width=4, alpha=0.35)
             delta.signal(f"δ̂{sub(j)}", c, dash=[6, 3])
             estimate.signal(f"joint {j + 1}", c, log10=("rad/s²", ESTIMATE_DECADES))
-        tau, error = _Chart(layout.banded), _Chart(layout.banded)
-        sliding, external = _Chart(layout.banded), _Chart(layout.banded)
+        tau, error = _Chart(), _Chart()
+        sliding, external = _Chart(), _Chart()
         for name in names:
             for i, j in enumerate(joints):
                 # The controller is named once, at the first of its series: "SMC τ₁ τ₂ τ₃ USOSMO τ₁ …".
@@ -334,7 +332,7 @@ class Plots:
             return
         names = tuple(r.name for r in snap.runs)
         n = runs[0].window["delta"].shape[1]
-        banded = any(int(r.window["stride"]) > 1 for r in runs)
+        decimated = any(int(r.window["stride"]) > 1 for r in runs)
         with self._lock:
             view = self._view
             if view.joint is not None and view.joint >= n:
@@ -342,7 +340,7 @@ class Plots:
             if view.hold and self._held is None:
                 self._held = self._ranges
             pinned = tuple(r.name for r in runs if r.pinned is not None)
-            layout = _Layout(names, n, view, self._held if view.hold else None, self.width, pinned, banded)
+            layout = _Layout(names, n, view, self._held if view.hold else None, self.width, pinned)
             self.stale = False
         if self._layout != layout:
             self._build(layout)
@@ -394,7 +392,7 @@ class Plots:
         signals["tau_ext"] = external
         with self._server.atomic():
             for key, handle in self.handles.items():
-                handle.data = _data(t, signals[key], banded, stairs=key in ("tau", "tau_ext"))
+                handle.data = _data(t, signals[key], decimated, stairs=key in ("tau", "tau_ext"))
 
 
 Signal = tuple[Any, Any, Any]
@@ -402,13 +400,13 @@ Signal = tuple[Any, Any, Any]
 
 
 class _Chart:
-    """The series of one chart: for each signal its line and, when the window is decimated, its band
-    (two series, min and max, with uPlot's band fill between them). Every band comes before every
-    line, so that uPlot draws the lines on top of all the bands (one controller's band never hides
-    another's line)."""
+    """The series of one chart: for each signal its line and its band (two series, min and max, with
+    uPlot's band fill between them; at full rate both are the line, and the band has no width). Every
+    band comes before every line, so that uPlot draws the lines on top of all the bands (one
+    controller's band never hides another's line). The series are the same whatever the window's
+    stride, so that a run's first steps (at full rate) do not rebuild the charts."""
 
-    def __init__(self, banded: bool) -> None:
-        self.banded = banded
+    def __init__(self) -> None:
         self.lines: list[dict] = []
         self._fills: list[str] = []
 
@@ -433,34 +431,29 @@ class _Chart:
 
     def series(self) -> tuple[dict, ...]:
         out: list[dict] = [{"label": "t [s]"}]
-        if self.banded:
-            for fill in self._fills:
-                # The page script hides a band's edges from the legend (it names only the lines).
-                edge = {"label": "band", "stroke": fill, "width": 0.5, "points": {"show": False}}
-                edge["smcBand"] = True
-                out += [dict(edge), dict(edge)]  # the bucket's max, then its min
+        for fill in self._fills:
+            # The page script hides a band's edges from the legend (it names only the lines).
+            edge = {"label": "band", "stroke": fill, "width": 0.5, "points": {"show": False}}
+            edge["smcBand"] = True
+            out += [dict(edge), dict(edge)]  # the bucket's max, then its min
         return (*out, *self.lines)
 
     def bands(self) -> list[dict]:
         """uPlot bands: fill between series 2k+1 (max) and 2k+2 (min)."""
-        if not self.banded:
-            return []
         return [{"series": [2 * k + 1, 2 * k + 2], "fill": fill} for k, fill in enumerate(self._fills)]
 
 
-def _data(t: np.ndarray, signals: list[Signal], banded: bool, *, stairs: bool) -> tuple[np.ndarray, ...]:
-    """A chart's data tuple in `_Chart.series` order. At full rate (not banded) a chart of held
-    values (the torque is held over each control period) is drawn as stairs: each sample twice, at
-    its instant and just before the next, so that zooming in shows the steps a scope shows."""
-    if banded:
-        columns = [c for s in signals for c in (s[2], s[1])] + [s[0] for s in signals]
-        return (t, *(c.astype(np.float32) for c in columns))
-    lines = [s[0] for s in signals]
-    if stairs and len(t) >= 2:
+def _data(t: np.ndarray, signals: list[Signal], decimated: bool, *, stairs: bool) -> tuple[np.ndarray, ...]:
+    """A chart's data tuple in `_Chart.series` order (each band's max and min, then the lines). At
+    full rate (not decimated) a chart of held values (the torque is held over each control period)
+    is drawn as stairs: each sample twice, at its instant and just before the next, so that zooming
+    in shows the steps a scope shows."""
+    columns = [c for s in signals for c in (s[2], s[1])] + [s[0] for s in signals]
+    if stairs and not decimated and len(t) >= 2:
         before_next = t[1:] - 1e-3 * np.diff(t)
         t = np.r_[np.column_stack([t[:-1], before_next]).ravel(), t[-1]]
-        lines = [np.r_[np.repeat(c[:-1], 2), c[-1]] for c in lines]
-    return (t, *(c.astype(np.float32) for c in lines))
+        columns = [np.r_[np.repeat(c[:-1], 2), c[-1]] for c in columns]
+    return (t, *(np.asarray(c).astype(np.float32) for c in columns))
 
 
 def rgba(color: str, alpha: float) -> str:

@@ -107,9 +107,9 @@ DELTA_STATS = """(H, since) => {
 
 # Whether every chart's x axis spans its data (viser's client keeps a chart's x range across data
 # updates; a chart reshaped in place had kept the old chart's range).
-X_FOLLOWS = """(H) => {
+X_FOLLOWS = """(H, n) => {
   const c = H.charts().filter((e) => e.chart.root.getClientRects().length);
-  if (c.length < 4) return false;
+  if (c.length < (n || 4)) return false;
   return c.every((e) => {
     const x = e.chart.data[0], s = e.chart.scales.x;
     if (x.length < 10) return false;
@@ -535,7 +535,8 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
             .filter((r) => r.style.display !== "none"
                            && r.querySelector(".u-label")?.textContent !== "t [s]");
           const values = rows.map((r) => r.querySelector(".u-value")?.textContent || "");
-          if (!values.length || values.some((v) => v === "" || v === "--")) return null;
+          // (a chart just rebuilt for joint 3 is formatted by the page script within its 250 ms look)
+          if (!values.length || values.some((v) => !v.endsWith(" rad"))) return null;
           const plotted = u.series.map((s, k) => [s.label, k]).filter(([l]) => l !== "band" && l !== "t [s]")
             .map(([_, k]) => u.data[k][u.cursor.idx]);
           return u.cursor.idx == null ? null : {values, plotted};
@@ -606,7 +607,7 @@ def test_the_log_axes_name_their_decades(ui, title, ticks):
 def test_one_joint_held_scales_and_presenter_view(restore):
     """Choosing joint 2 leaves one series per controller, with values at the cursor; holding the
     scales freezes the torque axis while its data move; presenter view enlarges the type (≥ 18 px)
-    and the plot panel."""
+    and the plot panel, and shows the torques and tracking errors."""
     ui = restore
     ui.dash.joint.value = "2 joint2"
     labels = ui.wait_js(
@@ -650,11 +651,19 @@ def test_one_joint_held_scales_and_presenter_view(restore):
         timeout=20.0,
     )
     assert size >= 18
-    ui.wait_js(X_FOLLOWS, timeout=20.0)
+    # Presenter view shows the two charts of the comparison, torques and tracking errors.
+    titles = ui.wait_js(
+        """(H) => { const t = H.charts().filter((e) => e.chart.root.getClientRects().length)
+             .map((e) => e.chart.root.querySelector('.u-title').textContent);
+             return t.length === 2 && t; }""",
+        timeout=20.0,
+    )
+    assert titles[0].startswith("Torques") and titles[1].startswith("Tracking error"), titles
+    ui.wait_js(X_FOLLOWS, 2, timeout=20.0)
     ui.dash.controls.window.value = "1 s"
     one_second = "(H) => { const x = H.chart('Torques')?.chart.data[0]; return x && x.at(-1) - x[0] < 1.1; }"
     ui.wait_js(one_second)
-    ui.wait_js(X_FOLLOWS, timeout=20.0)
+    ui.wait_js(X_FOLLOWS, 2, timeout=20.0)
 
 
 @pytest.mark.parametrize(("width", "height", "plots"), [(1280, 720, 3), (1600, 1000, 4), (1000, 700, 2)])
