@@ -254,7 +254,11 @@ class Lessons:
 
     def _clicked(self, event) -> None:
         choice = self.nav.value
-        with self._lock:
+        # A click while a step is still being set up (an arm takes seconds to load) is ignored: it
+        # waited for the lock and then skipped the step being loaded.
+        if not self._lock.acquire(blocking=False):
+            return
+        try:
             if choice == "Start" or self.lesson is None:
                 lesson = next((x for x in self.lessons if x.title == self.choice.value), None)
                 if lesson is None:
@@ -266,6 +270,8 @@ class Lessons:
             else:
                 self.index = max(self.index - 1, 0)
             self.go(self.lesson, self.index)
+        finally:
+            self._lock.release()
 
     def go(self, lesson: Lesson, index: int) -> bool:
         """Show step `index` of `lesson`: the letter's settings, then each step's changes up to this
@@ -275,6 +281,9 @@ class Lessons:
         self.lesson, self.index = lesson, index
         robot = next((s.robot for s in reversed(lesson.steps[: index + 1]) if s.robot), "arm3")
         if dash.robot.value != robot:
+            title = robots.ROBOTS[robot].title if robot in robots.ROBOTS else robot
+            loading = f"**{lesson.title}** · step {index + 1} of {len(lesson.steps)}: _loading the {title}…_"
+            self._set_text((loading, loading))  # (Next is ignored until it is ready)
             dash.robot.value = robot  # loads the arm with its own gains, as the dropdown does
         values = PRESETS["Letter, Table 1"]() if robot == "arm3" else dash.controls.values()
         for step in lesson.steps[: index + 1]:

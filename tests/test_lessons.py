@@ -58,3 +58,25 @@ def test_every_step_of_every_lesson_applies_as_written(dash):
             if "charts" in view:
                 assert dash.shown_charts() == tuple(k for k in dash.chart_boxes if k in view["charts"])
     dash.robot.value = "arm3"
+
+
+def test_a_second_next_while_an_arm_loads_is_ignored_not_a_skipped_step(dash):
+    """Next to lesson 6's Panda step loads an arm for seconds; a second Next meanwhile is ignored
+    (it used to wait, then skip the Panda step), and the text says the arm is loading at once."""
+    import threading
+    import time
+
+    lesson = next(x for x in dash.lessons.lessons if x.path.name.startswith("6-"))
+    try:
+        dash.lessons.go(lesson, 0)
+        dash.lessons.nav._impl.value = "Next ▶"  # what a click on Next ▶ sets
+        first = threading.Thread(target=dash.lessons._clicked, args=(None,))
+        first.start()
+        wait_for(lambda: "loading the Franka Emika Panda" in dash.lessons.card.content, 10.0, "loading shown")
+        started = time.monotonic()
+        dash.lessons._clicked(None)  # the impatient second click
+        assert time.monotonic() - started < 0.5  # it did not wait for the first
+        first.join(60.0)
+        assert dash.lessons.index == 1 and dash.robot.value == "panda"
+    finally:
+        dash.robot.value = "arm3"
