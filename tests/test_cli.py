@@ -221,13 +221,16 @@ def test_export_html_refuses_a_folder_that_is_not_a_run(tmp_path, capsys):
     assert "is not an smc-sim run folder" in err and err.count("\n") == 1
 
 
-def test_export_html_takes_the_arm_from_the_runs_settings(tmp_path):
+def test_export_html_takes_the_arm_from_the_runs_settings(tmp_path, capsys):
     """A UR5 run's folder exports without --robot: its settings.json names the arm (arm3's model
-    would not fit the 6-joint CSVs)."""
+    would not fit the 6-joint CSVs); it prints one line, no server banner (nothing is served)."""
     out = tmp_path / "ur5"
     assert (
         main(["run", "--robot", "ur5", "--duration", "0.3", "--controller", "usosmo", "--out", str(out)]) == 0
     )
+    capsys.readouterr()
     assert main(["export-html", str(out)]) == 0
+    printed = capsys.readouterr()
+    assert "http://" not in printed.out + printed.err and printed.out.count("\n") == 1, printed
     page = (out / "smc-lab.html").read_text()
     assert "<iframe" in page and "USOSMO" in page

@@ -122,3 +122,11 @@ def test_the_table_says_why_a_reaching_time_cannot_come(compare_snapshot):
         compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, config=big)
     )
     assert "(δ + ρ)·dt = 0.06 rad/s" in metrics_markdown(snap, 3.0)
+
+
+def test_the_status_line_does_not_grow_while_scrubbing(compare_snapshot):
+    """Replaying a past instant changes the status line's words, not its number of paragraphs (two
+    more lines had moved the panel under a dragged timeline)."""
+    live = status_markdown(compare_snapshot)
+    replay = status_markdown(dataclasses.replace(compare_snapshot, scrubbing=True, t=2.5))
+    assert "replay; the run is at" in replay and replay.count("\n") == live.count("\n")
