@@ -211,9 +211,9 @@ class Plots:
         ticks = {"size": 4}
         x_axis = {"font": font, "size": round(2.0 * px), "ticks": ticks}
         y_size = round(4.4 * px)  # room for "−20,000"
-        # Linear y axes: a tick label every 22 px at least (uPlot's 30 px left a short chart with
+        # Linear y axes: a tick label every 15 px at least (uPlot's 30 px left a short chart with
         # two labels, "0, −200"), so that each carries three or more.
-        y_axis = {"font": font, "size": y_size, "ticks": ticks, "space": 22}
+        y_axis = {"font": font, "size": y_size, "ticks": ticks, "space": 15}
         observer_run = "usosmo" if "usosmo" in names else names[0]
         passive = "" if observer_run == "usosmo" else ": the observer runs passively, not used by the SMC"
 

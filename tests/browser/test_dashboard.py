@@ -570,6 +570,20 @@ def test_the_phase_plane_has_ticks_the_first_time_its_tab_opens(restore):
     assert all(len(axis) >= 3 for axis in labels)
 
 
+def test_every_time_chart_labels_at_least_three_y_ticks(ui):
+    """Each time chart's y axis, as uPlot drew it, carries three or more labelled ticks (a short
+    torque chart had two: "0, −200")."""
+    counts = ui.wait_js(
+        """(H) => { const c = H.timeCharts().filter((e) => e.chart.root.offsetWidth > 0);
+             if (c.length < 4) return null;
+             const n = c.map((e) => (e.chart.axes[1]._values || [])
+               .filter((v) => v !== "" && v != null).length);
+             return n.every((k) => k > 0) && n; }""",
+        timeout=20.0,
+    )
+    assert min(counts) >= 3, counts
+
+
 def test_the_plots_share_one_cursor(ui):
     """Every chart's uPlot cursor is synced under one key, so hovering one shows the instant in all."""
     keys = ui.wait_js(
