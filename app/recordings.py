@@ -19,6 +19,7 @@ import viser
 
 from smc_core import SmcError
 from smc_core.live import Open
+from smc_core.live.commands import MAX_LIVE_STEPS
 from smc_core.recording import Recording, read_recording
 
 if TYPE_CHECKING:
@@ -26,7 +27,7 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-MAX_RECORDING_STEPS = 200_000
+MAX_RECORDING_STEPS = MAX_LIVE_STEPS
 """Longest recording opened here, in control steps: the dashboard's own longest run (20 s at
 0.1 ms). A recording's settings say how much its CSVs may hold, so they are checked first."""
 _OPENING = threading.BoundedSemaphore(1)  # one recording read at a time, over all pages

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import viser
 
-from smc_core import ConfigError, SmcError
+from smc_core import ConfigError, SmcError, robots
 from smc_core.live import MODES, LiveSettings
 from smc_core.settings_file import RobotChoice, Settings, dumps, loads
 
@@ -114,9 +114,17 @@ class SettingsFiles:
             )
         if robot.lock:
             raise ConfigError("settings file: extra locked joints are for smc-sim run --config only")
-        n = dash.current_model.n
-        if len(config.initial_offset) != n and robot.name == dash.robot.value:
-            raise ConfigError(f"settings file: {len(config.initial_offset)} joints, the arm has {n}")
+        if robot.name == dash.robot.value:
+            n = dash.current_model.n
+        else:  # the arm it is for, checked before switching: a refused file changes nothing
+            try:
+                n = robots.resolve(robot.name)[1].n
+            except SmcError as exc:
+                raise ConfigError(f"settings file: cannot load the arm {robot.name!r}: {exc}") from None
+        if len(config.initial_offset) != n:
+            raise ConfigError(
+                f"settings file: {len(config.initial_offset)} joints, the arm {robot.name!r} has {n}"
+            )
         if robot.name != dash.robot.value:
             dash.robot.value = robot.name  # loads that arm (in this thread), as the dropdown does
             if dash.robot.value != robot.name or len(config.initial_offset) != dash.current_model.n:

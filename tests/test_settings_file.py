@@ -46,6 +46,7 @@ def test_every_setting_round_trips_to_the_bit():
         (lambda d: d["config"]["kicks"].append({"t": 1, "joint": 0, "impulse": 1}), r"Kick\.joint"),
         (lambda d: d["config"]["observer"].update(pi2=[1, "x", 3]), r"config\.observer\.pi2"),
         (lambda d: d.pop("smc_lab_settings"), r"not smc-lab settings"),
+        (lambda d: d["config"]["smc"].update(beta=10**4000), r"config\.smc\.beta is too large a number"),
     ],
 )
 def test_a_mistake_is_one_message_naming_the_key(edit, message):
@@ -70,15 +71,21 @@ def test_the_dashboard_loads_a_file_whole_and_saves_it_back(dash, joint_task):
 
 
 def test_a_file_the_dashboard_cannot_show_changes_nothing(dash):
+    """Each refused file is one ConfigError and leaves the settings and the arm as they were: a UR5
+    file with the 3-joint arm's offsets no longer switches every page to the UR5 first, and a run
+    longer than the dashboard's own longest (a 2000 s file took a server to 2.5 GB) is refused."""
     before = dash.controls.applied
     six = dataclasses.replace(ODD, initial_offset=(0.1,) * 6, task=JointTask(center=(0.0,) * 6))
     for robot, cfg, message in (
         ("arm3", dataclasses.replace(ODD, dt=3e-4), "not one of the dashboard"),
-        ("arm3", six, "6 joints, the arm has 3"),
+        ("arm3", six, "6 joints, the arm 'arm3' has 3"),
+        ("ur5", ODD, "3 joints, the arm 'ur5' has 6"),
+        ("arm3", dataclasses.replace(ODD, duration=200.0), "at most 200,000 control steps"),
         ("kuka", ODD, "not one this dashboard serves"),
     ):
         with pytest.raises(ConfigError, match=message):
             dash.settings_files.apply(Settings(RobotChoice(robot), ("smc",), cfg))
+        assert dash.robot.value == "arm3"
     assert dash.controls.applied == before
 
 

@@ -146,6 +146,8 @@ def _convert(hint: Any, value: Any, where: str) -> Any:
             if kind not in TASKS:
                 raise ConfigError(f"settings file: {where}.kind must be one of {', '.join(TASKS)}")
             return _build(TASKS[kind], value, where)
+        if float in args and isinstance(value, (int, float)) and not isinstance(value, bool):
+            return _convert(float, value, where)  # (a number's own error, say too large, says more)
         for option in args:  # a number or a tuple of numbers: whichever matches the JSON
             if option is type(None):
                 continue
@@ -168,7 +170,10 @@ def _convert(hint: Any, value: Any, where: str) -> Any:
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"settings file: {where} must be a number")
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an integer of hundreds of digits
+            raise ConfigError(f"settings file: {where} is too large a number") from None
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"settings file: {where} must be a whole number")

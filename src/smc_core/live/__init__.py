@@ -9,6 +9,7 @@
 Nothing here imports a GUI toolkit.
 """
 
+from .commands import MAX_LIVE_STEPS as MAX_LIVE_STEPS
 from .commands import MAX_PLOT_WINDOW as MAX_PLOT_WINDOW
 from .commands import MODES as MODES
 from .commands import Apply as Apply

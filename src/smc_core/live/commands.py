@@ -13,6 +13,11 @@ from ..simulation import ControllerName, SimConfig
 
 MAX_PLOT_WINDOW = 20.0
 """Longest plot window [s]."""
+MAX_LIVE_STEPS = 200_000
+"""Longest live run, in control steps per controller: the dashboard's own longest (20 s at 0.1 ms).
+A live run keeps every step (about 1.5 kB each, per controller, and as much again for a pinned run),
+so a settings file, a recording or a private run longer than this is refused (a 2000 s file had
+taken a server from 0.4 to 2.5 GB)."""
 
 Mode = Literal["compare", "smc", "usosmo", "sta", "usosmo_sta", "smc_sta", "all"]
 MODES: dict[str, tuple[ControllerName, ...]] = {
@@ -53,6 +58,15 @@ class LiveSettings:
         if not 0.01 <= self.plot_window <= MAX_PLOT_WINDOW:
             raise ConfigError(
                 f"LiveSettings.plot_window must be 0.01 to {MAX_PLOT_WINDOW:g} s, got {self.plot_window!r}"
+            )
+        if not isinstance(self.config, SimConfig):
+            raise ConfigError(f"LiveSettings.config must be a SimConfig, got {type(self.config).__name__}")
+        if self.config.steps > MAX_LIVE_STEPS:
+            raise ConfigError(
+                f"a live run keeps every step of its logs in memory: at most {MAX_LIVE_STEPS:,} control "
+                f"steps per controller (20 s at 0.1 ms, the dashboard's longest), got {self.config.steps:,} "
+                f"({self.config.duration:g} s at dt = {self.config.dt * 1e3:g} ms); smc-sim run takes "
+                "longer runs"
             )
 
 
