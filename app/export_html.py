@@ -21,38 +21,64 @@ import numpy as np
 from smc_core import REGISTRY, ModelError, RobotModel
 from smc_core.errors import ConfigError
 from smc_core.log import CSV_BLOCKS, RunLog
+from smc_core.user_files import read_text
 
 FPS = 25
 """Frames per second of the arms' playback."""
+MAX_JSON_BYTES = 1_000_000
+"""Largest metrics.json read [bytes]."""
+MAX_CSV_BYTES = 400_000_000
+"""Largest run CSV read [bytes] (the longest run, 2·10⁶ steps, writes about this much)."""
 PLAYBACK_ASPECT = 1.7
 """The playback frame's width over height, for framing the camera (the page's frame is 100 % of a
 page at most 1200 px wide by 70 % of the window's height)."""
 
 
 def read_run(folder: Path) -> dict[str, dict[str, np.ndarray]]:
-    """Each controller's t and q from the folder's CSVs (the controllers metrics.json lists)."""
+    """Each controller's t and q from the folder's CSVs (the controllers metrics.json lists); one
+    ConfigError naming the file for anything missing, not a regular file, too large or malformed."""
     try:
-        metrics = json.loads((folder / "metrics.json").read_text())
-    except (OSError, ValueError) as exc:
+        metrics = json.loads(read_text(folder / "metrics.json", MAX_JSON_BYTES, "run folder's"))
+    except ValueError as exc:  # (a ConfigError is a ValueError too: said as it is)
+        if isinstance(exc, ConfigError):
+            raise ConfigError(f"{folder} is not an smc-sim run folder ({exc})") from None
         raise ConfigError(f"{folder} is not an smc-sim run folder (metrics.json: {exc})") from None
+    if not isinstance(metrics, dict):
+        raise ConfigError(f"{folder}: metrics.json does not list the run's controllers")
     out = {}
     for name in metrics:
         if name not in REGISTRY:
             continue
-        try:
-            with open(folder / f"{name}.csv", newline="") as f:
-                rows = csv.reader(f)
-                header = next(rows)
-                columns = [
-                    i for i, c in enumerate(header) if c == "t" or (c.startswith("q") and c[1:].isdigit())
-                ]
-                data = np.array([[float(r[i]) for i in columns] for r in rows])
-        except (OSError, StopIteration, ValueError, IndexError) as exc:
-            raise ConfigError(f"cannot read {folder / (name + '.csv')}: {exc}") from None
-        out[name] = {"t": data[:, 0], "q": data[:, 1:]}
+        header, values = _csv(folder / f"{name}.csv")
+        q = [i for i, c in enumerate(header) if c.startswith("q") and c[1:].isdigit()]
+        if "t" not in header or not q:
+            raise ConfigError(f"{folder / (name + '.csv')}: no t and q columns")
+        t = values[:, header.index("t")]
+        if len(t) < 2 or not np.all(np.diff(t) > 0):
+            raise ConfigError(f"{folder / (name + '.csv')}: needs two or more rows of increasing t")
+        out[name] = {"t": t, "q": values[:, q]}
     if not out:
         raise ConfigError(f"{folder}: no controller's CSV to draw")
     return out
+
+
+def _csv(path: Path) -> tuple[list[str], np.ndarray]:
+    """A run CSV's header and its rows as numbers (an empty cell is nan); ConfigError, naming the
+    file and the row, for text in a number's place or a row of another length."""
+    text = read_text(path, MAX_CSV_BYTES, "run CSV")
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        raise ConfigError(f"{path}: empty")
+    header, body = rows[0], [r for r in rows[1:] if r]
+    values = np.empty((len(body), len(header)))
+    for k, row in enumerate(body):
+        if len(row) != len(header):
+            raise ConfigError(f"{path}: row {k + 2} has {len(row)} cells, the header {len(header)}")
+        try:
+            values[k] = [float(x) if x else np.nan for x in row]
+        except ValueError:
+            raise ConfigError(f"{path}: row {k + 2} holds text where numbers go") from None
+    return header, values
 
 
 def scene_recording(runs: dict[str, dict[str, np.ndarray]], model: RobotModel, *, page: bool) -> bytes | str:
@@ -116,8 +142,8 @@ def _record(runs, model: RobotModel, drawing, *, page: bool) -> bytes | str:
         server.stop()
 
 
-def export_html(folder: Path, model: RobotModel, target: Path) -> Path:
-    """Write the page for the run in `folder`, simulated on `model`, to `target`; returns it."""
+def export_html(folder: Path, model: RobotModel) -> str:
+    """The page for the run in `folder`, simulated on `model` (the caller writes it)."""
     from smc_core.figures import window_figure
 
     runs = read_run(folder)
@@ -144,24 +170,23 @@ def export_html(folder: Path, model: RobotModel, target: Path) -> Path:
         f"<img alt='the run' style='width:100%;margin-top:1em' src='data:image/png;base64,{picture}'>"
         "</body></html>\n"
     )
-    target.write_text(out, encoding="utf-8")
-    return target
+    return out
 
 
 def _log_from_csv(path: Path, name: str) -> RunLog:
     """A RunLog of a CSV's columns (the blocks a CSV holds; the observer's inner state left 0, an
     empty delta_hat as nan, so that it is not drawn)."""
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    header = rows[0]
+    header, values = _csv(path)
     n = sum(1 for c in header if c.startswith("q") and c[1:].isdigit())
     log = RunLog(n, name, has_estimate=name == "usosmo")
-    data = np.zeros((len(rows) - 1, log.width))
-    values = np.array([[float(x) if x else np.nan for x in r] for r in rows[1:]])
+    data = np.zeros((len(values), log.width))
     data[:, 0] = values[:, header.index("t")]
     for block in CSV_BLOCKS:
-        cols = log.columns(block)
-        data[:, cols] = values[:, [header.index(f"{block}{j + 1}") for j in range(n)]]
+        names = [f"{block}{j + 1}" for j in range(n)]
+        missing = [c for c in names if c not in header]
+        if missing:
+            raise ConfigError(f"{path}: no {missing[0]} column")
+        data[:, log.columns(block)] = values[:, [header.index(c) for c in names]]
     for row in data.tolist():
         log.append(row)
     return log

@@ -47,8 +47,9 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-from smc_core import NUMBERS, robots
+from smc_core import NUMBERS, ConfigError, robots
 from smc_core.live import MODES, LiveSnapshot, Play, Reset, Unpin
+from smc_core.user_files import read_text
 
 from .claims import PLACEHOLDER, Claim, ClaimError, fill, measure, placeholders
 from .controls import DTS, PRESETS, SPEEDS, SWITCHINGS, TASKS, WINDOWS
@@ -59,6 +60,13 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
+MAX_LESSON_BYTES = 200_000
+"""Largest lesson file read (the shipped ones are 2-4 kB)."""
+MAX_TITLE = 120
+"""Longest lesson title [characters]: titles are the Lesson menu's options, sent to every page (a
+20 MB title closed the socket of the page that picked it)."""
+MAX_TEXT = 4000
+"""Longest text of a step or of `shows` [characters]."""
 FOLDER = Path(__file__).parent / "lessons"
 """Where the lessons ship (one file per lesson, read in name order)."""
 STEP_KEYS = {"say", "equation", "settings", "run_until", "robot", "expect", "view"}
@@ -108,15 +116,22 @@ class Lesson:
 def read_lesson(path: Path) -> Lesson:
     """One lesson file; LessonError naming the file and the problem."""
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise LessonError(f"{path.name}: not a readable TOML file ({exc})") from None
+        text = read_text(path, MAX_LESSON_BYTES, "lesson")
+    except ConfigError as exc:  # a FIFO, a link to a device, a file too large
+        raise LessonError(f"{path.name}: cannot be read ({exc})") from None
+    try:
+        data = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:  # (tomllib recurses into nesting)
+        reason = "nested too deep" if isinstance(exc, RecursionError) else str(exc)
+        raise LessonError(f"{path.name}: not a readable TOML file ({reason})") from None
     unknown = set(data) - {"title", "shows", "step"}
     if unknown:
         raise LessonError(f"{path.name}: unknown key {sorted(unknown)[0]!r}")
     title, shows, steps = data.get("title"), data.get("shows", ""), data.get("step", [])
     if not isinstance(title, str) or not title.strip() or not isinstance(shows, str):
         raise LessonError(f"{path.name}: needs a title (and shows, a sentence)")
+    if len(title) > MAX_TITLE or len(shows) > MAX_TEXT:
+        raise LessonError(f"{path.name}: the title is at most {MAX_TITLE} characters, shows {MAX_TEXT}")
     if not isinstance(steps, list) or not 1 <= len(steps) <= 8:
         raise LessonError(f"{path.name}: needs 1 to 8 [[step]] tables")
     return Lesson(title.strip(), shows.strip(), tuple(_step(path, i, s) for i, s in enumerate(steps)), path)
@@ -132,6 +147,8 @@ def _step(path: Path, i: int, data: Any) -> Step:
     say, equation = data.get("say"), data.get("equation", "")
     if not isinstance(say, str) or not say.strip() or not isinstance(equation, str):
         raise LessonError(f'{where}: needs say = "..." (and equation, if any, as text)')
+    if len(say) > MAX_TEXT or len(equation) > MAX_TEXT:
+        raise LessonError(f"{where}: say and equation are at most {MAX_TEXT} characters each")
     settings = data.get("settings", {})
     if not isinstance(settings, dict):
         raise LessonError(f"{where}: settings must be a table")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import subprocess
 import sys
 
@@ -234,3 +235,52 @@ def test_export_html_takes_the_arm_from_the_runs_settings(tmp_path, capsys):
     assert "http://" not in printed.out + printed.err and printed.out.count("\n") == 1, printed
     page = (out / "smc-lab.html").read_text()
     assert "<iframe" in page and "USOSMO" in page
+
+
+def _damaged(folder, how):
+    """Damage a copy of a run folder as the tester did."""
+    csv = folder / "smc.csv"
+    lines = csv.read_text().splitlines()
+    header = lines[0].split(",")
+    if how == "header only":
+        csv.write_text(lines[0] + "\n")
+    elif how == "equal times":
+        csv.write_text("\n".join([lines[0], lines[1], lines[1]]) + "\n")
+    elif how == "text in a number":
+        cells = lines[2].split(",")
+        cells[header.index("tau1")] = "ten"
+        csv.write_text("\n".join([lines[0], lines[1], ",".join(cells), *lines[3:]]) + "\n")
+    elif how == "no tau1":
+        keep = [i for i, c in enumerate(header) if c != "tau1"]
+        csv.write_text("\n".join(",".join(r.split(",")[i] for i in keep) for r in lines) + "\n")
+    elif how == "ragged row":
+        csv.write_text("\n".join([*lines[:3], lines[3] + ",1", *lines[4:]]) + "\n")
+    elif how == "metrics.json is /dev/zero":
+        (folder / "metrics.json").unlink()
+        (folder / "metrics.json").symlink_to("/dev/zero")
+    elif how == "settings.json is a FIFO":
+        (folder / "settings.json").unlink()
+        os.mkfifo(folder / "settings.json")
+
+
+@pytest.mark.parametrize(
+    "how",
+    ["header only", "equal times", "text in a number", "no tau1", "ragged row",
+     "metrics.json is /dev/zero", "settings.json is a FIFO"],
+)  # fmt: skip
+def test_export_html_of_a_damaged_folder_is_one_line_and_writes_nothing(tmp_path_factory, capsys, how):
+    """Each damage the tester made (IndexError, ZeroDivisionError, ValueError tracebacks; a device or
+    a FIFO read without end) is one line, exit 2, and no page is left."""
+    import shutil
+
+    base = tmp_path_factory.getbasetemp() / "export-base"
+    if not base.exists():
+        assert main(["run", "--duration", "0.2", "--out", str(base)]) == 0
+    folder = tmp_path_factory.mktemp("damaged") / "run"
+    shutil.copytree(base, folder)
+    _damaged(folder, how)
+    capsys.readouterr()
+    assert main(["export-html", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("smc-sim: error:"), err
+    assert not (folder / "smc-lab.html").exists()

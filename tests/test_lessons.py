@@ -80,3 +80,22 @@ def test_a_second_next_while_an_arm_loads_is_ignored_not_a_skipped_step(dash):
         assert dash.lessons.index == 1 and dash.robot.value == "panda"
     finally:
         dash.robot.value = "arm3"
+
+
+def test_a_hostile_lesson_file_is_listed_and_the_others_load(tmp_path):
+    """Nested 60 000 deep (RecursionError stopped the dashboard's start), a FIFO (it hung the start),
+    a link to /dev/zero (MemoryError), a 20 MB title (sent to every page): each is one line in the
+    tab's list, and the good lesson loads."""
+    import os
+
+    (tmp_path / "a-good.toml").write_text('title = "Good"\nshows = "x"\n[[step]]\nsay = "hello"\n')
+    (tmp_path / "b-deep.toml").write_text("title = " + "[" * 60_000 + "]" * 60_000 + "\n")
+    os.mkfifo(tmp_path / "c-fifo.toml")
+    (tmp_path / "d-zero.toml").symlink_to("/dev/zero")
+    (tmp_path / "e-title.toml").write_text('title = "' + "x" * 150_000 + '"\n[[step]]\nsay = "s"\n')
+    lessons, problems = read_lessons(tmp_path)
+    assert [lesson.title for lesson in lessons] == ["Good"]
+    assert len(problems) == 4, problems
+    assert "nested too deep" in problems[0]
+    assert "not a regular file" in problems[1] and "not a regular file" in problems[2]
+    assert "the title is at most 120 characters" in problems[3]

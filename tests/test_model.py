@@ -144,3 +144,20 @@ def test_a_cartesian_task_on_fewer_than_three_joints_says_why(tmp_path):
     model = RobotModel(path, lock={"j2": 0.0})
     with pytest.raises(ConfigError, match="needs at least 3 joints"):
         make_reference(model, SimConfig(initial_offset=(0.1,), posture=(0.0,), duration=1.0))
+
+
+def test_an_arm_without_mass_or_with_a_negative_inertia_is_refused(tmp_path):
+    """Every mass zero, or an inertia with a negative eigenvalue (ixx = -5): refused, said (both ran
+    without a word)."""
+    path = tmp_path / "arm.urdf"
+    massless = ONE_JOINT.format(mass="0", origin="0.5", limit=LIMIT, mimic="").replace(
+        '<mass value="1"/>', '<mass value="0"/>'
+    )
+    path.write_text(massless)
+    with pytest.raises(ModelError, match="every link's mass is zero"):
+        RobotModel(path)
+    path.write_text(
+        ONE_JOINT.format(mass="1", origin="0.5", limit=LIMIT, mimic="").replace('ixx="0.01"', 'ixx="-5"', 1)
+    )
+    with pytest.raises(ModelError, match="link 'l1' has an inertia that is not positive semidefinite"):
+        RobotModel(path)

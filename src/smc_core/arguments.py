@@ -23,6 +23,7 @@ from .parameters import PARAMETERS
 from .robots import ROBOTS, RobotSpec
 from .simulation import SimConfig
 from .trajectory import JointTask
+from .user_files import read_bytes
 
 _DEF_SIM = SimConfig()
 
@@ -300,11 +301,7 @@ def settings_from_args(args: argparse.Namespace) -> tuple[RobotSpec, RobotModel,
     if given:
         flag = "--" + given[0].replace("_", "-")
         raise ConfigError(f"--config runs the file's settings as they are: drop {flag} (or edit the file)")
-    try:
-        with open(args.config, "rb") as f:
-            text = f.read(settings_file.MAX_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(f"cannot read --config {args.config}: {exc.strerror or exc}") from None
+    text = read_bytes(args.config, settings_file.MAX_BYTES, "--config")  # a regular file, bounded
     settings = settings_file.loads(text)
     robot = settings.robot
     if robot.urdf is not None:

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from . import laws, parameters, robots, settings_file, sweep
-from ._files import staged
+from ._files import staged, write_atomic
 from .arguments import config_from_args, parser, robot_from_args, settings_from_args
 from .controllers import REGISTRY
 from .errors import ConfigError, SmcError
@@ -36,6 +36,7 @@ from .model import RobotModel
 from .recording import SETTINGS
 from .settings_file import Settings
 from .simulation import ControllerName, SimConfig
+from .user_files import read_bytes
 
 
 def _table(results: Sequence[RunSummary]) -> str:
@@ -261,8 +262,8 @@ def _export_html(args: argparse.Namespace) -> int:
 
     robot, urdf, ee = args.robot, args.urdf, args.ee
     stored = args.folder / SETTINGS
-    if robot is None and urdf is None and stored.is_file():  # the arm the run says it ran
-        choice = settings_file.loads(stored.read_bytes()).robot
+    if robot is None and urdf is None and os.path.lexists(stored):  # the arm the run says it ran
+        choice = settings_file.loads(read_bytes(stored, settings_file.MAX_BYTES, "settings file")).robot
         robot = choice.name if choice.urdf is None else None
         urdf, ee = (Path(choice.urdf), choice.ee_frame) if choice.urdf is not None else (None, ee)
         lock = dict(choice.lock) or None
@@ -270,7 +271,8 @@ def _export_html(args: argparse.Namespace) -> int:
         lock = None
     _, model = robots.resolve(robot, urdf=urdf, ee_frame=ee, lock=lock)
     target = args.html if args.html is not None else args.folder / "smc-lab.html"
-    export_html(args.folder, model, target)
+    page = export_html(args.folder, model)
+    write_atomic(target, page)  # whole or not at all (a full disk left half a page)
     print(f"wrote {target}: open it in a browser (no server needed)")
     return 0
 

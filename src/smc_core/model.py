@@ -15,7 +15,8 @@ from xml.etree import ElementTree
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelError
+from .errors import ConfigError, ModelError
+from .user_files import read_bytes
 
 DEFAULT_URDF = Path(__file__).resolve().parent / "data" / "arm3.urdf"
 """The letter's 3-DOF arm (docs/letter.md §5): package data, so that an installed wheel has it too
@@ -41,20 +42,27 @@ def _numbers(text: str) -> list[float] | None:
     return values if values and all(math.isfinite(v) for v in values) else None
 
 
+MAX_URDF_BYTES = 20_000_000
+"""Largest URDF read (an arm's is tens of kB; its meshes are separate files)."""
+
+
 def _check_urdf(path: Path, locked: Iterable[str] = ()) -> None:
     """The faults pinocchio's parser would only print to stderr, or would guess at, as a ModelError.
 
     Refused: XML that is not well-formed, joints naming undefined links, numbers that are not finite
-    numbers (`<mass value="ten"/>` would be read as a massless link), negative masses, revolute or
+    numbers (`<mass value="ten"/>` would be read as a massless link), negative masses, an arm whose
+    every mass is zero, inertias that are not positive semidefinite, revolute or
     prismatic joints without `<limit>`, and mimic joints that are not `locked` (they would be simulated
     as independent joints).
     """
     try:
-        root = ElementTree.parse(path).getroot()
+        data = read_bytes(path, MAX_URDF_BYTES, "URDF")  # a regular file of bounded size
+    except ConfigError as exc:
+        raise ModelError(str(exc)) from None
+    try:
+        root = ElementTree.fromstring(data)
     except ElementTree.ParseError as exc:
         raise ModelError(f"cannot parse URDF {path}: not well-formed XML ({exc})") from None
-    except OSError as exc:
-        raise ModelError(f"cannot read URDF {path}: {exc.strerror or exc}") from None
     if root.tag != "robot":
         raise ModelError(f"cannot parse URDF {path}: the root element is <{root.tag}>, not <robot>")
     links = {link.get("name") for link in root.findall("link")}
@@ -75,6 +83,26 @@ def _check_urdf(path: Path, locked: Iterable[str] = ()) -> None:
             mass = element.find("inertial/mass")
             if mass is not None and float(mass.get("value", "0")) < 0:
                 raise ModelError(f"URDF {path}: link {name!r} has a negative mass ({mass.get('value')})")
+            inertia = element.find("inertial/inertia")
+            if (
+                kind == "link"
+                and inertia is not None
+                and mass is not None
+                and float(mass.get("value", "0")) > 0
+            ):
+                i = {k: float(inertia.get(k, "0")) for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
+                matrix = np.array(
+                    [
+                        [i["ixx"], i["ixy"], i["ixz"]],
+                        [i["ixy"], i["iyy"], i["iyz"]],
+                        [i["ixz"], i["iyz"], i["izz"]],
+                    ]
+                )
+                if np.linalg.eigvalsh(matrix).min() < 0:
+                    raise ModelError(
+                        f"URDF {path}: link {name!r} has an inertia that is not positive semidefinite "
+                        f"(ixx = {i['ixx']:g}, iyy = {i['iyy']:g}, izz = {i['izz']:g}, ...)"
+                    )
     for joint in root.findall("joint"):
         name = joint.get("name")
         for end in ("parent", "child"):
@@ -93,6 +121,10 @@ def _check_urdf(path: Path, locked: Iterable[str] = ()) -> None:
             )
         if joint.get("type") in ("revolute", "prismatic") and joint.find("limit") is None:
             raise ModelError(f"URDF {path}: {joint.get('type')} joint {name!r} has no <limit>")
+    masses = [float(m.get("value", "0")) for m in root.findall("link/inertial/mass")]
+    movable = any(j.get("type") in ("revolute", "continuous", "prismatic") for j in root.findall("joint"))
+    if movable and not any(m > 0 for m in masses):  # (an arm without joints is refused below)
+        raise ModelError(f"URDF {path}: every link's mass is zero (or none is given): nothing to simulate")
 
 
 class RobotModel:

@@ -11,6 +11,7 @@ recording starts those again (it is close to the original, not identical to it).
 from __future__ import annotations
 
 import io
+import os
 import zipfile
 from pathlib import Path
 from typing import NamedTuple
@@ -22,8 +23,11 @@ from .controllers import REGISTRY
 from .errors import ConfigError
 from .log import CSV_BLOCKS, RunLog
 from .settings_file import Settings
+from .user_files import read_bytes
 
 SETTINGS = "settings.json"
+MAX_ZIP_BYTES = 200_000_000
+"""Largest recording zip read from a path (Record's zip of the longest run is a few MB)."""
 MAX_CSV_BYTES = 400_000_000
 """Largest CSV read [bytes] (a 20 s run at 0.1 ms is about 120 MB)."""
 CELL_BYTES = 26
@@ -45,13 +49,7 @@ def read_recording(source: Path | bytes, name: str = "", *, max_steps: int | Non
     longer run are refused before any CSV is read (the settings say how much a CSV may hold)."""
     if isinstance(source, Path) and source.is_dir():
         return _read(_FolderFiles(source), name or source.name, max_steps)
-    if isinstance(source, bytes):
-        data = source
-    else:
-        try:
-            data = Path(source).read_bytes()
-        except OSError as exc:
-            raise ConfigError(f"cannot read the recording {source}: {exc.strerror or exc}") from None
+    data = source if isinstance(source, bytes) else read_bytes(source, MAX_ZIP_BYTES, "recording")
     try:
         archive = zipfile.ZipFile(io.BytesIO(data))
     except zipfile.BadZipFile:
@@ -127,15 +125,10 @@ class _FolderFiles(_Files):
 
     def read(self, name: str, cap: int, max_lines: int | None = None) -> bytes:
         path = self.folder / name
-        try:
-            size = path.stat().st_size
-            if size > cap:
-                raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
-            return path.read_bytes()
-        except FileNotFoundError:
-            raise ConfigError(f"recording: {self.folder} has no {name}") from None
-        except OSError as exc:
-            raise ConfigError(f"recording: cannot read {path}: {exc.strerror or exc}") from None
+        if not os.path.lexists(path):
+            raise ConfigError(f"recording: {self.folder} has no {name}")
+        # A regular file of at most `cap` bytes (a FIFO or a link to a device is refused at once).
+        return read_bytes(path, cap, "recording file")
 
 
 class _ZipFiles(_Files):
