@@ -15,6 +15,7 @@ import threading
 from pathlib import Path
 
 from smc_core import DEFAULT_URDF, SmcError
+from smc_core.arguments import OneLineParser
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 DEFAULT_PORT = 8080
@@ -85,7 +86,7 @@ def choose_port(host: str, port: int | None, fallback: bool) -> tuple[int, str |
 
 def parser() -> argparse.ArgumentParser:
     """The command line of `python -m app` (and `make run`)."""
-    ap = argparse.ArgumentParser(prog="python -m app", description="smc-lab's live dashboard (viser).")
+    ap = OneLineParser(prog="python -m app", description="smc-lab's live dashboard (viser).")
     ap.add_argument(
         "--host", default="127.0.0.1", help="address to bind (default: 127.0.0.1, this machine only)"
     )

@@ -203,6 +203,7 @@ def test_a_signal_leaves_the_old_set_or_the_new_one_and_no_temporary_file(tmp_pa
         (["sweep", "--vary", "pi1=1:2:1000000000"], "at most 100000 are allowed"),
         (["sweep", "--samples", "1000000000", "--range", "pi1=1:2"], "at most 100000 variants"),
         (["sweep", "--vary", "pi1=1:2:3", "--range", "pi2=1:2"], "--range is for a Monte Carlo"),
+        (["sweep", "--samples", "3", "--range", "pi1=4:2"], "LO must not be above HI"),
         (["run", "--lock", "j=0,j=1"], "locked twice"),
         (["run", "--out", ""], "--out needs a folder name"),
         (["run", "--duration", "1e9"], "control steps; at most 2e+06"),

@@ -29,14 +29,16 @@ def run_app(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
         (("--port", "eighty"), "not a port number"),
         (("--host", "203.0.113.7"), "not an address of this machine"),
         (("--host", "no-such-host.invalid"), "cannot resolve --host"),
+        (("--no-such-flag",), "unrecognized arguments: --no-such-flag"),
     ],
 )
 def test_a_bad_port_or_host_exits_with_one_line_and_code_2(args, message):
-    """Nothing is served and nothing hangs: one line on stderr naming the problem, exit code 2."""
+    """Nothing is served and nothing hangs: one line on stderr naming the problem (not argparse's
+    usage block as well), exit code 2."""
     result = run_app(*args)
     assert result.returncode == 2, result.stderr
     lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert message in lines[-1] and "Traceback" not in result.stderr
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in result.stderr, lines
 
 
 def _taken_port() -> socket.socket:

@@ -199,7 +199,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     )
 
 
-class _Parser(argparse.ArgumentParser):
+class OneLineParser(argparse.ArgumentParser):
     """argparse with the one-line error of the rest of smc-sim (and exit code 2)."""
 
     def error(self, message: str):  # type: ignore[override]
@@ -208,12 +208,12 @@ class _Parser(argparse.ArgumentParser):
 
 def parser() -> argparse.ArgumentParser:
     """The smc-sim argument parser."""
-    top = _Parser(
+    top = OneLineParser(
         prog="smc-sim",
         description="Conventional SMC against the USOSMO-based SMC on a robot arm (nothing here is random: "
         "the same flags always give the same files).",
     )
-    sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = top.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     run = sub.add_parser("run", help="simulate and write <controller>.csv and metrics.json")
     _common(run)
     run.add_argument("--out", type=_out_dir, default=Path("out"), help="output folder (default: ./out)")

@@ -74,6 +74,8 @@ def parse_range(text: str) -> tuple[str, float, float, int | None]:
         raise ConfigError(f"expected numbers in {text!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi)) or (n is not None and n < 1):
         raise ConfigError(f"bad range {text!r}: LO and HI must be finite and N >= 1")
+    if hi < lo:  # (numpy's uniform raised "high - low < 0")
+        raise ConfigError(f"bad range {text!r}: LO must not be above HI (write {name}={parts[1]}:{parts[0]})")
     return name, lo, hi, n
 
 
