@@ -205,3 +205,15 @@ def test_the_dashboard_opens_no_recording_longer_than_its_own_runs(folder):
     with pytest.raises(ConfigError, match="at most 100 open here"):
         read_recording(_zip(folder), max_steps=100)
     assert len(read_recording(_zip(folder), max_steps=CONFIG.steps).logs["smc"]) == CONFIG.steps
+
+
+def test_a_csv_of_one_huge_line_is_refused_before_it_is_parsed(folder):
+    """A member whose rows hold far more cells than its header (the tester's one 150 MB line parsed
+    into 2 GB before its width was checked) is refused by counting, before numpy reads a cell."""
+    header = (folder / "smc.csv").read_bytes().split(b"\n", 1)[0]
+    steps = len((folder / "smc.csv").read_bytes().splitlines()) - 1
+    cells = 3 * steps * (header.count(b",") + 1)  # within the size the settings allow, on one line
+    line = b"0.0" + b",0.0" * cells + b"\n"
+    huge = _zip(folder, edit=("smc.csv", header + b"\n" + line))
+    with pytest.raises(ConfigError, match="rows of more than its header's"):
+        read_recording(huge)

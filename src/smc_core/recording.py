@@ -93,6 +93,10 @@ def log_from_csv(
         raise ConfigError(f"recording: {where} has not the columns of smc-sim run for {n} joints")
     if max_rows is not None and body.count(b"\n") > max_rows:
         raise ConfigError(f"recording: {where} has more rows than the settings' {max_rows} control steps")
+    width = len(log.csv_header())
+    lines = body.count(b"\n") + (0 if body.endswith(b"\n") or not body else 1)
+    if body.count(b",") > lines * (width - 1):  # (before parsing: one line of 37 M cells took 2 GB)
+        raise ConfigError(f"recording: {where} has rows of more than its header's {width} columns")
     if not has_estimate:  # delta_hat left empty: read it as 0
         while b",," in body:
             body = body.replace(b",,", b",0,")
@@ -100,7 +104,6 @@ def log_from_csv(
         table = np.loadtxt(io.BytesIO(body), delimiter=",", dtype=float, ndmin=2)
     except ValueError as exc:
         raise ConfigError(f"recording: {where}: {str(exc).splitlines()[0]}") from None
-    width = len(log.csv_header())
     if table.shape[1] != width or not len(table):
         raise ConfigError(f"recording: {where} has no rows, or rows of the wrong width")
     if not np.isfinite(table).all():
@@ -143,7 +146,7 @@ class _ZipFiles(_Files):
         except KeyError:
             raise ConfigError(f"recording: the zip has no {name}") from None
         if info.file_size > cap:
-            raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
+            raise ConfigError(f"recording: {name} is larger than its settings allow ({cap:,} bytes)")
         chunks: list[bytes] = []
         size = lines = 0
         try:
@@ -153,7 +156,9 @@ class _ZipFiles(_Files):
                     size += len(chunk)
                     lines += chunk.count(b"\n") if max_lines is not None else 0
                     if size > cap:
-                        raise ConfigError(f"recording: {name} is larger than {cap // 1_000_000} MB")
+                        raise ConfigError(
+                            f"recording: {name} is larger than its settings allow ({cap:,} bytes)"
+                        )
                     if max_lines is not None and lines > max_lines:
                         raise ConfigError(f"recording: {name} has more rows than its settings' steps")
         except ConfigError:
