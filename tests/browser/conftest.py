@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 import pytest
+from waiting import scaled
 
 from app.headless import CHROMIUM, CHROMIUM_ARGS
 
@@ -88,6 +89,7 @@ class Ui:
         """Wait until `(H, arg) => ...` is truthy in the page; returns its value."""
         from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
+        timeout = scaled(timeout)
         try:
             handle = self.page.wait_for_function(
                 f"(arg) => ({expression})(window.__smcTest, arg)", arg=arg, polling=50, timeout=timeout * 1e3
@@ -108,6 +110,7 @@ class Ui:
 
     def wait_snapshot(self, pred: Callable[[Any], bool], timeout: float = 10.0, what: str = "") -> Any:
         """Poll `dash.live.snapshot()` until `pred(snapshot)`; returns that snapshot."""
+        timeout = scaled(timeout)
         deadline = time.monotonic() + timeout
         snap = None
         while time.monotonic() < deadline:
