@@ -63,14 +63,17 @@ _SCRIPT = r"""
   }
   function fix(u) {
       if (!u || !u.series || !u.root) return;
-      if (!u.__smcFormatted) {
-        u.__smcFormatted = true;
-        u.series.forEach(function (s) { if (s.smcLog10) s.value = formatter(s); });
-        u.root.querySelectorAll(".u-legend .u-series").forEach(function (row) {
-          var label = row.querySelector(".u-label");
-          if (label && label.textContent === "band") row.style.display = "none";
-        });
-      }
+      // Every look, not once: a chart's series or legend rows may be made anew (uplot-react).
+      u.series.forEach(function (s) {
+        if (s.smcLog10 && (!s.value || !s.value.smcLab)) {
+          s.value = formatter(s);
+          s.value.smcLab = true;
+        }
+      });
+      u.root.querySelectorAll(".u-legend .u-series").forEach(function (row) {
+        var label = row.querySelector(".u-label");
+        if (label && label.textContent === "band" && row.style.display !== "none") row.style.display = "none";
+      });
       var shown = u.root.offsetWidth > 0 && u.root.offsetHeight > 0;
       var blank = u.axes.some(function (a) { return a.show !== false && !a._values; });
       if (shown && blank && (u.__smcResized || 0) < 40) {

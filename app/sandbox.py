@@ -69,12 +69,11 @@ class Sandbox:
             classroom.admit(client, FULL.format(limit=self.limit) if full else None)
             if full:  # it watches the presenter's run: its view's own controls change nothing
                 self._owner.guard.read_only.add(client.client_id)
-            self._open(client, private=not presenter and not full)
-            if full:
-                _grey(client)
+            self._open(client, private=not presenter and not full, read_only=full)
 
-    def _open(self, client: viser.ClientHandle, *, private: bool) -> None:
-        """Build the page's view (its page lock held)."""
+    def _open(self, client: viser.ClientHandle, *, private: bool, read_only: bool = False) -> None:
+        """Build the page's view (its page lock held); `read_only`: its controls greyed before it is
+        published."""
         with self._lock:
             if client.client_id in self._gone:
                 self.private.discard(client.client_id)
@@ -86,6 +85,8 @@ class Sandbox:
             with self._lock:
                 self.private.discard(client.client_id)
             return
+        if read_only:
+            _grey(client)
         with self._lock:
             gone = client.client_id in self._gone
             if not gone:

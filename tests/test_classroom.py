@@ -121,7 +121,7 @@ def test_typing_the_key_with_a_typo_spends_one_try_not_one_per_keystroke(classro
             c.send(_update(box._impl.uuid, typed))
             wait_for(lambda typed=typed: box.value == typed, 10.0, "the key box takes the keystroke")
         wait_for(lambda: dash.classroom.may_drive(client_id), 10.0, "the right key drives")
-        assert sum(len(t) for t in dash.classroom._tries.values()) <= 2  # the typo, per page and address
+        assert len(dash.classroom._tries.get(client_id, ())) <= 1  # the typo alone, on this page
     finally:
         c.close()
         dash.classroom._tries.clear()

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from waiting import wait_for
+from waiting import scaled, wait_for
 
 if not Path("/usr/bin/chromium").exists():
     pytest.skip("needs Debian's chromium at /usr/bin/chromium", allow_module_level=True)
@@ -526,8 +526,7 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
     ui.wait_snapshot(lambda s: s.status == "running" and s.t > 1.5, timeout=30.0, what="1.5 s of run")
     ui.dash.live.submit(Pause())
     ui.wait_snapshot(lambda s: s.status == "paused", timeout=10.0, what="paused")
-    shown = ui.wait_js(
-        """(H) => {
+    read = """(H) => {
           const e = H.chart("Tracking error"); if (!e) return null;
           const u = e.chart, i = Math.floor(u.data[0].length / 2);
           u.setCursor({left: u.valToPos(u.data[0][i], "x"), top: 10});
@@ -535,14 +534,25 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
             .filter((r) => r.style.display !== "none"
                            && r.querySelector(".u-label")?.textContent !== "t [s]");
           const values = rows.map((r) => r.querySelector(".u-value")?.textContent || "");
-          // (a chart just rebuilt for joint 3 is formatted by the page script within its 250 ms look)
-          if (!values.length || values.some((v) => !v.endsWith(" rad"))) return null;
           const plotted = u.series.map((s, k) => [s.label, k]).filter(([l]) => l !== "band" && l !== "t [s]")
             .map(([_, k]) => u.data[k][u.cursor.idx]);
-          return u.cursor.idx == null ? null : {values, plotted};
-        }""",
-        timeout=15.0,
-    )
+          const formatted = u.series.map((s) => !!(s.value && s.value.smcLab));
+          return {values, plotted, idx: u.cursor.idx, formatted};
+        }"""
+    deadline = time.monotonic() + scaled(15.0)
+    shown = None
+    while time.monotonic() < deadline:
+        shown = ui.js(read)
+        # (a chart just rebuilt for joint 3 is formatted by the page script within its 250 ms look)
+        if (
+            shown
+            and shown["idx"] is not None
+            and shown["values"]
+            and all(v.endswith(" rad") for v in shown["values"])
+        ):
+            break
+        time.sleep(0.2)
+    assert shown and all(v.endswith(" rad") for v in shown["values"]), shown
     assert shown["values"] and len(shown["values"]) == len(shown["plotted"])
     superscript = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
     for text, plotted in zip(shown["values"], shown["plotted"]):

@@ -4,6 +4,7 @@ and a lesson runs its steps."""
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 from waiting import wait_for
@@ -142,7 +143,13 @@ def test_a_recorded_bundle_reopens_into_the_timeline(restore):
     for name, text in ui.dash.live.export_csv().items():  # (the run goes on from the last row)
         assert text == csvs[name][: csvs[name].rindex("\n", 0, -1) + 1], name
 
-    ui.set_number("Timeline t [s]", "1")
+    for _ in range(3):  # a keystroke lost by the software-rendered page under load: type it again
+        ui.set_number("Timeline t [s]", "1")
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and not ui.dash.live.snapshot().scrubbing:
+            time.sleep(0.05)
+        if ui.dash.live.snapshot().scrubbing:
+            break
     ui.wait_snapshot(lambda s: s.scrubbing and abs(s.t - 1.0) < 1e-9, timeout=10.0, what="scrubbed to 1 s")
 
 
