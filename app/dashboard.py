@@ -635,13 +635,14 @@ class Dashboard:
                     if snap.seq != last_seq:
                         last_seq = snap.seq
                         self.scene.update(snap, send_trails=plot_now)
+                    if plot_now or snap.status != "running":  # (paused: a typed instant is re-sent)
+                        self.instruments.update(snap)
                     if plot_now:
                         last_plot = start
                         drawn_seq = snap.seq
                         self.plots.update(snap)
                         self.zooms.update(snap)
                         self.phase.update(snap)
-                        self.instruments.update(snap)
                         self.status.content = status_markdown(snap)
                         self.metrics.content = metrics_markdown(snap, METRICS_WINDOW)
                         if snap.settings.config != last_equations:

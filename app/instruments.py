@@ -155,13 +155,22 @@ class Instruments:
         self._live.submit(Pin() if self.compare.value == "Pin this run" else Unpin())
 
     def update(self, snap: LiveSnapshot) -> None:
-        """Follow the run on the timeline (from the render thread)."""
+        """Follow the run on the timeline (from the render thread, at every frame: paused too)."""
         duration = float(snap.settings.config.duration)
         with self._server.atomic():
             if self.timeline.max != duration:
                 self.timeline.max = duration
             t = round(min(snap.t, duration), 3)
-            typing = time.monotonic() - self._moved_at < TYPING_GRACE
-            if not typing and not math.isclose(t, self._shown_t):
+            if time.monotonic() - self._moved_at < TYPING_GRACE:
+                return
+            if self._moved_at > -math.inf:
+                # A page typed an instant: its box may show an echo of a partial entry ("2" of
+                # "2.5") that viser will not correct, since the value held (2.5) has not changed.
+                # Send a value that differs now and the value in force at the next update (viser
+                # sends only changes, the latest of each batch).
+                self._moved_at = -math.inf
+                self._shown_t = math.nan
+                self.timeline.value = t + 10.0 ** -(self.timeline.precision + 2)
+            elif not math.isclose(t, self._shown_t):
                 self._shown_t = t
                 self.timeline.value = t

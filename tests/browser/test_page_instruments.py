@@ -222,3 +222,25 @@ def test_a_drag_zoom_to_20_ms_gives_that_page_every_control_step(ui):
     left, top, width, height = ui.js(SHARED_CHART, "Torques")
     ui.page.mouse.dblclick(left + width / 2, top + height / 2)
     wait_for(lambda: ui.dash.zooms.detail(client_id) is None, 10.0, "the detail closed on zooming out")
+
+
+def test_the_timeline_box_shows_the_instant_typed_into_it(ui):
+    """Paused, typing 2.5 into the timeline's box replays t = 2.5 s, and the box then reads 2.5
+    (it read "2": the echo of the partial entry was never corrected, the value held being 2.5)."""
+    _paused_at(ui, 4.0)
+    time.sleep(0.5)
+
+    def shown():
+        s = ui.dash.live.snapshot()
+        return s.scrubbing and abs(s.t - 2.5) < 1e-9
+
+    for _ in range(3):  # a keystroke lost by the software-rendered page under load: type it again
+        ui.set_number("Timeline t [s]", "2.5")
+        deadline = time.monotonic() + 5.0
+        while not shown() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if shown():
+            break
+    assert shown()
+    ui.wait_js("(H) => H.numberInput('Timeline t [s]')?.value === '2.5'", timeout=10.0)
+    ui.dash.live.submit(Play())
