@@ -2,8 +2,8 @@
 
 The shared charts hold at most 150 buckets per window, so drag-zooming one only enlarges its
 buckets. The page script (app/page_script.py) reports a page's zoom, as "chart t0 t1", in that
-page's own hidden text box; the page then gets a panel of its own, floating over the 3-D view,
-with that chart over that range: every control step when the range holds at most DETAIL_POINTS of
+page's own hidden text box; the page then gets a panel of its own, docked under its controls
+(it hides neither the arms nor the plots), with that chart over that range: every control step when the range holds at most DETAIL_POINTS of
 them (the torque drawn as the steps it is held for, as a scope draws them), else bands of the
 power of two of steps that fits. It follows the run while it plays (the zoomed range moves with the
 window) and closes when the page zooms out (double-click) or leaves. Zooming changes nothing for
@@ -120,11 +120,12 @@ class Zooms:
         gui = client.gui
         panel = gui.add_panel()
         tab = panel.add_tab("Zoom")
-        panel.float(x=-15, y=-15, width=520)
+        # Under the controls (docked left): it hides neither the arms nor the plots.
+        panel.dock_below(self._server.gui.main_panel)
         key = request[0]
         target: Any = ClientTarget(self._server, client)  # viser's server interface, over this page
         plots = Plots(target, tab, self._view_for(key), detail=True)
-        plots.width = 520
+        plots.width = 360  # (the controls column it is docked in)
         detail = _Detail(panel, plots, request)
         with self._lock:
             if client.client_id in self._boxes:

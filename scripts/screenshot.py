@@ -9,6 +9,7 @@ time. The README's sequence of the instruments:
     --out docs/phase-reaching.png --seconds 0.3 --pause --tab "Phase plane" \
         --phase-scale "linear ±0.3 rad (reaching)"
     --out docs/phase-sliding.png --seconds 8 --pause --tab "Phase plane"
+    --out docs/zoom-steps.png --seconds 7 --pause --zoom 0.02
     --out docs/pinned.png --pin-at 6 --then "Weak observer (π₁ = 2, π₂ = 4)" --seconds 6 --pause \
         --controllers "USOSMO-SMC (eq. 9)" --joint 3 --scroll "Tracking error"
 
@@ -60,6 +61,12 @@ def main() -> None:
     )
     ap.add_argument("--then", help="a preset applied after pinning")
     ap.add_argument("--scroll", metavar="TITLE", help="scroll the plot panel to the chart titled so")
+    ap.add_argument(
+        "--zoom",
+        type=float,
+        metavar="SECONDS",
+        help="zoom the torque chart onto its last SECONDS, as a drag-zoom does (opens the Zoom panel)",
+    )
     ap.add_argument(
         "--lesson",
         metavar="N.K",
@@ -133,6 +140,15 @@ def main() -> None:
                         "?.chart.root.scrollIntoView({block: 'end'})",
                         args.scroll,
                     )
+                if args.zoom is not None:
+                    page.evaluate(
+                        "(w) => { const e = Object.values(window.__viserTestpoints.uplots).find((x) =>"
+                        " (x.chart.root.querySelector('.u-title')?.textContent || '').startsWith('Torques'));"
+                        " const x = e.chart.data[0], t1 = x[x.length - 1] - 0.1;"
+                        " e.chart.setScale('x', {min: t1 - w, max: t1}); }",
+                        args.zoom,
+                    )
+                    time.sleep(3.0)  # the page reports it, the server sends that page the detail
                 time.sleep(1.5)  # let software WebGL draw a few more frames
                 # The "software WebGL" toast is about the test machine, not the app: close it.
                 page.evaluate(
