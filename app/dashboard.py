@@ -26,6 +26,7 @@ from smc_core import DEFAULT_URDF, REGISTRY, ConfigError, RobotModel, SmcError, 
 from smc_core.live import MODES, Apply, ChangeRobot, LiveRun, LiveSettings, LiveSnapshot, Open, robot_key
 from smc_core.recording import Recording
 
+from . import exports
 from .classroom import Classroom
 from .controls import Controls
 from .guard import GuardLimits, MessageGuard
@@ -309,6 +310,8 @@ class Dashboard:
             self.guard.upload_caps.pop(self.recordings.button._impl.uuid, None)
         if self._owns_live:
             self.live.stop()
+        if self._owner is None:  # the server's own dashboard: its export worker goes with it
+            exports.shutdown()
         self.server.stop()
 
     def _joint_options(self, model: RobotModel) -> None:
@@ -457,8 +460,6 @@ class Dashboard:
     def plot_png(self) -> bytes:
         """The plot window the pages show (ending at the shown instant), drawn with matplotlib
         from the logs at every step, as PNG bytes."""
-        from smc_core.figures import window_figure
-
         snap = self.live.snapshot()
         if snap is None or not snap.runs:
             raise SmcError("no run to draw yet")
@@ -467,7 +468,7 @@ class Dashboard:
         t0 = max(0.0, t1 - snap.settings.plot_window)
         names = " and ".join(REGISTRY[r.name].label for r in snap.runs)
         title = f"{names}, t = {t0:.2f} to {t1:.2f} s, dt = {snap.settings.config.dt * 1e3:g} ms"
-        return window_figure(logs, t0, t1, snap.settings.config.dt, title=title)
+        return exports.window_png(logs, t0, t1, snap.settings.config.dt, title)  # (in a worker process)
 
     def _bundle(self) -> bytes:
         from .bundle import bundle
