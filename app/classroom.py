@@ -86,6 +86,8 @@ class Classroom:
         """Called with a page's ClientHandle when it becomes a driver (by the key)."""
         self._tries: dict[int | str, collections.deque[float]] = {}
         """The times of each page's (by id) and each address's tries in the last TRY_PERIOD."""
+        self._last_tried: dict[int, str] = {}
+        """Each page's last whole entry in its key box (the same one again is not another try)."""
         self._enabled: set[str] = set()
         self._known_commands: set[str] = set()
         """The shared inputs enabled on the server at the last `refresh()` (greyed on watchers)."""
@@ -119,7 +121,8 @@ class Classroom:
         def entered(_event: viser.GuiEvent) -> None:
             # The box sends every keystroke: only a whole key's length is a try, so that typing
             # it (or mending a typo) spends none of the page's tries on its first characters.
-            if len(str(box.value).strip()) < len(self.key):
+            typed = str(box.value).strip().lower()
+            if len(typed) < len(self.key):
                 return
             now = time.monotonic()
             # Each try is counted before it is compared (tries from many pages at once all count),
@@ -132,6 +135,9 @@ class Classroom:
             with self._lock:
                 if client.client_id in self._drivers:
                     return  # it drives already (a second Enter in the box)
+                if self._last_tried.get(client.client_id) == typed:
+                    return  # the same entry again (its update seen twice): not a new guess
+                self._last_tried[client.client_id] = typed
                 counted = []
                 for who, most in budgets:
                     tries = self._tries.setdefault(who, collections.deque())
@@ -145,7 +151,7 @@ class Classroom:
             if full:  # 16.7 million keys: guessing takes too long at this pace
                 line.content = first + f"  \n_Too many wrong keys: wait {TRY_PERIOD:.0f} s._"
                 return
-            if not hmac.compare_digest(str(box.value).strip().lower(), self.key):
+            if not hmac.compare_digest(typed, self.key):
                 line.content = first + "  \n_That key is not the presenter's._"
                 return
             with self._lock:
@@ -228,6 +234,7 @@ class Classroom:
             self._watchers.pop(client.client_id, None)
             self._drivers.discard(client.client_id)
             self._lines.pop(client.client_id, None)
+            self._last_tried.pop(client.client_id, None)
             box = self.key_boxes.pop(client.client_id, None)
         if box is not None:
             self._guard.open_inputs.discard(box._impl.uuid)

@@ -96,7 +96,10 @@ def test_wrong_keys_are_limited_per_page(classroom):
         box = wait_for(lambda: dash.classroom.key_boxes.get(client_id), 10.0, "its key box")
         for i in range(MAX_TRIES):
             c.send(_update(box._impl.uuid, f"wrong{i}"))
-            wait_for(lambda i=i: box.value == f"wrong{i}", 10.0, "the key box takes text")
+            # Each counted before the next is sent (a callback reads the box as it is by then).
+            wait_for(
+                lambda i=i: len(dash.classroom._tries.get(client_id, ())) == i + 1, 10.0, "the try counted"
+            )
         c.send(_update(box._impl.uuid, dash.classroom.key))
         line = dash.classroom._lines[client_id]
         wait_for(lambda: "Too many wrong keys" in line.content, 10.0, "the right key not even checked")
