@@ -157,3 +157,35 @@ def test_a_landscape_map_has_no_cell_outside_the_swept_range():
 
     edges = _edges([10.0, 68.0, 126.0, 184.0])
     assert edges.tolist() == [10.0, 39.0, 97.0, 155.0, 184.0]
+
+
+def test_workers_that_stop_answering_are_one_error_and_the_rows_done_stay(tmp_path):
+    """An executor whose futures are cancelled after two chunks (what a Dask client gives when its
+    scheduler dies: a 51-line CancelledError traceback) is one SmcError naming the partial CSV,
+    which keeps the rows done."""
+    from concurrent.futures import Executor, Future
+
+    from smc_core import SmcError
+    from smc_core.sweep import grid, run_sweep
+
+    class Dying(Executor):
+        def __init__(self) -> None:
+            self.done = 0
+
+        def submit(self, fn, /, *args, **kwargs):
+            future: Future = Future()
+            if self.done < 2:
+                future.set_result(fn(*args, **kwargs))
+            else:  # cancelled, as an executor cancels (waiters are told)
+                future.cancel()
+                future.set_running_or_notify_cancel()
+            self.done += 1
+            return future
+
+    variants = grid([("rho", 0.1, 1.0, 4)])
+    stopped = r"stopped answering \(CancelledError\): \d of 4 variants"
+    with pytest.raises(SmcError, match=stopped) as caught:
+        run_sweep(BASE, variants, tmp_path / "s.csv", chunk_size=1, executor=Dying())
+    done = int(str(caught.value).split(": ")[1].split(" of ")[0])  # (as_completed's order varies)
+    assert str(tmp_path / "s.partial.csv") in str(caught.value) and "\n" not in str(caught.value)
+    assert len(_read(tmp_path / "s.partial.csv")) == done <= 2 and not (tmp_path / "s.csv").exists()

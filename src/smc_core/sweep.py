@@ -16,7 +16,7 @@ import io
 import math
 import threading
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import CancelledError, Executor, Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import NamedTuple
 
@@ -25,7 +25,7 @@ import numpy as np
 from . import laws
 from ._files import write_atomic
 from .batch import METRIC_NAMES, BatchSimulation
-from .errors import ConfigError
+from .errors import ConfigError, SmcError
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .param import Param
@@ -240,7 +240,14 @@ def run_sweep(
                 ]
                 try:
                     for fut in as_completed(futures):
-                        emit(fut.result())
+                        try:
+                            result = fut.result()
+                        except (CancelledError, OSError) as exc:  # (Dask: a scheduler that died)
+                            raise SmcError(
+                                f"the sweep's workers stopped answering ({type(exc).__name__}): "
+                                f"{len(rows)} of {len(configs)} variants are in {partial}"
+                            ) from None
+                        emit(result)
                         if cancel is not None and cancel.is_set():
                             raise _Cancelled
                 finally:
