@@ -174,6 +174,19 @@ class Ui:
         self.js("() => document.activeElement && document.activeElement.blur()")
         time.sleep(INPUT_GAP)
 
+    def scrub_to(self, t: str, tries: int = 3) -> Any:
+        """Type an instant into the timeline's box, again if a keystroke was lost (a software-
+        rendered page under load drops some); the snapshot replaying it, or None."""
+        for _ in range(tries):
+            self.set_number("Timeline t [s]", t)
+            deadline = time.monotonic() + scaled(5.0)
+            while time.monotonic() < deadline:
+                snap = self.dash.live.snapshot()
+                if snap.scrubbing and abs(snap.t - float(t)) < 1e-9:
+                    return snap
+                time.sleep(0.05)
+        return None
+
     def set_text(self, label: str, text: str) -> None:
         """Type text into a labelled text box (replacing what it holds) and press Enter."""
         found = self.js(

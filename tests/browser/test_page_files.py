@@ -89,7 +89,6 @@ def test_an_exported_page_opens_from_disk_and_draws_the_arms(ui, tmp_path):
     """smc-sim export-html writes one file that Chromium opens from a file:// URL, without a
     server: viser's playback draws the arms (its renderer counts triangles) and the plots load."""
     import contextlib
-    import time
 
     from smc_core.cli import main
 
@@ -143,14 +142,7 @@ def test_a_recorded_bundle_reopens_into_the_timeline(restore):
     for name, text in ui.dash.live.export_csv().items():  # (the run goes on from the last row)
         assert text == csvs[name][: csvs[name].rindex("\n", 0, -1) + 1], name
 
-    for _ in range(3):  # a keystroke lost by the software-rendered page under load: type it again
-        ui.set_number("Timeline t [s]", "1")
-        deadline = time.monotonic() + 5.0
-        while time.monotonic() < deadline and not ui.dash.live.snapshot().scrubbing:
-            time.sleep(0.05)
-        if ui.dash.live.snapshot().scrubbing:
-            break
-    ui.wait_snapshot(lambda s: s.scrubbing and abs(s.t - 1.0) < 1e-9, timeout=10.0, what="scrubbed to 1 s")
+    assert ui.scrub_to("1"), "scrubbed to 1 s"
 
 
 def test_the_last_settings_wait_in_the_browser_to_be_restored(restore):

@@ -85,18 +85,7 @@ def test_scrubbing_the_timeline_moves_the_arms_to_the_logged_state(ui):
     wait_for(follows, 10.0, "the timeline at the run's instant")
     time.sleep(0.5)  # no update of the timeline is on its way to the page any more
 
-    def shown():
-        s = ui.dash.live.snapshot()
-        return s.scrubbing and abs(s.t - 0.75) < 1e-9 and s
-
-    for _ in range(2):  # a keystroke lost by the software-rendered page under load: type it again
-        ui.set_number("Timeline t [s]", "0.75")
-        deadline = time.monotonic() + 5.0
-        while not shown() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        if shown():
-            break
-    snap = shown()
+    snap = ui.scrub_to("0.75")
     assert snap, (ui.number_value("Timeline t [s]"), ui.dash.instruments.timeline.value)
     arm = ui.dash.scene._arms["usosmo"]
     sim = next(s for s in ui.dash.live._sims if s.config.controller == "usosmo")
@@ -230,17 +219,6 @@ def test_the_timeline_box_shows_the_instant_typed_into_it(ui):
     _paused_at(ui, 4.0)
     time.sleep(0.5)
 
-    def shown():
-        s = ui.dash.live.snapshot()
-        return s.scrubbing and abs(s.t - 2.5) < 1e-9
-
-    for _ in range(3):  # a keystroke lost by the software-rendered page under load: type it again
-        ui.set_number("Timeline t [s]", "2.5")
-        deadline = time.monotonic() + 5.0
-        while not shown() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        if shown():
-            break
-    assert shown()
+    assert ui.scrub_to("2.5")
     ui.wait_js("(H) => H.numberInput('Timeline t [s]')?.value === '2.5'", timeout=10.0)
     ui.dash.live.submit(Play())
