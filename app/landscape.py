@@ -1,7 +1,9 @@
 """The Landscape tab: a gain sweep in the background, its map, and loading a point into the live run.
 
 The sweep runs in a separate process (spawned, so the server's threads are not forked), one chunk
-of variants at a time, so that the live run keeps its core and the progress bar moves.
+of variants at a time, so that the live run keeps its core and the progress bar moves. A page's
+landscape ends with its page: `close` ends the worker process at once (mid-chunk), waits for it, and
+refuses a Run that arrives afterwards (a click can be delivered while the page is closing).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import viser
@@ -39,6 +42,7 @@ LABELS = {name: PARAMETERS[name].spec.label for name in CHOICES}
 """What the menus show for each parameter: its symbol and unit ("π₂", "ρ [rad/s²]")."""
 BY_LABEL = {label: name for name, label in LABELS.items()}
 METRICS = {METRIC_LABELS[m]: m for m in METRIC_NAMES}
+_SPAWN = multiprocessing.get_context("spawn")  # (the server's threads are not forked)
 MAP_SIZE = (4.6, 3.5)  # [in] at 110 dpi: about the plot panel's width, type at ~14 px
 
 
@@ -53,6 +57,8 @@ class Landscape:
         self._lock = threading.Lock()
         self._job: threading.Thread | None = None
         self._cancel = threading.Event()
+        self._closed = False
+        self._stop_workers: Any = None  # the running job's multiprocessing Event: its workers end
         self._points: dict[str, dict[str, float]] = {}
         gui = server.gui
         names = tuple(LABELS.values())
@@ -101,7 +107,7 @@ class Landscape:
     def start(self) -> bool:
         """Start a sweep with the current widgets; False if one is already running."""
         with self._lock:
-            if self._job is not None and self._job.is_alive():
+            if self._closed or (self._job is not None and self._job.is_alive()):
                 return False
             try:
                 counts = (int(self.x_n.value), int(self.y_n.value))
@@ -133,16 +139,25 @@ class Landscape:
             self._cancel.clear()
             self.progress.value = 0.0
             self._controller = REGISTRY[controller].label
+            self._stop_workers = _SPAWN.Event()
             self.status.content = f"running {len(variants)} variants of the {self._controller} run…"
             self._job = threading.Thread(
-                target=self._work, args=(base, variants, metric), name="landscape", daemon=True
+                target=self._work,
+                args=(base, variants, metric, self._stop_workers),
+                name="landscape",
+                daemon=True,
             )
             self._job.start()
             return True
 
     def close(self) -> None:
-        """Cancel a running landscape and wait for its worker to end (the dashboard is closing)."""
-        self._cancel.set()
+        """End a running landscape, its worker process at once, and wait for it (the page or the
+        dashboard is closing); no landscape starts afterwards."""
+        with self._lock:
+            self._closed = True
+            self._cancel.set()
+            if self._stop_workers is not None:
+                self._stop_workers.set()
         self.wait(10.0)
 
     def wait(self, timeout: float | None = None) -> None:
@@ -160,15 +175,13 @@ class Landscape:
                 f"{done} of {total} variants of the {self._controller} run · about {left:.0f} s left"
             )
 
-    def _work(self, base, variants: list[dict[str, float]], metric: str) -> None:
+    def _work(self, base, variants: list[dict[str, float]], metric: str, stop: Any) -> None:
         started = time.monotonic()
         try:
             with (
                 tempfile.TemporaryDirectory() as tmp,
                 ProcessPoolExecutor(
-                    max_workers=1,
-                    mp_context=multiprocessing.get_context("spawn"),
-                    initializer=exit_with_parent,
+                    max_workers=1, mp_context=_SPAWN, initializer=exit_with_parent, initargs=(stop,)
                 ) as pool,
             ):
                 chunk = max(1, math.ceil(len(variants) / 24))  # a cancel waits for one chunk at most
@@ -224,12 +237,15 @@ class Landscape:
                     "the live run's point. Pick a point and load it."
                 )
         except Exception as exc:  # report in the page; the server goes on
+            if self._closed:  # its worker was ended with the page (a broken pool): nobody to tell
+                return
             log.exception("landscape")
             self.status.content = f"<span style='color:#c0392b'>⚠ landscape failed: {exc}</span>"
         finally:
-            self.progress.value = 100.0
-            self.run.disabled = False
-            self.cancel.disabled = True
+            if not self._closed:  # (a closed page's widgets are gone)
+                self.progress.value = 100.0
+                self.run.disabled = False
+                self.cancel.disabled = True
 
     def _load(self) -> None:
         point = self._points.get(self.point.value)

@@ -8,6 +8,7 @@ import threading
 from collections.abc import Iterator
 
 import pytest
+from processes import children
 from waiting import wait_for
 from wsclient import WsClient
 
@@ -178,3 +179,25 @@ def test_a_recording_opened_at_start_becomes_the_presenters_run(sandbox, tmp_pat
     finally:
         c.close()
     wait_for(lambda: not sandbox.sandbox.views, 30.0, "closed")
+
+
+def test_a_students_landscape_ends_with_the_page_mid_chunk_and_none_starts_after(sandbox):
+    """A page that leaves during its landscape's longest chunk (six 20 s runs at dt = 0.1 ms, about
+    half a minute of work) takes the worker process with it: once the view is closed, the worker
+    is gone. A Run that arrives as a view closes starts nothing."""
+    c = WsClient(f"ws://127.0.0.1:{sandbox.server.get_port()}")
+    try:
+        page = _joined(sandbox, set())
+        view = wait_for(lambda: sandbox.sandbox.views.get(page), 30.0, "its view")
+        ls = view.landscape
+        view.controls.dt.value = "0.1 ms"
+        ls.x_n.value = ls.y_n.value = 12
+        ls.duration.value = 20.0
+        before = children()
+        assert ls.start()
+        wait_for(lambda: children() - before, 30.0, "its worker process")
+    finally:
+        c.close()
+    wait_for(lambda: not view.live.alive, 30.0, "the view closed with its page")
+    assert not children() - before, "the landscape's worker outlived its page"
+    assert not ls.start() and not children() - before  # (a click delivered after the close)

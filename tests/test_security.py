@@ -8,11 +8,11 @@ control, and what the attack tried to leave in the server's memory must be gone.
 from __future__ import annotations
 
 import math
-import os
 import time
 from collections.abc import Iterator
 
 import pytest
+from processes import children
 from viser import _messages
 from waiting import wait_for
 from wsclient import WsClient
@@ -244,23 +244,6 @@ def test_a_value_the_core_refuses_snaps_back_to_the_value_in_force(dash):
     assert beta.value == in_force and applied(dash).config.smc.beta == in_force
 
 
-def _children() -> list[int]:
-    """Pids of this process's live pool workers (multiprocessing's resource tracker is not one)."""
-    me, out = os.getpid(), []
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as f:
-                    fields = f.read().rsplit(")", 1)[1].split()
-                with open(f"/proc/{entry}/cmdline", "rb") as f:
-                    cmdline = f.read()
-            except OSError:
-                continue
-            if int(fields[1]) == me and fields[0] != "Z" and b"resource_tracker" not in cmdline:
-                out.append(int(entry))
-    return out
-
-
 def test_a_landscape_can_be_cancelled_and_its_worker_ends(dash, url):
     """The largest landscape the page allows starts, Cancel stops it, and no worker process is left."""
     ls = dash.landscape
@@ -272,11 +255,11 @@ def test_a_landscape_can_be_cancelled_and_its_worker_ends(dash, url):
         wait_for(lambda: ls.duration.value == DURATION[1] and ls.y_n.value == MAX_POINTS, what="sizes")
         c.send(update(ls.run, True))
         wait_for(lambda: not ls.cancel.disabled, what="the landscape to start")
-        wait_for(lambda: _children(), 30.0, "its worker process")
+        wait_for(lambda: children(), 30.0, "its worker process")
         c.send(update(ls.cancel, True))
         ls.wait(120.0)
         assert "cancelled" in ls.status.content
-        wait_for(lambda: not _children(), 10.0, "the worker to end")
+        wait_for(lambda: not children(), 10.0, "the worker to end")
     finally:
         c.close()
 

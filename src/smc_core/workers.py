@@ -3,7 +3,10 @@
 A `ProcessPoolExecutor`'s workers outlive a parent that was killed (SIGKILL, or SIGTERM without a
 handler): they are reparented and sit idle, or finish a long chunk, holding memory. Passed as the
 pool's `initializer`, `exit_with_parent` starts a daemon thread in each worker that notices the
-parent is gone (its parent pid changes) within `POLL` seconds and ends the worker.
+parent is gone (its parent pid changes) within `POLL` seconds and ends the worker. Given a
+multiprocessing Event (`initargs=(stop,)`), it also ends the worker within `POLL` seconds of the
+parent setting it: a job that is abandoned (its page closed) stops at once, mid-chunk, instead of
+finishing what it had started.
 """
 
 from __future__ import annotations
@@ -11,17 +14,19 @@ from __future__ import annotations
 import os
 import threading
 import time
+from typing import Any
 
 POLL = 0.5  # [s] how often a worker checks that its parent is alive
 
 
-def exit_with_parent() -> None:
-    """Initializer for pool workers: end this process soon after its parent ends."""
+def exit_with_parent(stop: Any = None) -> None:
+    """Initializer for pool workers: end this process soon after its parent ends, or sets `stop`
+    (a multiprocessing Event of the pool's context)."""
     parent = os.getppid()
 
     def watch() -> None:
-        while os.getppid() == parent:
+        while os.getppid() == parent and not (stop is not None and stop.is_set()):
             time.sleep(POLL)
-        os._exit(1)  # no cleanup to run: the parent that wanted the result is gone
+        os._exit(1)  # no cleanup to run: nobody wants the result any more
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
