@@ -5,7 +5,9 @@
     metrics.json      its metrics over the run so far (as smc-sim run writes them)
     arms.viser        viser's recording of the arms as they moved (open it with viser's player)
 
-The bundle is built from copies of the logs, on the caller's thread; nothing touches the run.
+The bundle is built from copies of the logs in the export worker process (`exports`): its CSV text,
+metrics and the arms' recording (a viser server and the arm's meshes of its own) take a second or
+two of CPU and some 100 MB, which stay out of the server's interpreter and memory.
 """
 
 from __future__ import annotations
@@ -15,23 +17,35 @@ import json
 import zipfile
 from typing import TYPE_CHECKING
 
+from smc_core import RobotModel, RunLog
 from smc_core.experiment import run_metrics
 from smc_core.metrics import STEADY_STATE_FROM
 from smc_core.settings_file import dumps
 
-from .export_html import scene_recording
+from . import exports
 
 if TYPE_CHECKING:
     from .dashboard import Dashboard
 
 
 def bundle(dash: Dashboard) -> bytes:
-    """The zip of the run the dashboard shows now."""
+    """The zip of the run the dashboard shows now (built in the export worker)."""
     logs = dash.live.export_logs()
     if not logs or not all(len(log) for log in logs):
         raise ValueError("no run to record yet")
-    model = dash.current_model.copy()  # a workspace of this thread's own
-    files: dict[str, bytes] = {"settings.json": dumps(dash.settings_files.current()).encode()}
+    model = dash.current_model
+    arm = (str(model.path), model.ee_frame, dict(model.lock))
+    return exports.build(build, dumps(dash.settings_files.current()), logs, arm)
+
+
+def build(settings: str, logs: list[RunLog], arm: tuple[str, str, dict[str, float]]) -> bytes:
+    """The zip of these logs, run with `settings` (its text) on `arm` (URDF path, end-effector
+    frame, locked joints)."""
+    from .export_html import scene_recording
+
+    path, ee_frame, lock = arm
+    model = RobotModel(path, ee_frame=ee_frame, lock=lock)
+    files: dict[str, bytes] = {"settings.json": settings.encode()}
     metrics = {}
     runs = {}
     for log in logs:

@@ -1,12 +1,13 @@
 """Benchmark: the live run's real-time factor and the server's memory while two pages take Export
-PNG back to back (the tester's watchers stalled the run to 0.02-0.37x).
+PNG and Record back to back (the tester's watchers stalled the run to 0.02-0.37x).
 
-    .venv/bin/python bench/bench_exports.py [SECONDS]
+    .venv/bin/python bench/bench_exports.py [SECONDS] [png|record|both]
 
 Serves the default dashboard in this process, lets it run 3 s, then two threads call what Export
-PNG calls (`Dashboard.plot_png`) one after the other for SECONDS (30 by default) while the run's
-measured real-time factor is sampled each second; prints how many PNGs were drawn, the lowest,
-10th-percentile and median real-time factor, and the server's RSS before and after.
+PNG (`Dashboard.plot_png`) and Record (`app.bundle.bundle`) call, one after the other for SECONDS
+(30 by default; `both`, the default, alternates them) while the run's measured real-time factor is
+sampled each second; prints how many files were built, the lowest, 10th-percentile and median
+real-time factor, and the server's RSS before and after.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import threading
 import time
 import traceback
 
+from app.bundle import bundle
 from app.dashboard import Dashboard
 
 
@@ -28,24 +30,28 @@ def rss_mb() -> int:
 
 def main() -> None:
     seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 30.0
+    what = sys.argv[2] if len(sys.argv) > 2 else "both"
     dash = Dashboard(port=0, verbose=False)
+    builds = {"png": [dash.plot_png], "record": [lambda: bundle(dash)]}
+    builds["both"] = builds["png"] + builds["record"]
     try:
         while dash.live.snapshot() is None or dash.live.snapshot().t < 3:
             time.sleep(0.1)
         stop = time.monotonic() + seconds
         count = [0]
 
-        def export() -> None:
+        def export(turn: int) -> None:
             while time.monotonic() < stop:
                 try:
-                    dash.plot_png()
+                    builds[what][turn % len(builds[what])]()
                 except Exception:
                     traceback.print_exc()
                     return
                 count[0] += 1
+                turn += 1
 
         before = rss_mb()
-        threads = [threading.Thread(target=export) for _ in range(2)]
+        threads = [threading.Thread(target=export, args=(i,)) for i in range(2)]
         for thread in threads:
             thread.start()
         samples = []
@@ -56,7 +62,8 @@ def main() -> None:
             thread.join()
         samples.sort()
         print(
-            f"{count[0]} PNGs in {seconds:g} s; real-time factor each second: min {samples[0]:.2f}, "
+            f"{count[0]} files ({what}) in {seconds:g} s; real-time factor each second: "
+            f"min {samples[0]:.2f}, "
             f"10th percentile {samples[len(samples) // 10]:.2f}, median {samples[len(samples) // 2]:.2f}; "
             f"server RSS {before} -> {rss_mb()} MB"
         )
