@@ -195,6 +195,41 @@ def test_a_signal_leaves_the_old_set_or_the_new_one_and_no_temporary_file(tmp_pa
         assert proc.returncode == code and err.count("\n") == 1 and now == old, err
 
 
+SIGNAL_DURING_IMPORT = """
+import os, signal, sys
+
+MODULE, SIG = sys.argv[1], getattr(signal, "SIG" + sys.argv[2])
+
+class Hook:  # raises the signal the moment the module starts to import
+    def find_spec(self, name, path=None, target=None):
+        if name == MODULE:
+            os.kill(os.getpid(), SIG)
+        return None
+
+sys.meta_path.insert(0, Hook())
+sys.argv = ["smc-sim", "run", "--out", sys.argv[3], "--duration", "1"]
+from smc_core.start import script  # what the installed smc-sim runs
+script()
+"""
+
+
+@pytest.mark.parametrize("module", ["numpy", "pinocchio", "numba"])
+@pytest.mark.parametrize(("sig", "code"), [("TERM", 143), ("INT", 130)])
+def test_a_signal_while_the_modules_import_gives_the_contract(tmp_path, module, sig, code):
+    """SIGTERM or Ctrl-C in the first half second of smc-sim, while numpy, pinocchio or numba
+    import: 143 or 130 and one line, no file written (not a traceback, not death by the signal)."""
+    out = tmp_path / "o"
+    proc = subprocess.run(
+        [sys.executable, "-c", SIGNAL_DURING_IMPORT, module, sig, str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert (proc.returncode, proc.stderr.count("\n")) == (code, 1), proc.stderr
+    assert "the output folder is as it was" in proc.stderr
+    assert not out.exists() or not any(out.iterdir())  # (numba loads once the folder is made)
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [

@@ -95,7 +95,7 @@ def test_a_built_wheel_runs_the_letter_outside_the_repository(tmp_path):
         names = set(z.namelist())
         entry_points = next(z.read(n).decode() for n in names if n.endswith("entry_points.txt"))
     assert {"smc_core/data/arm3.urdf", "smc_core/py.typed"} <= names
-    assert "smc-sim = smc_core.cli:script" in entry_points and "smc-lab = app.__main__:run" in entry_points
+    assert "smc-sim = smc_core.start:script" in entry_points and "smc-lab = app.__main__:run" in entry_points
     site = tmp_path / "site"
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],

@@ -23,7 +23,7 @@ import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from . import laws, parameters, robots, settings_file, sweep
 from ._files import staged, write_atomic
@@ -168,15 +168,16 @@ def _os_error(exc: OSError) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the smc-sim console script; returns the exit code (see the module docstring)."""
-    try:
-        args = parser().parse_args(argv)
-    except SystemExit as exc:  # --help (0), or a usage error already printed in one line (2)
-        return exc.code if isinstance(exc.code, int) else 2
-    previous = None
-    if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    previous: dict[int, Any] = {}
     _working.set()
     try:
+        if threading.current_thread() is threading.main_thread():
+            previous[signal.SIGINT] = signal.signal(signal.SIGINT, signal.default_int_handler)
+            previous[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_sigterm)
+        try:
+            args = parser().parse_args(argv)
+        except SystemExit as exc:  # --help (0), or a usage error already printed in one line (2)
+            return exc.code if isinstance(exc.code, int) else 2
         code = _dispatch(args)
         _working.clear()
         return code
@@ -194,8 +195,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 143
     finally:
         _working.clear()
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            # The console script's work is done (its files in place or untouched): a late signal
+            # would only turn the exit code into death by the signal, with no message.
+            signal.signal(sig, signal.SIG_IGN if _script else handler)
 
 
 def _dispatch(args: argparse.Namespace) -> int:
@@ -296,6 +299,9 @@ def _make_folder(out: Path) -> None:
         raise ConfigError(f"cannot write to the output folder {out}: permission denied")
 
 
+_script = False  # set by script(): main() is the process's last work, and ignores late signals
+
+
 def script() -> NoReturn:
     """The console script: main() in a process that is smc-sim's alone, which it sets up for a
     quick start and end (tests call main(), which changes neither):
@@ -304,13 +310,15 @@ def script() -> NoReturn:
     - the interpreter exits without its last garbage collection, which walks every object numba
       and pinocchio made (0.2 s, a sixth of a whole run, measured) only to free memory the exit
       frees anyway: gc.freeze() takes them out of its sight. The files are written and closed by
-      then, and the shutdown otherwise runs as usual (atexit, flushing the streams).
+      then, and the shutdown otherwise runs as usual (atexit, flushing the streams);
+    - a SIGINT or SIGTERM once main() is done is ignored (it could only lose the exit code).
+
+    `smc_core.start.script` (the installed `smc-sim`) holds the signals during the imports first.
     """
+    global _script
+    _script = True
     laws.skip_blas_check()
     code = main()
-    # Done (the files are in place or untouched): a Ctrl-C now would only turn the exit code into
-    # death by SIGINT, with no message.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
     gc.freeze()
     sys.exit(code)
 
