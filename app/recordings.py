@@ -22,6 +22,8 @@ from smc_core.live import Open
 from smc_core.live.commands import MAX_LIVE_STEPS
 from smc_core.recording import Recording, read_recording
 
+from . import exports
+
 if TYPE_CHECKING:
     from .dashboard import Dashboard
 
@@ -47,6 +49,13 @@ class Recordings:
         dash.guard.upload_caps[self.button._impl.uuid] = dash.guard.limits.recording_cap
         self.button.on_upload(self._uploaded)
 
+    @staticmethod
+    def read(content: bytes, name: str) -> Recording:
+        """The uploaded zip, read and checked in the export worker process (`exports`): the largest
+        recording this takes (three 200 000-step CSVs) parses for seconds, and in the server held
+        the live run's interpreter that long and left half a gigabyte of parsing behind."""
+        return exports.build(read_recording, content, name, max_steps=MAX_RECORDING_STEPS)
+
     def open(self, recording: Recording) -> None:
         """Apply the recording's settings, then replay its logs; ConfigError (nothing changed) if
         this dashboard cannot show its settings."""
@@ -63,7 +72,7 @@ class Recordings:
                 client.add_notification("Recording not opened", text, color="red", auto_close_seconds=6)
             return
         try:
-            self.open(read_recording(uploaded.content, uploaded.name, max_steps=MAX_RECORDING_STEPS))
+            self.open(self.read(uploaded.content, uploaded.name))
         except Exception as exc:  # SmcError says why; anything else is a fault here, logged
             if not isinstance(exc, SmcError):
                 log.exception("recording %r", uploaded.name)

@@ -1,13 +1,15 @@
 """Benchmark: the live run's real-time factor and the server's memory while two pages take Export
 PNG and Record back to back (the tester's watchers stalled the run to 0.02-0.37x).
 
-    .venv/bin/python bench/bench_exports.py [SECONDS] [png|record|both]
+    .venv/bin/python bench/bench_exports.py [SECONDS] [png|record|both|open]
 
 Serves the default dashboard in this process, lets it run 3 s, then two threads call what Export
 PNG (`Dashboard.plot_png`) and Record (`app.bundle.bundle`) call, one after the other for SECONDS
 (30 by default; `both`, the default, alternates them) while the run's measured real-time factor is
 sampled each second; prints how many files were built, the lowest, 10th-percentile and median
-real-time factor, and the server's RSS before and after.
+real-time factor, and the server's RSS before and after. `open` reads the largest recording the
+dashboard opens (three 200 000-step logs: `smc-sim run --duration 20 --dt 0.0001`, zipped) as
+Open recording does, without opening it (as another page's upload would while this run plays).
 """
 
 from __future__ import annotations
@@ -19,6 +21,26 @@ import traceback
 
 from app.bundle import bundle
 from app.dashboard import Dashboard
+from app.recordings import Recordings
+
+
+def largest_recording() -> bytes:
+    """Record's zip of the longest run the dashboard opens, all three controllers."""
+    import io
+    import subprocess
+    import tempfile
+    import zipfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "run"
+        args = ["run", "--duration", "20", "--dt", "0.0001", "--controller", "all", "--out", str(out)]
+        subprocess.run([sys.executable, "-m", "smc_core.cli", *args], check=True, capture_output=True)
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+            for path in sorted(out.iterdir()):
+                z.write(path, path.name)
+        return buf.getvalue()
 
 
 def rss_mb() -> int:
@@ -34,6 +56,9 @@ def main() -> None:
     dash = Dashboard(port=0, verbose=False)
     builds = {"png": [dash.plot_png], "record": [lambda: bundle(dash)]}
     builds["both"] = builds["png"] + builds["record"]
+    if what == "open":
+        big = largest_recording()
+        builds["open"] = [lambda: Recordings.read(big, "largest.zip")]
     try:
         while dash.live.snapshot() is None or dash.live.snapshot().t < 3:
             time.sleep(0.1)
