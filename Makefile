@@ -1,13 +1,14 @@
 # smc-lab: `make run` serves the dashboard, `make test` checks lint, format and types, then runs
 # every test. Both bootstrap .venv first, with nothing but python3 and pip. `make run ARGS="..."`
-# passes flags to the dashboard (say ARGS="--open out" to replay a run folder).
+# passes flags to the dashboard (say ARGS="--open out" to replay a run folder). `make test-fast`
+# runs the tests that start no browser; `make docs` builds the documentation site into site/.
 
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test lint bench figures clean
+.PHONY: run test test-fast lint docs bench figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,6 +22,18 @@ run: $(STAMP)
 test: lint
 	$(BIN)/python -m pytest
 
+test-fast: lint
+	$(BIN)/python -m pytest -m "not browser"
+
+DOCS_STAMP := $(VENV)/.docs-installed
+
+$(DOCS_STAMP): pyproject.toml $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
@@ -33,4 +46,4 @@ figures: $(STAMP)
 	$(BIN)/smc-sim figures --out docs/figures
 
 clean:
-	rm -rf $(VENV) out figures .pytest_cache
+	rm -rf $(VENV) out figures site .pytest_cache

@@ -129,3 +129,40 @@ def test_readme_images_exist():
     readme = (ROOT / "README.md").read_text()
     for path in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", readme):
         assert (ROOT / path).is_file(), path
+
+
+HEADLINE = "joint error is 50–200× smaller and its torque varies 125–150× less"
+
+
+def test_the_readme_is_a_front_door_whose_result_the_code_measures():
+    """README.md stays short (the manual is docs/); its result table is docs/figures/metrics.md,
+    which is what `smc-sim figures` computes at the defaults now; the headline's ratios hold for
+    every joint, and the docs' home page says the same."""
+    from smc_core import SimConfig, run_controllers
+    from smc_core.figures import metrics_table
+
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 200
+    table = (ROOT / "docs" / "figures" / "metrics.md").read_text()
+    smc, usosmo = run_controllers(SimConfig())
+    assert metrics_table([smc, usosmo]) == table
+    assert table.strip() in readme and HEADLINE in readme
+    index = (ROOT / "docs" / "index.md").read_text()
+    assert HEADLINE in index and '--8<-- "figures/metrics.md"' in index
+
+    def ratios(key: str) -> list[float]:
+        return [a / b for a, b in zip(smc.metrics[key], usosmo.metrics[key], strict=True)]
+
+    error, tv = ratios("rms_error_joint"), ratios("torque_tv_per_s")
+    assert all(50 <= r <= 200 for r in error) and all(125 <= r <= 150 for r in tv), (error, tv)
+
+
+def test_every_docs_page_is_in_the_site_navigation():
+    """mkdocs.yml lists every page of docs/ (the strict build in CI refuses one left out, and a
+    broken link), and the README links only to pages that exist."""
+    nav = (ROOT / "mkdocs.yml").read_text()
+    for page in (ROOT / "docs").glob("*.md"):
+        assert f" {page.name}" in nav, page.name
+    readme = (ROOT / "README.md").read_text()
+    for link in re.findall(r"\]\((docs/[^)#]+)", readme):
+        assert (ROOT / link).is_file(), link

@@ -11,12 +11,24 @@ from __future__ import annotations
 import tempfile
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import pytest
 from waiting import scaled
 
 from app.headless import CHROMIUM, CHROMIUM_ARGS
+
+HERE = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Every test in this folder starts Chromium: it carries the `browser` marker (`make test-fast`
+    deselects them)."""
+    for item in items:
+        if HERE in Path(str(item.fspath)).resolve().parents:
+            item.add_marker(pytest.mark.browser)
+
 
 INPUT_GAP = 0.12
 """Pause after each scripted GUI input [s]: more than the client's 50 ms send throttle."""

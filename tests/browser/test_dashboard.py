@@ -20,7 +20,6 @@ if not Path("/usr/bin/chromium").exists():
     pytest.skip("needs Debian's chromium at /usr/bin/chromium", allow_module_level=True)
 pytest.importorskip("playwright.sync_api")
 
-pytestmark = pytest.mark.browser
 
 DELTA_TITLE = "δ̂ (dashed) against true δ"
 CHART_TITLES = (
