@@ -39,7 +39,7 @@ def test_only_model_imports_pinocchio():
     """pinocchio is imported by smc_core/model.py and nowhere else in the core."""
     importers = [
         p.name
-        for p in (ROOT / "src" / "smc_core").glob("*.py")
+        for p in (ROOT / "src" / "smc_core").rglob("*.py")
         if re.search(r"^\s*(import pinocchio|from pinocchio)", p.read_text(), re.M)
     ]
     assert importers == ["model.py"]
@@ -57,7 +57,7 @@ def test_the_dashboard_uses_only_public_names_of_the_core():
     import ast
 
     private = []
-    for path in (ROOT / "app").glob("*.py"):
+    for path in (ROOT / "app").rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("smc_core"):
                 parts = (node.module or "").split(".") + [a.name for a in node.names]
@@ -69,6 +69,24 @@ def test_the_dashboard_uses_only_public_names_of_the_core():
                     if a.name.startswith("smc_core") and any(p.startswith("_") for p in a.name.split("."))
                 ]
     assert private == []
+
+
+def test_the_core_imports_nothing_of_the_dashboard():
+    """No module of smc_core (subpackages included) imports app: the dashboard's export-html joins
+    smc-sim through the core's plugin entry point, and smc-sim lists it."""
+    import ast
+
+    from smc_core.arguments import parser, plugins
+
+    reaching = []
+    for path in (ROOT / "src" / "smc_core").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom) and node.level == 0:
+                names = [node.module or ""]
+            reaching += [f"{path.name}: {n}" for n in names if n == "app" or n.startswith("app.")]
+    assert reaching == []
+    assert "export-html" in plugins() and "export-html" in parser().format_help()
 
 
 def test_a_built_wheel_runs_the_letter_outside_the_repository(tmp_path):

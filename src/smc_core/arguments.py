@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import math
 import os
+from importlib.metadata import entry_points
 from pathlib import Path
+from types import ModuleType
 
 from . import parameters, robots, settings_file, sweep
 from .batch import METRIC_NAMES
@@ -206,6 +209,25 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
+PLUGIN_GROUP = "smc_core.commands"
+"""Entry-point group of the subcommands other packages add to smc-sim: each entry point names a
+module with `HELP` (one line), `add_arguments(parser)` and `run(args) -> int` (raising SmcError or
+OSError for bad input, as the core's own subcommands do). The dashboard's package adds
+`export-html` so; the core imports nothing of it."""
+
+
+@functools.cache
+def plugins() -> dict[str, ModuleType]:
+    """The added subcommands by name (a package whose module cannot be imported adds none)."""
+    found = {}
+    for entry in sorted(entry_points(group=PLUGIN_GROUP), key=lambda e: e.name):
+        try:
+            found[entry.name] = entry.load()
+        except ImportError:
+            continue
+    return found
+
+
 def parser() -> argparse.ArgumentParser:
     """The smc-sim argument parser."""
     top = OneLineParser(
@@ -264,22 +286,8 @@ def parser() -> argparse.ArgumentParser:
         help="run the chunks on a Dask distributed scheduler (needs the 'dask' extra)",
     )
     sw.add_argument("--out", type=_out_dir, default=Path("sweep"), help="output folder (default: ./sweep)")
-    ex = sub.add_parser(
-        "export-html",
-        help="one self-contained HTML page of a run folder: the arms' playback and the run's plots",
-    )
-    ex.add_argument("folder", type=Path, help="an smc-sim run --out folder")
-    ex.add_argument(
-        "--html", type=Path, default=None, help="the page to write (default: FOLDER/smc-lab.html)"
-    )
-    ex.add_argument(
-        "--robot",
-        default=None,
-        choices=tuple(ROBOTS),
-        help="the run's arm (default: the one its settings.json names, else arm3)",
-    )
-    ex.add_argument("--urdf", type=Path, default=None, help="the run's URDF instead of a named arm")
-    ex.add_argument("--ee", default=None, help="end-effector frame of --urdf (default: ee)")
+    for name, command in plugins().items():  # what other packages add (the dashboard's export-html)
+        command.add_arguments(sub.add_parser(name, help=command.HELP))
     return top
 
 

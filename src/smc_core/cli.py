@@ -25,8 +25,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from . import laws, parameters, robots, settings_file, sweep
-from ._files import staged, write_atomic
+from . import arguments, laws, parameters, settings_file, sweep
+from ._files import staged
 from .arguments import config_from_args, parser, robot_from_args, settings_from_args
 from .controllers import REGISTRY
 from .errors import ConfigError, SmcError
@@ -36,7 +36,6 @@ from .model import RobotModel
 from .recording import SETTINGS
 from .settings_file import Settings
 from .simulation import ControllerName, SimConfig
-from .user_files import read_bytes
 
 
 def _table(results: Sequence[RunSummary]) -> str:
@@ -203,8 +202,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _dispatch(args: argparse.Namespace) -> int:
     """Build the arm and the config the flags (or --config FILE) give, then run the subcommand."""
-    if args.command == "export-html":
-        return _export_html(args)
+    added = arguments.plugins().get(args.command)
+    if added is not None:
+        return int(added.run(args))
     from_file = settings_from_args(args)
     if from_file is not None:
         _, model, config = from_file
@@ -257,27 +257,6 @@ def _report(results: Sequence[RunSummary], written: list[str], out: Path) -> int
     for d in diverged:
         print(f"smc-sim: {d}; its log ends there", file=sys.stderr)
     return 3 if diverged else 0
-
-
-def _export_html(args: argparse.Namespace) -> int:
-    """smc-sim export-html: the page of a run folder (drawn by the dashboard's package, app)."""
-    from app.export_html import export_html
-
-    robot, urdf, ee = args.robot, args.urdf, args.ee
-    stored = args.folder / SETTINGS
-    if robot is None and urdf is None and os.path.lexists(stored):  # the arm the run says it ran
-        choice = settings_file.loads(read_bytes(stored, settings_file.MAX_BYTES, "settings file")).robot
-        robot = choice.name if choice.urdf is None else None
-        urdf, ee = (Path(choice.urdf), choice.ee_frame) if choice.urdf is not None else (None, ee)
-        lock = dict(choice.lock) or None
-    else:
-        lock = None
-    _, model = robots.resolve(robot, urdf=urdf, ee_frame=ee, lock=lock)
-    target = args.html if args.html is not None else args.folder / "smc-lab.html"
-    page = export_html(args.folder, model)
-    write_atomic(target, page)  # whole or not at all (a full disk left half a page)
-    print(f"wrote {target}: open it in a browser (no server needed)")
-    return 0
 
 
 HANDLERS = {

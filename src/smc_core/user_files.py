@@ -3,7 +3,8 @@
 A path a user names (a settings file, a recording folder's members, a lesson, a URDF, an
 export-html folder) may be a FIFO, a device or a link to one: reading /dev/zero never ends and a
 FIFO blocks for good. `read_bytes` opens without blocking, refuses anything that is not a regular
-file, and reads at most `limit` bytes, each refusal one ConfigError that names the file.
+file, and reads at most `limit` bytes, each refusal one ConfigError that names the file. What is
+written for a user (a page, a figure) appears whole or not at all: `write_atomic`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,10 @@ import os
 import stat
 from pathlib import Path
 
+from ._files import write_atomic as write_atomic
 from .errors import ConfigError
+
+__all__ = ["read_bytes", "read_text", "require_regular", "write_atomic"]
 
 
 def read_bytes(path: str | Path, limit: int, what: str = "file") -> bytes:
