@@ -209,10 +209,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if recording is not None:
         try:
-            if dash.sandbox is not None:
-                dash.open_shared(recording)  # (no shared panel: straight into the presenter's run)
-            else:
-                dash.recordings.open(recording)
+            dash.open(recording)
         except SmcError as exc:
             dash.close()
             print(f"smc-lab: error: --open: {exc}", file=sys.stderr)

@@ -25,17 +25,17 @@ from smc_core.settings_file import dumps
 from . import exports
 
 if TYPE_CHECKING:
-    from .dashboard import Dashboard
+    from .parts import ViewApi
 
 
-def bundle(dash: Dashboard) -> bytes:
-    """The zip of the run the dashboard shows now (built in the export worker)."""
-    logs = dash.live.export_logs()
+def bundle(view: ViewApi) -> bytes:
+    """The zip of the run the view shows now (built in the export worker)."""
+    logs = view.live.export_logs()
     if not logs or not all(len(log) for log in logs):
         raise ValueError("no run to record yet")
-    model = dash.current_model
+    model = view.current_model
     arm = (str(model.path), model.ee_frame, dict(model.lock))
-    return exports.build(build, dumps(dash.settings_files.current()), logs, arm)
+    return exports.build(build, dumps(view.settings_files.current()), logs, arm)
 
 
 def build(settings: str, logs: list[RunLog], arm: tuple[str, str, dict[str, float]]) -> bytes:

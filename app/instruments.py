@@ -16,7 +16,8 @@ import viser
 
 from smc_core.live import Kick, LiveRun, LiveSnapshot, Pause, Pin, Pull, Resume, Seek, Unpin
 
-from .controls import STEPS, Controls
+from .choices import STEPS
+from .controls import Controls
 from .scene import Scene
 
 KICK_JOINT_ALL = "all joints"

@@ -29,7 +29,8 @@ from smc_core.simulation import ControllerName
 from smc_core.sweep import PARAMETERS, apply, check_metric, grid, run_sweep, scalar
 from smc_core.workers import exit_with_parent
 
-from .controls import SLIDERS, Controls
+from .choices import SLIDERS
+from .controls import Controls
 
 log = logging.getLogger(__name__)
 

@@ -47,16 +47,16 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-from smc_core import NUMBERS, ConfigError, robots
+from smc_core import NUMBERS, ConfigError, SmcError, robots
 from smc_core.live import MODES, LiveSnapshot, Play, Reset, Unpin
 from smc_core.user_files import read_text
 
+from .charts import CHARTS, PlotView
+from .choices import DTS, PRESETS, SPEEDS, SWITCHINGS, TASKS, WINDOWS
 from .claims import PLACEHOLDER, Claim, ClaimError, fill, measure, placeholders
-from .controls import DTS, PRESETS, SPEEDS, SWITCHINGS, TASKS, WINDOWS
-from .plots import CHARTS, PlotView
 
 if TYPE_CHECKING:
-    from .dashboard import Dashboard
+    from .parts import LessonsView
 
 log = logging.getLogger(__name__)
 
@@ -228,8 +228,8 @@ def read_lessons(folder: Path = FOLDER) -> tuple[list[Lesson], list[str]]:
 class Lessons:
     """The lessons in the Lessons tab: pick one, Start, then Next and Previous through its steps."""
 
-    def __init__(self, dash: Dashboard, folder: Path = FOLDER) -> None:
-        self._dash = dash
+    def __init__(self, view: LessonsView, folder: Path = FOLDER) -> None:
+        self._view = view
         self._lock = threading.Lock()
         self.lessons, self.problems = read_lessons(folder)
         self.lesson: Lesson | None = None
@@ -239,13 +239,13 @@ class Lessons:
         """What the text shows: (lesson, step index, state), state "started" until the run has been
         seen before the step's pause (after its Reset), then "running", then the seq it was filled
         in from."""
-        gui = dash.server.gui
+        gui = view.server.gui
         titles = tuple(lesson.title for lesson in self.lessons) or ("(no lessons)",)
-        with dash.controls.lessons_tab:
+        with view.controls.lessons_tab:
             self.choice = gui.add_dropdown("Lesson", titles, initial_value=titles[0], order=-2.0)
             self.nav = gui.add_button_group("Lesson steps", ("Start", "◀ Previous", "Next ▶"), order=-1.9)
             self.text = gui.add_markdown(self._intro(), order=-1.8)
-        with dash.plots_tab:  # the step again above the charts it names, with its checked numbers
+        with view.plots_tab:  # the step again above the charts it names, with its checked numbers
             self.card = gui.add_markdown("", order=-100.0, visible=False)
             if self.problems:
                 gui.add_markdown(
@@ -281,7 +281,7 @@ class Lessons:
                 if lesson is None:
                     return
                 self.lesson, self.index = lesson, 0
-                self._dash.live.submit(Unpin())  # a pin from another lesson compares nothing here
+                self._view.live.submit(Unpin())  # a pin from another lesson compares nothing here
             elif choice == "Next ▶":
                 self.index = min(self.index + 1, len(self.lesson.steps) - 1)
             else:
@@ -294,14 +294,19 @@ class Lessons:
         """Show step `index` of `lesson`: the letter's settings, then each step's changes up to this
         one (so Previous gives what that step showed), then its run. False if the core refused a
         setting (the page says which)."""
-        dash = self._dash
+        dash = self._view
         self.lesson, self.index = lesson, index
         robot = next((s.robot for s in reversed(lesson.steps[: index + 1]) if s.robot), "arm3")
-        if dash.robot.value != robot:
+        if dash.robot_name != robot:
             title = robots.ROBOTS[robot].title if robot in robots.ROBOTS else robot
             loading = f"**{lesson.title}** · step {index + 1} of {len(lesson.steps)}: _loading the {title}…_"
             self._set_text((loading, loading))  # (Next is ignored until it is ready)
-            dash.robot.value = robot  # loads the arm with its own gains, as the dropdown does
+            try:
+                dash.change_robot(robot)  # the arm with its own gains, as the Robot menu gives it
+            except SmcError as exc:
+                failed = f"**{lesson.title}** · step {index + 1}: ⚠ cannot load the {title}: {exc}"
+                self._set_text((failed, failed))
+                return False
         values = PRESETS["Letter, Table 1"]() if robot == "arm3" else dash.controls.values()
         for step in lesson.steps[: index + 1]:
             values.update(step.settings)
@@ -318,7 +323,7 @@ class Lessons:
         for earlier in lesson.steps[: index + 1]:
             view.update({k: v for k, v in earlier.view.items() if k != "tab"})
         view.update({k: v for k, v in step.view.items() if k == "tab"})
-        self._show_view(view)
+        dash.show_plot_view(view)
         self._ok = ok
         self._shown = (lesson, index, "started")
         self._set_text(self._markdown(lesson, index, None))
@@ -328,22 +333,6 @@ class Lessons:
         """The step in the Lessons tab, and as a card above the plots."""
         self.text.content, self.card.content = texts
         self.card.visible = True
-
-    def _show_view(self, view: dict[str, Any]) -> None:
-        """Put the step's view on the page (joints beyond the arm's are left as they are)."""
-        dash = self._dash
-        if "joint" in view and view["joint"] < len(dash.joint.options):
-            dash.joint.value = dash.joint.options[view["joint"]]
-        if "phase_joint" in view and str(view["phase_joint"]) in dash.phase.joint.options:
-            dash.phase.joint.value = str(view["phase_joint"])
-        if "phase_scale" in view:
-            dash.phase.scale.value = view["phase_scale"]
-        if "hold" in view:
-            dash.hold.value = bool(view["hold"])
-        if "charts" in view:
-            dash.show_charts(view["charts"])
-        if "tab" in view:
-            dash.plots.page.open_tab(view["tab"])
 
     def _markdown(self, lesson: Lesson, index: int, snap: LiveSnapshot | None) -> tuple[str, str]:
         """The step's text for the Lessons tab, and the shorter card above the plots; with `snap`

@@ -20,7 +20,7 @@ from smc_core import SmcError
 from smc_core.settings_file import dumps, loads
 
 if TYPE_CHECKING:
-    from .dashboard import Dashboard
+    from .parts import ViewApi
 
 log = logging.getLogger(__name__)
 
@@ -33,8 +33,8 @@ READ_TIMEOUT = 5.0  # [s] a page that does not answer by then is offered nothing
 class LastSettings:
     """Writes the settings in force to the driving pages; offers a returning page its own."""
 
-    def __init__(self, dash: Dashboard) -> None:
-        self._dash = dash
+    def __init__(self, view: ViewApi) -> None:
+        self._view = view
         self._written: str | None = None
         self._changed_at = 0.0
         self._seen: object = None
@@ -45,23 +45,23 @@ class LastSettings:
 
     def _may_drive(self, client_id: int) -> bool:
         """Whether the page drives the run this view shows (a private run is its page's own)."""
-        guard = self._dash.guard
-        return self._dash.private_view or guard.may_drive is None or bool(guard.may_drive(client_id))
+        guard = self._view.guard
+        return self._view.private_view or guard.may_drive is None or bool(guard.may_drive(client_id))
 
     def tick(self, now: float) -> None:
         """From the render loop: write the settings once they have settled."""
-        applied = self._dash.controls.applied
+        applied = self._view.controls.applied
         if applied is not self._seen:
             self._seen, self._changed_at, self._pending = applied, now, True
             return
         if not self._pending or now - self._changed_at < SETTLE:
             return
         self._pending = False
-        text = dumps(self._dash.settings_files.current())
+        text = dumps(self._view.settings_files.current())
         if text == self._written:
             return
         self._written = text
-        for client in self._dash.server.get_clients().values():
+        for client in self._view.server.get_clients().values():
             if self._may_drive(client.client_id):
                 with contextlib.suppress(Exception):  # a page that just left
                     client.local_storage.set_item(KEY, text)
@@ -86,7 +86,7 @@ class LastSettings:
             stored = loads(text)
         except SmcError:
             return  # from another version, say: nothing to offer
-        if stored == self._dash.settings_files.current():
+        if stored == self._view.settings_files.current():
             return
         button = client.gui.add_button(
             "Restore my last settings",
@@ -101,7 +101,7 @@ class LastSettings:
             if not self._may_drive(client.client_id):
                 return
             try:
-                self._dash.settings_files.apply(stored)
+                self._view.settings_files.apply(stored)
             except SmcError as exc:
                 client.add_notification("Settings not restored", str(exc), color="red", auto_close_seconds=8)
                 return

@@ -24,7 +24,7 @@ import viser
 from smc_core import REGISTRY
 from smc_core.live import LiveSnapshot
 
-from .plots import FONT_PX, RETIRE_AFTER, SUPERSCRIPTS, rgba
+from .charts import FONT_PX, RETIRE_AFTER, SUPERSCRIPTS, rgba
 
 CORE = 1e-6
 """The linear core of the symlog scale [rad]."""

@@ -25,7 +25,7 @@ from smc_core.recording import Recording, read_recording
 from . import exports
 
 if TYPE_CHECKING:
-    from .dashboard import Dashboard
+    from .parts import ViewApi
 
 log = logging.getLogger(__name__)
 
@@ -38,15 +38,15 @@ _OPENING = threading.BoundedSemaphore(1)  # one recording read at a time, over a
 class Recordings:
     """The Open recording button (in the Export folder)."""
 
-    def __init__(self, dash: Dashboard) -> None:
-        self._dash = dash
-        self.button = dash.server.gui.add_upload_button(
+    def __init__(self, view: ViewApi) -> None:
+        self._view = view
+        self.button = view.server.gui.add_upload_button(
             "Open recording",
             icon=viser.Icon.FOLDER_OPEN,
             mime_type="application/zip",
             hint="Record's zip, or a zipped smc-sim run folder: replay it on the timeline",
         )
-        dash.guard.upload_caps[self.button._impl.uuid] = dash.guard.limits.recording_cap
+        view.guard.upload_caps[self.button._impl.uuid] = view.guard.limits.recording_cap
         self.button.on_upload(self._uploaded)
 
     @staticmethod
@@ -59,9 +59,9 @@ class Recordings:
     def open(self, recording: Recording) -> None:
         """Apply the recording's settings, then replay its logs; ConfigError (nothing changed) if
         this dashboard cannot show its settings."""
-        self._dash.settings_files.apply(recording.settings)
+        self._view.settings_files.apply(recording.settings)
         logs = tuple(recording.logs.values())
-        self._dash.live.submit(Open(recording.settings.config, logs, recording.source))
+        self._view.live.submit(Open(recording.settings.config, logs, recording.source))
 
     def _uploaded(self, event: viser.GuiEvent) -> None:
         client = event.client
@@ -88,3 +88,7 @@ class Recordings:
         if client is not None:
             text = f"{uploaded.name}: scrub the timeline"
             client.add_notification("Recording opened", text, auto_close_seconds=5)
+
+    def close(self) -> None:
+        """The view is closing: its upload cap goes with its button."""
+        self._view.guard.upload_caps.pop(self.button._impl.uuid, None)

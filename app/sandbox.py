@@ -24,7 +24,8 @@ from typing import TYPE_CHECKING
 import viser
 
 if TYPE_CHECKING:
-    from .dashboard import Dashboard
+    from .parts import SandboxHost
+    from .view import View
 
 log = logging.getLogger(__name__)
 
@@ -37,13 +38,13 @@ FULL = (
 class Sandbox:
     """The views of a sandbox dashboard, by page."""
 
-    def __init__(self, owner: Dashboard, limit: int) -> None:
+    def __init__(self, owner: SandboxHost, limit: int) -> None:
         assert owner.classroom is not None
         self._owner = owner
         self.limit = limit
         self._lock = threading.Lock()  # guards the maps below (held briefly)
         self._page_locks: dict[int, threading.Lock] = {}  # one per page: its view's life
-        self.views: dict[int, Dashboard] = {}
+        self.views: dict[int, View] = {}
         """Each page's view (by client id)."""
         self.private: set[int] = set()
         """The pages whose view is a private run."""
@@ -107,7 +108,7 @@ class Sandbox:
                 view.close()
             self._open(client, private=False)
 
-    def rebuild_shared(self, *, but: Dashboard) -> None:
+    def rebuild_shared(self, *, but: View) -> None:
         """The presenter's run changed its arm from one page: the other pages that view it get a
         view of the new arm (on a thread of their own, one after another)."""
         with self._lock:
@@ -138,7 +139,7 @@ class Sandbox:
                 self.private.discard(client.client_id)
                 self._page_locks.pop(client.client_id, None)  # (ids are not reused: it stays gone)
             if view is not None:
-                view.server.client_left()  # type: ignore[attr-defined]
+                view.server.client_left()
                 view.close()
         self._owner.guard.read_only.discard(client.client_id)
 

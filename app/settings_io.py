@@ -19,10 +19,10 @@ from smc_core import ConfigError, SmcError, robots
 from smc_core.live import MODES, LiveSettings
 from smc_core.settings_file import RobotChoice, Settings, dumps, loads
 
-from .controls import DTS
+from .choices import DTS
 
 if TYPE_CHECKING:
-    from .dashboard import Dashboard
+    from .parts import ViewApi
 
 log = logging.getLogger(__name__)
 
@@ -54,9 +54,9 @@ def live_settings(settings: Settings) -> LiveSettings:
 class SettingsFiles:
     """The Save settings and Load settings buttons (in the Export folder)."""
 
-    def __init__(self, dash: Dashboard) -> None:
-        self._dash = dash
-        gui = dash.server.gui
+    def __init__(self, view: ViewApi) -> None:
+        self._view = view
+        gui = view.server.gui
         self.save = gui.add_button(
             "Save settings",
             icon=viser.Icon.DOWNLOAD,
@@ -73,10 +73,10 @@ class SettingsFiles:
 
     def current(self) -> Settings:
         """The settings in force, as a file holds them."""
-        dash = self._dash
-        applied = dash.controls.applied
-        name = dash.robot.value
-        model = dash.current_model
+        view = self._view
+        applied = view.controls.applied
+        name = view.robot_name
+        model = view.current_model
         robot = RobotChoice(name) if name != "custom" else RobotChoice(name, str(model.path), model.ee_frame)
         return Settings(robot, MODES[applied.mode], applied.config)
 
@@ -102,20 +102,20 @@ class SettingsFiles:
     def apply(self, settings: Settings) -> None:
         """Run these settings (switching the arm if the file is for another); ConfigError, with
         nothing changed, if this dashboard cannot."""
-        dash = self._dash
+        view = self._view
         mode = live_settings(settings).mode
         config = settings.config
         robot = settings.robot
-        if robot.name not in dash.robot.options:
+        if robot.name not in view.robot_names:
             raise ConfigError(f"settings file: the arm {robot.name!r} is not one this dashboard serves")
-        if robot.name == "custom" and robot.urdf != str(dash.current_model.path):
+        if robot.name == "custom" and robot.urdf != str(view.current_model.path):
             raise ConfigError(
                 f"settings file: it is for the URDF {robot.urdf}: start the dashboard with --urdf"
             )
         if robot.lock:
             raise ConfigError("settings file: extra locked joints are for smc-sim run --config only")
-        if robot.name == dash.robot.value:
-            n = dash.current_model.n
+        if robot.name == view.robot_name:
+            n = view.current_model.n
         else:  # the arm it is for, checked before switching: a refused file changes nothing
             try:
                 n = robots.resolve(robot.name)[1].n
@@ -125,8 +125,13 @@ class SettingsFiles:
             raise ConfigError(
                 f"settings file: {len(config.initial_offset)} joints, the arm {robot.name!r} has {n}"
             )
-        if robot.name != dash.robot.value:
-            dash.robot.value = robot.name  # loads that arm (in this thread), as the dropdown does
-            if dash.robot.value != robot.name or len(config.initial_offset) != dash.current_model.n:
+        if robot.name != view.robot_name:
+            try:
+                view.change_robot(robot.name)
+            except SmcError as exc:
+                raise ConfigError(
+                    f"settings file: could not switch to the arm {robot.name!r}: {exc}"
+                ) from None
+            if len(config.initial_offset) != view.current_model.n:
                 raise ConfigError(f"settings file: could not switch to the arm {robot.name!r}")
-        dash.controls.load_config(config, mode)  # type: ignore[arg-type]
+        view.controls.load_config(config, mode)  # type: ignore[arg-type]

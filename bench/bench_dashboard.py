@@ -110,7 +110,7 @@ def _client_main(url: str, n: int, warmup: float, seconds: float, slider: str | 
 
 def measure(dash, n: int, seconds: float, warmup: float, with_latency: bool) -> dict:
     parent, child = mp.Pipe()
-    slider = dash.controls.sliders["disturbance_scale"]._impl.uuid if with_latency else None
+    slider = dash.view.controls.sliders["disturbance_scale"]._impl.uuid if with_latency else None
     url = dash.url.replace("http://", "ws://").replace("localhost", "127.0.0.1")
     proc = mp.get_context("spawn").Process(target=_client_main, args=(url, n, warmup, seconds, slider, child))
     proc.start()

@@ -54,7 +54,7 @@ def main() -> None:
     seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 30.0
     what = sys.argv[2] if len(sys.argv) > 2 else "both"
     dash = Dashboard(port=0, verbose=False)
-    builds = {"png": [dash.plot_png], "record": [lambda: bundle(dash)]}
+    builds = {"png": [dash.view.downloads.plot_png], "record": [lambda: bundle(dash.view)]}
     builds["both"] = builds["png"] + builds["record"]
     if what == "open":
         big = largest_recording()

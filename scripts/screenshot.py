@@ -28,7 +28,7 @@ from pathlib import Path
 
 from playwright.sync_api import sync_playwright
 
-from app.controls import PRESETS
+from app.choices import PRESETS
 from app.dashboard import Dashboard
 from app.headless import CHROMIUM, CHROMIUM_ARGS
 from smc_core.live import Pause, Pin, Play, Pull, Reset
@@ -75,13 +75,13 @@ def main() -> None:
     args = ap.parse_args()
     dash = Dashboard(port=0, verbose=False, presenter=args.presenter, playing=False)
     if args.robot != "arm3":
-        dash.robot.value = args.robot  # loads it like the dropdown does
+        dash.view.robot.value = args.robot  # loads it like the dropdown does
     if args.controllers is not None:
-        dash.controls.mode.value = args.controllers
+        dash.view.controls.mode.value = args.controllers
     if args.joint is not None:
-        dash.joint.value = dash.joint.options[args.joint]
+        dash.view.joint.value = dash.view.joint.options[args.joint]
     if args.phase_scale is not None:
-        dash.phase.scale.value = args.phase_scale
+        dash.view.phase.scale.value = args.phase_scale
     try:
         with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
             browser = p.chromium.launch_persistent_context(
@@ -107,8 +107,8 @@ def main() -> None:
                     page.locator(f'[role=tab][data-dock-tab][title="{args.tab}"]').click()
                 if args.lesson is not None:
                     number, step = (int(x) for x in args.lesson.split("."))
-                    lesson = dash.lessons.lessons[number - 1]
-                    dash.lessons.go(lesson, step - 1)
+                    lesson = dash.view.lessons.lessons[number - 1]
+                    dash.view.lessons.go(lesson, step - 1)
                     until = lesson.steps[step - 1].run_until
                     if until is not None:
                         _run_to(dash, until)
@@ -120,9 +120,9 @@ def main() -> None:
                     _run_to(dash, args.pin_at)
                     dash.live.submit(Pin())
                     if args.then:
-                        dash.controls.load(PRESETS[args.then]())
+                        dash.view.controls.load(PRESETS[args.then]())
                         if args.controllers is not None:  # the preset sets the Controller menu too
-                            dash.controls.mode.value = args.controllers
+                            dash.view.controls.mode.value = args.controllers
                     dash.live.submit(Reset())
                     time.sleep(0.5)
                 if args.pull is not None:

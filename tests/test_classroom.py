@@ -35,19 +35,21 @@ def test_a_watcher_changes_nothing_until_it_enters_the_key(classroom):
         joined = wait_for(lambda: set(dash.server.get_clients()) - before, 10.0, "joined")
         (client_id,) = joined  # (the first client's id is 0: not a truthy value to wait for)
         box = wait_for(lambda: dash.classroom.key_boxes.get(client_id), 10.0, "its key box")
-        beta = dash.controls.sliders["beta"]
-        start = dash.controls.applied.config.smc.beta
+        beta = dash.view.controls.sliders["beta"]
+        start = dash.view.controls.applied.config.smc.beta
         refused = dash.guard.refused
         c.send(_update(beta._impl.uuid, start + 5.0))
         wait_for(lambda: dash.guard.refused > refused, 10.0, "the watcher's change refused")
-        assert dash.controls.applied.config.smc.beta == start and beta.value == start
+        assert dash.view.controls.applied.config.smc.beta == start and beta.value == start
         c.send(_update(box._impl.uuid, "not-the-key"))
         wait_for(lambda: box.value == "not-the-key", 10.0, "the key box takes text")
         assert not dash.classroom.may_drive(client_id)
         c.send(_update(box._impl.uuid, dash.classroom.key))
         wait_for(lambda: dash.classroom.may_drive(client_id), 10.0, "the key makes it drive")
         c.send(_update(beta._impl.uuid, start + 5.0))
-        wait_for(lambda: dash.controls.applied.config.smc.beta == start + 5.0, 10.0, "the driver's change")
+        wait_for(
+            lambda: dash.view.controls.applied.config.smc.beta == start + 5.0, 10.0, "the driver's change"
+        )
     finally:
         c.close()
 

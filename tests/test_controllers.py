@@ -84,8 +84,8 @@ def test_the_registry_names_and_draws_every_controller_once():
     names; the figures, the scene, the plots and the dashboard's menu take theirs from it."""
     import re
 
-    from app.controls import MODES
-    from app.plots import NAMES
+    from app.charts import NAMES
+    from app.choices import MODES
     from app.scene import TITLES, TRAIL_COLORS
     from smc_core import REGISTRY, SimConfig
     from smc_core.figures import COLORS, LABELS

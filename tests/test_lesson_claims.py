@@ -54,13 +54,13 @@ def test_every_claim_of_every_lesson_holds_on_its_own_run(dash):
     runs = Runs()
     failures, checked = [], 0
     try:
-        for lesson in dash.lessons.lessons:
+        for lesson in dash.view.lessons.lessons:
             for i, step in enumerate(lesson.steps):
-                assert dash.lessons.go(lesson, i), (lesson.title, i + 1)
+                assert dash.view.lessons.go(lesson, i), (lesson.title, i + 1)
                 if not step.checked():
                     continue
-                settings = dash.controls.applied
-                snap = runs.pause_at(dash.robot.value, dash.current_model, settings, step.run_until)
+                settings = dash.view.controls.applied
+                snap = runs.pause_at(dash.view.robot.value, dash.view.current_model, settings, step.run_until)
                 values = measure(snap)
                 for claim in step.expect:
                     checked += 1
@@ -75,7 +75,7 @@ def test_every_claim_of_every_lesson_holds_on_its_own_run(dash):
     finally:
         runs.close()
         dash.live.submit(Pause())
-        dash.robot.value = "arm3"
+        dash.view.robot.value = "arm3"
     assert not failures, "\n".join(failures)
     assert checked >= 20  # the lessons claim what they show
 

@@ -41,23 +41,25 @@ def test_play_until_pauses_at_that_instant(model):
 
 def test_every_step_of_every_lesson_applies_as_written(dash):
     """Each step's settings and view are in force after it (on the step's arm), none is refused."""
-    for lesson in dash.lessons.lessons:
+    for lesson in dash.view.lessons.lessons:
         for i, step in enumerate(lesson.steps):
-            assert dash.lessons.go(lesson, i), (lesson.title, i)
-            applied = dash.controls.values()
+            assert dash.view.lessons.go(lesson, i), (lesson.title, i)
+            applied = dash.view.controls.values()
             for key, value in step.settings.items():
                 assert applied[key] == value, (lesson.title, i, key)
-            assert dash.robot.value == (step.robot or dash.robot.value)
+            assert dash.view.robot.value == (step.robot or dash.view.robot.value)
             view = step.view
             if "joint" in view:
-                assert dash.joint.value == dash.joint.options[view["joint"]], (lesson.title, i)
+                assert dash.view.joint.value == dash.view.joint.options[view["joint"]], (lesson.title, i)
             if "phase_scale" in view:
-                assert dash.phase.scale.value == view["phase_scale"], (lesson.title, i)
+                assert dash.view.phase.scale.value == view["phase_scale"], (lesson.title, i)
             if "hold" in view:
-                assert dash.hold.value == view["hold"], (lesson.title, i)
+                assert dash.view.hold.value == view["hold"], (lesson.title, i)
             if "charts" in view:
-                assert dash.shown_charts() == tuple(k for k in dash.chart_boxes if k in view["charts"])
-    dash.robot.value = "arm3"
+                assert dash.view.shown_charts() == tuple(
+                    k for k in dash.view.chart_boxes if k in view["charts"]
+                )
+    dash.view.robot.value = "arm3"
 
 
 def test_a_second_next_while_an_arm_loads_is_ignored_not_a_skipped_step(dash):
@@ -66,20 +68,22 @@ def test_a_second_next_while_an_arm_loads_is_ignored_not_a_skipped_step(dash):
     import threading
     import time
 
-    lesson = next(x for x in dash.lessons.lessons if x.path.name.startswith("6-"))
+    lesson = next(x for x in dash.view.lessons.lessons if x.path.name.startswith("6-"))
     try:
-        dash.lessons.go(lesson, 0)
-        dash.lessons.nav._impl.value = "Next ▶"  # what a click on Next ▶ sets
-        first = threading.Thread(target=dash.lessons._clicked, args=(None,))
+        dash.view.lessons.go(lesson, 0)
+        dash.view.lessons.nav._impl.value = "Next ▶"  # what a click on Next ▶ sets
+        first = threading.Thread(target=dash.view.lessons._clicked, args=(None,))
         first.start()
-        wait_for(lambda: "loading the Franka Emika Panda" in dash.lessons.card.content, 10.0, "loading shown")
+        wait_for(
+            lambda: "loading the Franka Emika Panda" in dash.view.lessons.card.content, 10.0, "loading shown"
+        )
         started = time.monotonic()
-        dash.lessons._clicked(None)  # the impatient second click
+        dash.view.lessons._clicked(None)  # the impatient second click
         assert time.monotonic() - started < 0.5  # it did not wait for the first
         first.join(60.0)
-        assert dash.lessons.index == 1 and dash.robot.value == "panda"
+        assert dash.view.lessons.index == 1 and dash.view.robot.value == "panda"
     finally:
-        dash.robot.value = "arm3"
+        dash.view.robot.value = "arm3"
 
 
 def test_a_hostile_lesson_file_is_listed_and_the_others_load(tmp_path):

@@ -4,7 +4,7 @@ import dataclasses
 
 import pytest
 
-from app.controls import PRESETS, SWITCHINGS
+from app.choices import PRESETS, SWITCHINGS
 from smc_core import NUMBERS, PARAMETERS, ConfigError, SimConfig, laws, set_parameters
 from smc_core.arguments import config_from_args, parser
 from smc_core.param import declared, param, validate

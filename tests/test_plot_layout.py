@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from geometry import project
 
-from app.plots import ERROR_DECADES, FONT_PX, decade_label, log10_clipped, log_axis, style_html
+from app.charts import ERROR_DECADES, FONT_PX, decade_label, log10_clipped, log_axis, style_html
 from app.scene import TITLE_STAGGER, arm_layout, camera_pose
 from smc_core import SimConfig
 

@@ -156,7 +156,7 @@ def test_the_dashboard_opens_a_run_folder_and_refuses_a_missing_one(dash, folder
     err = capsys.readouterr().err
     assert err.startswith("smc-lab: error: --open: ") and err.count("\n") == 1
 
-    dash.recordings.open(read_recording(folder))
+    dash.view.recordings.open(read_recording(folder))
     snap = wait_for(
         lambda: (s := dash.live.snapshot()) and s.message.startswith("recording") and s, 30.0, "opened"
     )

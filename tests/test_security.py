@@ -53,14 +53,14 @@ def honest_client_drives_everything(dash: Dashboard, url: str) -> None:
     """A second client pauses, plays, resets and moves every slider, and the run follows each."""
     c = WsClient(url)
     try:
-        buttons = dash.controls.run_buttons
+        buttons = dash.view.controls.run_buttons
         c.send(update(buttons, "Play"))
         wait_for(lambda: dash.live.snapshot().playing, what="Play")
         c.send(update(buttons, "Pause"))
         wait_for(lambda: not dash.live.snapshot().playing, what="Pause")
         c.send(update(buttons, "Reset"))
         wait_for(lambda: dash.live.snapshot().t == 0.0, what="Reset")
-        for key, handle in dash.controls.sliders.items():
+        for key, handle in dash.view.controls.sliders.items():
             props = handle._impl.props
             target = props.min + 0.5 * (props.max - props.min) if handle.value != props.min else props.max
             c.send(update(handle, target))
@@ -70,7 +70,7 @@ def honest_client_drives_everything(dash: Dashboard, url: str) -> None:
                 ),
                 what=f"{key} = {target}",
             )
-        for key, handles in dash.controls.per_joint.items():
+        for key, handles in dash.view.controls.per_joint.items():
             props = handles[0]._impl.props
             value = float(props.max if handles[0].value != props.max else props.min)
             c.send(update(handles[0], value))
@@ -78,7 +78,7 @@ def honest_client_drives_everything(dash: Dashboard, url: str) -> None:
                 lambda p=PARAMETERS[key], v=value: _first(p.get(applied(dash).config)) == v,
                 what=f"{key} joint 1 = {value}",
             )
-        ctl = dash.controls
+        ctl = dash.view.controls
         for handle, choice, check in (
             (ctl.mode, "SMC (eq. 12)", lambda s: s.mode == "smc"),
             (ctl.speed, "2×", lambda s: s.speed == 2.0),
@@ -108,8 +108,8 @@ def honest_client_drives_everything(dash: Dashboard, url: str) -> None:
 
 def test_property_injection_changes_nothing(dash, url, attacker):
     """A message that sets update_cb, removed or sync_cb is refused, and every control still works."""
-    run = dash.controls.run_buttons
-    beta = dash.controls.sliders["beta"]
+    run = dash.view.controls.run_buttons
+    beta = dash.view.controls.sliders["beta"]
     before = dash.guard.refused
     attacker.send(_messages.GuiUpdateMessage(run._impl.uuid, {"update_cb": []}))
     attacker.send(_messages.GuiUpdateMessage(beta._impl.uuid, {"removed": True}))
@@ -123,20 +123,20 @@ def test_property_injection_changes_nothing(dash, url, attacker):
 
 def test_an_upload_into_a_control_is_refused(dash, url, attacker):
     """A zero-byte upload aimed at a slider leaves it a number that every browser can still move."""
-    for handle in (dash.controls.sliders["beta"], dash.controls.per_joint["beta"][1]):
+    for handle in (dash.view.controls.sliders["beta"], dash.view.controls.per_joint["beta"][1]):
         attacker.send(
             _messages.FileTransferStartUpload(handle._impl.uuid, "t-" + handle._impl.uuid, "x", "a/b", 0, 0)
         )
     wait_for(lambda: not dash.server.gui._current_file_upload_states, what="no upload state")
     time.sleep(0.3)
-    assert isinstance(dash.controls.sliders["beta"].value, float)
-    assert isinstance(dash.controls.per_joint["beta"][1].value, float)
+    assert isinstance(dash.view.controls.sliders["beta"].value, float)
+    assert isinstance(dash.view.controls.per_joint["beta"][1].value, float)
     honest_client_drives_everything(dash, url)
 
 
 def test_values_no_widget_can_produce_are_refused_or_clamped(dash, url, attacker):
     """NaN and inf are refused and snap back; out-of-range numbers are clamped; unknown options refused."""
-    c = dash.controls
+    c = dash.view.controls
     beta = c.sliders["beta"]
     attacker.send(update(c.defaults, True))
     wait_for(lambda: applied(dash).config.smc == c._base.smc, what="defaults")
@@ -157,21 +157,23 @@ def test_values_no_widget_can_produce_are_refused_or_clamped(dash, url, attacker
     for huge, expected in ((1e308, beta._impl.props.max), (2**63, beta._impl.props.max), (-1.0, 0.5)):
         attacker.send(update(beta, huge))
         wait_for(lambda e=expected: applied(dash).config.smc.beta == e, what=f"beta clamped to {expected}")
-    for handle in (c.mode, c.speed, c.dt, c.task, dash.robot, dash.landscape.metric):
+    for handle in (c.mode, c.speed, c.dt, c.task, dash.view.robot, dash.view.landscape.metric):
         attacker.send(update(handle, "bogus"))
     attacker.send(update(c.loop, "false"))
     attacker.send(update(c.run_buttons, "Explode"))
     time.sleep(0.3)
     assert (
-        c.mode.value == "Compare SMC and USOSMO-SMC" and c.loop.value is True and dash.robot.value == "arm3"
+        c.mode.value == "Compare SMC and USOSMO-SMC"
+        and c.loop.value is True
+        and dash.view.robot.value == "arm3"
     )
-    assert dash.landscape.metric.value in dash.landscape.metric.options
+    assert dash.view.landscape.metric.value in dash.view.landscape.metric.options
     honest_client_drives_everything(dash, url)
 
 
 def test_landscape_sizes_are_bounded_on_the_server(dash, attacker):
     """A 400-point axis and a 3000 s run length arrive as the widgets' own limits."""
-    ls = dash.landscape
+    ls = dash.view.landscape
     attacker.send(update(ls.x_n, 400))
     attacker.send(update(ls.y_n, 400))
     attacker.send(update(ls.duration, 3000.0))
@@ -182,7 +184,7 @@ def test_landscape_sizes_are_bounded_on_the_server(dash, attacker):
 
 def test_a_stalled_client_cannot_pile_up_downloads(dash, url):
     """Ten clicks of Download CSV from a client that never reads send one set of files, not ten."""
-    dash.controls.speed.value = "as fast as possible"
+    dash.view.controls.speed.value = "as fast as possible"
     dash.live.submit(Play())
     wait_for(lambda: dash.live.snapshot().t > 15.0, 60.0, "15 s of log")
     dash.live.submit(Pause())
@@ -191,16 +193,18 @@ def test_a_stalled_client_cannot_pile_up_downloads(dash, url):
     try:
         clients = dash.server.get_clients
         client = wait_for(lambda: clients().get(max(clients(), default=-1)), what="the stalled client")
-        before = dict(dash.downloads)
+        before = dict(dash.view.downloads.counts)
         for _ in range(10):
-            stalled.send(update(dash.download, True))
+            stalled.send(update(dash.view.downloads.download, True))
             time.sleep(0.2)
-        wait_for(lambda: dash.downloads["refused"] == before.get("refused", 0) + 9, what="nine refused")
-        assert dash.downloads["sent"] == before.get("sent", 0) + 1
+        wait_for(
+            lambda: dash.view.downloads.counts["refused"] == before.get("refused", 0) + 9, what="nine refused"
+        )
+        assert dash.view.downloads.counts["sent"] == before.get("sent", 0) + 1
         assert queued_download_bytes(client) <= one_set
     finally:
         stalled.close()
-        dash.controls.speed.value = "1×"
+        dash.view.controls.speed.value = "1×"
         dash.live.submit(Reset())
 
 
@@ -238,7 +242,7 @@ def test_a_malformed_frame_closes_only_that_connection(dash, url, caplog):
 
 def test_a_value_the_core_refuses_snaps_back_to_the_value_in_force(dash):
     """β = 0 (which no slider allows but code can set) is refused by the core; the slider shows β again."""
-    beta = dash.controls.sliders["beta"]
+    beta = dash.view.controls.sliders["beta"]
     in_force = applied(dash).config.smc.beta
     beta.value = 0.0  # runs the callback in this thread, as a browser's change would in the pool
     assert beta.value == in_force and applied(dash).config.smc.beta == in_force
@@ -246,7 +250,7 @@ def test_a_value_the_core_refuses_snaps_back_to_the_value_in_force(dash):
 
 def test_a_landscape_can_be_cancelled_and_its_worker_ends(dash, url):
     """The largest landscape the page allows starts, Cancel stops it, and no worker process is left."""
-    ls = dash.landscape
+    ls = dash.view.landscape
     c = WsClient(url)
     try:
         c.send(update(ls.x_n, MAX_POINTS))
@@ -266,7 +270,7 @@ def test_a_landscape_can_be_cancelled_and_its_worker_ends(dash, url):
 
 def test_a_refused_origin_gets_not_even_its_first_message_through(dash, url):
     """Frames sent the moment a cross-site socket opens (before the close) change nothing."""
-    kd = dash.controls.sliders["disturbance_scale"]
+    kd = dash.view.controls.sliders["disturbance_scale"]
     before = applied(dash).config.plant.disturbance_scale
     for _ in range(10):
         c = WsClient(url, origin="http://evil.example", first=(update(kd, 4.5), _messages.ShareUrlRequest()))
@@ -291,7 +295,7 @@ def test_sharing_odd_cameras_and_huge_frames_are_refused(dash, url, attacker, mo
     assert not shared
     client = dash.server.get_clients()[max(dash.server.get_clients())]
     assert all(map(math.isfinite, client.camera.up_direction))
-    dash._frame_camera(dash.controls._base)  # the robot switch's framing: no exception
+    dash.view._frame_camera(dash.view.controls._base)  # the robot switch's framing: no exception
     big = WsClient(url)
     big.send(_messages.GuiUpdateMessage("x", {"value": "y" * (5 * 1024 * 1024)}))
     closed = big.wait_closed()
@@ -305,20 +309,22 @@ def test_many_stalled_downloads_do_not_block_the_controls(dash, url):
     slider change still applies at once (the downloads wait off viser's callback pool)."""
     from app.dashboard import MAX_DOWNLOADS
 
-    dash.controls.speed.value = "as fast as possible"
+    dash.view.controls.speed.value = "as fast as possible"
     dash.live.submit(Play())
     wait_for(lambda: dash.live.snapshot().t > 15.0, 60.0, "15 s of log")
     dash.live.submit(Pause())
-    before = dict(dash.downloads)
+    before = dict(dash.view.downloads.counts)
     stalled = [WsClient(url, read=False) for _ in range(10)]
     try:
         time.sleep(0.5)
         for c in stalled:
-            c.send(update(dash.download, True))
-        wait_for(lambda: sum(dash.downloads.values()) == sum(before.values()) + 10, what="ten clicks")
-        assert dash.downloads["sent"] - before.get("sent", 0) <= MAX_DOWNLOADS
+            c.send(update(dash.view.downloads.download, True))
+        wait_for(
+            lambda: sum(dash.view.downloads.counts.values()) == sum(before.values()) + 10, what="ten clicks"
+        )
+        assert dash.view.downloads.counts["sent"] - before.get("sent", 0) <= MAX_DOWNLOADS
         honest = WsClient(url)
-        beta = dash.controls.sliders["beta"]
+        beta = dash.view.controls.sliders["beta"]
         target = 7.5 if beta.value != 7.5 else 8.0
         start = time.monotonic()
         honest.send(update(beta, target))
@@ -328,7 +334,7 @@ def test_many_stalled_downloads_do_not_block_the_controls(dash, url):
     finally:
         for c in stalled:
             c.close()
-        dash.controls.speed.value = "1×"
+        dash.view.controls.speed.value = "1×"
         dash.live.submit(Reset())
 
 
@@ -336,22 +342,22 @@ def test_two_browsers_moving_gains_at_once_leave_the_run_on_what_the_panel_shows
     """Concurrent moves of β and of β's per-joint sliders: afterwards the run uses what the sliders show."""
     a, b = WsClient(url), WsClient(url)
     try:
-        beta = dash.controls.sliders["beta"]
-        joint = dash.controls.per_joint["beta"][0]
+        beta = dash.view.controls.sliders["beta"]
+        joint = dash.view.controls.per_joint["beta"][0]
         for i in range(20):
             a.send(update(beta, 5.0 + (i % 7)))
             b.send(update(joint, 20.0 + (i % 5)))
         time.sleep(0.5)
-        wait_for(lambda: applied(dash) == dash.controls.settings(), what="run == panel")
+        wait_for(lambda: applied(dash) == dash.view.controls.settings(), what="run == panel")
     finally:
         a.close()
         b.close()
-        dash.controls.load(__import__("app.controls", fromlist=["PRESETS"]).PRESETS["Letter, Table 1"]())
+        dash.view.controls.load(__import__("app.controls", fromlist=["PRESETS"]).PRESETS["Letter, Table 1"]())
 
 
 def test_with_y_none_the_y_inputs_are_disabled_and_refuse_changes(dash, attacker):
     """Landscape y = none: the y range and points are disabled, so a client cannot set them."""
-    ls = dash.landscape
+    ls = dash.view.landscape
     ls.y.value = "none"
     try:
         assert ls.y_lo.disabled and ls.y_hi.disabled and ls.y_n.disabled

@@ -60,10 +60,10 @@ def test_a_mistake_is_one_message_naming_the_key(edit, message):
 def test_the_dashboard_loads_a_file_whole_and_saves_it_back(dash, joint_task):
     """Every setting of the file is in force afterwards, those without a control too (duration,
     offsets, kicks, plant sizing, a joint task's shape), and Save writes the same settings back."""
-    task = ODD.task if joint_task else dash.controls.applied.config.task
+    task = ODD.task if joint_task else dash.view.controls.applied.config.task
     cfg = dataclasses.replace(ODD, dt=1e-3, task=task)
-    dash.settings_files.apply(Settings(RobotChoice("arm3"), ("usosmo", "sta"), cfg))
-    saved = dash.settings_files.current()
+    dash.view.settings_files.apply(Settings(RobotChoice("arm3"), ("usosmo", "sta"), cfg))
+    saved = dash.view.settings_files.current()
     assert saved.controllers == ("usosmo", "sta")
     assert dataclasses.replace(saved.config, controller="sta") == cfg
     assert loads(dumps(saved)) == saved
@@ -74,7 +74,7 @@ def test_a_file_the_dashboard_cannot_show_changes_nothing(dash):
     """Each refused file is one ConfigError and leaves the settings and the arm as they were: a UR5
     file with the 3-joint arm's offsets no longer switches every page to the UR5 first, and a run
     longer than the dashboard's own longest (a 2000 s file took a server to 2.5 GB) is refused."""
-    before = dash.controls.applied
+    before = dash.view.controls.applied
     six = dataclasses.replace(ODD, initial_offset=(0.1,) * 6, task=JointTask(center=(0.0,) * 6))
     for robot, cfg, message in (
         ("arm3", dataclasses.replace(ODD, dt=3e-4), "not one of the dashboard"),
@@ -84,21 +84,21 @@ def test_a_file_the_dashboard_cannot_show_changes_nothing(dash):
         ("kuka", ODD, "not one this dashboard serves"),
     ):
         with pytest.raises(ConfigError, match=message):
-            dash.settings_files.apply(Settings(RobotChoice(robot), ("smc",), cfg))
-        assert dash.robot.value == "arm3"
-    assert dash.controls.applied == before
+            dash.view.settings_files.apply(Settings(RobotChoice(robot), ("smc",), cfg))
+        assert dash.view.robot.value == "arm3"
+    assert dash.view.controls.applied == before
 
 
 def test_smc_sim_run_config_logs_what_the_dashboards_run_logs(dash, tmp_path):
     """Save the dashboard's settings, step its run 1.2 s, and run the file headless: the CSVs'
     first 1200 rows are the same text."""
-    from app.controls import PRESETS
+    from app.choices import PRESETS
 
-    dash.controls.load(PRESETS["Boundary layer (φ_b = 0.05)"]())
+    dash.view.controls.load(PRESETS["Boundary layer (φ_b = 0.05)"]())
     dash.live.submit(Pause())
-    wait_for(lambda: dash.live.snapshot().settings == dash.controls.applied, 10.0, "applied")
+    wait_for(lambda: dash.live.snapshot().settings == dash.view.controls.applied, 10.0, "applied")
     path = tmp_path / "s.json"
-    path.write_text(dumps(dash.settings_files.current()))
+    path.write_text(dumps(dash.view.settings_files.current()))
     from smc_core.live import Reset
 
     dash.live.submit(Reset())
@@ -134,7 +134,7 @@ def test_export_png_draws_the_plot_window_at_every_step(dash, tmp_path):
     wait_for(lambda: abs(dash.live.snapshot().t_end - 1.5) < 1e-9, 20.0, "1.5 s from the start")
     dash.live.submit(Seek(1.0))
     wait_for(lambda: dash.live.snapshot().scrubbing, 10.0, "showing t = 1")
-    png = dash.plot_png()
+    png = dash.view.downloads.plot_png()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
     (tmp_path / "plots.png").write_bytes(png)
     from matplotlib.image import imread
@@ -155,11 +155,11 @@ def test_record_bundles_settings_logs_metrics_and_the_arms_recording(dash):
     dash.live.submit(Reset())
     dash.live.submit(Step(600))
     wait_for(lambda: abs(dash.live.snapshot().t_end - 0.6) < 1e-9, 20.0, "0.6 s from the start")
-    with zipfile.ZipFile(io.BytesIO(bundle(dash))) as z:
+    with zipfile.ZipFile(io.BytesIO(bundle(dash.view))) as z:
         names = set(z.namelist())
         running = [r.name for r in dash.live.snapshot().runs]
         assert names == {"settings.json", "metrics.json", "arms.viser", *(f"{n}.csv" for n in running)}
-        in_force = dash.controls.applied.config  # (its controller field is the mode's business)
+        in_force = dash.view.controls.applied.config  # (its controller field is the mode's business)
         saved = loads(z.read("settings.json")).config
         assert dataclasses.replace(saved, controller=in_force.controller) == in_force
         for n in running:

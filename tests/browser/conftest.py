@@ -327,13 +327,13 @@ def ui(dash) -> Iterator[Ui]:
 def restore(ui) -> Iterator[Ui]:
     """After the test: the default settings, playing (set server-side, the page follows)."""
     yield ui
-    from app.controls import PRESETS
+    from app.choices import PRESETS
     from smc_core.live import Play, Reset
 
-    controls = ui.dash.controls
-    ui.dash.joint.value = "all"
-    ui.dash.hold.value = False
-    ui.dash.presenter.value = False
+    controls = ui.dash.view.controls
+    ui.dash.view.joint.value = "all"
+    ui.dash.view.hold.value = False
+    ui.dash.view.presenter.value = False
     controls.step_size.value = "1 control step"
     controls.dt.value = "1 ms"
     controls.load(PRESETS["Letter, Table 1"]())

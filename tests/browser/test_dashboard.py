@@ -171,7 +171,7 @@ def test_every_control_is_present(ui):
     for prefix in CHART_TITLES:
         assert sum(t.startswith(prefix) for t in titles) == 1, (prefix, titles)
 
-    from app.controls import PRESETS, SLIDERS
+    from app.choices import PRESETS, SLIDERS
 
     specs = {p.title: p for p in SLIDERS}
     for tab, tab_labels in TABS.items():
@@ -193,7 +193,7 @@ def test_every_control_is_present(ui):
                 label,
             )
             assert thumb is not None, f"no slider in the row {label!r}"
-            default = float(ui.dash.controls.sliders[specs[label].name].value)
+            default = float(ui.dash.view.controls.sliders[specs[label].name].value)
             assert thumb[:2] == [spec.lo, spec.hi], label
             assert thumb[2] == pytest.approx(default, abs=spec.step), label
             assert ui.number_value(label) not in (None, ""), label
@@ -322,7 +322,7 @@ def test_landscape_runs_in_the_background_and_loads_a_point(restore):
     ui.set_number("x points", 2)
     ui.set_number("y points", 2)
     ui.set_number("Run length [s]", 2.5)
-    land = ui.dash.landscape
+    land = ui.dash.view.landscape
     ui.wait_snapshot(lambda s: int(land.x_n.value) == 2 and int(land.y_n.value) == 2, 5.0, "2 x 2 grid")
     t0 = ui.dash.live.snapshot().t
     ui.click_button("Run landscape")
@@ -363,7 +363,7 @@ def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
         timeout=30.0,
     )
     assert series == 12  # delta and delta_hat for each of the 6 joints (each with its band)
-    assert ui.dash.joint.options[-1] == "6 wrist_3_joint"
+    assert ui.dash.view.joint.options[-1] == "6 wrist_3_joint"
     ui.select_option("Robot", "arm3")
     ui.wait_snapshot(lambda s: len(s.joint_names) == 3 and s.status == "running", 60.0, "back to arm3")
     ui.wait_js(
@@ -521,7 +521,7 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
     from smc_core.live import Pause
 
     ui = restore
-    ui.dash.joint.value = ui.dash.joint.options[3]  # one joint: the legend has room for values
+    ui.dash.view.joint.value = ui.dash.view.joint.options[3]  # one joint: the legend has room for values
     ui.wait_snapshot(lambda s: s.status == "running" and s.t > 1.5, timeout=30.0, what="1.5 s of run")
     ui.dash.live.submit(Pause())
     ui.wait_snapshot(lambda s: s.status == "paused", timeout=10.0, what="paused")
@@ -632,7 +632,7 @@ def test_one_joint_held_scales_and_presenter_view(restore):
     scales freezes the torque axis while its data move; presenter view enlarges the type (≥ 18 px)
     and the plot panel, and shows the torques and tracking errors."""
     ui = restore
-    ui.dash.joint.value = "2 joint2"
+    ui.dash.view.joint.value = "2 joint2"
     labels = ui.wait_js(
         """(H) => { const e = H.chart("Torques"); const l = e && H.lines(e).map((s) => s.label);
                     return l && l.length === 2 && l; }""",
@@ -643,9 +643,9 @@ def test_one_joint_held_scales_and_presenter_view(restore):
     assert ui.js(
         "(H) => H.chart('Torques').chart.root.querySelector('.u-legend').classList.contains('u-live')"
     )
-    ui.dash.hold.value = True
-    wait_for(lambda: ui.dash.plots._held is not None, 10.0)
-    held = list(ui.dash.plots._held[1])  # the torque range when Hold was set
+    ui.dash.view.hold.value = True
+    wait_for(lambda: ui.dash.view.plots._held is not None, 10.0)
+    held = list(ui.dash.view.plots._held[1])  # the torque range when Hold was set
     ui.wait_js(
         "(H, r) => { const s = H.chart('Torques').chart.scales.y; return s.min === r[0] && s.max === r[1]; }",
         held,
@@ -663,7 +663,7 @@ def test_one_joint_held_scales_and_presenter_view(restore):
           parseFloat(e.chart.axes[1].font[0])])"""
     )
     assert len(sizes) == 4 and min(min(x) for x in sizes) >= 14, sizes
-    ui.dash.presenter.value = True
+    ui.dash.view.presenter.value = True
     size = ui.wait_js(
         """(H, w) => {
           const e = H.chart('Torques');
@@ -683,7 +683,7 @@ def test_one_joint_held_scales_and_presenter_view(restore):
     )
     assert titles[0].startswith("Torques") and titles[1].startswith("Tracking error"), titles
     ui.wait_js(X_FOLLOWS, 2, timeout=20.0)
-    ui.dash.controls.window.value = "1 s"
+    ui.dash.view.controls.window.value = "1 s"
     one_second = "(H) => { const x = H.chart('Torques')?.chart.data[0]; return x && x.at(-1) - x[0] < 1.1; }"
     ui.wait_js(one_second)
     ui.wait_js(X_FOLLOWS, 2, timeout=20.0)
@@ -724,7 +724,7 @@ def test_the_plots_and_the_arms_share_the_screen(ui, width, height, plots):
                        return [r.width, r.height]; }"""
         )
         client = next(c for i, c in ui.dash.server.get_clients().items() if i not in before)
-        config = ui.dash.controls.applied.config
+        config = ui.dash.view.controls.applied.config
         path = config.task.position(config.times()[::50])
         _, spacing, height = arm_layout(path)
         points = [(0.0, y, z) for y in (0.0, -spacing) for z in (0.0, height)]  # bases and titles

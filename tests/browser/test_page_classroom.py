@@ -39,7 +39,7 @@ def test_a_watching_page_is_greyed_out_until_it_enters_the_key(ui):
     ui.wait_js(DISABLED, "β slope")
     ui.wait_js("(H) => H.buttons('Reset').length === 1 && H.buttons('Reset')[0].disabled")
     assert ui.wait_js("(H) => document.body.innerText.includes('Watching')")
-    start = dash.controls.applied.config.smc.beta
+    start = dash.view.controls.applied.config.smc.beta
 
     # viser leaves a slider's number box editable even when the slider is disabled: what is typed
     # there is refused on the server, and the box shows the value in force again.
@@ -47,17 +47,17 @@ def test_a_watching_page_is_greyed_out_until_it_enters_the_key(ui):
     ui.set_number("β slope", "7")
     wait_for(lambda: dash.guard.refused > refused, 10.0, "the watcher's change refused")
     ui.wait_js("(H, v) => H.numberInput('β slope').value === v", f"{start:g}")
-    assert dash.controls.applied.config.smc.beta == start
+    assert dash.view.controls.applied.config.smc.beta == start
 
     # The downloads stay open to a watcher: taking the run home changes nothing on the server.
     assert ui.js("(H) => H.buttons('Record')[0].disabled") is False
     with ui.page.expect_download(timeout=20_000) as info:
         ui.click_button("Save settings")
-    assert loads(Path(info.value.path()).read_bytes()).config == dash.controls.applied.config
+    assert loads(Path(info.value.path()).read_bytes()).config == dash.view.controls.applied.config
 
     ui.set_text("Presenter key", dash.classroom.key)
     wait_for(lambda: dash.classroom.may_drive(client_id), 10.0, "the key makes the page drive")
     ui.wait_js(ENABLED, "β slope")
     assert ui.wait_js("(H) => document.body.innerText.includes('Driving')")
     ui.set_number("β slope", "7")
-    wait_for(lambda: dash.controls.applied.config.smc.beta == 7.0, 10.0, "the presenter's change")
+    wait_for(lambda: dash.view.controls.applied.config.smc.beta == 7.0, 10.0, "the presenter's change")

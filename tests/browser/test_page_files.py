@@ -26,7 +26,7 @@ def test_saved_settings_load_back_and_a_bad_file_is_refused(ui, tmp_path):
         ui.click_button("Save settings")
     saved_path = Path(info.value.path())
     saved = loads(saved_path.read_bytes())
-    assert saved.config == ui.dash.controls.applied.config
+    assert saved.config == ui.dash.view.controls.applied.config
 
     ui.set_number("ρ switching", "3")
     ui.wait_snapshot(lambda s: s.settings.config.smc.rho == 3.0, what="ρ = 3 applied")
@@ -38,11 +38,11 @@ def test_saved_settings_load_back_and_a_bad_file_is_refused(ui, tmp_path):
     data["config"]["smc"]["beta"] = -2.0
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(data))
-    before = ui.dash.controls.applied
+    before = ui.dash.view.controls.applied
     _upload(ui, bad)
     text = ui.wait_js("(H) => H.notifications().find((n) => n.includes('Settings not loaded'))", timeout=20.0)
     assert "SmcGains.beta must be > 0" in text
-    wait_for(lambda: ui.dash.controls.applied == before, 2.0, "nothing applied")
+    wait_for(lambda: ui.dash.view.controls.applied == before, 2.0, "nothing applied")
     assert ui.dash.guard.refused == 0
 
 
@@ -80,8 +80,10 @@ def test_a_lesson_runs_its_steps_as_written(ui):
     )
     assert ui.wait_js("(H) => document.body.innerText.includes('step 3 of 4')")
     ui.wait_js(active, "Live plots", timeout=10.0)
-    assert ui.dash.joint.value == ui.dash.joint.options[2]  # the step shows joint 2, where it happens
-    ui.dash.joint.value = "all"
+    assert (
+        ui.dash.view.joint.value == ui.dash.view.joint.options[2]
+    )  # the step shows joint 2, where it happens
+    ui.dash.view.joint.value = "all"
     ui.select_tab("Controller")
 
 
@@ -148,7 +150,7 @@ def test_a_recorded_bundle_reopens_into_the_timeline(restore):
 def test_the_last_settings_wait_in_the_browser_to_be_restored(restore):
     """A change is kept in the page's localStorage; when the page comes back to a run gone back to
     the defaults meanwhile, it offers "Restore my last settings", which puts the change back."""
-    from app.controls import PRESETS
+    from app.choices import PRESETS
 
     ui = restore
     ui.set_number("ρ switching", "3")
@@ -164,7 +166,7 @@ def test_the_last_settings_wait_in_the_browser_to_be_restored(restore):
     # The page goes away (as a browser closed overnight) while the run goes back to the letter's.
     ui.page.goto("about:blank")
     wait_for(lambda: not ui.dash.server.get_clients(), 10.0, "the page left")
-    ui.dash.controls.load(PRESETS["Letter, Table 1"]())
+    ui.dash.view.controls.load(PRESETS["Letter, Table 1"]())
     ui.wait_snapshot(lambda s: s.settings.config.smc.rho == 0.1, what="back to the letter's ρ")
     ui.page.goto(ui.dash.url)
     ui.page.evaluate(ui.helpers)

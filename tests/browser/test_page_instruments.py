@@ -44,7 +44,7 @@ def test_ctrl_drag_on_an_end_effector_pushes_the_arm_and_draws_the_force(ui):
     snap = _paused_at(ui, 1.0)
     time.sleep(1.0)  # the page draws the paused arms (software WebGL)
     run = next(r for r in snap.runs if r.name == "usosmo")
-    arm = ui.dash.scene._arms["usosmo"]
+    arm = ui.dash.view.scene._arms["usosmo"]
     ee_world = np.asarray(run.ee) + arm.offset
     left, top, width, height = _canvas_rect(ui)
     cam = _client(ui).camera
@@ -86,8 +86,8 @@ def test_scrubbing_the_timeline_moves_the_arms_to_the_logged_state(ui):
     time.sleep(0.5)  # no update of the timeline is on its way to the page any more
 
     snap = ui.scrub_to("0.75")
-    assert snap, (ui.number_value("Timeline t [s]"), ui.dash.instruments.timeline.value)
-    arm = ui.dash.scene._arms["usosmo"]
+    assert snap, (ui.number_value("Timeline t [s]"), ui.dash.view.instruments.timeline.value)
+    arm = ui.dash.view.scene._arms["usosmo"]
     sim = next(s for s in ui.dash.live._sims if s.config.controller == "usosmo")
     logged = tuple(sim.log.array("q")[750].tolist())
     wait_for(lambda: arm.last_q == logged, 5.0, "the arm drawn at the logged q")
@@ -131,7 +131,7 @@ def test_the_phase_planes_points_lie_near_the_sliding_line_once_s_is_small(ui):
         timeout=20.0,
     )
     ui.select_tab("Live plots")
-    kind, half = SCALES[ui.dash.phase.scale.value]
+    kind, half = SCALES[ui.dash.view.phase.scale.value]
     assert kind == "symlog"
     beta = 10.0
     x = np.array(data[0])
@@ -196,7 +196,7 @@ def test_a_drag_zoom_to_20_ms_gives_that_page_every_control_step(ui):
              return x.length > 10 ? {x, tau: Array.from(u.data[i]), label} : null; }""",
         timeout=20.0,
     )
-    zoom = ui.dash.zooms._details[client_id].request
+    zoom = ui.dash.view.zooms._details[client_id].request
     assert zoom[0] == "tau" and 0.005 < zoom[2] - zoom[1] < 0.1, zoom
     assert detail["label"] == "SMC τ₁"
     x, tau = np.array(detail["x"]), np.array(detail["tau"])
@@ -210,7 +210,7 @@ def test_a_drag_zoom_to_20_ms_gives_that_page_every_control_step(ui):
     assert np.array_equal(samples_tau, log.array("tau")[rows, 0].astype(np.float32))
     left, top, width, height = ui.js(SHARED_CHART, "Torques")
     ui.page.mouse.dblclick(left + width / 2, top + height / 2)
-    wait_for(lambda: ui.dash.zooms.detail(client_id) is None, 10.0, "the detail closed on zooming out")
+    wait_for(lambda: ui.dash.view.zooms.detail(client_id) is None, 10.0, "the detail closed on zooming out")
 
 
 def test_the_timeline_box_shows_the_instant_typed_into_it(ui):

@@ -1,0 +1,385 @@
+"""A view: what one audience sees, the control panel, the scene and the plots over one LiveRun.
+
+The shared view draws into the viser server (every page sees it); with --sandbox each page gets a
+view of its own, drawn into that page's GUI and scene (`ClientTarget`), over the presenter's run or
+a private one. The host (`app.host`) makes the views; a view knows nothing of the host but what it
+is given: the guard, the classroom roles, the arms it may switch to, and whom to tell when it
+changes the arm of the presenter's run.
+
+Threads: viser's (callbacks only enqueue commands), the LiveRun's (simulates and publishes
+snapshots) and one render thread per view, which reads the latest snapshot and draws it: the arms
+at ~20 Hz; the plots, trails and text at ~5 Hz. Nothing a control can do stops the server: a
+divergence or an error in the simulation is shown on every page, and Reset recovers.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import viser
+
+from smc_core import RobotModel, SmcError, robots
+from smc_core.live import MODES, ChangeRobot, LiveRun, robot_key
+from smc_core.robots import RobotSpec
+
+from .classroom import Classroom
+from .controls import Controls
+from .downloads import Downloads
+from .framing import CameraFraming
+from .guard import MessageGuard
+from .instruments import Instruments
+from .landscape import Landscape
+from .lessons import Lessons
+from .notices import Notices
+from .panels import equations_markdown, metrics_markdown, status_markdown
+from .persist import LastSettings
+from .phase import PhasePlane
+from .plots import CHARTS, Plots, PlotView
+from .recordings import Recordings
+from .scene import Drawing, Scene, load_urdf
+from .settings_io import SettingsFiles
+from .target import ClientTarget
+from .zoom import Zooms
+
+log = logging.getLogger(__name__)
+
+PRESENTER_CHARTS = ("tau", "error")
+"""What presenter view shows: the torques and the tracking errors, the letter's comparison."""
+PLOT_PANEL_WIDTH = {False: 500, True: 660}  # [CSS px], normal and presenter view (the user can drag its edge)
+SCENE_HZ = 20.0
+PLOT_HZ = 5.0
+METRICS_WINDOW = 3.0  # [s]
+FOLLOW_GRACE = 1.0  # [s] a view's own submission is this long on its way before it follows others'
+
+
+@dataclasses.dataclass(frozen=True)
+class Surroundings:
+    """What a view is given by its host."""
+
+    guard: MessageGuard
+    """The server's message guard."""
+    specs: dict[str, RobotSpec]
+    """The arms the view may switch to, by name."""
+    classroom: Classroom | None = None
+    """The classroom roles whose greying this view refreshes (the shared view's), or None."""
+    robot_lock: Any = None
+    """Held while the view changes the arm (an RLock; the views of the presenter's run share one)."""
+    arm_changed: Callable[[View, RobotSpec, RobotModel], None] | None = None
+    """Told after this view changed the arm of the presenter's run (the other views follow)."""
+
+
+class View:
+    """One audience's panel, scene and plots over `live`, drawn into `server` (the viser server, or
+    one page's `ClientTarget`), until `close()`."""
+
+    def __init__(
+        self,
+        server: Any,
+        live: LiveRun,
+        spec: RobotSpec,
+        model: RobotModel,
+        around: Surroundings,
+        *,
+        presenter: bool = False,
+        owns_live: bool = False,
+        private: bool = False,
+        follows: bool = False,
+    ) -> None:
+        """`owns_live`: the view stops the run when it closes; `private`: the run is one page's own
+        (--sandbox); `follows`: one page's view of the presenter's run, which shows the settings
+        another presenter page applies."""
+        self.server, self.live, self.guard = server, live, around.guard
+        self.private_view = private
+        self._around, self._owns_live, self._follows = around, owns_live, follows
+        self._spec, self._model = spec, model
+        self._robot_lock = around.robot_lock if around.robot_lock is not None else threading.RLock()
+        drawing = load_urdf(model.path)
+        base = robots.robot_config(spec, model)
+        server.gui.configure_theme(
+            control_width="medium", dark_mode=False, show_logo=False, show_share_button=False
+        )
+        gui = server.gui
+        self.status = gui.add_markdown(status_markdown(None))
+        choices = tuple(robots.ROBOTS) if spec.name != "custom" else ("custom", *robots.ROBOTS)
+        self.robot = gui.add_dropdown(
+            "Robot", choices, initial_value=spec.name, hint="rebuilds the scene and plots"
+        )
+        self.presenter = gui.add_checkbox(
+            "Presenter view", presenter, hint="larger plots and type for a projector (every page)"
+        )
+        # The plots live in a panel of their own, docked right of the 3-D view (the controls dock
+        # left): on a projector the arms and the plot under discussion are on screen together.
+        gui.main_panel.dock_left()
+        self.plot_panel = gui.add_panel()
+        self.plots_tab = self.plot_panel.add_tab("Live plots")
+        phase_tab = self.plot_panel.add_tab("Phase plane")
+        landscape_tab = self.plot_panel.add_tab("Landscape")
+        self.plot_panel.dock_right()
+        self.plot_panel.set_width(PLOT_PANEL_WIDTH[presenter])
+        with self.plots_tab:
+            options = gui.add_folder("Plot options", expand_by_default=False)
+        self.controls = Controls(server, live, base, plot_container=options)
+        with options:
+            self.joint = gui.add_dropdown(
+                "Joints", ("all",), initial_value="all", hint="which joints the plots show"
+            )
+            self.hold = gui.add_checkbox(
+                "Hold y scales", False, hint="keep the δ and τ plots' ranges (a spike does not rescale them)"
+            )
+            shown = PRESENTER_CHARTS if presenter else PlotView().charts
+            self.chart_boxes = {
+                key: gui.add_checkbox(f"Chart: {words}", key in shown, hint="show this chart in the panel")
+                for key, words in CHARTS.items()
+            }
+        self.plots = Plots(server, self.plots_tab, PlotView(presenter=presenter, charts=shown))
+        self.plots.width = PLOT_PANEL_WIDTH[presenter]
+        self.zooms = Zooms(server, live, self.guard.open_inputs, lambda: self.plots.view)
+        self._joint_options(model)
+        self.joint.on_update(lambda _: self.plots.set_view(joint=self._joint_index()))
+        self.hold.on_update(lambda _: self.plots.set_view(hold=bool(self.hold.value)))
+        for box in self.chart_boxes.values():
+            box.on_update(lambda _: self.plots.set_view(charts=self.shown_charts()))
+        self.presenter.on_update(lambda _: self._set_presenter(bool(self.presenter.value)))
+        self.phase = PhasePlane(server, phase_tab, presenter)
+        self.phase.set_joints(model.n)
+        with landscape_tab:
+            self.landscape = Landscape(server, self.controls, model.copy())
+        with gui.add_folder("Live metrics"):
+            self.metrics = gui.add_markdown(metrics_markdown(None, METRICS_WINDOW))
+        with gui.add_folder("Equations being simulated", expand_by_default=False):
+            self.equations = gui.add_markdown("")
+        self._stop = threading.Event()
+        with gui.add_folder("Export"):
+            self.downloads = Downloads(self, self._stop)
+            self.settings_files = SettingsFiles(self)
+            self.recordings = Recordings(self)
+        # A watching page may still take the run home: the downloads change nothing on the server.
+        self._open_inputs = [b._impl.uuid for b in (*self.downloads.buttons, self.settings_files.save)]
+        self.guard.open_inputs.update(self._open_inputs)
+        self.scene = Scene(server)
+        self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
+        self.instruments = Instruments(server, live, self.controls, self.scene)
+        self.instruments.set_joints(model.n)
+        self.lessons = Lessons(self)
+        self.last_settings = LastSettings(self)
+        self.robot.on_update(self._robot_picked)
+        self.framing = CameraFraming(server)
+        self._frame_camera(base)
+        server.on_client_connect(self._client_connected)
+        server.on_client_disconnect(self._client_left)
+        self.notices = Notices(server, live)
+        self._render_thread = threading.Thread(target=self._render, name="smc-render", daemon=True)
+        if not live.alive:  # (a second view of the presenter's run finds it started)
+            live.start()
+        self._render_thread.start()
+
+    @property
+    def current_model(self) -> RobotModel:
+        """The arm the run simulates now (a copy for this thread's use)."""
+        return self._model
+
+    @property
+    def robot_name(self) -> str:
+        """The name of the arm the run simulates now ("custom" for the URDF it was started on)."""
+        return self._spec.name
+
+    @property
+    def robot_names(self) -> tuple[str, ...]:
+        """The arms the Robot menu offers."""
+        return tuple(self.robot.options)
+
+    def close(self) -> None:
+        """Stop the render thread, the landscape, the run if the view owns it, and take the view off
+        its target (one page's view: that page; the shared view: the server is the host's to stop)."""
+        self._stop.set()
+        self._render_thread.join(5.0)
+        self.landscape.close()
+        self.guard.open_inputs.difference_update(self._open_inputs)
+        self.recordings.close()
+        if self._owns_live:
+            self.live.stop()
+        if isinstance(self.server, ClientTarget):
+            self.server.stop()
+
+    def change_robot(self, name: str) -> None:
+        """Load that arm here (the caller's thread), hand it to the simulation thread with its
+        defaults (gains, plant sizing, task), and show it in the Robot menu; SmcError, nothing
+        changed, if it cannot be loaded. The one way the arm changes (the menu calls it too)."""
+        with self._robot_lock:
+            if name == self._spec.name:
+                return
+            spec = self._around.specs.get(name)
+            if spec is None:  # the guard lets only the menu's options through
+                raise SmcError(f"unknown robot {name!r}")
+            spec, model = robots.resolve(name) if name != "custom" else (spec, robots.load_model(spec))
+            base = dataclasses.replace(
+                robots.robot_config(spec, model), dt=self.controls.settings().config.dt
+            )
+            self.scene.drawings[robot_key(model)] = Drawing(
+                load_urdf(model.path), model.joint_names, model.lock
+            )
+            self._spec, self._model = spec, model.copy()
+            self.landscape.model = self._model
+            self.live.submit(ChangeRobot(model, self.controls.use_robot(base)))
+            self.robot.value = name  # (its callback finds the arm in place)
+            self._joint_options(model)
+            self.instruments.set_joints(model.n)
+            self.phase.set_joints(model.n)
+            self.hold.value = False  # a range held for the old arm means nothing for this one
+            self._frame_camera(base)
+            if self._follows and self._around.arm_changed is not None:
+                self._around.arm_changed(self, spec, model)  # the other presenter pages: this arm too
+        # The gains, plant sizing and task are the new arm's: say so, since the sliders just moved.
+        for client in self.server.get_clients().values():
+            with contextlib.suppress(Exception):  # a browser that just left
+                client.add_notification(
+                    f"Robot: {spec.title}",
+                    "Gains, disturbance sizing and task are now this arm's defaults.",
+                    auto_close_seconds=6,
+                )
+
+    def _robot_picked(self, event: viser.GuiEvent) -> None:
+        """The Robot menu (a pool thread): its value, read under the lock (another change may be
+        on its way), becomes the arm."""
+        with self._robot_lock:
+            name = self.robot.value
+            try:
+                self.change_robot(name)
+            except SmcError as exc:
+                log.error("%s", exc)
+                self.robot.value = self._spec.name  # the menu shows the arm that runs
+                if event.client is not None:
+                    event.client.add_notification("Cannot load that robot", str(exc), color="red")
+
+    def show_plot_view(self, view: dict[str, Any]) -> None:
+        """Show a lesson step's view: `joint` (0: all), `hold`, `charts`, `phase_joint`,
+        `phase_scale`, and `tab` (opened on every page); joints beyond the arm's are left as they are."""
+        if "joint" in view and view["joint"] < len(self.joint.options):
+            self.joint.value = self.joint.options[view["joint"]]
+        if "phase_joint" in view and str(view["phase_joint"]) in self.phase.joint.options:
+            self.phase.joint.value = str(view["phase_joint"])
+        if "phase_scale" in view:
+            self.phase.scale.value = view["phase_scale"]
+        if "hold" in view:
+            self.hold.value = bool(view["hold"])
+        if "charts" in view:
+            self.show_charts(view["charts"])
+        if "tab" in view:
+            self.plots.page.open_tab(view["tab"])
+
+    def _joint_options(self, model: RobotModel) -> None:
+        """The joint choices of this arm ("all", then "1 shoulder", ...)."""
+        options = ("all", *(f"{j + 1} {name}" for j, name in enumerate(model.joint_names)))
+        self.joint.options = options
+        self.joint.value = "all"
+
+    def shown_charts(self) -> tuple[str, ...]:
+        """The charts ticked in Plot options, in the panel's order."""
+        return tuple(key for key, box in self.chart_boxes.items() if box.value)
+
+    def show_charts(self, keys) -> None:
+        """Tick exactly these charts (a lesson step's view)."""
+        for key, box in self.chart_boxes.items():
+            box.value = key in keys
+
+    def _joint_index(self) -> int | None:
+        value = self.joint.value
+        return None if value == "all" else int(value.split()[0]) - 1
+
+    def _set_presenter(self, on: bool) -> None:
+        """Presenter view on every page: a wider plot panel, larger type, taller charts."""
+        self.plot_panel.set_width(PLOT_PANEL_WIDTH[on])
+        self.plots.width = PLOT_PANEL_WIDTH[on]
+        self.plots.set_view(presenter=on)
+        # The two charts that carry the comparison, large; Plot options give back the others.
+        self.show_charts(PRESENTER_CHARTS if on else PlotView().charts)
+        self.phase.presenter = on
+        self.phase.stale = True
+        self._frame_camera(self.controls.applied.config)
+
+    def _client_connected(self, client: viser.ClientHandle) -> None:
+        self.framing.watch(client, lambda: self.controls.applied)
+        self.last_settings.connected(client)
+        self.zooms.connected(client)
+
+    def _client_left(self, client: viser.ClientHandle) -> None:
+        self.framing.forget(client.client_id)
+        self.instruments.client_left(client.client_id)
+        self.last_settings.left(client.client_id)
+        self.zooms.left(client.client_id)
+
+    def _frame_camera(self, config, clients=None) -> None:
+        """Point the cameras at the running controllers' arms (`CameraFraming.frame`)."""
+        self.framing.frame(config, MODES[self.controls.applied.mode], clients)
+
+    def _render(self) -> None:
+        last_seq = -1  # newest snapshot drawn in the scene
+        drawn_seq = -1  # newest snapshot drawn in the plots and text
+        last_plot = 0.0
+        last_equations = None
+        framed_mode = None
+        last_grey = 0.0
+        follows = self._follows  # (a page's view of the presenter's run)
+        while not self._stop.is_set():
+            start = time.perf_counter()
+            if isinstance(self.server, ClientTarget) and not self.server.get_clients():
+                break  # its page left (the sandbox closes the view too)
+            try:
+                classroom = self._around.classroom
+                if classroom is not None and start - last_grey >= 1.0:
+                    last_grey = start
+                    classroom.refresh()  # grey out, on watching pages, controls made since
+                self.last_settings.tick(start)
+                snap = self.live.snapshot()
+                if (
+                    follows
+                    and snap is not None
+                    and snap.settings != self.controls.applied
+                    and not self.controls.submitted_within(FOLLOW_GRACE)
+                    and len(snap.settings.config.initial_offset) == self._model.n
+                ):
+                    # Another presenter page applied settings (not this page's own, still on its
+                    # way): show them here, else a change made here would send stale ones back.
+                    self.controls.follow(snap.settings)
+                self.notices.update(snap)
+                self.lessons.update(snap)
+                if snap is not None and snap.settings.mode != framed_mode:
+                    framed_mode = snap.settings.mode
+                    self._frame_camera(snap.settings.config)  # the arms of these controllers
+                if snap is not None:
+                    # A snapshot that arrives between two plot slots is drawn at the next slot: the
+                    # last one before a pause or a divergence must not be skipped.
+                    # A new setting is drawn at once, so that a slider answers without waiting a slot.
+                    plot_now = (
+                        self.plots.stale
+                        or self.phase.stale
+                        or (
+                            snap.seq != drawn_seq
+                            and (start - last_plot >= 1.0 / PLOT_HZ or snap.settings.config != last_equations)
+                        )
+                    )
+                    if snap.seq != last_seq:
+                        last_seq = snap.seq
+                        self.scene.update(snap, send_trails=plot_now)
+                    if plot_now or snap.status != "running":  # (paused: a typed instant is re-sent)
+                        self.instruments.update(snap)
+                    if plot_now:
+                        last_plot = start
+                        drawn_seq = snap.seq
+                        self.plots.update(snap)
+                        self.zooms.update(snap)
+                        self.phase.update(snap)
+                        self.status.content = status_markdown(snap)
+                        self.metrics.content = metrics_markdown(snap, METRICS_WINDOW)
+                        if snap.settings.config != last_equations:
+                            self.equations.content = equations_markdown(snap)
+                            last_equations = snap.settings.config
+            except Exception:  # keep drawing: one bad frame must not end the dashboard
+                log.exception("render loop")
+            self._stop.wait(max(0.0, 1.0 / SCENE_HZ - (time.perf_counter() - start)))
