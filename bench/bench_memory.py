@@ -1,11 +1,12 @@
 """Benchmark: what the dashboard's server holds in memory, per arm and per page.
 
-    .venv/bin/python bench/bench_memory.py [--pages 10] [--settle 8]
+    .venv/bin/python bench/bench_memory.py [--pages 10] [--settle 8] [--markdown FILE]
 
 Starts `python -m app` in a process of its own and drives it over viser's protocol (as
 `bench_soak.py` does). It prints the server's RSS with one page, after each arm is loaded once
 through the Robot menu (each stays loaded: a model, its reference and its meshes), back on the
-default arm, with `--pages` more reading pages, and after they leave.
+default arm, with `--pages` more reading pages, and after they leave. `--markdown FILE` also
+writes the table there (the docs include docs/bench/memory.md).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pages", type=int, default=10)
     ap.add_argument("--settle", type=float, default=8.0, help="seconds to wait before each reading")
+    ap.add_argument("--markdown", type=Path, default=None, help="also write the table there")
     args = ap.parse_args()
     port = _free_port()
     server = subprocess.Popen(
@@ -73,12 +75,15 @@ def main() -> None:
     finally:
         server.terminate()
         server.wait(30)
-    print("| state | server RSS [MB] | change [MB] |")
-    print("|---|---|---|")
+    out = ["| state | server RSS [MB] | change [MB] |", "|---|---|---|"]
     last = rows[0][1]
     for label, rss in rows:
-        print(f"| {label} | {rss} | {rss - last:+d} |")
+        out.append(f"| {label} | {rss} | {rss - last:+d} |")
         last = rss
+    print("\n".join(out))
+    if args.markdown is not None:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text("\n".join(out) + "\n")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Benchmark: the server's memory over a long session of everything that builds or reads a file.
 
-    .venv/bin/python bench/bench_soak.py [--minutes 10] [--period 20] [--warmup 150]
+    .venv/bin/python bench/bench_soak.py [--minutes 10] [--period 20] [--warmup 150] [--markdown FILE]
 
 Starts `python -m app` in a process of its own (its RSS is what is measured, nothing of this
 script's) and drives it over viser's protocol as pages would. One page reads all along; every
@@ -10,6 +10,8 @@ switches the arm (the five arms in turn) and plays, and a second page joins whil
 server's RSS, threads and open files are sampled every 5 s; at the end it prints them each minute,
 the floor and peak after the warm-up (`--warmup` s: every arm loaded once), and a verdict: FLAT if
 the median of the last two minutes is within 10 % of the median of the two after the warm-up.
+`--markdown FILE` also writes the table and the verdict there (the docs include
+docs/bench/soak.md).
 """
 
 from __future__ import annotations
@@ -117,6 +119,7 @@ def main() -> None:
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--period", type=float, default=20.0, help="seconds between two cycles")
     ap.add_argument("--warmup", type=float, default=150.0, help="seconds left out of the verdict")
+    ap.add_argument("--markdown", type=Path, default=None, help="also write the results there")
     args = ap.parse_args()
     port = _free_port()
     server = subprocess.Popen(
@@ -185,27 +188,33 @@ def main() -> None:
         except subprocess.TimeoutExpired:
             server.kill()
             _, err = server.communicate()
-    print(f"{cycles} cycles in {args.minutes:g} min, {errors} failed; server exit {server.returncode}")
+    out = [f"{cycles} cycles of {args.period:g} s in {args.minutes:g} min, {errors} failed.", ""]
     if "Traceback" in err or errors:
         print("the server's log ends:\n" + err[-3000:])
-    print("minute  RSS [MB] (min-max)  threads  open files")
+    out += ["| minute | server RSS [MB] | threads | open files |", "|---|---|---|---|"]
     for minute in range(int(args.minutes) + 1):
         rows = [s for s in samples if minute * 60 <= s[0] < (minute + 1) * 60]
         if rows:
             rss = [r[1] for r in rows]
-            print(f"{minute:6d}  {min(rss):4d}-{max(rss):4d}          {rows[-1][2]:7d}  {rows[-1][3]:10d}")
+            out.append(f"| {minute} | {min(rss)}–{max(rss)} | {rows[-1][2]} | {rows[-1][3]} |")
     after = [s for s in samples if s[0] >= args.warmup]
-    if len(after) < 4:
-        print("too short for a verdict")
-        return
-    first = statistics.median(s[1] for s in after if s[0] < args.warmup + 120)
-    last = statistics.median(s[1] for s in after if s[0] >= samples[-1][0] - 120)
-    peak, floor = max(s[1] for s in after), min(s[1] for s in after)
-    verdict = "FLAT" if last <= first * 1.10 else "GROWING"
-    print(
-        f"after the {args.warmup:g} s warm-up: floor {floor} MB, peak {peak} MB; median of the first two "
-        f"minutes {first:.0f} MB, of the last two {last:.0f} MB: {verdict}"
-    )
+    if len(after) >= 4:
+        first = statistics.median(s[1] for s in after if s[0] < args.warmup + 120)
+        last = statistics.median(s[1] for s in after if s[0] >= samples[-1][0] - 120)
+        peak, floor = max(s[1] for s in after), min(s[1] for s in after)
+        verdict = "FLAT" if last <= first * 1.10 else "GROWING"
+        out += [
+            "",
+            f"After the {args.warmup:g} s warm-up: floor {floor} MB, peak {peak} MB; median of the first two "
+            f"minutes {first:.0f} MB, of the last two {last:.0f} MB: **{verdict}** "
+            f"({100 * (last / first - 1):+.1f} %).",
+        ]
+    else:
+        out += ["", "Too short for a verdict."]
+    print("\n".join(out))
+    if args.markdown is not None:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text("\n".join(out) + "\n")
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ def test_a_kick_in_the_live_run_logs_what_the_same_kick_headless_logs(paused, mo
     paused.submit(Kick(2, 0.4))
     paused.submit(Step(400))
     _at(paused, 1000)
-    live = {sim.config.controller: sim.log.matrix() for sim in paused._sims}
+    live = {name: log.matrix() for name, log in paused.logs().items()}
     for name, rows in live.items():
         cfg = dataclasses.replace(SHORT, controller=name, kicks=(KickAt(0.6, 2, 0.4),))
         sim = Simulation(cfg, model, default_reference)
@@ -58,8 +58,7 @@ def test_scrubbing_shows_the_logged_state_and_resume_branches_from_it(paused):
     snap = wait_for(lambda: (s := paused.snapshot()).scrubbing and s)
     assert snap.t == pytest.approx(0.25) and snap.t_end == pytest.approx(0.8)
     for run in snap.runs:
-        sim = next(s for s in paused._sims if s.config.controller == run.name)
-        assert run.state.q == tuple(sim.log.array("q")[250].tolist())
+        assert run.state.q == tuple(paused.logs()[run.name].array("q")[250].tolist())
         assert run.window["t"][-1] == pytest.approx(0.25) and run.phase["t"][-1] == pytest.approx(0.25)
         assert run.ee_trail is not None and len(run.ee_trail) > 10
     paused.submit(Step(10))  # forward through the log, not simulating
@@ -69,7 +68,7 @@ def test_scrubbing_shows_the_logged_state_and_resume_branches_from_it(paused):
     paused.submit(Pause())  # applied in the same batch: no step is taken between the two
     snap = wait_for(lambda: (s := paused.snapshot()) and not s.scrubbing and s.status == "paused" and s)
     assert snap.t_end == pytest.approx(0.26)
-    assert [len(sim.log) for sim in paused._sims] == [260, 260]  # the later steps were forgotten
+    assert [len(log) for log in paused.logs().values()] == [260, 260]  # the later steps were forgotten
 
 
 @pytest.mark.parametrize("how", ["finished", "diverged"])

@@ -76,7 +76,7 @@ def test_gains_apply_live_and_mode_restarts(paused):
     paused.submit(Apply(new))
     snap = wait_for(lambda: paused.snapshot().settings.config.smc.rho == 2.0 and paused.snapshot())
     assert snap.runs[0].state.step == 50  # not restarted
-    assert all(sim.config.smc.rho == 2.0 for sim in paused._sims)
+    assert all(config.smc.rho == 2.0 for config in paused.configs().values())
     paused.submit(Apply(dataclasses.replace(new, mode="usosmo")))
     snap = wait_for(lambda: [r.name for r in paused.snapshot().runs] == ["usosmo"] and paused.snapshot())
     assert snap.t == 0.0
@@ -295,3 +295,22 @@ def test_all_three_controllers_run_side_by_side(paused):
     assert len({r.state.q for r in snap.runs}) == 3  # three different closed loops
     tv = {r.name: max(r.metrics["torque_tv_per_s"]) for r in snap.runs}
     assert tv["sta"] * 10 < tv["smc"], tv
+
+
+def test_each_kind_of_command_has_one_handler_and_the_dispatch_is_a_table():
+    """Every command the run takes (`live.commands.Command`) has its handler in `LiveRun._HANDLERS`,
+    and `_apply` is a lookup in that table, not a chain of isinstance tests."""
+    import ast
+    import inspect
+    import textwrap
+    import typing
+
+    from smc_core.live.commands import Command
+    from smc_core.live.run import LiveRun
+
+    assert set(LiveRun._HANDLERS) == set(typing.get_args(Command))
+    assert len(set(LiveRun._HANDLERS.values())) == len(LiveRun._HANDLERS)
+    tree = ast.parse(textwrap.dedent(inspect.getsource(LiveRun._apply)))
+    assert not [
+        n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "isinstance"
+    ]

@@ -186,6 +186,19 @@ class Ui:
         self.js("() => document.activeElement && document.activeElement.blur()")
         time.sleep(INPUT_GAP)
 
+    def set_number_until(self, label: str, value: float, done: Callable[[Any], bool], tries: int = 3) -> Any:
+        """Type a value into a slider's box until the run's snapshot shows it applied (`done`), again
+        if a keystroke was lost (a software-rendered page under load drops some); that snapshot."""
+        for _ in range(tries):
+            self.set_number(label, value)
+            deadline = time.monotonic() + scaled(5.0)
+            while time.monotonic() < deadline:
+                snap = self.dash.live.snapshot()
+                if snap is not None and done(snap):
+                    return snap
+                time.sleep(0.05)
+        raise AssertionError(f"{label} = {value} never applied")
+
     def scrub_to(self, t: str, tries: int = 3) -> Any:
         """Type an instant into the timeline's box, again if a keystroke was lost (a software-
         rendered page under load drops some); the snapshot replaying it, or None."""

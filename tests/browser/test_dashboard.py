@@ -285,7 +285,9 @@ def test_divergence_is_reported_and_reset_recovers(restore):
     ui.select_option("dt (control period)", "5 ms")
     ui.wait_snapshot(lambda s: s.settings.config.dt == 0.005 and s.status == "running", 15.0, "dt = 5 ms")
     ui.select_tab("Observer")
-    ui.set_number("π₁ observer", 100)
+    ui.set_number_until(
+        "π₁ observer", 100, lambda s: s.settings.config.observer.pi1 == 100.0 or s.status == "diverged"
+    )
     snap = ui.wait_snapshot(lambda s: s.status == "diverged", 15.0, "divergence")
     assert "diverged" in snap.message
     ui.wait_js("(H) => H.status()?.startsWith('diverged')", timeout=10.0)

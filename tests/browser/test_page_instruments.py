@@ -58,17 +58,17 @@ def test_ctrl_drag_on_an_end_effector_pushes_the_arm_and_draws_the_force(ui):
         for i in range(1, 9):
             page.mouse.move(px, py - 6 * i)
             time.sleep(0.05)
-        wait_for(lambda: any(s.push is not None for s in ui.dash.live._sims), 10.0, "the push arrived")
+        wait_for(lambda: ui.dash.live.pushing, 10.0, "the push arrived")
         ui.dash.live.submit(Step(300))
         snap = ui.wait_snapshot(lambda s: s.t_end >= 1.3 - 1e-9, what="stepped while pushed")
-        rows = next(s for s in ui.dash.live._sims if s.config.controller == "usosmo").log.array("tau_ext")
+        rows = ui.dash.live.logs()["usosmo"].array("tau_ext")
         assert np.abs(rows[-300:]).max() > 0.1
         assert np.linalg.norm(next(r for r in snap.runs if r.name == "usosmo").push_force) > 0.5
         wait_for(lambda: arm.arrow.visible, 5.0, "the force arrow is drawn")
     finally:
         page.mouse.up()
         page.keyboard.up("Control")
-    wait_for(lambda: all(s.push is None for s in ui.dash.live._sims), 10.0, "let go")
+    wait_for(lambda: not ui.dash.live.pushing, 10.0, "let go")
     ui.dash.live.submit(Step(2))
     wait_for(lambda: not arm.arrow.visible, 5.0, "the arrow is gone")
 
@@ -88,8 +88,7 @@ def test_scrubbing_the_timeline_moves_the_arms_to_the_logged_state(ui):
     snap = ui.scrub_to("0.75")
     assert snap, (ui.number_value("Timeline t [s]"), ui.dash.view.instruments.timeline.value)
     arm = ui.dash.view.scene._arms["usosmo"]
-    sim = next(s for s in ui.dash.live._sims if s.config.controller == "usosmo")
-    logged = tuple(sim.log.array("q")[750].tolist())
+    logged = tuple(ui.dash.live.logs()["usosmo"].array("q")[750].tolist())
     wait_for(lambda: arm.last_q == logged, 5.0, "the arm drawn at the logged q")
     assert "replay" in ui.wait_js("(H) => H.status()?.includes('replay') && H.status()")
     ui.click_button("Resume from here")

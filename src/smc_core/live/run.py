@@ -16,7 +16,9 @@ import queue
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -177,6 +179,21 @@ class LiveRun:
         with self._lock:
             return [sim.log.copy() for sim in self._sims]
 
+    def logs(self) -> dict[str, RunLog]:
+        """A copy of each running controller's log, by controller name (safe from any thread)."""
+        return {log.controller: log for log in self.export_logs()}
+
+    def configs(self) -> dict[str, SimConfig]:
+        """The configuration each running controller's simulation uses now, by controller name."""
+        with self._lock:
+            return {sim.config.controller: sim.config for sim in self._sims}
+
+    @property
+    def pushing(self) -> bool:
+        """Whether a push (a Ctrl-drag's spring) acts on the arms now."""
+        with self._lock:
+            return any(sim.push is not None for sim in self._sims)
+
     # -- the simulation thread -----------------------------------------------------------------
 
     def _main(self) -> None:
@@ -237,109 +254,140 @@ class LiveRun:
                 return got
 
     def _apply(self, cmd: Command) -> None:
-        if isinstance(cmd, ChangeRobot):
-            with self._lock:
-                self._sims = []  # they belong to the old arm
-                self._model = cmd.model
-                self._export_model = cmd.model.copy()
-            self._settings = cmd.settings
-            self._pull = None
-            self._pinned = self._pinned_at = None  # another arm's run compares with nothing here
-            self._rebuild()
-        elif isinstance(cmd, Apply):
-            if len(cmd.settings.config.initial_offset) != self._model.n:
-                log.info(
-                    "ignored settings sized for another arm (%d joints)",
-                    len(cmd.settings.config.initial_offset),
-                )
-                return
-            old, new = self._settings, cmd.settings
-            self._settings = new
-            grid = ("dt", "duration", "substeps", "task", "posture", "initial_offset")
-            restart = old.mode != new.mode or any(
-                getattr(old.config, f) != getattr(new.config, f) for f in grid
+        """Apply one command (the simulation thread, between two control steps): each kind has its
+        handler below, listed in `_HANDLERS`; anything else is ignored."""
+        handler = self._HANDLERS.get(type(cmd))
+        if handler is not None:
+            handler(self, cmd)
+
+    def _on_change_robot(self, cmd: ChangeRobot) -> None:
+        with self._lock:
+            self._sims = []  # they belong to the old arm
+            self._model = cmd.model
+            self._export_model = cmd.model.copy()
+        self._settings = cmd.settings
+        self._pull = None
+        self._pinned = self._pinned_at = None  # another arm's run compares with nothing here
+        self._rebuild()
+
+    def _on_apply(self, cmd: Apply) -> None:
+        if len(cmd.settings.config.initial_offset) != self._model.n:
+            log.info(
+                "ignored settings sized for another arm (%d joints)",
+                len(cmd.settings.config.initial_offset),
             )
-            if restart or not self._sims:
-                self._rebuild()
-            else:
-                for sim in self._sims:
-                    sim.configure(dataclasses.replace(new.config, controller=sim.config.controller))
-        elif isinstance(cmd, Play):
-            self._playing = True
-            self._shown = None  # on from the live end
-            until = cmd.until
-            ok = isinstance(until, (int, float)) and not isinstance(until, bool) and math.isfinite(until)
-            self._until = float(until) if ok else None  # type: ignore[arg-type]
-            if self._status in ("paused", "finished"):
-                if self._status == "finished":
-                    self._reset()
-                self._set_status("running", "")
-        elif isinstance(cmd, Pause):
-            self._playing = False
-            self._until = None
-            if self._status == "running":
-                self._set_status("paused", "paused")
-        elif isinstance(cmd, Step):
-            if self._status == "preparing" and self._building is not None:
-                self._deferred.append(cmd)  # applied once the reference is there
-            elif self._shown is not None and not self._running() and self._sims:
-                shown = self._shown + max(1, int(cmd.count))  # replaying: forward through the log
-                self._shown = shown if shown < len(self._sims[0].log) else None
-            elif self._status in ("paused", "finished") and not self._playing:
-                if self._status == "finished":
-                    self._reset()
-                    self._set_status("paused", "paused")
-                self._step_all(
-                    min(max(1, int(cmd.count)), self._sims[0].config.steps + 1 if self._sims else 1)
-                )
-        elif isinstance(cmd, Kick):
-            try:
-                for sim in self._sims:
-                    sim.kick(cmd.joint, float(cmd.impulse))
-            except (SmcError, TypeError, ValueError) as exc:
-                self._events.append(LiveEvent("info", f"kick refused: {exc}"))
-        elif isinstance(cmd, Pull):
-            try:
-                self._set_pull(cmd if cmd.target is not None else None)
-            except (SmcError, TypeError, ValueError) as exc:
-                self._events.append(LiveEvent("info", f"push refused: {exc}"))
-        elif isinstance(cmd, Seek):
-            if self._sims and not self._running():
-                count = len(self._sims[0].log)
-                t = float(cmd.t)
-                t = min(max(t, 0.0), count * self._dt()) if math.isfinite(t) else 0.0
-                k = min(round(t / self._dt()), count)
-                self._shown = k if k < count else None
-        elif isinstance(cmd, Resume):
-            if self._shown is not None and self._sims:
-                for sim in self._sims:
-                    sim.resume_from(self._shown)  # also clears a divergence after that step
-                self._shown = None
-                self._clear_views()
-                self._playing = True
-                self._set_status("running", "")  # from there, whatever the run had come to
-            else:
-                self._apply(Play())
-        elif isinstance(cmd, Open):
-            if self._status == "preparing" and self._building is not None:
-                self._deferred.append(cmd)  # opened once the reference is there
-            else:
-                self._open(cmd)
-        elif isinstance(cmd, Pin):
-            if self._sims:
-                self._unpin()
-                self._pinned = {sim.config.controller: sim.log.copy() for sim in self._sims}
-                self._pinned_at = self._t()
-                self._pinned_key = self._reference_key(self._settings.config)
-        elif isinstance(cmd, Unpin):
-            self._unpin()
-        elif isinstance(cmd, Reset):
-            self._shown = None
-            if self._status in ("diverged", "error") or not self._sims:
-                self._rebuild()
-            else:
+            return
+        old, new = self._settings, cmd.settings
+        self._settings = new
+        grid = ("dt", "duration", "substeps", "task", "posture", "initial_offset")
+        restart = old.mode != new.mode or any(getattr(old.config, f) != getattr(new.config, f) for f in grid)
+        if restart or not self._sims:
+            self._rebuild()
+        else:
+            for sim in self._sims:
+                sim.configure(dataclasses.replace(new.config, controller=sim.config.controller))
+
+    def _on_play(self, cmd: Play) -> None:
+        self._playing = True
+        self._shown = None  # on from the live end
+        until = cmd.until
+        ok = isinstance(until, (int, float)) and not isinstance(until, bool) and math.isfinite(until)
+        self._until = float(until) if ok else None  # type: ignore[arg-type]
+        if self._status in ("paused", "finished"):
+            if self._status == "finished":
                 self._reset()
-                self._set_status("running" if self._playing else "paused", "" if self._playing else "paused")
+            self._set_status("running", "")
+
+    def _on_pause(self, cmd: Pause) -> None:
+        self._playing = False
+        self._until = None
+        if self._status == "running":
+            self._set_status("paused", "paused")
+
+    def _on_step(self, cmd: Step) -> None:
+        if self._status == "preparing" and self._building is not None:
+            self._deferred.append(cmd)  # applied once the reference is there
+        elif self._shown is not None and not self._running() and self._sims:
+            shown = self._shown + max(1, int(cmd.count))  # replaying: forward through the log
+            self._shown = shown if shown < len(self._sims[0].log) else None
+        elif self._status in ("paused", "finished") and not self._playing:
+            if self._status == "finished":
+                self._reset()
+                self._set_status("paused", "paused")
+            self._step_all(min(max(1, int(cmd.count)), self._sims[0].config.steps + 1 if self._sims else 1))
+
+    def _on_kick(self, cmd: Kick) -> None:
+        try:
+            for sim in self._sims:
+                sim.kick(cmd.joint, float(cmd.impulse))
+        except (SmcError, TypeError, ValueError) as exc:
+            self._events.append(LiveEvent("info", f"kick refused: {exc}"))
+
+    def _on_pull(self, cmd: Pull) -> None:
+        try:
+            self._set_pull(cmd if cmd.target is not None else None)
+        except (SmcError, TypeError, ValueError) as exc:
+            self._events.append(LiveEvent("info", f"push refused: {exc}"))
+
+    def _on_seek(self, cmd: Seek) -> None:
+        if self._sims and not self._running():
+            count = len(self._sims[0].log)
+            t = float(cmd.t)
+            t = min(max(t, 0.0), count * self._dt()) if math.isfinite(t) else 0.0
+            k = min(round(t / self._dt()), count)
+            self._shown = k if k < count else None
+
+    def _on_resume(self, cmd: Resume) -> None:
+        if self._shown is not None and self._sims:
+            for sim in self._sims:
+                sim.resume_from(self._shown)  # also clears a divergence after that step
+            self._shown = None
+            self._clear_views()
+            self._playing = True
+            self._set_status("running", "")  # from there, whatever the run had come to
+        else:
+            self._on_play(Play())
+
+    def _on_open(self, cmd: Open) -> None:
+        if self._status == "preparing" and self._building is not None:
+            self._deferred.append(cmd)  # opened once the reference is there
+        else:
+            self._open(cmd)
+
+    def _on_pin(self, cmd: Pin) -> None:
+        if self._sims:
+            self._unpin()
+            self._pinned = {sim.config.controller: sim.log.copy() for sim in self._sims}
+            self._pinned_at = self._t()
+            self._pinned_key = self._reference_key(self._settings.config)
+
+    def _on_unpin(self, cmd: Unpin) -> None:
+        self._unpin()
+
+    def _on_reset(self, cmd: Reset) -> None:
+        self._shown = None
+        if self._status in ("diverged", "error") or not self._sims:
+            self._rebuild()
+        else:
+            self._reset()
+            self._set_status("running" if self._playing else "paused", "" if self._playing else "paused")
+
+    _HANDLERS: ClassVar[dict[type, Callable[[LiveRun, Any], None]]] = {
+        ChangeRobot: _on_change_robot,
+        Apply: _on_apply,
+        Play: _on_play,
+        Pause: _on_pause,
+        Step: _on_step,
+        Kick: _on_kick,
+        Pull: _on_pull,
+        Seek: _on_seek,
+        Resume: _on_resume,
+        Open: _on_open,
+        Pin: _on_pin,
+        Unpin: _on_unpin,
+        Reset: _on_reset,
+    }
+    """The handler of each command."""
 
     def _open(self, cmd: Open) -> None:
         """The recorded logs become the run, paused at their end (see `Open`)."""
