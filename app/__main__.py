@@ -170,6 +170,9 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # argparse has printed its one-line usage error
         return 0 if exc.code == 0 else 2
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    from .memory import limit_malloc_arenas
+
+    limit_malloc_arenas()  # before the server's threads: its memory stays flat over a long session
     try:
         port, note = choose_port(args.host, args.port, args.port_fallback)
     except StartError as exc:
