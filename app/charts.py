@@ -15,7 +15,7 @@ from .page_script import page_script_html
 
 JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
 NAMES = {name: c.short for name, c in REGISTRY.items()}
-DASH = {"smc": [7, 4], "usosmo": None, "sta": [2, 3]}
+DASH = {name: list(info.dash) if info.dash else None for name, info in REGISTRY.items()}
 """Line style per controller: SMC dashed, USOSMO-SMC solid, super-twisting dotted."""
 SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -200,8 +200,7 @@ def rgba(color: str, alpha: float) -> str:
 
 def _styles(names: tuple[str, ...]) -> str:
     """The line styles' key for a title, when several controllers share a chart."""
-    words = {"smc": "SMC dashed", "usosmo": "USOSMO-SMC solid", "sta": "STA dotted"}
-    return f"  ({', '.join(words[n] for n in names)})" if len(names) > 1 else ""
+    return f"  ({', '.join(REGISTRY[n].key for n in names)})" if len(names) > 1 else ""
 
 
 def _padded(columns: list[np.ndarray]) -> tuple[float, float] | None:

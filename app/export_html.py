@@ -178,7 +178,7 @@ def _log_from_csv(path: Path, name: str) -> RunLog:
     empty delta_hat as nan, so that it is not drawn)."""
     header, values = _csv(path)
     n = sum(1 for c in header if c.startswith("q") and c[1:].isdigit())
-    log = RunLog(n, name, has_estimate=name == "usosmo")
+    log = RunLog(n, name, has_estimate=name in REGISTRY and REGISTRY[name].uses_observer)
     data = np.zeros((len(values), log.width))
     data[:, 0] = values[:, header.index("t")]
     for block in CSV_BLOCKS:

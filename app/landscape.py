@@ -128,7 +128,9 @@ class Landscape:
                 variants = grid(ranges)
                 settings = self._controls.settings()
                 running = LIVE_MODES[settings.mode]  # the live run's controllers: the observer's if any
-                controller: ControllerName = "usosmo" if "usosmo" in running else running[-1]
+                controller: ControllerName = next(
+                    (n for n in running if REGISTRY[n].uses_observer), running[-1]
+                )
                 base = dataclasses.replace(settings.config, controller=controller, duration=duration)
                 for corner in (variants[0], variants[-1]):
                     apply(base, corner)  # a bad range (say a negative gain) is refused here, in words

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import viser
 
+from smc_core import REGISTRY
 from smc_core.live import LiveSnapshot
 
 from .charts import (
@@ -119,8 +120,12 @@ class Plots:
         # Linear y axes: a tick label every 15 px at least (uPlot's 30 px left a short chart with
         # two labels, "0, −200"), so that each carries three or more.
         y_axis = {"font": font, "size": y_size, "ticks": ticks, "space": 15}
-        observer_run = "usosmo" if "usosmo" in names else names[0]
-        passive = "" if observer_run == "usosmo" else ": the observer runs passively, not used by the SMC"
+        observer_run = next((n for n in names if REGISTRY[n].uses_observer), names[0])
+        passive = (
+            ""
+            if REGISTRY[observer_run].uses_observer
+            else ": the observer runs passively, not used by the SMC"
+        )
 
         def sub(j: int) -> str:
             return str(j + 1).translate(SUBSCRIPTS)

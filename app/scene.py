@@ -12,10 +12,10 @@ import yourdfpy
 from viser.extras import ViserUrdf
 
 from smc_core import REGISTRY, ModelError
-from smc_core.live import LiveSnapshot
+from smc_core.live import MODES, LiveSnapshot
 
 # Which side each controller's arm stands on (times the arm's spacing), and its colour.
-SIDES = {"usosmo": 0.0, "smc": -1.0, "sta": 1.0}
+SIDES = {name: info.side for name, info in REGISTRY.items()}
 TITLES = {name: c.title for name, c in REGISTRY.items()}
 TITLE_STAGGER = 0.3
 """How much higher (a fraction of the title height) the outer arms' titles stand than the middle one's."""
@@ -163,7 +163,7 @@ arms (and their titles) stand apart."""
 
 
 def camera_pose(
-    path: np.ndarray, aspect: float, fov: float, names: tuple[str, ...] = ("smc", "usosmo")
+    path: np.ndarray, aspect: float, fov: float, names: tuple[str, ...] = MODES["compare"]
 ) -> tuple[tuple, tuple]:
     """Camera (position, look_at) that shows the arms of these controllers, their paths and titles
     whole in a canvas of this aspect (width / height) and vertical field of view [rad]: a narrow

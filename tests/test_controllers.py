@@ -165,3 +165,23 @@ def test_one_call_of_the_super_twisting_law_has_its_root_term(model):
     expected = ref[2] - 2.0 * v - 3.0 * s - 4.0 * np.sqrt(np.abs(s)) * np.sign(s)
     assert out.a_nominal == pytest.approx(expected, rel=1e-12)
     assert out.tau == pytest.approx(model.rnea(q, v, expected), rel=1e-12)
+
+
+def test_each_controller_is_drawn_from_its_registry_entry_alone():
+    """Every controller's line style, side of the scene and drawing order are in its REGISTRY entry
+    (distinct for each); the modules that draw (charts, plots, scene, exported pages, figures, the
+    landscape) hold no controller's name."""
+    import ast
+    from pathlib import Path
+
+    from smc_core import REGISTRY
+
+    infos = list(REGISTRY.values())
+    assert len({i.dash for i in infos}) == len(infos) and len({i.side for i in infos}) == len(infos)
+    assert len({i.key for i in infos}) == len(infos) and [i.below for i in infos].count(True) == 1
+    root = Path(__file__).resolve().parents[1]
+    drawing = ["app/charts.py", "app/plots.py", "app/scene.py", "app/export_html.py", "app/landscape.py"]
+    for name in [*drawing, "src/smc_core/figures.py"]:
+        tree = ast.parse((root / name).read_text())
+        named = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and n.value in REGISTRY]
+        assert named == [], (name, named)

@@ -269,6 +269,19 @@ class ControllerInfo(NamedTuple):
     """With the letter's equation: "Conventional SMC (eq. 12)"."""
     color: str
     """Its colour in figures and the scene ("#rrggbb")."""
+    dash: tuple[float, ...] = ()
+    """Its line's dash pattern in every chart and figure: (on, off) lengths [px]; () is solid."""
+    line: str = "solid"
+    """That dash in a word, for a chart's key ("dashed")."""
+    side: float = 0.0
+    """Where its arm stands in the 3-D scene, across the path: -1, 0 or +1 times the arms' spacing."""
+    below: bool = False
+    """Drawn beneath the others' lines (a switching law's band would hide them)."""
+
+    @property
+    def key(self) -> str:
+        """Its line style in words, for a chart's title: "SMC dashed"."""
+        return f"{self.label} {self.line}"
 
     @property
     def uses_observer(self) -> bool:
@@ -277,9 +290,13 @@ class ControllerInfo(NamedTuple):
 
 
 REGISTRY: dict[str, ControllerInfo] = {
-    "smc": ControllerInfo(ConventionalSMC, "SMC", "SMC", "SMC (eq. 12)", "#d62728"),
+    "smc": ControllerInfo(
+        ConventionalSMC, "SMC", "SMC", "SMC (eq. 12)", "#d62728", (7.0, 4.0), "dashed", -1.0, True
+    ),
     "usosmo": ControllerInfo(ObserverSMC, "USOSMO", "USOSMO-SMC", "USOSMO-SMC (eq. 9)", "#1f77b4"),
-    "sta": ControllerInfo(SuperTwistingSMC, "STA", "STA-SMC", "Super-twisting SMC", "#2ca02c"),
+    "sta": ControllerInfo(
+        SuperTwistingSMC, "STA", "STA-SMC", "Super-twisting SMC", "#2ca02c", (2.0, 3.0), "dotted", 1.0
+    ),
 }
 """Every controller by its short name (the one in files and flags): the one place to register a law."""
 

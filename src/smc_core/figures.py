@@ -17,6 +17,7 @@ from .metrics import metric
 
 COLORS = {**{name: c.color for name, c in REGISTRY.items()}, "desired": "#222222"}
 LABELS = {**{name: c.title for name, c in REGISTRY.items()}, "desired": "desired"}
+SWEEP_COLOR = "#1f77b4"  # a sweep's curve and histogram (one controller's variants)
 
 
 def _pyplot():
@@ -45,7 +46,8 @@ def figure_estimation(result: RunResult, path: Path) -> None:
     fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n), sharex=True)
     for j, ax in enumerate(np.atleast_1d(axes)):
         ax.plot(t, d[:, j], color="#999999", lw=2.0, label=r"true $\delta$")
-        ax.plot(t, dh[:, j], color=COLORS["usosmo"], lw=1.0, ls="--", label=r"USOSMO $\hat\delta$")
+        short = REGISTRY[result.name].short
+        ax.plot(t, dh[:, j], color=COLORS[result.name], lw=1.0, ls="--", label=rf"{short} $\hat\delta$")
         ax.set_ylabel(rf"joint {j + 1} [rad/s$^2$]")
         ax.grid(alpha=0.3)
     np.atleast_1d(axes)[0].legend(loc="upper right")
@@ -126,11 +128,11 @@ def figure_torques(results: list[RunResult], path: Path) -> None:
 def _z(controller: str) -> float:
     """Drawing order: the SMC's switching fills a band that would hide the smoother laws' lines
     drawn under it, so it goes below them."""
-    return 1.5 if controller == "smc" else 2.5
+    return 1.5 if REGISTRY[controller].below else 2.5
 
 
 JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
-DASHES = {"smc": (0, (6, 3)), "usosmo": "-", "sta": (0, (1.5, 2))}
+DASHES = {name: (0, info.dash) if info.dash else "-" for name, info in REGISTRY.items()}
 """As the dashboard draws them: one colour per joint, SMC dashed, USOSMO-SMC solid, STA dotted."""
 
 
@@ -140,7 +142,7 @@ def window_figure(logs: list[RunLog], t0: float, t1: float, dt: float, *, title:
     Only the rows of that span are read (`RunLog.rows`); `dt` is the logs' control period [s]."""
     plt = _pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(12, 6.6), sharex=True)
-    observer = next((x for x in logs if x.controller == "usosmo"), logs[0])
+    observer = next((x for x in logs if REGISTRY[x.controller].uses_observer), logs[0])
     (a_delta, a_est), (a_tau, a_err) = axes
     for log in logs:
         rows = log.rows(max(0, round(t0 / dt)), round(t1 / dt) + 1)
@@ -159,11 +161,10 @@ def window_figure(logs: list[RunLog], t0: float, t1: float, dt: float, *, title:
             a_tau.plot(t, rows[keep, c("tau")][:, j], color=color, lw=0.8, ls=style, label=label, zorder=z)
             e = np.abs(rows[keep, c("q")][:, j] - rows[keep, c("q_des")][:, j])
             a_err.semilogy(t, np.maximum(e, 1e-12), color=color, lw=0.8, ls=style, zorder=z)
-    passive = "" if observer.controller == "usosmo" else " (observer beside the SMC, unused)"
+    passive = "" if REGISTRY[observer.controller].uses_observer else " (observer beside the SMC, unused)"
     a_delta.set_title(f"δ̂ (dashed) against true δ [rad/s²]{passive}")
     a_est.set_title("observer error |δ − δ̂| [rad/s²]")
-    words = {"smc": "SMC dashed", "usosmo": "USOSMO-SMC solid", "sta": "STA dotted"}
-    styles = ": " + ", ".join(words[x.controller] for x in logs) if len(logs) > 1 else ""
+    styles = ": " + ", ".join(REGISTRY[x.controller].key for x in logs) if len(logs) > 1 else ""
     a_tau.set_title(f"torques τ [N m]{styles}")
     a_err.set_title("tracking error |φ − φ_d| [rad]")
     a_tau.legend(fontsize=7, ncol=len(logs), loc="upper right")
@@ -215,11 +216,11 @@ def write_figures(results: list[RunResult], out: Path) -> list[Path]:
     """Draw Figures 2-6 and metrics.md into `out`; returns the paths written."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    by_name = {r.name: r for r in results}
     paths = []
-    if "usosmo" in by_name:
+    observed = next((r for r in results if REGISTRY[r.name].uses_observer), None)
+    if observed is not None:  # (Fig. 2 is of the observer-fed law's estimate)
         paths.append(out / "fig2_estimation.png")
-        figure_estimation(by_name["usosmo"], paths[-1])
+        figure_estimation(observed, paths[-1])
     paths.append(out / "fig3_path.png")
     figure_path(results, paths[-1])
     paths.append(out / "fig4_cartesian_errors.png")
@@ -266,14 +267,14 @@ def sweep_figure(
         finite = values[np.isfinite(values) & (values > 0)]
         if finite.size:
             bins = np.logspace(np.log10(finite.min()), np.log10(finite.max()) + 1e-9, 30)
-            ax.hist(finite, bins=bins, color=COLORS["usosmo"])
+            ax.hist(finite, bins=bins, color=SWEEP_COLOR)
             ax.set_xscale("log")
         ax.set_xlabel(label)
         ax.set_ylabel("variants")
         ax.set_title(title + f"\n{len(values)} samples, {int(diverged.sum())} diverged")
     elif len(names) == 1:
         x = np.array([r[names[0]] for r in sweep.rows])
-        ax.plot(x, values, "o-", color=COLORS["usosmo"])
+        ax.plot(x, values, "o-", color=SWEEP_COLOR)
         if diverged.any():
             ax.plot(
                 x[diverged],
