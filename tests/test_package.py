@@ -113,7 +113,10 @@ def test_a_built_wheel_runs_the_letter_outside_the_repository(tmp_path):
         names = set(z.namelist())
         entry_points = next(z.read(n).decode() for n in names if n.endswith("entry_points.txt"))
     assert {"smc_core/data/arm3.urdf", "smc_core/py.typed"} <= names
-    assert "smc-sim = smc_core.start:script" in entry_points and "smc-lab = app.__main__:run" in entry_points
+    assert "smc-sim = smc_core.start:script" in entry_points
+    assert "smc-lab = smc_lab.__main__:run" in entry_points
+    assert "smc_lab/__main__.py" in names and "smc_lab/lessons/1-smc-chatter.toml" in names
+    assert not [n for n in names if n.startswith("app/")]  # no top-level "app" (another project's name)
     site = tmp_path / "site"
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
@@ -133,6 +136,10 @@ def test_a_built_wheel_runs_the_letter_outside_the_repository(tmp_path):
     assert run.returncode == 0, run.stderr
     metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert set(metrics) == {"smc", "usosmo"} and len(metrics["usosmo"]["rms_error_joint"]) == 3
+    dashboard = subprocess.run(
+        [sys.executable, "-m", "smc_lab", "--help"], cwd=tmp_path, env=env, capture_output=True, text=True
+    )
+    assert dashboard.returncode == 0 and "live dashboard" in dashboard.stdout, dashboard.stderr
 
 
 def test_readme_opens_with_the_two_commands():
