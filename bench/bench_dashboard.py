@@ -162,7 +162,7 @@ PROBE_JS = """(needle) => {
 
 def browser_latency(dash, values=(1.5, 2.0, 2.5, 3.0, 1.0)) -> list[float]:
     """Enter-to-redraw times [s] in headless Chromium; [] if it is not installed."""
-    from app.headless import CHROMIUM, CHROMIUM_ARGS
+    from smc_lab.headless import CHROMIUM, CHROMIUM_ARGS
 
     try:
         from playwright.sync_api import sync_playwright
@@ -231,7 +231,7 @@ def main() -> None:
     )
     args = ap.parse_args()
 
-    from app.dashboard import Dashboard
+    from smc_lab.dashboard import Dashboard
 
     counts = [int(x) for x in args.clients.split(",")]
     if args.sandbox:

@@ -22,9 +22,9 @@ import time
 import traceback
 from pathlib import Path
 
-from app.bundle import bundle
-from app.dashboard import Dashboard
-from app.recordings import Recordings
+from smc_lab.bundle import bundle
+from smc_lab.dashboard import Dashboard
+from smc_lab.recordings import Recordings
 
 
 def largest_recording() -> bytes:

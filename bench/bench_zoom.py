@@ -15,9 +15,9 @@ import argparse
 import time
 
 import numpy as np
+from smc_lab.plots import _data
+from smc_lab.zoom import DETAIL_POINTS
 
-from app.plots import _data
-from app.zoom import DETAIL_POINTS
 from smc_core import RobotModel, SimConfig
 from smc_core.live.windows import detail_window
 from smc_core.simulation import Simulation

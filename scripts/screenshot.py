@@ -27,10 +27,10 @@ import time
 from pathlib import Path
 
 from playwright.sync_api import sync_playwright
+from smc_lab.choices import PRESETS
+from smc_lab.dashboard import Dashboard
+from smc_lab.headless import CHROMIUM, CHROMIUM_ARGS
 
-from app.choices import PRESETS
-from app.dashboard import Dashboard
-from app.headless import CHROMIUM, CHROMIUM_ARGS
 from smc_core.live import Pause, Pin, Play, Pull, Reset
 
 
