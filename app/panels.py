@@ -8,7 +8,7 @@ import numpy as np
 
 from smc_core import PARAMETERS, REGISTRY
 from smc_core.live import MODES, LiveSnapshot
-from smc_core.metrics import REACH_THRESHOLD, metric
+from smc_core.metrics import METRICS, REACH_THRESHOLD, metric
 
 TITLES = {name: c.label for name, c in REGISTRY.items()}
 MODE_TEXT = {
@@ -98,14 +98,18 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
         rows += [head, ""]
     rows.append(f"| last {window:g} s, worst joint | " + " | ".join(TITLES[r.name] for r in runs) + " |")
     rows.append("|---" * (len(runs) + 1) + "|")
-    for label, key in (
-        ("RMS error [rad]", "rms_error_joint"),
-        ("torque variation [N m/s]", "torque_tv_per_s"),
-        ("observer RMS δ − δ̂ [rad/s²]", "rms_estimation_error"),
-        ("switching, sign changes of s [1/s]", "switch_rate"),
-        ("max \\|s\\| [rad/s]", "max_abs_s"),
-        (f"reaching time [s] (\\|s\\| < {REACH_THRESHOLD:g} rad/s)", "reach_time"),
-    ):
+    keys = (
+        "rms_error_joint",
+        "torque_tv_per_s",
+        "rms_estimation_error",
+        "switch_rate",
+        "max_abs_s",
+        "reach_time",
+    )
+    for key in keys:
+        label = METRICS[key].title.replace("|", "\\|")  # (a | would end the table's cell)
+        if key == "reach_time":
+            label += f" (\\|s\\| < {REACH_THRESHOLD:g} rad/s)"
         rows.append(f"| {label} | " + " | ".join(_cell(r, key) for r in runs) + " |")
     rows += _reach_notes(snap)
     if snap.pinned_at is not None:

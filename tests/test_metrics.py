@@ -75,3 +75,15 @@ def test_the_letters_runs_reach_the_surface_and_slide_in_their_bands(model, defa
         assert all(r is not None and 0.0 < r < 0.5 for r in m["reach_time"]), (name, m["reach_time"])
     assert max(runs["smc"]["reach_time"]) < min(runs["usosmo"]["reach_time"])
     assert min(runs["smc"]["max_abs_s"]) > 10 * max(runs["usosmo"]["max_abs_s"] + runs["sta"]["max_abs_s"])
+
+
+def test_every_face_names_a_metric_from_the_one_table():
+    """The CLI's table, metrics.md, the sweep's axes and the landscape's menu, and the live metrics
+    panel take each metric's words and unit from `metrics.METRICS`: every metric a run reports
+    has its entry, and a title there is what they print."""
+    from smc_core.batch import METRIC_LABELS, METRIC_NAMES
+    from smc_core.metrics import METRICS, Metrics, SlidingMetrics
+
+    assert set(Metrics.__annotations__) | set(SlidingMetrics.__annotations__) == set(METRICS)
+    assert METRIC_LABELS == {name: METRICS[name].title for name in METRIC_NAMES}
+    assert len({m.title for m in METRICS.values()}) == len(METRICS)

@@ -22,7 +22,7 @@ import numpy as np
 from . import laws
 from .errors import ConfigError
 from .external import kick_torques
-from .metrics import STEADY_STATE_FROM
+from .metrics import METRICS, STEADY_STATE_FROM
 from .model import RobotModel
 from .reference import Reference
 from .simulation import SimConfig, make_reference, step_params
@@ -35,14 +35,8 @@ METRIC_NAMES = (
     "rms_estimation_error",
 )
 """Per-variant metrics, as in metrics.json (rms_estimation_error for every variant here)."""
-METRIC_LABELS = {
-    "rms_error_joint": "RMS joint error [rad]",
-    "max_error_joint": "max joint error [rad]",
-    "rms_error_cartesian": "RMS path error [m]",
-    "torque_tv_per_s": "torque variation [N m/s]",
-    "rms_estimation_error": "observer RMS δ − δ̂ [rad/s²]",
-}
-"""Each metric in words, with its unit (for axes and menus)."""
+METRIC_LABELS = {name: METRICS[name].title for name in METRIC_NAMES}
+"""Each metric in words, with its unit (for axes and menus): `metrics.METRICS`'."""
 
 
 class BatchResult(NamedTuple):

@@ -31,7 +31,7 @@ from .arguments import config_from_args, parser, robot_from_args, settings_from_
 from .controllers import REGISTRY
 from .errors import ConfigError, SmcError
 from .experiment import RunSummary, run_controllers, write_runs
-from .metrics import REACH_THRESHOLD
+from .metrics import METRICS, REACH_THRESHOLD
 from .model import RobotModel
 from .recording import SETTINGS
 from .settings_file import Settings
@@ -50,15 +50,16 @@ def _table(results: Sequence[RunSummary]) -> str:
         lines.append(f"{r.name}: {m['steps']} steps in {wall:.2f} s ({t_end / wall:.0f}x real time)")
         if m.get("note"):
             lines.append(f"  {m['note']}")
-        lines.append(f"  RMS joint error [rad]      {vec(m['rms_error_joint'])}")
-        lines.append(f"  RMS Cartesian error [m]    {vec(m['rms_error_cartesian'])}")
-        lines.append(f"  torque variation [N m/s]   {vec(m['torque_tv_per_s'])}")
-        if "rms_estimation_error" in m:
-            lines.append(f"  RMS delta error [rad/s^2]  {vec(m['rms_estimation_error'])}")
+        values: dict[str, Any] = dict(m)
+        for key in ("rms_error_joint", "rms_error_cartesian", "torque_tv_per_s", "rms_estimation_error"):
+            if key in values:
+                lines.append(f"  {METRICS[key].title:<40} {vec(values[key])}")
         reach = " ".join("      n/a" if x is None else f"{x:9.3f}" for x in m.get("reach_time", []))
-        lines.append(f"  reaching time [s]          {reach}  (|s| < {REACH_THRESHOLD:g} rad/s from then on)")
-        lines.append(f"  max |s| [rad/s]            {vec(m.get('max_abs_s', []))}")
-        lines.append(f"  switching [1/s]            {vec(m.get('switch_rate', []))}")
+        lines.append(
+            f"  {METRICS['reach_time'].title:<40} {reach}  (|s| < {REACH_THRESHOLD:g} rad/s from then on)"
+        )
+        for key in ("max_abs_s", "switch_rate"):
+            lines.append(f"  {METRICS[key].title:<40} {vec(values.get(key, []))}")
     return "\n".join(lines)
 
 

@@ -13,7 +13,7 @@ from ._files import write_atomic
 from .controllers import REGISTRY
 from .experiment import RunResult
 from .log import RunLog
-from .metrics import metric
+from .metrics import METRICS, metric
 
 COLORS = {**{name: c.color for name, c in REGISTRY.items()}, "desired": "#222222"}
 LABELS = {**{name: c.title for name, c in REGISTRY.items()}, "desired": "desired"}
@@ -191,13 +191,14 @@ def metrics_table(results: list[RunResult]) -> str:
         return ", ".join(f"{v:.3g}" for v in values)
 
     names = [r.name for r in results]
-    rows = [
-        ("RMS joint error [rad]", "rms_error_joint"),
-        ("max joint error [rad]", "max_error_joint"),
-        ("RMS Cartesian error X, Y, Z [m]", "rms_error_cartesian"),
-        ("torque total variation [N m/s]", "torque_tv_per_s"),
-        ("RMS estimation error [rad/s^2]", "rms_estimation_error"),
-    ]
+    keys = (
+        "rms_error_joint",
+        "max_error_joint",
+        "rms_error_cartesian",
+        "torque_tv_per_s",
+        "rms_estimation_error",
+    )
+    rows = [(METRICS[key].title, key) for key in keys]
     t_from = results[0].metrics.get("metrics_from_s", 2.0) if results else 2.0
     lines = [f"| metric (t >= {t_from:g} s) | " + " | ".join(LABELS[n] for n in names) + " |"]
     lines.append("|---" * (len(names) + 1) + "|")

@@ -5,7 +5,7 @@ Arrays are (N, n): one row per control step, one column per joint or Cartesian a
 
 from __future__ import annotations
 
-from typing import TypedDict
+from typing import NamedTuple, TypedDict
 
 import numpy as np
 
@@ -17,6 +17,39 @@ REACH_THRESHOLD = 0.03
 """|s| below which a joint counts as on the sliding surface [rad/s]: above the conventional SMC's
 discrete chattering band at dt = 1 ms (|s| up to (delta + rho) dt, 0.015-0.023 rad/s measured) and
 3 % of the letter's initial |s| (about 1 rad/s)."""
+
+
+class MetricInfo(NamedTuple):
+    """How a metric is named and shown everywhere (the CLI's table, metrics.md, the sweep's axes,
+    the landscape's menu, the dashboard's live metrics)."""
+
+    name: str
+    """Its key in metrics.json and its column stem in sweep.csv."""
+    label: str
+    """In words: "RMS joint error"."""
+    unit: str
+    """Its unit: "rad"."""
+
+    @property
+    def title(self) -> str:
+        """Its words and unit: "RMS joint error [rad]"."""
+        return f"{self.label} [{self.unit}]"
+
+
+METRICS: dict[str, MetricInfo] = {
+    m.name: m
+    for m in (
+        MetricInfo("rms_error_joint", "RMS joint error", "rad"),
+        MetricInfo("max_error_joint", "max joint error", "rad"),
+        MetricInfo("rms_error_cartesian", "RMS path error x, y, z", "m"),
+        MetricInfo("torque_tv_per_s", "torque variation", "N m/s"),
+        MetricInfo("rms_estimation_error", "observer RMS δ − δ̂", "rad/s²"),
+        MetricInfo("switch_rate", "switching, sign changes of s", "1/s"),
+        MetricInfo("max_abs_s", "max |s|", "rad/s"),
+        MetricInfo("reach_time", "reaching time", "s"),
+    )
+}
+"""Every metric's name, words and unit: the one table the faces read."""
 
 
 class Metrics(TypedDict, total=False):
