@@ -85,5 +85,5 @@ def test_every_face_names_a_metric_from_the_one_table():
     from smc_core.metrics import METRICS, Metrics, SlidingMetrics
 
     assert set(Metrics.__annotations__) | set(SlidingMetrics.__annotations__) == set(METRICS)
-    assert METRIC_LABELS == {name: METRICS[name].title for name in METRIC_NAMES}
+    assert {name: METRICS[name].title for name in METRIC_NAMES} == METRIC_LABELS
     assert len({m.title for m in METRICS.values()}) == len(METRICS)

@@ -25,7 +25,7 @@ from .external import kick_torques
 from .metrics import METRICS, STEADY_STATE_FROM
 from .model import RobotModel
 from .reference import Reference
-from .simulation import SimConfig, make_reference, step_params
+from .simulation import TIME_GRID, SimConfig, make_reference, step_params
 
 METRIC_NAMES = (
     "rms_error_joint",
@@ -68,7 +68,7 @@ class BatchSimulation:
         if not configs:
             raise ConfigError("a batch needs at least one variant")
         first = configs[0]
-        shared = ("dt", "duration", "substeps", "task", "posture", "max_speed")
+        shared = (*TIME_GRID, "max_speed")  # (one divergence bound for the whole batch)
         for i, cfg in enumerate(configs):
             for name in shared:
                 if getattr(cfg, name) != getattr(first, name):

@@ -48,6 +48,12 @@ MAX_SUBSTEPS = 10_000_000
 """Longest run, in plant sub-steps (`substeps` per control step)."""
 
 
+TIME_GRID = ("dt", "duration", "substeps", "task", "posture")
+"""The SimConfig fields that fix a run's time grid and its joint reference: they change only with
+a new Simulation (`Simulation.configure` refuses them), the live run restarts when one changes, and
+a batch's variants share them."""
+
+
 @dataclass(frozen=True)
 class SimConfig:
     """Everything a run depends on. Defaults are the letter's (Table 1, section 5, docs/letter.md)."""
@@ -292,7 +298,7 @@ class Simulation:
 
     def configure(self, config: SimConfig) -> None:
         """Take new gains and plant settings between two steps (the time grid must not change)."""
-        fixed = ("controller", "dt", "duration", "substeps", "task", "posture", "initial_offset")
+        fixed = ("controller", *TIME_GRID, "initial_offset")  # (and where the run started from)
         changed = [f for f in fixed if getattr(config, f) != getattr(self.config, f)]
         if changed or config.plant.disturbance != self.config.plant.disturbance:
             raise ConfigError(

@@ -28,7 +28,7 @@ from ..log import RunLog
 from ..metrics import LiveMetrics
 from ..model import RobotModel
 from ..reference import Reference
-from ..simulation import SimConfig, Simulation, Snapshot, make_reference
+from ..simulation import TIME_GRID, SimConfig, Simulation, Snapshot, make_reference
 from .commands import (
     MODES,
     Apply,
@@ -279,7 +279,7 @@ class LiveRun:
             return
         old, new = self._settings, cmd.settings
         self._settings = new
-        grid = ("dt", "duration", "substeps", "task", "posture", "initial_offset")
+        grid = (*TIME_GRID, "initial_offset")  # (a new start is a new run)
         restart = old.mode != new.mode or any(getattr(old.config, f) != getattr(new.config, f) for f in grid)
         if restart or not self._sims:
             self._rebuild()
