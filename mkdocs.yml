@@ -5,6 +5,7 @@ site_dir: site
 strict: true
 exclude_docs: |
   figures/metrics.md
+  bench/*.md
 theme:
   name: material
   features:
