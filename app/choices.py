@@ -12,6 +12,7 @@ from smc_core import (
     REGISTRY,
     Parameter,
 )
+from smc_core.live import MODES as RUNS
 from smc_core.live import Mode
 
 SLIDERS: tuple[Parameter, ...] = tuple(NUMBERS.values())
@@ -22,16 +23,24 @@ TAB_TITLES = {"smc": "Controller", "observer": "Observer", "plant": "Plant"}
 """The tab of each section (one row of tabs with Presets)."""
 _SWITCHING = PARAMETERS["switching"]
 
+
+def _mode_label(mode: str, names: tuple[str, ...]) -> str:
+    labels = [REGISTRY[name].label for name in names]
+    if mode == "compare":
+        return f"Compare {labels[0]} and {labels[1]}"
+    if mode == "all":
+        return "All three" if len(names) == 3 else f"All {len(names)}"
+    return REGISTRY[names[0]].title if len(names) == 1 else " and ".join(labels)
+
+
+_ORDER = ("compare", "all", *(m for m, n in RUNS.items() if len(n) == 2 and m != "compare"))
 MODES: dict[str, Mode] = {
-    "Compare SMC and USOSMO-SMC": "compare",
-    "All three": "all",
-    "USOSMO-SMC and super-twisting": "usosmo_sta",
-    "SMC and super-twisting": "smc_sta",
-    REGISTRY["usosmo"].title: "usosmo",
-    REGISTRY["smc"].title: "smc",
-    REGISTRY["sta"].title: "sta",
+    _mode_label(mode, RUNS[mode]): mode
+    for mode in (*_ORDER, *(m for m, n in RUNS.items() if len(n) == 1))
+    if mode in RUNS
 }
-COMPARE = "Compare SMC and USOSMO-SMC"
+"""The Controller menu: each of the live run's modes (derived from the registry) by its words."""
+COMPARE = _mode_label("compare", RUNS["compare"])
 SWITCHINGS = {label: value for value, label in _SWITCHING.spec.choices}
 """The switching functions of every law, as the menu names them."""
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "as fast as possible": math.inf}

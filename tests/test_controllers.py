@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -185,3 +186,68 @@ def test_each_controller_is_drawn_from_its_registry_entry_alone():
         tree = ast.parse((root / name).read_text())
         named = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and n.value in REGISTRY]
         assert named == [], (name, named)
+
+
+FOURTH_LAW = r'''
+import json, sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+from smc_core import controllers
+from smc_core.controllers import REGISTRY, ControllerInfo, ObserverSMC
+
+
+@dataclass
+class DummySMC(ObserverSMC):
+    """A fourth law: the observer-fed one under another name."""
+
+    name: ClassVar[str] = "dummy"
+
+
+# Its registry entry, as the source would list it (CONTROLLERS is derived from REGISTRY there).
+REGISTRY["dummy"] = ControllerInfo(
+    DummySMC, "DUMMY", "Dummy-SMC", "Dummy SMC", "#9467bd", (1.0, 2.0), "dash-dotted", 2.0
+)
+controllers.CONTROLLERS["dummy"] = DummySMC
+
+from smc_core.cli import main
+
+out = Path(sys.argv[1])
+assert main(["run", "--controller", "smc,dummy", "--duration", "2.5", "--out", str(out / "run")]) == 0
+header = (out / "run" / "dummy.csv").read_text().splitlines()[0].split(",")
+metrics = json.loads((out / "run" / "metrics.json").read_text())
+assert "delta_hat1" in header and len(metrics["dummy"]["rms_error_joint"]) == 3
+assert main(["figures", "--controller", "dummy", "--duration", "2.5", "--out", str(out / "fig")]) == 0
+assert (out / "fig" / "fig2_estimation.png").is_file()  # (Fig. 2: it uses the observer)
+sweep = ["sweep", "--controller", "dummy", "--vary", "rho=0.1:1:2", "--duration", "2.5", "--workers", "1"]
+assert main([*sweep, "--out", str(out / "sweep")]) == 0 and (out / "sweep" / "sweep.csv").is_file()
+
+from smc_core.live import MODES, LiveSettings
+from app.charts import DASH
+from app.choices import MODES as MENU
+from app.scene import SIDES
+
+assert MODES["all"] == ("smc", "usosmo", "sta", "dummy") and LiveSettings(mode="usosmo_dummy")
+assert "Dummy SMC" in MENU and "SMC and Dummy-SMC" in MENU
+assert DASH["dummy"] == [1.0, 2.0] and SIDES["dummy"] == 2.0
+print("ok")
+'''
+
+
+def test_a_fourth_law_is_its_law_and_its_registry_entry(tmp_path):
+    """Registering a fourth law (a subclass and one REGISTRY entry, before the rest is imported) is
+    all it takes: smc-sim run writes its CSV and metrics, figures draws it, a sweep varies it, and
+    the dashboard's modes, Controller menu, line style and scene place include it."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run(
+        [sys.executable, "-c", FOURTH_LAW, str(tmp_path)],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr[-2000:]

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -38,7 +38,8 @@ from .plant import PlantSettings
 from .reference import Reference
 from .trajectory import CartesianTask, JointTask
 
-ControllerName = Literal["smc", "usosmo", "sta"]
+ControllerName = str
+"""A key of `controllers.REGISTRY` (SimConfig checks it): "smc", "usosmo", "sta"."""
 
 MAX_STEPS = 2_000_000
 """Longest run, in control steps (2000 s at 1 ms, 200 s at 0.1 ms). A run holds about 1.5 kB per

@@ -71,10 +71,10 @@ DROPDOWNS = {
     "Controller": [
         "Compare SMC and USOSMO-SMC",
         "All three",
-        "USOSMO-SMC and super-twisting",
-        "SMC and super-twisting",
-        "USOSMO-SMC (eq. 9)",
+        "SMC and STA-SMC",
+        "USOSMO-SMC and STA-SMC",
         "SMC (eq. 12)",
+        "USOSMO-SMC (eq. 9)",
         "Super-twisting SMC",
     ],
     "Speed": ["0.25×", "0.5×", "1×", "2×", "as fast as possible"],

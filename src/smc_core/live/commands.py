@@ -3,9 +3,10 @@ the simulation thread between two control steps, in the order submitted)."""
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
-from typing import Literal
 
+from ..controllers import REGISTRY
 from ..errors import ConfigError
 from ..log import RunLog
 from ..model import RobotModel
@@ -19,17 +20,23 @@ A live run keeps every step (about 1.5 kB each, per controller, and as much agai
 so a settings file, a recording or a private run longer than this is refused (a 2000 s file had
 taken a server from 0.4 to 2.5 GB)."""
 
-Mode = Literal["compare", "smc", "usosmo", "sta", "usosmo_sta", "smc_sta", "all"]
-MODES: dict[str, tuple[ControllerName, ...]] = {
-    "compare": ("smc", "usosmo"),
-    "smc": ("smc",),
-    "usosmo": ("usosmo",),
-    "sta": ("sta",),
-    "usosmo_sta": ("usosmo", "sta"),
-    "smc_sta": ("smc", "sta"),
-    "all": ("smc", "usosmo", "sta"),
-}
-"""Which controllers run in each mode."""
+Mode = str
+"""A key of MODES."""
+
+
+def _modes() -> dict[str, tuple[ControllerName, ...]]:
+    names = tuple(REGISTRY)
+    modes = {"compare": names[:2]}
+    modes.update({name: (name,) for name in names})
+    modes.update({f"{a}_{b}": (a, b) for a, b in itertools.combinations(names, 2) if (a, b) != names[:2]})
+    if len(names) > 2:
+        modes["all"] = names
+    return modes
+
+
+MODES: dict[str, tuple[ControllerName, ...]] = _modes()
+"""Which controllers run in each mode, from the registry: "compare" the first two registered (the
+letter's pair), each alone, every other pair ("usosmo_sta") and "all" of them."""
 
 
 @dataclass(frozen=True)
