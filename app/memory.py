@@ -4,7 +4,7 @@ glibc gives each thread that allocates its own malloc arena (up to 8 per core) a
 fragmented arena's memory back. The dashboard's threads (viser's pool, each view's render thread,
 the run's, the downloads') made the server's RSS creep from about 765 to 860 MB over ten minutes
 of Record, Open recording, Export PNG, robot switches and pages joining and leaving
-(`bench/bench_soak.py`); with two arenas the same session stays at 580-630 MB, flat. `python -m app`
+(`bench/bench_soak.py`); with two arenas it stays at 570-660 MB for 25 minutes, flat. `python -m app`
 sets that before its first thread (as `MALLOC_ARENA_MAX=2` would); elsewhere it does nothing.
 """
 
