@@ -27,9 +27,12 @@ import time
 
 import numpy as np
 import pinocchio as pin
+from report import Report, markdown_option  # (bench/report.py)
 
 from smc_core import RobotModel, SimConfig, Simulation, make_reference
 from smc_core.controllers import switching_gain
+
+out = Report()
 
 
 def straightforward_run(model: RobotModel, cfg: SimConfig, ref) -> np.ndarray:
@@ -87,9 +90,10 @@ def main() -> None:
         metavar="SRC",
         help="time smc-sim run from this src/ too (repeatable)",
     )
+    markdown_option(ap)
     args = ap.parse_args()
     model = RobotModel()
-    print(
+    out(
         f"# smc_core benchmark ({platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}, pinocchio {pin.__version__}, numpy {np.__version__})\n"
     )
@@ -99,7 +103,7 @@ def main() -> None:
         start = time.perf_counter()
         ref = make_reference(model, base)
         ik_s = time.perf_counter() - start
-        print(
+        out(
             f"reference (IK) for 20 s at dt = {dt * 1e3:g} ms: {ik_s:.2f} s, "
             f"{ik_s / base.steps * 1e6:.1f} us/sample"
         )
@@ -112,18 +116,19 @@ def main() -> None:
                 gap = np.abs(qs - log.array("q")).max()
                 assert gap < 1e-8, f"the two loops disagree by {gap:.2e} rad"
                 rows.append((name, dt, "straightforward (crba + solve)", cfg.steps, plain))
-    print("\n| controller | dt | loop | steps | wall [s] | us/step | real-time factor |")
-    print("|---|---|---|---|---|---|---|")
+    out("\n| controller | dt | loop | steps | wall [s] | us/step | real-time factor |")
+    out("|---|---|---|---|---|---|---|")
     for name, dt, loop, steps, wall in rows:
-        print(
+        out(
             f"| {name} | {dt * 1e3:g} ms | {loop} | {steps} | {wall:.3f} | {wall / steps * 1e6:.1f} "
             f"| {20.0 / wall:.1f}x |"
         )
     by = {(n, d, lp): w for n, d, lp, _, w in rows}
     for name in ("smc", "usosmo"):
         ratio = by[(name, 1e-3, "straightforward (crba + solve)")] / by[(name, 1e-3, "smc_core.Simulation")]
-        print(f"\n{name}: smc_core is {ratio:.1f}x faster than the straightforward loop at dt = 1 ms")
+        out(f"\n{name}: smc_core is {ratio:.1f}x faster than the straightforward loop at dt = 1 ms")
     whole_process(max(args.repeat, 5), args.baseline)
+    out.save(args.markdown)
 
 
 def _time_run(pythonpath: str | None, out: str) -> float:
@@ -150,14 +155,14 @@ def whole_process(repeat: int, baselines: list[str]) -> None:
             ours.append(_time_run(None, f"{tmp}/ours"))
             for i, b in enumerate(baselines):
                 theirs[b].append(_time_run(b, f"{tmp}/theirs{i}"))
-    print("\n| `smc-sim run` (20 s, both controllers, whole process) | median [s] | min [s] |")
-    print("|---|---|---|")
-    print(f"| this tree | {statistics.median(ours):.2f} | {min(ours):.2f} |")
+    out("\n| `smc-sim run` (20 s, both controllers, whole process) | median [s] | min [s] |")
+    out("|---|---|---|")
+    out(f"| this tree | {statistics.median(ours):.2f} | {min(ours):.2f} |")
     for b, times in theirs.items():
-        print(f"| {b} | {statistics.median(times):.2f} | {min(times):.2f} |")
+        out(f"| {b} | {statistics.median(times):.2f} | {min(times):.2f} |")
     for b, times in theirs.items():
         ratio = statistics.median(times) / statistics.median(ours)
-        print(f"this tree is {ratio:.2f}x quicker than {b} (medians)")
+        out(f"this tree is {ratio:.2f}x quicker than {b} (medians)")
 
 
 if __name__ == "__main__":

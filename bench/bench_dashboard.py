@@ -23,6 +23,10 @@ import resource
 import statistics
 import time
 
+from report import Report, markdown_option  # (bench/report.py)
+
+out = Report()
+
 RECV_TIMEOUT = 10.0
 
 
@@ -229,6 +233,7 @@ def main() -> None:
         action="store_true",
         help="serve --sandbox: every client gets a private run (the real-time factor is the slowest run's)",
     )
+    markdown_option(ap)
     args = ap.parse_args()
 
     from smc_lab.dashboard import Dashboard
@@ -255,28 +260,25 @@ def main() -> None:
             if args.classroom
             else "one shared run"
         )
-        print(
-            f"# Dashboard load (default run, compare mode, 1x, {what}; server = this process, all threads)\n"
-        )
-        print(
-            "| clients | runs | server CPU [% of one core] | real-time factor (slowest) | KiB/s per client |"
-        )
-        print("|---|---|---|---|---|")
+        out(f"# Dashboard load (default run, compare mode, 1x, {what}; server = this process, all threads)\n")
+        out("| clients | runs | server CPU [% of one core] | real-time factor (slowest) | KiB/s per client |")
+        out("|---|---|---|---|---|")
         for r in rows:
             per = statistics.mean(r["bytes_per_s"]) / 1024
-            print(f"| {r['clients']} | {r['runs']} | {100 * r['cpu']:.1f} | {r['rtf']:.3f} | {per:.0f} |")
+            out(f"| {r['clients']} | {r['runs']} | {100 * r['cpu']:.1f} | {r['rtf']:.3f} | {per:.0f} |")
         lat = rows[0].get("latency_s")
         if lat:
-            print(
+            out(
                 f"\nslider -> plots latency at the client over {len(lat)} moves: median "
                 f"{1e3 * statistics.median(lat):.0f} ms, max {1e3 * max(lat):.0f} ms"
             )
         seen = [] if args.no_browser or args.sandbox or args.classroom else browser_latency(dash)
         if seen:
-            print(
+            out(
                 f"slider -> redrawn plot in headless Chromium over {len(seen)} moves (Enter to uPlot draw): "
                 f"median {1e3 * statistics.median(seen):.0f} ms, max {1e3 * max(seen):.0f} ms"
             )
+        out.save(args.markdown)
     finally:
         dash.close()
 

@@ -15,12 +15,15 @@ import argparse
 import time
 
 import numpy as np
-from smc_lab.plots import _data
+from report import Report, markdown_option  # (bench/report.py)
+from smc_lab.charts import _data
 from smc_lab.zoom import DETAIL_POINTS
 
 from smc_core import RobotModel, SimConfig
 from smc_core.live.windows import detail_window
 from smc_core.simulation import Simulation
+
+out = Report()
 
 PLOT_HZ = 6.0
 
@@ -28,6 +31,7 @@ PLOT_HZ = 6.0
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=50)
+    markdown_option(ap)
     args = ap.parse_args()
     model = RobotModel()
     logs = []
@@ -35,8 +39,8 @@ def main() -> None:
         sim = Simulation(SimConfig(duration=6.0, dt=1e-3, controller=name), model)
         sim.advance(6000)
         logs.append(sim.log)
-    print("| zoomed range | rows per controller | CPU per redraw [ms] | bytes per redraw | KiB/s at 6 Hz |")
-    print("|---|---|---|---|---|")
+    out("| zoomed range | rows per controller | CPU per redraw [ms] | bytes per redraw | KiB/s at 6 Hz |")
+    out("|---|---|---|---|---|")
     for span in (0.02, 0.2, 2.0, 5.0):
         t0, t1 = 5.9 - span, 5.9
         start = time.perf_counter()
@@ -52,7 +56,8 @@ def main() -> None:
         cpu = (time.perf_counter() - start) / args.repeat
         size = sum(np.asarray(x).nbytes for x in data)
         rows = len(windows[0]["t"])
-        print(f"| {span:g} s | {rows} | {cpu * 1e3:.2f} | {size:,} | {size * PLOT_HZ / 1024:.0f} |")
+        out(f"| {span:g} s | {rows} | {cpu * 1e3:.2f} | {size:,} | {size * PLOT_HZ / 1024:.0f} |")
+    out.save(args.markdown)
 
 
 if __name__ == "__main__":
