@@ -40,7 +40,8 @@ from .notices import Notices
 from .panels import equations_markdown, metrics_markdown, status_markdown
 from .persist import LastSettings
 from .phase import PhasePlane
-from .plots import CHARTS, Plots, PlotView
+from .plot_options import PlotOptions
+from .plots import Plots, PlotView
 from .recordings import Recordings
 from .scene import Drawing, Scene, load_urdf
 from .settings_io import SettingsFiles
@@ -125,26 +126,12 @@ class View:
         with self.plots_tab:
             options = gui.add_folder("Plot options", expand_by_default=False)
         self.controls = Controls(server, live, base, plot_container=options)
-        with options:
-            self.joint = gui.add_dropdown(
-                "Joints", ("all",), initial_value="all", hint="which joints the plots show"
-            )
-            self.hold = gui.add_checkbox(
-                "Hold y scales", False, hint="keep the δ and τ plots' ranges (a spike does not rescale them)"
-            )
-            shown = PRESENTER_CHARTS if presenter else PlotView().charts
-            self.chart_boxes = {
-                key: gui.add_checkbox(f"Chart: {words}", key in shown, hint="show this chart in the panel")
-                for key, words in CHARTS.items()
-            }
+        shown = PRESENTER_CHARTS if presenter else PlotView().charts
         self.plots = Plots(server, self.plots_tab, PlotView(presenter=presenter, charts=shown))
         self.plots.width = PLOT_PANEL_WIDTH[presenter]
+        self.options = PlotOptions(server, options, self.plots, shown)
+        self.options.robot_changed(model)
         self.zooms = Zooms(server, live, self.guard.open_inputs, lambda: self.plots.view)
-        self._joint_options(model)
-        self.joint.on_update(lambda _: self.plots.set_view(joint=self._joint_index()))
-        self.hold.on_update(lambda _: self.plots.set_view(hold=bool(self.hold.value)))
-        for box in self.chart_boxes.values():
-            box.on_update(lambda _: self.plots.set_view(charts=self.shown_charts()))
         self.presenter.on_update(lambda _: self._set_presenter(bool(self.presenter.value)))
         self.phase = PhasePlane(server, phase_tab, presenter)
         self.phase.set_joints(model.n)
@@ -228,10 +215,9 @@ class View:
             self.landscape.model = self._model
             self.live.submit(ChangeRobot(model, self.controls.use_robot(base)))
             self.robot.value = name  # (its callback finds the arm in place)
-            self._joint_options(model)
+            self.options.robot_changed(model)
             self.instruments.set_joints(model.n)
             self.phase.set_joints(model.n)
-            self.hold.value = False  # a range held for the old arm means nothing for this one
             self._frame_camera(base)
             if self._follows and self._around.arm_changed is not None:
                 self._around.arm_changed(self, spec, model)  # the other presenter pages: this arm too
@@ -260,37 +246,13 @@ class View:
     def show_plot_view(self, view: dict[str, Any]) -> None:
         """Show a lesson step's view: `joint` (0: all), `hold`, `charts`, `phase_joint`,
         `phase_scale`, and `tab` (opened on every page); joints beyond the arm's are left as they are."""
-        if "joint" in view and view["joint"] < len(self.joint.options):
-            self.joint.value = self.joint.options[view["joint"]]
+        self.options.show(view)
         if "phase_joint" in view and str(view["phase_joint"]) in self.phase.joint.options:
             self.phase.joint.value = str(view["phase_joint"])
         if "phase_scale" in view:
             self.phase.scale.value = view["phase_scale"]
-        if "hold" in view:
-            self.hold.value = bool(view["hold"])
-        if "charts" in view:
-            self.show_charts(view["charts"])
         if "tab" in view:
             self.plots.page.open_tab(view["tab"])
-
-    def _joint_options(self, model: RobotModel) -> None:
-        """The joint choices of this arm ("all", then "1 shoulder", ...)."""
-        options = ("all", *(f"{j + 1} {name}" for j, name in enumerate(model.joint_names)))
-        self.joint.options = options
-        self.joint.value = "all"
-
-    def shown_charts(self) -> tuple[str, ...]:
-        """The charts ticked in Plot options, in the panel's order."""
-        return tuple(key for key, box in self.chart_boxes.items() if box.value)
-
-    def show_charts(self, keys) -> None:
-        """Tick exactly these charts (a lesson step's view)."""
-        for key, box in self.chart_boxes.items():
-            box.value = key in keys
-
-    def _joint_index(self) -> int | None:
-        value = self.joint.value
-        return None if value == "all" else int(value.split()[0]) - 1
 
     def _set_presenter(self, on: bool) -> None:
         """Presenter view on every page: a wider plot panel, larger type, taller charts."""
@@ -298,7 +260,7 @@ class View:
         self.plots.width = PLOT_PANEL_WIDTH[on]
         self.plots.set_view(presenter=on)
         # The two charts that carry the comparison, large; Plot options give back the others.
-        self.show_charts(PRESENTER_CHARTS if on else PlotView().charts)
+        self.options.show_charts(PRESENTER_CHARTS if on else PlotView().charts)
         self.phase.presenter = on
         self.phase.stale = True
         self._frame_camera(self.controls.applied.config)

@@ -79,7 +79,7 @@ def main() -> None:
     if args.controllers is not None:
         dash.view.controls.mode.value = args.controllers
     if args.joint is not None:
-        dash.view.joint.value = dash.view.joint.options[args.joint]
+        dash.view.options.joint.value = dash.view.options.joint.options[args.joint]
     if args.phase_scale is not None:
         dash.view.phase.scale.value = args.phase_scale
     try:

@@ -50,14 +50,17 @@ def test_every_step_of_every_lesson_applies_as_written(dash):
             assert dash.view.robot.value == (step.robot or dash.view.robot.value)
             view = step.view
             if "joint" in view:
-                assert dash.view.joint.value == dash.view.joint.options[view["joint"]], (lesson.title, i)
+                assert dash.view.options.joint.value == dash.view.options.joint.options[view["joint"]], (
+                    lesson.title,
+                    i,
+                )
             if "phase_scale" in view:
                 assert dash.view.phase.scale.value == view["phase_scale"], (lesson.title, i)
             if "hold" in view:
-                assert dash.view.hold.value == view["hold"], (lesson.title, i)
+                assert dash.view.options.hold.value == view["hold"], (lesson.title, i)
             if "charts" in view:
-                assert dash.view.shown_charts() == tuple(
-                    k for k in dash.view.chart_boxes if k in view["charts"]
+                assert dash.view.options.shown_charts() == tuple(
+                    k for k in dash.view.options.chart_boxes if k in view["charts"]
                 )
     dash.view.robot.value = "arm3"
 

@@ -344,8 +344,8 @@ def restore(ui) -> Iterator[Ui]:
     from smc_core.live import Play, Reset
 
     controls = ui.dash.view.controls
-    ui.dash.view.joint.value = "all"
-    ui.dash.view.hold.value = False
+    ui.dash.view.options.joint.value = "all"
+    ui.dash.view.options.hold.value = False
     ui.dash.view.presenter.value = False
     controls.step_size.value = "1 control step"
     controls.dt.value = "1 ms"

@@ -365,7 +365,7 @@ def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
         timeout=30.0,
     )
     assert series == 12  # delta and delta_hat for each of the 6 joints (each with its band)
-    assert ui.dash.view.joint.options[-1] == "6 wrist_3_joint"
+    assert ui.dash.view.options.joint.options[-1] == "6 wrist_3_joint"
     ui.select_option("Robot", "arm3")
     ui.wait_snapshot(lambda s: len(s.joint_names) == 3 and s.status == "running", 60.0, "back to arm3")
     ui.wait_js(
@@ -523,7 +523,9 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
     from smc_core.live import Pause
 
     ui = restore
-    ui.dash.view.joint.value = ui.dash.view.joint.options[3]  # one joint: the legend has room for values
+    ui.dash.view.options.joint.value = ui.dash.view.options.joint.options[
+        3
+    ]  # one joint: the legend has room for values
     ui.wait_snapshot(lambda s: s.status == "running" and s.t > 1.5, timeout=30.0, what="1.5 s of run")
     ui.dash.live.submit(Pause())
     ui.wait_snapshot(lambda s: s.status == "paused", timeout=10.0, what="paused")
@@ -634,7 +636,7 @@ def test_one_joint_held_scales_and_presenter_view(restore):
     scales freezes the torque axis while its data move; presenter view enlarges the type (≥ 18 px)
     and the plot panel, and shows the torques and tracking errors."""
     ui = restore
-    ui.dash.view.joint.value = "2 joint2"
+    ui.dash.view.options.joint.value = "2 joint2"
     labels = ui.wait_js(
         """(H) => { const e = H.chart("Torques"); const l = e && H.lines(e).map((s) => s.label);
                     return l && l.length === 2 && l; }""",
@@ -645,7 +647,7 @@ def test_one_joint_held_scales_and_presenter_view(restore):
     assert ui.js(
         "(H) => H.chart('Torques').chart.root.querySelector('.u-legend').classList.contains('u-live')"
     )
-    ui.dash.view.hold.value = True
+    ui.dash.view.options.hold.value = True
     wait_for(lambda: ui.dash.view.plots._held is not None, 10.0)
     held = list(ui.dash.view.plots._held[1])  # the torque range when Hold was set
     ui.wait_js(

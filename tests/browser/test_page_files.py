@@ -81,9 +81,9 @@ def test_a_lesson_runs_its_steps_as_written(ui):
     assert ui.wait_js("(H) => document.body.innerText.includes('step 3 of 4')")
     ui.wait_js(active, "Live plots", timeout=10.0)
     assert (
-        ui.dash.view.joint.value == ui.dash.view.joint.options[2]
+        ui.dash.view.options.joint.value == ui.dash.view.options.joint.options[2]
     )  # the step shows joint 2, where it happens
-    ui.dash.view.joint.value = "all"
+    ui.dash.view.options.joint.value = "all"
     ui.select_tab("Controller")
 
 
