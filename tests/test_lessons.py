@@ -50,10 +50,8 @@ def test_every_step_of_every_lesson_applies_as_written(dash):
             assert dash.view.robot.value == (step.robot or dash.view.robot.value)
             view = step.view
             if "joint" in view:
-                assert dash.view.options.joint.value == dash.view.options.joint.options[view["joint"]], (
-                    lesson.title,
-                    i,
-                )
+                joint = dash.view.options.joint
+                assert joint.value == joint.options[view["joint"]], (lesson.title, i)
             if "phase_scale" in view:
                 assert dash.view.phase.scale.value == view["phase_scale"], (lesson.title, i)
             if "hold" in view:

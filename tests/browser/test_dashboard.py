@@ -523,9 +523,8 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
     from smc_core.live import Pause
 
     ui = restore
-    ui.dash.view.options.joint.value = ui.dash.view.options.joint.options[
-        3
-    ]  # one joint: the legend has room for values
+    joint = ui.dash.view.options.joint
+    joint.value = joint.options[3]  # one joint: the legend has room for values
     ui.wait_snapshot(lambda s: s.status == "running" and s.t > 1.5, timeout=30.0, what="1.5 s of run")
     ui.dash.live.submit(Pause())
     ui.wait_snapshot(lambda s: s.status == "paused", timeout=10.0, what="paused")
