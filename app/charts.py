@@ -135,6 +135,25 @@ Signal = tuple[Any, Any, Any]
 """One signal of a chart over the window's buckets: (mean, minimum, maximum)."""
 
 
+def joint_signals(
+    window: dict[str, np.ndarray] | None, key: str, joints: list[int], m: int, log10=None
+) -> list[Signal]:
+    """The signal `key` of each joint in `joints`: (mean, lo, hi) over the window's last `m`
+    buckets, as log10 on `log10`'s decades if given; zeros where there is no window (a pinned run
+    of a controller that is not running)."""
+    out = []
+    for j in joints:
+        if window is None:
+            zero = np.zeros(m)
+            out.append((zero, zero, zero))
+            continue
+        columns = (window[key][-m:, j], window[f"{key}_lo"][-m:, j], window[f"{key}_hi"][-m:, j])
+        if log10:
+            columns = tuple(log10_clipped(c, log10) for c in columns)  # type: ignore[assignment]
+        out.append(columns)
+    return out
+
+
 class _Chart:
     """The series of one chart: for each signal its line and its band (two series, min and max, with
     uPlot's band fill between them; at full rate both are the line, and the band has no width). Every

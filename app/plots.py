@@ -39,8 +39,8 @@ from .charts import (
     _Layout,
     _padded,
     _styles,
+    joint_signals,
     legend_width,
-    log10_clipped,
     log_axis,
     style_html,
 )
@@ -266,22 +266,7 @@ class Plots:
         t = obs.window["t"][-m:]
 
         def part(window: dict[str, np.ndarray] | None, key: str, log10=None) -> list[Signal]:
-            """The signal `key` of each shown joint: (mean, lo, hi) over the last m buckets."""
-            out = []
-            for j in joints:
-                if window is None:
-                    zero = np.zeros(m)
-                    out.append((zero, zero, zero))
-                    continue
-                columns = (window[key][-m:, j], window[f"{key}_lo"][-m:, j], window[f"{key}_hi"][-m:, j])
-                if log10:
-                    columns = (
-                        log10_clipped(columns[0], log10),
-                        log10_clipped(columns[1], log10),
-                        log10_clipped(columns[2], log10),
-                    )
-                out.append(columns)
-            return out
+            return joint_signals(window, key, joints, m, log10)
 
         delta, estimate, tau, err, sliding, external = [], [], [], [], [], []
         w = obs.window

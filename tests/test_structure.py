@@ -12,7 +12,7 @@ MAX_MODULE_LINES = 400
 MAX_CLASS_LINES = 250
 LARGE_MODULES = {"controls.py"}
 """The modules still over MAX_MODULE_LINES (the next structural step splits them): none may join."""
-LARGE_CLASSES = {"Controls", "MessageGuard", "View", "Plots"}  # (376, 330, 270, 258 lines)
+LARGE_CLASSES = {"Controls", "MessageGuard", "View"}  # (376, 330, 270 lines)
 """The classes still over MAX_CLASS_LINES: none may join."""
 
 
