@@ -22,6 +22,7 @@ import time
 import traceback
 from pathlib import Path
 
+from report import print_and_write
 from smc_lab.bundle import bundle
 from smc_lab.dashboard import Dashboard
 from smc_lab.recordings import Recordings
@@ -119,10 +120,7 @@ def main() -> None:
             print(out[-1], flush=True)
     finally:
         dash.close()
-    print("\n".join(out))
-    if args.markdown is not None:
-        args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text("\n".join(out) + "\n")
+    print_and_write(out, args.markdown)
 
 
 if __name__ == "__main__":

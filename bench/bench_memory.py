@@ -20,6 +20,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_soak import ROOT, Page, _free_port, _proc
+from report import print_and_write
 
 from smc_core import robots
 
@@ -49,15 +50,7 @@ def main() -> None:
         return _proc(server.pid)[0]
 
     try:
-        deadline = time.monotonic() + 60.0
-        while True:
-            try:
-                page = Page(url)
-                break
-            except OSError:
-                if time.monotonic() > deadline:
-                    raise
-                time.sleep(0.5)
+        page = Page.connect(url)
         page.wait_for(lambda: "Robot" in page.widgets)
         rows.append(("one page, the default arm", settle([page])))
         arms = [name for name in robots.ROBOTS if name != "arm3"]
@@ -80,10 +73,7 @@ def main() -> None:
     for label, rss in rows:
         out.append(f"| {label} | {rss} | {rss - last:+d} |")
         last = rss
-    print("\n".join(out))
-    if args.markdown is not None:
-        args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text("\n".join(out) + "\n")
+    print_and_write(out, args.markdown)
 
 
 if __name__ == "__main__":

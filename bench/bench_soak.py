@@ -29,6 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
+from report import print_and_write  # noqa: E402
 from viser import _messages  # noqa: E402
 from wsclient import WsClient  # noqa: E402
 
@@ -59,6 +60,18 @@ class Page:
         self.widgets: dict[str, str] = {}  # label -> uuid (the latest widget of that label)
         self.downloads: dict[str, dict] = {}  # transfer uuid -> {name, parts, count}
         self.files: dict[str, bytes] = {}  # finished downloads by file name
+
+    @classmethod
+    def connect(cls, url: str, timeout: float = 60.0) -> Page:
+        """A page, once the server (just started) takes connections."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                return cls(url)
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
 
     def pump(self) -> None:
         """Read what arrived (and drop the raw frames: this script must not grow either)."""
@@ -133,15 +146,7 @@ def main() -> None:
     samples: list[tuple[float, int, int, int]] = []
     errors = cycles = 0
     try:
-        deadline = time.monotonic() + 60.0
-        while True:
-            try:
-                page = Page(url)
-                break
-            except OSError:
-                if time.monotonic() > deadline:
-                    raise
-                time.sleep(0.5)
+        page = Page.connect(url)
         page.wait_for(lambda: "Record" in page.widgets and "Open recording" in page.widgets)
         time.sleep(5.0)  # (a run to record)
         arms = list(robots.ROBOTS)
@@ -211,10 +216,7 @@ def main() -> None:
         ]
     else:
         out += ["", "Too short for a verdict."]
-    print("\n".join(out))
-    if args.markdown is not None:
-        args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text("\n".join(out) + "\n")
+    print_and_write(out, args.markdown)
 
 
 if __name__ == "__main__":

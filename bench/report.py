@@ -36,6 +36,13 @@ class Report:
         path.write_text("\n".join(lines).strip() + "\n")
 
 
+def print_and_write(lines: list[str], path: Path | None) -> None:
+    """Print a finished report, and write it to `path` as well (nothing more without one)."""
+    report = Report()
+    report("\n".join(lines))
+    report.save(path)
+
+
 def markdown_option(parser: argparse.ArgumentParser) -> None:
     """The `--markdown FILE` option."""
     parser.add_argument(
