@@ -16,7 +16,6 @@ import viser
 
 from smc_core.live import Kick, LiveRun, LiveSnapshot, Pause, Pin, Pull, Resume, Seek, Unpin
 
-from .choices import STEPS
 from .controls import Controls
 from .scene import Scene
 
@@ -145,7 +144,7 @@ class Instruments:
             return
         if snap.playing:
             self._live.submit(Pause())
-        seconds = STEPS[self._controls.step_size.value]
+        seconds = self._controls.run.step_seconds()
         step = snap.settings.config.dt if seconds is None else seconds
         if choice == "◀ Back":
             self._live.submit(Seek(max(0.0, snap.t - step)))

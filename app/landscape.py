@@ -254,7 +254,8 @@ class Landscape:
         point = self._points.get(self.point.value)
         if point is None:
             return
-        for name, value in point.items():
+        values = self._controls.values()
+        for name, value in point.items():  # (within the sliders' ranges, which show it)
             spec = CHOICES[name].spec
-            handle = self._controls.sliders[name]
-            handle.value = float(min(max(value, spec.lo), spec.hi))
+            values[name] = float(min(max(value, spec.lo), spec.hi))
+        self._controls.load(values)  # one submission of both gains, as a preset's

@@ -26,10 +26,11 @@ claims under the text with their measured values; tests/test_lesson_claims.py ru
 every shipped lesson headless and fails, naming the lesson, the step and the value, on a claim
 that its run does not bear out.
 
-`settings` takes the keys of a preset (app/controls.py): every setting's name ("beta", "pi2",
-"disturbance_scale", ...), "mode" (compare, all, smc, usosmo, sta, usosmo_sta, smc_sta),
-"switching" (sign, tanh, fraction), "friction" (true or false), and the menus' labels for "dt"
-("1 ms"), "task", "speed" and "window". Starting a lesson puts the letter's settings back first;
+`settings` takes the keys of a preset (app/choices.py), each with a value, never a menu's words:
+every gain's name ("beta", "pi2", "disturbance_scale", ...), "switching" (sign, tanh, fraction),
+and the run's own settings, declared in `smc_core.run_settings` with the values each takes:
+"mode" ("compare", "smc", ...), "dt" [s] (0.001), "task" ("cartesian" or "joint"), "speed",
+"window" [s], "loop" and "friction" (true or false). Starting a lesson puts the letter's settings back first;
 each step then changes only what it names. A file that does not parse, or names an unknown key, is
 listed in the tab with the reason; the other lessons load.
 """
@@ -48,11 +49,12 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
 from smc_core import NUMBERS, ConfigError, SmcError, robots
-from smc_core.live import MODES, LiveSnapshot, Play, Reset, Unpin
+from smc_core.live import LiveSnapshot, Play, Reset, Unpin
+from smc_core.run_settings import RUN_SETTINGS, SHOWN
 from smc_core.user_files import read_text
 
 from .charts import CHARTS, PlotView
-from .choices import DTS, PRESETS, SPEEDS, SWITCHINGS, TASKS, WINDOWS
+from .choices import PRESETS, SWITCHINGS
 from .claims import PLACEHOLDER, Claim, ClaimError, fill, measure, placeholders
 
 if TYPE_CHECKING:
@@ -74,14 +76,6 @@ TABS = ("Live plots", "Phase plane", "Landscape")
 DEFAULT_SCALE = "symlog, 1 µrad to 0.3 rad"
 """The phase plane's scale when a step names none (its menu's first entry)."""
 """The plot panel's tabs, which a step's view may open."""
-CHOICES: dict[str, Any] = {
-    "mode": set(MODES),
-    "switching": set(SWITCHINGS.values()),
-    "dt": set(DTS),
-    "task": set(TASKS),
-    "speed": set(SPEEDS),
-    "window": set(WINDOWS),
-}
 
 
 class LessonError(ValueError):
@@ -156,12 +150,14 @@ def _step(path: Path, i: int, data: Any) -> Step:
         if key in NUMBERS:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise LessonError(f"{where}: {key} must be a number")
-        elif key in CHOICES:
-            if value not in CHOICES[key]:
-                raise LessonError(f"{where}: {key} must be one of {', '.join(sorted(CHOICES[key]))}")
-        elif key in ("friction", "loop"):
-            if not isinstance(value, bool):
-                raise LessonError(f"{where}: {key} must be true or false")
+        elif key == "switching":
+            if value not in SWITCHINGS.values():
+                raise LessonError(f"{where}: switching must be one of {', '.join(SWITCHINGS.values())}")
+        elif key in SHOWN:
+            try:
+                settings[key] = RUN_SETTINGS[key].check(value)  # (a value, not a menu's words)
+            except ConfigError as exc:
+                raise LessonError(f"{where}: {exc}") from None
         else:
             raise LessonError(f"{where}: unknown setting {key!r}")
     run_until = data.get("run_until")
@@ -310,7 +306,6 @@ class Lessons:
         values = PRESETS["Letter, Table 1"]() if robot == "arm3" else dash.controls.values()
         for step in lesson.steps[: index + 1]:
             values.update(step.settings)
-        values["speed"] = values.get("speed", "1×")
         ok = dash.controls.load(values)
         step = lesson.steps[index]
         if step.run_until is not None:

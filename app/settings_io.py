@@ -17,9 +17,8 @@ import viser
 
 from smc_core import ConfigError, SmcError, robots
 from smc_core.live import MODES, LiveSettings
+from smc_core.run_settings import RUN_SETTINGS
 from smc_core.settings_file import RobotChoice, Settings, dumps, loads
-
-from .choices import DTS
 
 if TYPE_CHECKING:
     from .parts import ViewApi
@@ -43,10 +42,11 @@ def live_settings(settings: Settings) -> LiveSettings:
     mode = mode_for(settings.controllers)
     config = settings.config
     live = LiveSettings(mode=mode, config=config)  # type: ignore[arg-type]  # the core's checks first
-    if not any(math.isclose(v, config.dt, rel_tol=1e-12) for v in DTS.values()):
+    dts = RUN_SETTINGS["dt"].choices
+    if not any(math.isclose(v, config.dt, rel_tol=1e-12) for v, _ in dts):
         raise ConfigError(
             f"settings file: dt = {config.dt * 1e3:g} ms is not one of the dashboard's "
-            f"({', '.join(DTS)}); smc-sim run --config runs it"
+            f"({', '.join(w for _, w in dts)}); smc-sim run --config runs it"
         )
     return live
 

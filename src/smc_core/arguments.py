@@ -24,6 +24,7 @@ from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .parameters import PARAMETERS
 from .robots import ROBOTS, RobotSpec
+from .run_settings import RUN_SETTINGS
 from .simulation import SimConfig
 from .trajectory import JointTask
 from .user_files import read_bytes
@@ -115,10 +116,11 @@ def _common(p: argparse.ArgumentParser) -> None:
         help=f"which controllers to run, side by side from the same start: {', '.join(REGISTRY)}, "
         "comma-separated, or both (smc,usosmo) or all (default: both)",
     )
-    sim.add_argument(
-        "--duration", type=_float, default=_DEF_SIM.duration, help="run length [s] (default: 20)"
-    )
-    sim.add_argument("--dt", type=_float, default=_DEF_SIM.dt, help="control period [s] (default: 0.001)")
+    for name in ("duration", "dt"):  # (declared with the run's other settings: smc_core.run_settings)
+        s = RUN_SETTINGS[name]
+        sim.add_argument(
+            f"--{name}", type=_float, default=s.default, help=f"{s.hint} (default: {s.default:g})"
+        )
     sim.add_argument(
         "--substeps",
         type=int,
@@ -146,7 +148,11 @@ def _common(p: argparse.ArgumentParser) -> None:
         help="a joint speed beyond this counts as divergence [rad/s] (default: 100)",
     )
     plant = p.add_argument_group("plant")
-    plant.add_argument("--no-friction", action="store_true", help="turn the friction f_r off")
+    plant.add_argument(
+        "--no-friction",
+        action="store_true",
+        help=f"turn the friction off (default: on; {RUN_SETTINGS['friction'].help})",
+    )
     plant.add_argument(
         "--kick",
         type=_kick,
@@ -194,11 +200,14 @@ def _common(p: argparse.ArgumentParser) -> None:
         metavar="JOINT=VALUE,...",
         help="hold these joints fixed, e.g. wrist_1_joint=0,wrist_2_joint=0",
     )
+    task = RUN_SETTINGS["task"]
     robot.add_argument(
         "--task",
-        choices=("cartesian", "joint"),
-        default="cartesian",
-        help="the letter's Cartesian path (IK), or sinusoids per joint (no IK)",
+        choices=tuple(v for v, _ in task.choices),
+        default=task.default,
+        help=f"{task.help}: "
+        + "; ".join(f"{v}, {w}" for v, w in task.choices)
+        + f" (default: {task.default})",
     )
 
 

@@ -1,0 +1,103 @@
+"""The gains' tabs: one slider per declared gain (Controller, Observer, Plant), a "Per joint" folder
+of each per-joint gain, and the switching-function menu, all from the core's declarations
+(`smc_core.parameters`); their values as a dict of names, and back."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import viser
+
+from .choices import _SWITCHING, SLIDERS, SWITCHINGS, TAB_TITLES
+
+
+class GainSliders:
+    """The gains' sliders and menus in their tabs of `tabs`; `changed` is each one's callback."""
+
+    def __init__(self, server: Any, tabs: viser.GuiTabGroupHandle, changed: Callable[[Any], None]) -> None:
+        self._server, self._changed = server, changed
+        gui = server.gui
+        self.sliders: dict[str, viser.GuiInputHandle] = {}
+        """The main slider of each gain, by its name ("beta")."""
+        self.per_joint: dict[str, list[viser.GuiSliderHandle[float]]] = {}
+        """Per-joint sliders of each per-joint gain, in its tab's "Per joint" folder."""
+        self.tabs: dict[str, viser.GuiTabHandle] = {}
+        self._folders: list[viser.GuiFolderHandle] = []
+        for section, title in TAB_TITLES.items():
+            self.tabs[section] = tab = tabs.add_tab(title)
+            with tab:
+                for par in (p for p in SLIDERS if p.section == section):
+                    self.sliders[par.name] = gui.add_slider(
+                        par.title, min=par.spec.lo, max=par.spec.hi, step=par.spec.step,
+                        initial_value=float(par.default), hint=par.hint,
+                    )  # fmt: skip
+                if section == _SWITCHING.section:
+                    self.switching = gui.add_dropdown(
+                        f"Switching {_SWITCHING.spec.symbol}",
+                        tuple(SWITCHINGS),
+                        initial_value=next(k for k, v in SWITCHINGS.items() if v == _SWITCHING.default),
+                        hint=_SWITCHING.spec.help,
+                    )
+        for handle in self.inputs():
+            handle.on_update(changed)
+
+    def inputs(self) -> Iterator[viser.GuiInputHandle[Any]]:
+        """The main sliders and the switching menu (not the per-joint sliders)."""
+        yield self.switching
+        yield from self.sliders.values()
+
+    def build_per_joint(self, n: int) -> None:
+        """(Re)make the "Per joint" folders: one slider per joint for each gain, set to the gain's value."""
+        gui = self._server.gui
+        for folder in self._folders:
+            folder.remove()
+        self._folders, self.per_joint = [], {}
+        for section in TAB_TITLES:
+            pars = [p for p in SLIDERS if p.section == section and p.spec.per_joint]
+            if not pars:
+                continue
+            with self.tabs[section]:
+                folder = gui.add_folder("Per joint", expand_by_default=False)
+            self._folders.append(folder)
+            with folder:
+                for par in pars:
+                    value = float(self.sliders[par.name].value)
+                    spec = par.spec
+                    handles = [
+                        gui.add_slider(f"{par.title} {j + 1}", min=spec.lo, max=spec.hi, step=spec.step,
+                                       initial_value=value, hint=f"{par.hint}, joint {j + 1}")
+                        for j in range(n)
+                    ]  # fmt: skip
+                    for h in handles:
+                        h.on_update(self._changed)
+                    self.per_joint[par.name] = handles
+
+    def values(self) -> dict[str, Any]:
+        """Each gain's value ({"beta": 10.0, "rho": (1, 2, 3), "switching": "sign", ...}): one number
+        where every joint's slider agrees, a tuple where they differ."""
+        chosen: dict[str, Any] = {"switching": SWITCHINGS[self.switching.value]}
+        for name, handle in self.sliders.items():
+            values = [float(h.value) for h in self.per_joint.get(name, [])] or [float(handle.value)]
+            chosen[name] = values[0] if len(set(values)) == 1 else tuple(values)
+        return chosen
+
+    def name_of(self, handle: Any) -> str | None:
+        """The gain whose main slider `handle` is, or None."""
+        return next((k for k, h in self.sliders.items() if h is handle), None)
+
+    def spread(self, name: str, value: float) -> None:
+        """Set every joint's slider of `name` to its main slider's `value`."""
+        for h in self.per_joint.get(name, []):
+            h.value = float(value)
+
+    def show(self, name: str, value: Any) -> None:
+        """Set the controls of one gain (or "switching") to `value` (a number, or one per joint)."""
+        if name == "switching":
+            self.switching.value = next(k for k, v in SWITCHINGS.items() if v == value)
+        elif isinstance(value, tuple):  # one value per joint
+            for h, v in zip(self.per_joint.get(name, []), value):
+                h.value = float(v)
+        else:
+            self.sliders[name].value = float(value)
+            self.spread(name, value)
