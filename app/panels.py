@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from smc_core import PARAMETERS, REGISTRY
+from smc_core.controllers import switching_gain
 from smc_core.live import MODES, LiveSnapshot
 from smc_core.metrics import METRICS, REACH_THRESHOLD, metric
 
@@ -74,16 +75,18 @@ def _worst(values: list[float]) -> str:
 
 
 def headline(snap: LiveSnapshot) -> str | None:
-    """ "USOSMO-SMC: joint error 146× lower, torque variation 1.3× higher" when both run, else None."""
+    """ "USOSMO-SMC: joint error 146× lower, torque variation 1.3× higher" when the pair the letter
+    compares runs (the "compare" mode's: the second against the first), else None."""
     by = {r.name: r.metrics for r in snap.runs if r.metrics}
-    if not {"smc", "usosmo"} <= set(by):
+    base, proposed = MODES["compare"]
+    if not {base, proposed} <= set(by):
         return None
     words = []
     for what, key in (("joint error", "rms_error_joint"), ("torque variation", "torque_tv_per_s")):
-        a, b = float(np.linalg.norm(metric(by["smc"], key))), float(np.linalg.norm(metric(by["usosmo"], key)))
+        a, b = (float(np.linalg.norm(metric(by[name], key))) for name in (base, proposed))
         ratio = a / b if b > 0 else math.inf
         words.append(f"{what} {compared(ratio, 'lower', 'higher')}")
-    return "### USOSMO-SMC: " + ", ".join(words)
+    return f"### {REGISTRY[proposed].label}: " + ", ".join(words)
 
 
 def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
@@ -131,13 +134,13 @@ def _reach_notes(snap: LiveSnapshot) -> list[str]:
             f"the layer φ_b = {layer:g} rad/s is wider than the band \\|s\\| < {REACH_THRESHOLD:g}: inside "
             "it s need not fall below the band"
         )
-    names = {r.name for r in snap.runs}
-    step = float(np.max(np.add(config.smc.delta_bound, config.smc.rho))) * config.dt
-    if "smc" in names and step > REACH_THRESHOLD:
-        notes.append(
-            f"the SMC's switching throws s by about (δ + ρ)·dt = {step:.2g} rad/s each step, more than "
-            f"the band {REACH_THRESHOLD:g}: its reaching time reads late or not yet"
-        )
+    for run in snap.runs:  # a switching term K sign(s) throws s by about K·dt each step
+        step = float(np.max(switching_gain(run.name, config.smc))) * config.dt
+        if step > REACH_THRESHOLD:
+            notes.append(
+                f"the {REGISTRY[run.name].label}'s switching throws s by about K·dt = {step:.2g} rad/s each "
+                f"step, more than the band {REACH_THRESHOLD:g}: its reaching time reads late or not yet"
+            )
     return ["", "_Reaching time: " + "; ".join(notes) + "._"] if notes else []
 
 

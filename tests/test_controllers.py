@@ -194,7 +194,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from smc_core import controllers
 from smc_core.controllers import REGISTRY, ControllerInfo, ObserverSMC
 
 
@@ -205,11 +204,10 @@ class DummySMC(ObserverSMC):
     name: ClassVar[str] = "dummy"
 
 
-# Its registry entry, as the source would list it (CONTROLLERS is derived from REGISTRY there).
+# Its registry entry, as the source would list it: the one place a law is registered.
 REGISTRY["dummy"] = ControllerInfo(
     DummySMC, "DUMMY", "Dummy-SMC", "Dummy SMC", "#9467bd", (1.0, 2.0), "dash-dotted", 2.0
 )
-controllers.CONTROLLERS["dummy"] = DummySMC
 
 from smc_core.cli import main
 
@@ -231,6 +229,13 @@ from app.scene import SIDES
 assert MODES["all"] == ("smc", "usosmo", "sta", "dummy") and LiveSettings(mode="usosmo_dummy")
 assert "Dummy SMC" in MENU and "SMC and Dummy-SMC" in MENU
 assert DASH["dummy"] == [1.0, 2.0] and SIDES["dummy"] == 2.0
+
+# Registered after everything is imported: still a law of the core (CONTROLLERS reads REGISTRY).
+from smc_core import SimConfig
+from smc_core.controllers import CONTROLLERS, switching_gain
+REGISTRY["late"] = REGISTRY["dummy"]._replace(label="Late")
+assert CONTROLLERS["late"] is DummySMC and "late" in CONTROLLERS and SimConfig(controller="late")
+assert switching_gain("late", SimConfig().smc) == SimConfig().smc.rho  # (its law: rho)
 print("ok")
 '''
 

@@ -107,9 +107,9 @@ def test_ratios_read_as_factors_of_at_least_one():
 
 
 def test_the_table_says_why_a_reaching_time_cannot_come(compare_snapshot):
-    """A boundary layer wider than the reaching band, or an SMC step (δ + ρ)·dt wider than it, is
-    named under the table (the readout read "not yet" or "6" with no reason); the letter's
-    setting has no such note."""
+    """A boundary layer wider than the reaching band, or a law's switching step K·dt wider than it
+    (K = δ + ρ for the SMC, ρ for the USOSMO-SMC: each law's own), is named under the table (the
+    readout read "not yet" or "6" with no reason); the letter's setting has no such note."""
     assert "Reaching time:" not in metrics_markdown(compare_snapshot, 3.0)
     config = compare_snapshot.settings.config
     wide = dataclasses.replace(config, smc=dataclasses.replace(config.smc, boundary_layer=0.5))
@@ -121,7 +121,13 @@ def test_the_table_says_why_a_reaching_time_cannot_come(compare_snapshot):
     snap = dataclasses.replace(
         compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, config=big)
     )
-    assert "(δ + ρ)·dt = 0.06 rad/s" in metrics_markdown(snap, 3.0)
+    text = metrics_markdown(snap, 3.0)
+    assert "the SMC's switching throws s by about K·dt = 0.06 rad/s" in text and "USOSMO-SMC's" not in text
+    big = dataclasses.replace(config, smc=dataclasses.replace(config.smc, rho=40.0))  # K = ρ for USOSMO
+    snap = dataclasses.replace(
+        compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, config=big)
+    )
+    assert "the USOSMO-SMC's switching throws s by about K·dt = 0.04 rad/s" in metrics_markdown(snap, 3.0)
 
 
 def test_the_status_line_does_not_grow_while_scrubbing(compare_snapshot):

@@ -13,6 +13,7 @@ call the compiled laws in `laws` (any leading batch shape), which every run uses
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import ClassVar, NamedTuple, Protocol
 
@@ -300,5 +301,20 @@ REGISTRY: dict[str, ControllerInfo] = {
 }
 """Every controller by its short name (the one in files and flags): the one place to register a law."""
 
-CONTROLLERS = {name: info.law for name, info in REGISTRY.items()}
-"""Controller classes by their short name."""
+
+class _Laws(Mapping[str, "type[SlidingModeLaw]"]):
+    """The law of each registered controller, read from REGISTRY at each look-up (a law registered
+    late is found here too: nothing is copied at import)."""
+
+    def __getitem__(self, name: str) -> type[SlidingModeLaw]:
+        return REGISTRY[name].law
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(REGISTRY)
+
+    def __len__(self) -> int:
+        return len(REGISTRY)
+
+
+CONTROLLERS: Mapping[str, type[SlidingModeLaw]] = _Laws()
+"""Controller classes by their short name (a view of REGISTRY)."""
