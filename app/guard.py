@@ -25,8 +25,8 @@ page open in the user's own browser can reach a server bound to 127.0.0.1.
   most `max_frame` bytes (viser would decode up to 50 MiB before any check).
 - the websocket handshake: its `Origin` and `Host` (`checks.check_handshake`).
 
-A refused message changes nothing on the server; it is logged in one line (at most `LOG_BURST` lines
-per remote address per `LOG_PERIOD` seconds, then a count), the sender's widget is reset to the
+A refused message changes nothing on the server; it is logged in one line (at most `refusals.LOG_BURST`
+lines per remote address per `LOG_PERIOD` seconds, then a count), the sender's widget is reset to the
 value in force, and the sender gets one notification per `LOG_PERIOD`. A connection whose handshake
 is refused is marked before its close is awaited, so that frames it sent meanwhile are dropped too.
 Written against viser 1.1.x; `install` refuses other versions rather than run unguarded.
@@ -35,9 +35,7 @@ Written against viser 1.1.x; `install` refuses other versions rather than run un
 from __future__ import annotations
 
 import logging
-import math
 import threading
-import time
 from typing import Any
 
 import viser
@@ -47,7 +45,6 @@ from .checks import (
     MAX_TEXT,
     GuardLimits,
     Refused,
-    Upload,
     check_camera,
     check_drag,
     check_handshake,
@@ -56,14 +53,14 @@ from .checks import (
     quiet_websockets_logs,
     sanitize,
 )
+from .refusals import Refusals
+from .upload_gate import UploadGate
 
 __all__ = ["MAX_TEXT", "GuardLimits", "MessageGuard", "Refused", "check_handshake", "sanitize"]
 
 log = logging.getLogger(__name__)
 
 SUPPORTED_VISER = "1.1."
-LOG_BURST = 5  # refusal lines per client per period; the rest are counted
-LOG_PERIOD = 10.0  # [s]
 MAX_VERDICTS = 256  # verdicts kept between a message's two dispatch paths (normally one at a time)
 
 
@@ -74,14 +71,13 @@ class MessageGuard:
         self._server = server
         self.limits = limits
         self._names = local_names() | {server.get_host().lower()}
-        self._uploads: dict[str, Upload] = {}
         self._lock = threading.Lock()
-        self._log_window: dict[str, tuple[float, int, int]] = {}  # address -> (start, logged, suppressed)
-        self._notified: dict[int, float] = {}
+        self._refusals = Refusals()
+        self._uploads = UploadGate(server, limits, self._input, self._own_gui)
+        self.upload_caps = self._uploads.caps
+        """Upload buttons (uuids) that take more than `limits.upload_cap` (Open recording), in bytes."""
         self._address: dict[int, str] = {}  # client id -> remote address
         self._refused_clients: set[int] = set()
-        self.refused = 0
-        """Messages refused so far (for tests and the log)."""
         self.may_drive: Any = None
         """Classroom mode: a callable (client id) -> bool; a client it says no to only watches: its
         changes to the run (inputs, drags, uploads) are refused, except on `open_inputs`."""
@@ -92,8 +88,6 @@ class MessageGuard:
         --sandbox N views the presenter's run): their own controls are refused as shared ones are."""
         self._verdicts: dict[int, tuple[_messages.Message, _messages.Message | None]] = {}
         """The check's verdict on each message between its two dispatch paths (see `_wrap`)."""
-        self.upload_caps: dict[str, int] = {}
-        """Upload buttons (uuids) that take more than `limits.upload_cap` (Open recording), in bytes."""
 
     @classmethod
     def install(cls, server: viser.ViserServer, limits: GuardLimits | None = None) -> MessageGuard:
@@ -193,9 +187,9 @@ class MessageGuard:
             if isinstance(message, _messages.SceneNodeDragMessage):
                 check_drag(message)
             if isinstance(message, _messages.FileTransferStartUpload):
-                return self._check_upload_start(client_id, message)
+                return self._uploads.start(client_id, message)
             if isinstance(message, _messages.FileTransferPart):
-                return self._check_upload_part(client_id, message)
+                return self._uploads.part(client_id, message)
             if isinstance(message, (_messages.GuiFormSubmitMessage, _messages.GuiFormDirtyMessage)):
                 handle = self._server.gui._container_handle_from_uuid.get(message.uuid)
                 if not isinstance(handle, viser.GuiFormHandle):
@@ -273,69 +267,10 @@ class MessageGuard:
             self._server.get_event_loop().call_soon(self._echo, handle, client_id)
         return _messages.GuiUpdateMessage(message.uuid, {"value": value})
 
-    def _check_upload_start(self, client_id: int, message: _messages.FileTransferStartUpload):
-        uuid = message.source_component_uuid
-        handle = self._input(client_id, uuid)
-        if not isinstance(handle, viser.GuiUploadButtonHandle) or handle._impl.removed:
-            raise Refused("uploads go only to an upload button")
-        props = handle._impl.props
-        if getattr(props, "disabled", False) or not getattr(props, "visible", True):
-            raise Refused("the upload button is disabled")
-        size, parts = message.size_bytes, message.part_count
-        cap = self.upload_caps.get(message.source_component_uuid, self.limits.upload_cap)
-        if not (isinstance(size, int) and isinstance(parts, int)) or not 0 <= size <= cap:
-            raise Refused(f"uploads here are limited to {cap} bytes (declared {size!r})")
-        if parts < 0 or parts > max(1, size) or (size > 0) != (parts > 0):
-            raise Refused(f"{parts} parts cannot carry {size} bytes")
-        with self._lock:
-            self._drop_expired()
-            if sum(1 for u in self._uploads.values() if u.client_id == client_id) >= 2:
-                raise Refused("at most two uploads at a time")
-            self._uploads[message.transfer_uuid] = Upload(
-                client_id, size, time.monotonic() + self.limits.upload_timeout
-            )
-        self._server.get_event_loop().call_later(
-            self.limits.upload_timeout + 0.1, self._expire, message.transfer_uuid
-        )
-        return message
-
-    def _check_upload_part(self, client_id: int, message: _messages.FileTransferPart):
-        with self._lock:
-            upload = self._uploads.get(message.transfer_uuid)
-            if upload is None or upload.client_id != client_id:
-                raise Refused("no such upload")
-            upload.received += len(message.content)
-            if upload.received > upload.size:
-                self._drop(message.transfer_uuid)
-                raise Refused("more bytes than the upload declared")
-            if upload.received == upload.size:
-                del self._uploads[message.transfer_uuid]  # viser finishes it with this part
-        return message
-
-    # Uploads that never finish -----------------------------------------------------------------
-    def _drop(self, transfer_uuid: str) -> None:
-        upload = self._uploads.pop(transfer_uuid, None)
-        self._server.gui._current_file_upload_states.pop(transfer_uuid, None)
-        own = self._own_gui(upload.client_id) if upload is not None else None
-        if own is not None:  # (an upload to a page's own button is assembled by its own GUI)
-            own._current_file_upload_states.pop(transfer_uuid, None)
-
-    def _drop_expired(self) -> None:
-        now = time.monotonic()
-        for tid in [t for t, u in self._uploads.items() if u.expires <= now]:
-            client_id = self._uploads[tid].client_id
-            log.warning("dropped an upload from client %d: not finished in time", client_id)
-            self._drop(tid)
-
-    def _expire(self, transfer_uuid: str) -> None:
-        with self._lock:
-            self._drop_expired()
-
     def _forget(self, client_id: int) -> None:
+        self._uploads.forget(client_id)
+        self._refusals.forget(client_id)
         with self._lock:
-            for tid in [t for t, u in self._uploads.items() if u.client_id == client_id]:
-                self._drop(tid)
-            self._notified.pop(client_id, None)
             self._address.pop(client_id, None)
             self._refused_clients.discard(client_id)
 
@@ -368,32 +303,20 @@ class MessageGuard:
         return self._address.get(client_id, "?")
 
     def _log(self, address: str, text: str, *args: Any) -> None:
-        """One warning line, at most LOG_BURST per remote address per LOG_PERIOD (then a count)."""
-        now = time.monotonic()
-        with self._lock:
-            start, logged, suppressed = self._log_window.get(address, (now, 0, 0))
-            if now - start > LOG_PERIOD:
-                if suppressed:
-                    log.warning("%s: %d more refusals not logged", address, suppressed)
-                start, logged, suppressed = now, 0, 0
-            if logged < LOG_BURST:
-                log.warning(text, *args)
-                logged += 1
-            else:
-                suppressed += 1
-            self._log_window[address] = (start, logged, suppressed)
+        self._refusals.log(address, text, *args)
 
     def _refuse(self, client_id: int, message: _messages.Message, why: str, *, tell: bool = True) -> None:
-        self.refused += 1
-        address = self._address.get(client_id, "?")
-        self._log(
-            address, "refused %s from client %d (%s): %s", type(message).__name__, client_id, address, why
+        address = self.address(client_id)
+        self._refusals.refuse(
+            self._server.get_clients().get(client_id), client_id, address, type(message).__name__, why, tell
         )
-        now = time.monotonic()
-        with self._lock:
-            notify = tell and now - self._notified.get(client_id, -math.inf) > LOG_PERIOD
-            if notify:
-                self._notified[client_id] = now
-        client = self._server.get_clients().get(client_id) if notify else None
-        if client is not None:
-            client.add_notification("Change refused", why[:200], color="red", auto_close_seconds=6.0)
+
+    @property
+    def uploads_in_flight(self) -> int:
+        """Uploads started and neither finished nor dropped yet."""
+        return len(self._uploads)
+
+    @property
+    def refused(self) -> int:
+        """Messages refused so far (for tests and the log)."""
+        return self._refusals.count

@@ -143,7 +143,7 @@ def test_uploads_are_capped_timed_out_and_go_only_to_upload_buttons():
         c.close()
         assert got == [b"hello"]
         assert isinstance(slider.value, float)
-        assert not server.gui._current_file_upload_states and not guard._uploads
+        assert not server.gui._current_file_upload_states and not guard.uploads_in_flight
         assert guard.refused == 3  # slider target, over the cap, the liar's part
     finally:
         server.stop()

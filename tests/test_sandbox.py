@@ -106,7 +106,7 @@ def test_a_students_own_controls_are_checked_like_shared_ones(sandbox):
         )
         c.send(upload)
         wait_for(lambda: sandbox.guard.refused > refused, 10.0, "the oversized upload refused")
-        assert "t1" not in sandbox.guard._uploads
+        assert sandbox.guard.uploads_in_flight == 0
     finally:
         c.close()
     wait_for(lambda: not sandbox.sandbox.views, 30.0, "closed")

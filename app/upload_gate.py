@@ -1,0 +1,106 @@
+"""The guard's check of uploads: only to an upload button, at most its cap in bytes, at most two at a
+time per page, parts consistent with the declared size, finished within the timeout; anything
+else is dropped with its buffers (viser would keep assembling them)."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import viser
+from viser import _messages
+
+from .checks import GuardLimits, Refused, Upload
+
+log = logging.getLogger("app.guard")
+
+
+class UploadGate:
+    """Uploads in flight on `server`. `input(client_id, uuid)` finds the input a message names;
+    `own_gui(client_id)` a page's own GUI (None if it left)."""
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        limits: GuardLimits,
+        input: Callable[[int, str], Any],
+        own_gui: Callable[[int], Any],
+    ) -> None:
+        self._server, self._limits, self._input, self._own_gui = server, limits, input, own_gui
+        self._uploads: dict[str, Upload] = {}
+        self._lock = threading.Lock()
+        self.caps: dict[str, int] = {}
+        """Upload buttons (uuids) that take more than `limits.upload_cap` (Open recording), in bytes."""
+
+    def start(self, client_id: int, message: _messages.FileTransferStartUpload):
+        """The start of an upload, if it may begin; Refused otherwise."""
+        uuid = message.source_component_uuid
+        handle = self._input(client_id, uuid)
+        if not isinstance(handle, viser.GuiUploadButtonHandle) or handle._impl.removed:
+            raise Refused("uploads go only to an upload button")
+        props = handle._impl.props
+        if getattr(props, "disabled", False) or not getattr(props, "visible", True):
+            raise Refused("the upload button is disabled")
+        size, parts = message.size_bytes, message.part_count
+        cap = self.caps.get(message.source_component_uuid, self._limits.upload_cap)
+        if not (isinstance(size, int) and isinstance(parts, int)) or not 0 <= size <= cap:
+            raise Refused(f"uploads here are limited to {cap} bytes (declared {size!r})")
+        if parts < 0 or parts > max(1, size) or (size > 0) != (parts > 0):
+            raise Refused(f"{parts} parts cannot carry {size} bytes")
+        with self._lock:
+            self._drop_expired()
+            if sum(1 for u in self._uploads.values() if u.client_id == client_id) >= 2:
+                raise Refused("at most two uploads at a time")
+            self._uploads[message.transfer_uuid] = Upload(
+                client_id, size, time.monotonic() + self._limits.upload_timeout
+            )
+        self._server.get_event_loop().call_later(
+            self._limits.upload_timeout + 0.1, self._expire, message.transfer_uuid
+        )
+        return message
+
+    def part(self, client_id: int, message: _messages.FileTransferPart):
+        """One part of an upload in flight; Refused (and the upload dropped) if it does not fit."""
+        with self._lock:
+            upload = self._uploads.get(message.transfer_uuid)
+            if upload is None or upload.client_id != client_id:
+                raise Refused("no such upload")
+            upload.received += len(message.content)
+            if upload.received > upload.size:
+                self._drop(message.transfer_uuid)
+                raise Refused("more bytes than the upload declared")
+            if upload.received == upload.size:
+                del self._uploads[message.transfer_uuid]  # viser finishes it with this part
+        return message
+
+    # Uploads that never finish
+    def _drop(self, transfer_uuid: str) -> None:
+        upload = self._uploads.pop(transfer_uuid, None)
+        self._server.gui._current_file_upload_states.pop(transfer_uuid, None)
+        own = self._own_gui(upload.client_id) if upload is not None else None
+        if own is not None:  # (an upload to a page's own button is assembled by its own GUI)
+            own._current_file_upload_states.pop(transfer_uuid, None)
+
+    def _drop_expired(self) -> None:
+        now = time.monotonic()
+        for tid in [t for t, u in self._uploads.items() if u.expires <= now]:
+            client_id = self._uploads[tid].client_id
+            log.warning("dropped an upload from client %d: not finished in time", client_id)
+            self._drop(tid)
+
+    def _expire(self, transfer_uuid: str) -> None:
+        with self._lock:
+            self._drop_expired()
+
+    def __len__(self) -> int:
+        """Uploads in flight."""
+        return len(self._uploads)
+
+    def forget(self, client_id: int) -> None:
+        """A page left: its uploads go."""
+        with self._lock:
+            for tid in [t for t, u in self._uploads.items() if u.client_id == client_id]:
+                self._drop(tid)
