@@ -17,6 +17,7 @@ import collections
 import contextlib
 import hmac
 import ipaddress
+import math
 import secrets
 import threading
 import time
@@ -27,6 +28,7 @@ import viser
 from viser import _messages
 
 from .guard import MessageGuard
+from .part import Frame, Part
 
 WATCHING = (
     "**Watching**: the presenter drives this run, so your controls are greyed out. "
@@ -57,7 +59,11 @@ def is_loopback(address: str) -> bool:
     return bool((mapped or ip).is_loopback)
 
 
-class Classroom:
+REFRESH_PERIOD = 1.0
+"""How often the render loop greys out, on watching pages, the controls made since [s]."""
+
+
+class Classroom(Part):
     """Who drives; installed on the guard (`MessageGuard.may_drive`)."""
 
     def __init__(
@@ -91,6 +97,7 @@ class Classroom:
         self._enabled: set[str] = set()
         self._known_commands: set[str] = set()
         """The shared inputs enabled on the server at the last `refresh()` (greyed on watchers)."""
+        self._refreshed = -math.inf  # when draw() last refreshed [time.perf_counter()]
         guard.may_drive = self.may_drive
         if not sandbox:  # (a sandbox admits each page itself, before it builds the page's view)
             server.on_client_connect(self.admit)
@@ -238,3 +245,9 @@ class Classroom:
             box = self.key_boxes.pop(client.client_id, None)
         if box is not None:
             self._guard.open_inputs.discard(box._impl.uuid)
+
+    def draw(self, frame: Frame) -> None:
+        """Once a second: grey out, on watching pages, the controls made since (`refresh`)."""
+        if frame.now - self._refreshed >= REFRESH_PERIOD:
+            self._refreshed = frame.now
+            self.refresh()

@@ -22,20 +22,31 @@ from smc_core.run_settings import RUN_SETTINGS, SHOWN, run_values, with_run_valu
 
 from .choices import PRESETS, SLIDERS
 from .gains import GainSliders
+from .part import Frame, Part
 from .run_buttons import RunButtons
 
+FOLLOW_GRACE = 1.0
+"""A view's own submission is this long on its way before it follows another view's [s]."""
 LETTER = "Letter, Table 1"
 """The preset of the letter's settings (what "Reset to defaults" gives)."""
 
 
-class Controls:
+class Controls(Part):
     """One view's control panel over `live` (the shared view's: every browser drives the same run)."""
 
     def __init__(
-        self, server: viser.ViserServer, live: LiveRun, base: SimConfig, plot_container=None
+        self,
+        server: viser.ViserServer,
+        live: LiveRun,
+        base: SimConfig,
+        plot_container=None,
+        *,
+        follows: bool = False,
     ) -> None:
-        """`plot_container` (a tab or folder) holds the plot-window choice; the panel itself if None."""
+        """`plot_container` (a tab or folder) holds the plot-window choice; the panel itself if None.
+        `follows`: the run is shared with other views, whose settings these controls then show."""
         self._server = server
+        self._follows = follows
         self._live = live
         self._base = base
         self._path_task = base.task
@@ -203,6 +214,19 @@ class Controls:
                 self._base = previous
                 raise
             self._applied = settings
+
+    def draw(self, frame: Frame) -> None:
+        """Show the settings another view applied to a shared run (not this view's own, still on
+        its way, and only for the same arm): else a change made here would send stale ones back."""
+        snap = frame.snap
+        if (
+            self._follows
+            and snap is not None
+            and snap.settings != self.applied
+            and not self.submitted_within(FOLLOW_GRACE)
+            and len(snap.settings.config.initial_offset) == len(self._base.initial_offset)
+        ):
+            self.follow(snap.settings)
 
     def show(self, settings: LiveSettings) -> None:
         """Set every control to `settings` (nothing is submitted)."""

@@ -22,6 +22,7 @@ import viser
 from smc_core import REGISTRY, SmcError
 
 from . import exports
+from .part import Part
 
 if TYPE_CHECKING:
     from .parts import ViewApi
@@ -34,7 +35,7 @@ MAX_BUILDS = 2  # PNGs and recordings built at once, over all pages and views (e
 _BUILDS = threading.BoundedSemaphore(MAX_BUILDS)
 
 
-class Downloads:
+class Downloads(Part):
     """The Export folder's three buttons of one view."""
 
     def __init__(self, view: ViewApi, stop: threading.Event) -> None:

@@ -10,18 +10,22 @@ from typing import Any
 import numpy as np
 import viser
 
-from smc_core.live import LiveSettings
+from smc_core import RobotModel
+from smc_core.live import MODES, LiveSettings
 
+from .part import Frame, Part
 from .scene import camera_pose
 
 log = logging.getLogger(__name__)
 
 
-class CameraFraming:
+class CameraFraming(Part):
     """The cameras of the pages of `server` (the viser server, or one page's `ClientTarget`)."""
 
-    def __init__(self, server: Any) -> None:
-        self.server = server
+    def __init__(self, server: Any, applied: Callable[[], LiveSettings]) -> None:
+        """`applied()`: the settings in force (the arms to frame)."""
+        self.server, self._applied = server, applied
+        self._framed_mode: str | None = None
         self._aspect: dict[int, float] = {}  # per page: the canvas aspect its camera was framed for
 
     def frame(self, config, names: tuple[str, ...], clients=None) -> None:
@@ -49,7 +53,6 @@ class CameraFraming:
     def watch(self, client: viser.ClientHandle, applied: Callable[[], LiveSettings]) -> None:
         """Frame a new page's camera for its canvas, and again whenever the canvas changes shape (the
         page is resized, a panel is docked or dragged): the camera messages tell its size."""
-        from smc_core.live import MODES
 
         def reframe(camera: viser.CameraHandle) -> None:
             framed = self._aspect.get(client.client_id)
@@ -63,3 +66,26 @@ class CameraFraming:
     def forget(self, client_id: int) -> None:
         """The page left."""
         self._aspect.pop(client_id, None)
+
+    def draw(self, frame: Frame) -> None:
+        """Frame the cameras again when the run's controllers change (their arms stand elsewhere)."""
+        if frame.snap is not None and frame.snap.settings.mode != self._framed_mode:
+            self._framed_mode = frame.snap.settings.mode
+            self.frame_applied(frame.snap.settings)
+
+    def frame_applied(self, settings: LiveSettings | None = None, clients=None) -> None:
+        """Point the cameras at the arms of `settings` (the settings in force if None)."""
+        settings = settings or self._applied()
+        self.frame(settings.config, MODES[settings.mode], clients)
+
+    def robot_changed(self, model: RobotModel) -> None:
+        self.frame_applied()
+
+    def set_presenter(self, on: bool) -> None:
+        self.frame_applied()
+
+    def client_connected(self, client: viser.ClientHandle) -> None:
+        self.watch(client, self._applied)
+
+    def client_left(self, client_id: int) -> None:
+        self.forget(client_id)

@@ -178,7 +178,9 @@ class MessageGuard:
                     raise Refused("malformed camera") from None
                 return message
             watching = self.may_drive is not None and not self.may_drive(client_id)
-            if watching and (self._shared(message) or (client_id in self.read_only and self._acts(message))):
+            if watching and (
+                self._shared(message) or (client_id in self.read_only and acts(message, self.open_inputs))
+            ):
                 if isinstance(message, _messages.GuiUpdateMessage):
                     self._echo_to(client_id, message.uuid)  # its widget shows the value in force again
                 raise Refused("watching: the presenter drives this run (enter the presenter key to drive)")
@@ -222,21 +224,6 @@ class MessageGuard:
         if isinstance(message, _messages.GuiFormSubmitMessage):
             return message.uuid in gui._container_handle_from_uuid
         return False  # (an upload's parts follow its start, checked above)
-
-    def _acts(self, message: _messages.Message) -> bool:
-        """Whether a message changes anything, on any GUI or scene (the zoom, key and download
-        boxes, `open_inputs`, do not)."""
-        if isinstance(message, (_messages.GuiUpdateMessage, _messages.GuiButtonHoldMessage)):
-            return message.uuid not in self.open_inputs
-        return isinstance(
-            message,
-            (
-                _messages.CommandTriggerMessage,
-                _messages.SceneNodeDragMessage,
-                _messages.FileTransferStartUpload,
-                _messages.GuiFormSubmitMessage,
-            ),
-        )
 
     def _own_gui(self, client_id: int) -> Any:
         """The page's own GUI (client.gui), or None if it left."""
@@ -320,3 +307,17 @@ class MessageGuard:
     def refused(self) -> int:
         """Messages refused so far (for tests and the log)."""
         return self._refusals.count
+
+
+def acts(message: _messages.Message, open_inputs: set[str]) -> bool:
+    """Whether a message changes anything, on any GUI or scene (the zoom, key and download
+    boxes, `open_inputs`, do not)."""
+    if isinstance(message, (_messages.GuiUpdateMessage, _messages.GuiButtonHoldMessage)):
+        return message.uuid not in open_inputs
+    changes = (
+        _messages.CommandTriggerMessage,
+        _messages.SceneNodeDragMessage,
+        _messages.FileTransferStartUpload,
+        _messages.GuiFormSubmitMessage,
+    )
+    return isinstance(message, changes)

@@ -14,9 +14,11 @@ import time
 
 import viser
 
+from smc_core import RobotModel
 from smc_core.live import Kick, LiveRun, LiveSnapshot, Pause, Pin, Pull, Resume, Seek, Unpin
 
 from .controls import Controls
+from .part import Frame, Part
 from .scene import Scene
 
 KICK_JOINT_ALL = "all joints"
@@ -26,7 +28,7 @@ TYPING_GRACE = 0.6
 """How long after a page moved the timeline the render thread does not set it [s]."""
 
 
-class Instruments:
+class Instruments(Part):
     """The Replay and Compare rows under the Run buttons, and Kick and push in the Plant tab."""
 
     def __init__(self, server: viser.ViserServer, live: LiveRun, controls: Controls, scene: Scene) -> None:
@@ -174,3 +176,10 @@ class Instruments:
             elif not math.isclose(t, self._shown_t):
                 self._shown_t = t
                 self.timeline.value = t
+
+    def draw(self, frame: Frame) -> None:
+        if frame.snap is not None and (frame.plot or frame.snap.status != "running"):
+            self.update(frame.snap)  # (paused: a typed instant is re-sent)
+
+    def robot_changed(self, model: RobotModel) -> None:
+        self.set_joints(model.n)

@@ -31,6 +31,7 @@ from smc_core.workers import exit_with_parent
 
 from .choices import SLIDERS
 from .controls import Controls
+from .part import Part
 
 log = logging.getLogger(__name__)
 
@@ -47,7 +48,7 @@ _SPAWN = multiprocessing.get_context("spawn")  # (the server's threads are not f
 MAP_SIZE = (4.6, 3.5)  # [in] at 110 dpi: about the plot panel's width, type at ~14 px
 
 
-class Landscape:
+class Landscape(Part):
     """Widgets of the Landscape tab and its background job."""
 
     def __init__(self, server: viser.ViserServer, controls: Controls, model: RobotModel) -> None:
@@ -259,3 +260,6 @@ class Landscape:
             spec = CHOICES[name].spec
             values[name] = float(min(max(value, spec.lo), spec.hi))
         self._controls.load(values)  # one submission of both gains, as a preset's
+
+    def robot_changed(self, model: RobotModel) -> None:
+        self.model = model.copy()

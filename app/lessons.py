@@ -56,6 +56,7 @@ from smc_core.user_files import read_text
 from .charts import CHARTS, PlotView
 from .choices import PRESETS, SWITCHINGS
 from .claims import PLACEHOLDER, Claim, ClaimError, fill, measure, placeholders
+from .part import Frame, Part
 
 if TYPE_CHECKING:
     from .parts import LessonsView
@@ -221,7 +222,7 @@ def read_lessons(folder: Path = FOLDER) -> tuple[list[Lesson], list[str]]:
     return lessons, problems
 
 
-class Lessons:
+class Lessons(Part):
     """The lessons in the Lessons tab: pick one, Start, then Next and Previous through its steps."""
 
     def __init__(self, view: LessonsView, folder: Path = FOLDER) -> None:
@@ -379,3 +380,6 @@ class Lessons:
             elif at_pause and snap.status == "paused":
                 self._shown = (lesson, index, snap.seq)
                 self._set_text(self._markdown(lesson, index, snap))
+
+    def draw(self, frame: Frame) -> None:
+        self.update(frame.snap)

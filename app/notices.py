@@ -10,10 +10,12 @@ from typing import Any
 
 from smc_core.live import LiveRun, LiveSnapshot
 
+from .part import Frame, Part
+
 log = logging.getLogger(__name__)
 
 
-class Notices:
+class Notices(Part):
     """The run's events, as notifications on the pages of `server` (the render thread calls `update`)."""
 
     def __init__(self, server: Any, live: LiveRun) -> None:
@@ -50,3 +52,6 @@ class Notices:
                 with contextlib.suppress(Exception):
                     alert.remove()
             self._alerts, self._alerts_shown = [], False
+
+    def draw(self, frame: Frame) -> None:
+        self.update(frame.snap)

@@ -1,10 +1,10 @@
-"""What a part of a view may use of it: the narrow interface the helpers get instead of the view.
+"""What a part of a view may use of the view: the narrow interfaces it gets instead of the view.
 
-A view (`app.view.View`) is one audience's panel, scene and plots over one LiveRun. The helpers
-that build a piece of it (settings files, recordings, lessons, the browser's last settings, Record's
-zip) receive it typed as `ViewApi`: the run to send commands to, the controls, the GUI target to
-draw into, and the one way to change the arm. They never write a widget's value to make something
-happen, and they import nothing of `view.py` (no import circle).
+The parts that act on the view (settings files, recordings, lessons, the browser's last settings,
+Record's zip) receive it typed as `ViewApi`: the run to send commands to, the controls, the GUI
+target to draw into, and the one way to change the arm (the hooks through which the view drives
+every part are `app.part.Part`). They never write a widget's value to make
+something happen, and they import nothing of `view.py` (no import circle).
 """
 
 from __future__ import annotations

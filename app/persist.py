@@ -19,6 +19,8 @@ import viser
 from smc_core import SmcError
 from smc_core.settings_file import dumps, loads
 
+from .part import Frame, Part
+
 if TYPE_CHECKING:
     from .parts import ViewApi
 
@@ -30,7 +32,7 @@ SETTLE = 1.0  # [s] settings unchanged this long are written
 READ_TIMEOUT = 5.0  # [s] a page that does not answer by then is offered nothing
 
 
-class LastSettings:
+class LastSettings(Part):
     """Writes the settings in force to the driving pages; offers a returning page its own."""
 
     def __init__(self, view: ViewApi) -> None:
@@ -115,3 +117,12 @@ class LastSettings:
     def left(self, client_id: int) -> None:
         with self._lock:
             self.offers.pop(client_id, None)
+
+    def draw(self, frame: Frame) -> None:
+        self.tick(frame.now)
+
+    def client_connected(self, client: viser.ClientHandle) -> None:
+        self.connected(client)
+
+    def client_left(self, client_id: int) -> None:
+        self.left(client_id)

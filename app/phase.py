@@ -21,10 +21,11 @@ from typing import Any, NamedTuple
 import numpy as np
 import viser
 
-from smc_core import REGISTRY
+from smc_core import REGISTRY, RobotModel
 from smc_core.live import LiveSnapshot
 
 from .charts import FONT_PX, RETIRE_AFTER, SUPERSCRIPTS, rgba
+from .part import Frame, Part
 
 CORE = 1e-6
 """The linear core of the symlog scale [rad]."""
@@ -105,7 +106,7 @@ def scatter(
     return x, series
 
 
-class PhasePlane:
+class PhasePlane(Part):
     """The Phase plane tab: a joint, a scale and the chart, drawn from snapshots."""
 
     def __init__(self, server: viser.ViserServer, container, presenter: bool = False) -> None:
@@ -220,7 +221,8 @@ class PhasePlane:
         """Draw the snapshot's trails for the chosen joint."""
         self._remove_retired()
         runs = [r for r in snap.runs if len(r.phase.get("t", ())) >= 1]
-        if not runs:
+        if not runs:  # (nothing to draw yet: the next snapshot brings a plot pass anyway)
+            self.stale = False
             return
         n = runs[0].phase["e"].shape[1]
         if len(self.joint.options) != n:
@@ -253,3 +255,13 @@ class PhasePlane:
         x, series = scatter(trails, lines)
         assert self.handle is not None
         self.handle.data = (x, *series)
+
+    def draw(self, frame: Frame) -> None:
+        if frame.snap is not None and frame.plot:
+            self.update(frame.snap)
+
+    def robot_changed(self, model: RobotModel) -> None:
+        self.set_joints(model.n)
+
+    def set_presenter(self, on: bool) -> None:
+        self.presenter, self.stale = on, True

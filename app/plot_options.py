@@ -7,11 +7,15 @@ from typing import Any
 
 from smc_core import RobotModel
 
-from .charts import CHARTS
+from .charts import CHARTS, PlotView
+from .part import Part
 from .plots import Plots
 
+PRESENTER_CHARTS = ("tau", "error")
+"""What presenter view shows: the torques and the tracking errors, the letter's comparison."""
 
-class PlotOptions:
+
+class PlotOptions(Part):
     """The Joints menu, Hold y scales and the chart boxes, in `container` of `server`'s GUI."""
 
     def __init__(self, server: Any, container: Any, plots: Plots, shown: tuple[str, ...]) -> None:
@@ -61,3 +65,7 @@ class PlotOptions:
     def _joint_index(self) -> int | None:
         value = self.joint.value
         return None if value == "all" else int(value.split()[0]) - 1
+
+    def set_presenter(self, on: bool) -> None:
+        """The two charts that carry the comparison, large; Plot options give back the others."""
+        self.show_charts(PRESENTER_CHARTS if on else PlotView().charts)

@@ -45,9 +45,13 @@ from .charts import (
     style_html,
 )
 from .page_script import PageCommands
+from .part import Frame, Part
+
+PANEL_WIDTH = {False: 500, True: 660}
+"""The plot panel's width [CSS px], normal and presenter view (the user can drag its edge)."""
 
 
-class Plots:
+class Plots(Part):
     """Four charts in `container`, drawn from snapshots by the dashboard's render thread."""
 
     def __init__(
@@ -121,11 +125,8 @@ class Plots:
         # two labels, "0, −200"), so that each carries three or more.
         y_axis = {"font": font, "size": y_size, "ticks": ticks, "space": 15}
         observer_run = next((n for n in names if REGISTRY[n].uses_observer), names[0])
-        passive = (
-            ""
-            if REGISTRY[observer_run].uses_observer
-            else ": the observer runs passively, not used by the SMC"
-        )
+        run = REGISTRY[observer_run]
+        passive = "" if run.uses_observer else f": the observer runs passively, not used by the {run.label}"
 
         def sub(j: int) -> str:
             return str(j + 1).translate(SUBSCRIPTS)
@@ -290,3 +291,11 @@ class Plots:
         with self._server.atomic():
             for key, handle in self.handles.items():
                 handle.data = _data(t, signals[key], decimated, stairs=key in ("tau", "tau_ext"))
+
+    def draw(self, frame: Frame) -> None:
+        if frame.snap is not None and frame.plot:
+            self.update(frame.snap)
+
+    def set_presenter(self, on: bool) -> None:
+        self.width = PANEL_WIDTH[on]
+        self.set_view(presenter=on)

@@ -23,6 +23,7 @@ from smc_core.live.commands import MAX_LIVE_STEPS
 from smc_core.recording import Recording, read_recording
 
 from . import exports
+from .part import Part
 
 if TYPE_CHECKING:
     from .parts import ViewApi
@@ -35,7 +36,7 @@ MAX_RECORDING_STEPS = MAX_LIVE_STEPS
 _OPENING = threading.BoundedSemaphore(1)  # one recording read at a time, over all pages
 
 
-class Recordings:
+class Recordings(Part):
     """The Open recording button (in the Export folder)."""
 
     def __init__(self, view: ViewApi) -> None:

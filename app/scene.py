@@ -11,8 +11,10 @@ import viser
 import yourdfpy
 from viser.extras import ViserUrdf
 
-from smc_core import REGISTRY, ModelError
-from smc_core.live import MODES, LiveSnapshot
+from smc_core import REGISTRY, ModelError, RobotModel
+from smc_core.live import MODES, LiveSnapshot, robot_key
+
+from .part import Frame, Part
 
 # Which side each controller's arm stands on (times the arm's spacing), and its colour.
 SIDES = {name: info.side for name, info in REGISTRY.items()}
@@ -181,7 +183,7 @@ def camera_pose(
     return tuple(position.tolist()), tuple(look_at.tolist())
 
 
-class Scene:
+class Scene(Part):
     """Draws a LiveSnapshot; called from the render thread only."""
 
     def __init__(self, server: viser.ViserServer) -> None:
@@ -267,3 +269,13 @@ class Scene:
         head = 0.15 * length
         arm.arrow.points = np.array([[base, tip], [tip, back + head * side], [tip, back - head * side]])
         arm.arrow.visible = True
+
+    def draw(self, frame: Frame) -> None:
+        if frame.snap is not None and frame.new:
+            self.update(frame.snap, send_trails=frame.plot)
+
+    def robot_changed(self, model: RobotModel) -> None:
+        """Load the arm's drawing (once; the view does it before the run switches to the arm)."""
+        key = robot_key(model)
+        if key not in self.drawings:
+            self.drawings[key] = Drawing(load_urdf(model.path), model.joint_names, model.lock)

@@ -20,6 +20,8 @@ from smc_core.live import MODES, LiveSettings
 from smc_core.run_settings import RUN_SETTINGS
 from smc_core.settings_file import RobotChoice, Settings, dumps, loads
 
+from .part import Part
+
 if TYPE_CHECKING:
     from .parts import ViewApi
 
@@ -51,7 +53,7 @@ def live_settings(settings: Settings) -> LiveSettings:
     return live
 
 
-class SettingsFiles:
+class SettingsFiles(Part):
     """The Save settings and Load settings buttons (in the Export folder)."""
 
     def __init__(self, view: ViewApi) -> None:

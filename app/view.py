@@ -25,7 +25,7 @@ from typing import Any
 import viser
 
 from smc_core import RobotModel, SmcError, robots
-from smc_core.live import MODES, ChangeRobot, LiveRun, robot_key
+from smc_core.live import ChangeRobot, LiveRun, robot_key
 from smc_core.robots import RobotSpec
 
 from .classroom import Classroom
@@ -37,26 +37,25 @@ from .instruments import Instruments
 from .landscape import Landscape
 from .lessons import Lessons
 from .notices import Notices
-from .panels import equations_markdown, metrics_markdown, status_markdown
+from .panels import metrics_markdown, status_markdown
+from .part import Frame, Part
 from .persist import LastSettings
 from .phase import PhasePlane
-from .plot_options import PlotOptions
-from .plots import Plots, PlotView
+from .plot_options import PRESENTER_CHARTS, PlotOptions
+from .plots import PANEL_WIDTH, Plots, PlotView
 from .recordings import Recordings
 from .scene import Drawing, Scene, load_urdf
 from .settings_io import SettingsFiles
 from .target import ClientTarget
+from .text_panels import METRICS_WINDOW, TextPanels
 from .zoom import Zooms
 
 log = logging.getLogger(__name__)
 
-PRESENTER_CHARTS = ("tau", "error")
-"""What presenter view shows: the torques and the tracking errors, the letter's comparison."""
-PLOT_PANEL_WIDTH = {False: 500, True: 660}  # [CSS px], normal and presenter view (the user can drag its edge)
 SCENE_HZ = 20.0
+"""Passes of the render loop per second (the arms move at each)."""
 PLOT_HZ = 5.0
-METRICS_WINDOW = 3.0  # [s]
-FOLLOW_GRACE = 1.0  # [s] a view's own submission is this long on its way before it follows others'
+"""Plot passes per second (charts, trails, text), and at once after a change of settings."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,25 +121,23 @@ class View:
         phase_tab = self.plot_panel.add_tab("Phase plane")
         landscape_tab = self.plot_panel.add_tab("Landscape")
         self.plot_panel.dock_right()
-        self.plot_panel.set_width(PLOT_PANEL_WIDTH[presenter])
+        self.plot_panel.set_width(PANEL_WIDTH[presenter])
         with self.plots_tab:
             options = gui.add_folder("Plot options", expand_by_default=False)
-        self.controls = Controls(server, live, base, plot_container=options)
+        self.controls = Controls(server, live, base, plot_container=options, follows=follows)
         shown = PRESENTER_CHARTS if presenter else PlotView().charts
         self.plots = Plots(server, self.plots_tab, PlotView(presenter=presenter, charts=shown))
-        self.plots.width = PLOT_PANEL_WIDTH[presenter]
+        self.plots.width = PANEL_WIDTH[presenter]
         self.options = PlotOptions(server, options, self.plots, shown)
-        self.options.robot_changed(model)
         self.zooms = Zooms(server, live, self.guard.open_inputs, lambda: self.plots.view)
         self.presenter.on_update(lambda _: self._set_presenter(bool(self.presenter.value)))
         self.phase = PhasePlane(server, phase_tab, presenter)
-        self.phase.set_joints(model.n)
         with landscape_tab:
             self.landscape = Landscape(server, self.controls, model.copy())
         with gui.add_folder("Live metrics"):
-            self.metrics = gui.add_markdown(metrics_markdown(None, METRICS_WINDOW))
+            metrics = gui.add_markdown(metrics_markdown(None, METRICS_WINDOW))
         with gui.add_folder("Equations being simulated", expand_by_default=False):
-            self.equations = gui.add_markdown("")
+            self.text = TextPanels(self.status, metrics, gui.add_markdown(""))
         self._stop = threading.Event()
         with gui.add_folder("Export"):
             self.downloads = Downloads(self, self._stop)
@@ -152,15 +149,21 @@ class View:
         self.scene = Scene(server)
         self.scene.drawings[robot_key(model)] = Drawing(drawing, model.joint_names, model.lock)
         self.instruments = Instruments(server, live, self.controls, self.scene)
-        self.instruments.set_joints(model.n)
         self.lessons = Lessons(self)
         self.last_settings = LastSettings(self)
         self.robot.on_update(self._robot_picked)
-        self.framing = CameraFraming(server)
-        self._frame_camera(base)
-        server.on_client_connect(self._client_connected)
-        server.on_client_disconnect(self._client_left)
+        self.framing = CameraFraming(server, lambda: self.controls.applied)
         self.notices = Notices(server, live)
+        self.parts: list[Part] = [
+            *([around.classroom] if around.classroom is not None else []),
+            self.last_settings, self.controls, self.notices, self.lessons, self.framing, self.scene,
+            self.instruments, self.plots, self.zooms, self.phase, self.text, self.options,
+            self.landscape, self.downloads, self.settings_files, self.recordings,
+        ]  # fmt: skip
+        """Every part of the view, in the order each pass of the render loop draws them."""
+        self._each("robot_changed", model)  # (its joints in the menus, its cameras)
+        server.on_client_connect(lambda client: self._each("client_connected", client))
+        server.on_client_disconnect(lambda client: self._each("client_left", client.client_id))
         self._render_thread = threading.Thread(target=self._render, name="smc-render", daemon=True)
         if not live.alive:  # (a second view of the presenter's run finds it started)
             live.start()
@@ -186,9 +189,8 @@ class View:
         its target (one page's view: that page; the shared view: the server is the host's to stop)."""
         self._stop.set()
         self._render_thread.join(5.0)
-        self.landscape.close()
+        self._each("close")
         self.guard.open_inputs.difference_update(self._open_inputs)
-        self.recordings.close()
         if self._owns_live:
             self.live.stop()
         if isinstance(self.server, ClientTarget):
@@ -208,17 +210,11 @@ class View:
             base = dataclasses.replace(
                 robots.robot_config(spec, model), dt=self.controls.settings().config.dt
             )
-            self.scene.drawings[robot_key(model)] = Drawing(
-                load_urdf(model.path), model.joint_names, model.lock
-            )
+            self.scene.robot_changed(model)  # (its drawing, before the run switches to it)
             self._spec, self._model = spec, model.copy()
-            self.landscape.model = self._model
             self.live.submit(ChangeRobot(model, self.controls.use_robot(base)))
             self.robot.value = name  # (its callback finds the arm in place)
-            self.options.robot_changed(model)
-            self.instruments.set_joints(model.n)
-            self.phase.set_joints(model.n)
-            self._frame_camera(base)
+            self._each("robot_changed", model)
             if self._follows and self._around.arm_changed is not None:
                 self._around.arm_changed(self, spec, model)  # the other presenter pages: this arm too
         # The gains, plant sizing and task are the new arm's: say so, since the sliders just moved.
@@ -256,92 +252,41 @@ class View:
 
     def _set_presenter(self, on: bool) -> None:
         """Presenter view on every page: a wider plot panel, larger type, taller charts."""
-        self.plot_panel.set_width(PLOT_PANEL_WIDTH[on])
-        self.plots.width = PLOT_PANEL_WIDTH[on]
-        self.plots.set_view(presenter=on)
-        # The two charts that carry the comparison, large; Plot options give back the others.
-        self.options.show_charts(PRESENTER_CHARTS if on else PlotView().charts)
-        self.phase.presenter = on
-        self.phase.stale = True
-        self._frame_camera(self.controls.applied.config)
+        self.plot_panel.set_width(PANEL_WIDTH[on])
+        self._each("set_presenter", on)
 
-    def _client_connected(self, client: viser.ClientHandle) -> None:
-        self.framing.watch(client, lambda: self.controls.applied)
-        self.last_settings.connected(client)
-        self.zooms.connected(client)
-
-    def _client_left(self, client: viser.ClientHandle) -> None:
-        self.framing.forget(client.client_id)
-        self.instruments.client_left(client.client_id)
-        self.last_settings.left(client.client_id)
-        self.zooms.left(client.client_id)
-
-    def _frame_camera(self, config, clients=None) -> None:
-        """Point the cameras at the running controllers' arms (`CameraFraming.frame`)."""
-        self.framing.frame(config, MODES[self.controls.applied.mode], clients)
+    def _each(self, hook: str, *args: Any) -> None:
+        """Call one hook of every part; a part that fails is logged and the others still run."""
+        for part in self.parts:
+            try:
+                getattr(part, hook)(*args)
+            except Exception:
+                log.exception("%s.%s", type(part).__name__, hook)
 
     def _render(self) -> None:
-        last_seq = -1  # newest snapshot drawn in the scene
-        drawn_seq = -1  # newest snapshot drawn in the plots and text
+        """About SCENE_HZ passes a second over every part: the arms at each new snapshot; the charts,
+        trails and text at a plot pass (PLOT_HZ, at once after a change of settings or when a part
+        is stale; a snapshot between two slots is drawn at the next, so the last one before a
+        pause or a divergence is never skipped)."""
+        last_seq = drawn_seq = -1  # newest snapshot drawn in the scene; in the plots and text
         last_plot = 0.0
-        last_equations = None
-        framed_mode = None
-        last_grey = 0.0
-        follows = self._follows  # (a page's view of the presenter's run)
+        drawn_config = None
         while not self._stop.is_set():
             start = time.perf_counter()
             if isinstance(self.server, ClientTarget) and not self.server.get_clients():
                 break  # its page left (the sandbox closes the view too)
-            try:
-                classroom = self._around.classroom
-                if classroom is not None and start - last_grey >= 1.0:
-                    last_grey = start
-                    classroom.refresh()  # grey out, on watching pages, controls made since
-                self.last_settings.tick(start)
-                snap = self.live.snapshot()
-                if (
-                    follows
-                    and snap is not None
-                    and snap.settings != self.controls.applied
-                    and not self.controls.submitted_within(FOLLOW_GRACE)
-                    and len(snap.settings.config.initial_offset) == self._model.n
-                ):
-                    # Another presenter page applied settings (not this page's own, still on its
-                    # way): show them here, else a change made here would send stale ones back.
-                    self.controls.follow(snap.settings)
-                self.notices.update(snap)
-                self.lessons.update(snap)
-                if snap is not None and snap.settings.mode != framed_mode:
-                    framed_mode = snap.settings.mode
-                    self._frame_camera(snap.settings.config)  # the arms of these controllers
-                if snap is not None:
-                    # A snapshot that arrives between two plot slots is drawn at the next slot: the
-                    # last one before a pause or a divergence must not be skipped.
-                    # A new setting is drawn at once, so that a slider answers without waiting a slot.
-                    plot_now = (
-                        self.plots.stale
-                        or self.phase.stale
-                        or (
-                            snap.seq != drawn_seq
-                            and (start - last_plot >= 1.0 / PLOT_HZ or snap.settings.config != last_equations)
-                        )
-                    )
-                    if snap.seq != last_seq:
-                        last_seq = snap.seq
-                        self.scene.update(snap, send_trails=plot_now)
-                    if plot_now or snap.status != "running":  # (paused: a typed instant is re-sent)
-                        self.instruments.update(snap)
-                    if plot_now:
-                        last_plot = start
-                        drawn_seq = snap.seq
-                        self.plots.update(snap)
-                        self.zooms.update(snap)
-                        self.phase.update(snap)
-                        self.status.content = status_markdown(snap)
-                        self.metrics.content = metrics_markdown(snap, METRICS_WINDOW)
-                        if snap.settings.config != last_equations:
-                            self.equations.content = equations_markdown(snap)
-                            last_equations = snap.settings.config
-            except Exception:  # keep drawing: one bad frame must not end the dashboard
-                log.exception("render loop")
+            snap = self.live.snapshot()
+            plot = snap is not None and (
+                any(part.stale for part in self.parts)
+                or (
+                    snap.seq != drawn_seq
+                    and (start - last_plot >= 1.0 / PLOT_HZ or snap.settings.config != drawn_config)
+                )
+            )
+            frame = Frame(snap, start, new=snap is not None and snap.seq != last_seq, plot=plot)
+            if snap is not None:
+                last_seq = snap.seq
+                if plot:
+                    last_plot, drawn_seq, drawn_config = start, snap.seq, snap.settings.config
+            self._each("draw", frame)  # (one bad part's frame must not end the dashboard)
             self._stop.wait(max(0.0, 1.0 / SCENE_HZ - (time.perf_counter() - start)))

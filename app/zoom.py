@@ -26,6 +26,7 @@ from smc_core.live import LiveRun, LiveSnapshot
 from smc_core.live.windows import detail_window
 
 from .page_script import ZOOM_LABEL
+from .part import Frame, Part
 from .plots import CHARTS, Plots, PlotView
 from .target import ClientTarget
 
@@ -46,7 +47,7 @@ class _Detail:
     drawn: tuple | None = None
 
 
-class Zooms:
+class Zooms(Part):
     """Each page's zoom box and, while it is zoomed, its detail panel."""
 
     def __init__(
@@ -168,6 +169,16 @@ class Zooms:
                 return
             runs.append(run._replace(window=detail_window(run_log, t0, t1, dt, DETAIL_POINTS), pinned=None))
         detail.plots.update(dataclasses.replace(snap, runs=tuple(runs)))
+
+    def draw(self, frame: Frame) -> None:
+        if frame.plot:
+            self.update(frame.snap)
+
+    def client_connected(self, client: viser.ClientHandle) -> None:
+        self.connected(client)
+
+    def client_left(self, client_id: int) -> None:
+        self.left(client_id)
 
 
 def parse(text: str) -> tuple[str, float, float] | None:

@@ -295,7 +295,7 @@ def test_sharing_odd_cameras_and_huge_frames_are_refused(dash, url, attacker, mo
     assert not shared
     client = dash.server.get_clients()[max(dash.server.get_clients())]
     assert all(map(math.isfinite, client.camera.up_direction))
-    dash.view._frame_camera(dash.view.controls._base)  # the robot switch's framing: no exception
+    dash.view.framing.robot_changed(dash.view.current_model)  # the robot switch's framing: no exception
     big = WsClient(url)
     big.send(_messages.GuiUpdateMessage("x", {"value": "y" * (5 * 1024 * 1024)}))
     closed = big.wait_closed()

@@ -10,10 +10,6 @@ APP = Path(__file__).resolve().parents[1] / "app"
 
 MAX_MODULE_LINES = 400
 MAX_CLASS_LINES = 250
-LARGE_MODULES = {"controls.py"}
-"""The modules still over MAX_MODULE_LINES (the next structural step splits them): none may join."""
-LARGE_CLASSES = {"Controls", "MessageGuard", "View"}  # (376, 330, 270 lines)
-"""The classes still over MAX_CLASS_LINES: none may join."""
 
 
 def _imports() -> dict[str, set[str]]:
@@ -67,15 +63,18 @@ def test_no_module_of_the_dashboard_imports_itself_back():
 
 
 def test_the_dashboards_modules_and_classes_stay_small():
-    """No module of app/ over 400 lines, no class over 250, but those named (none may join)."""
+    """No module of app/ over 400 lines, no class over 250."""
     lines = {p.name: len(p.read_text().splitlines()) for p in APP.glob("*.py")}
-    assert {name for name, n in lines.items() if n > MAX_MODULE_LINES} <= LARGE_MODULES
-    long_classes = set()
+    assert {name: n for name, n in lines.items() if n > MAX_MODULE_LINES} == {}
+    long_classes = {}
     for path in APP.glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ClassDef) and (node.end_lineno or 0) - node.lineno + 1 > MAX_CLASS_LINES:
-                long_classes.add(node.name)
-    assert long_classes <= LARGE_CLASSES, long_classes - LARGE_CLASSES
+            if (
+                isinstance(node, ast.ClassDef)
+                and (n := (node.end_lineno or 0) - node.lineno + 1) > MAX_CLASS_LINES
+            ):
+                long_classes[node.name] = n
+    assert long_classes == {}
 
 
 def test_no_view_is_built_by_hand_and_no_part_writes_the_robot_menu():
@@ -86,3 +85,38 @@ def test_no_view_is_built_by_hand_and_no_part_writes_the_robot_menu():
         assert "__new__(" not in text, path.name
         if path.name != "view.py":
             assert "robot.value =" not in text, path.name
+
+
+def test_the_view_drives_every_part_through_the_same_hooks():
+    """Each part the view builds is a Part, listed once in view.parts, and the view calls no
+    part's own method to draw, switch the arm, go presenter, greet a page or close: those are
+    loops over the parts (`_each`)."""
+    import app.view as view_module
+    from app.part import Part
+
+    source = Path(view_module.__file__).read_text()
+    tree = ast.parse(source)
+    render = next(n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and n.name == "_render")
+    calls = {
+        ast.unparse(c.func)
+        for c in ast.walk(render)
+        if isinstance(c, ast.Call) and isinstance(c.func, ast.Attribute)
+    }
+    assert not {c for c in calls if c.startswith("self.") and c.split(".")[1] in _PARTS}, calls
+    hooks = [name for name, value in vars(Part).items() if callable(value) and not name.startswith("_")]
+    assert set(hooks) == {
+        "draw",
+        "robot_changed",
+        "set_presenter",
+        "client_connected",
+        "client_left",
+        "close",
+    }
+    for hook in hooks:
+        assert f'self._each("{hook}"' in source, hook
+
+
+_PARTS = {
+    "controls", "plots", "options", "zooms", "phase", "landscape", "text", "downloads", "settings_files",
+    "recordings", "scene", "instruments", "lessons", "last_settings", "framing", "notices",
+}  # fmt: skip
