@@ -4,7 +4,7 @@ docs_dir: docs
 site_dir: site
 strict: true
 exclude_docs: |
-  figures/metrics.md
+  figures/*.md
   bench/*.md
 theme:
   name: material

@@ -1,33 +1,48 @@
-"""Print the README's table of arms: the letter's comparison on every named robot, 10 s at dt = 1 ms.
+"""Write the docs' table of arms: the letter's comparison on every named robot, 10 s at dt = 1 ms.
 
-.venv/bin/python scripts/robots_table.py
+    .venv/bin/python scripts/robots_table.py          # writes docs/figures/arms.md
+
+Nothing in it is timing (bench/bench_joints.py measures the cost per step), so the same code gives
+the same table; tests/test_robots.py recomputes each arm's row from its own runs and fails when
+the committed table differs.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import sys
+from pathlib import Path
 
 from smc_core import run_controllers
-from smc_core.robots import ROBOTS, load_model, robot_config
+from smc_core.robots import ROBOTS, RobotSpec, load_model, robot_config
+
+OUT = Path(__file__).resolve().parents[1] / "docs" / "figures" / "arms.md"
+HEADER = (
+    "| robot | joints | κ | SMC RMS error [rad] | USOSMO-SMC RMS error [rad] | error ratio "
+    "| SMC torque var. [N m/s] | USOSMO-SMC torque var. [N m/s] |\n|---|---|---|---|---|---|---|---|\n"
+)
+DURATION = 10.0
+"""Each arm's run [s]."""
+
+
+def row(spec: RobotSpec, n: int, metrics: dict[str, dict]) -> str:
+    """One arm's row from its runs' metrics (by controller), the largest joint value shown."""
+    e_smc, e_obs = max(metrics["smc"]["rms_error_joint"]), max(metrics["usosmo"]["rms_error_joint"])
+    tv_smc, tv_obs = max(metrics["smc"]["torque_tv_per_s"]), max(metrics["usosmo"]["torque_tv_per_s"])
+    return (
+        f"| {spec.name}: {spec.title} | {n} | {spec.kappa:g} | {e_smc:.2e} | {e_obs:.2e} "
+        f"| {e_smc / e_obs:.0f}× | {tv_smc:.3g} | {tv_obs:.3g} |\n"
+    )
 
 
 def main() -> None:
-    print(
-        "| robot | joints | κ | SMC RMS error [rad] | USOSMO-SMC RMS error [rad] | error ratio "
-        "| SMC torque var. [N m/s] | USOSMO-SMC torque var. [N m/s] | µs/step |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|")
+    rows = []
     for spec in ROBOTS.values():
         model = load_model(spec)
-        config = dataclasses.replace(robot_config(spec, model), duration=10.0)
-        runs = {r.name: r.metrics for r in run_controllers(config, model=model)}
-        e_smc, e_obs = max(runs["smc"]["rms_error_joint"]), max(runs["usosmo"]["rms_error_joint"])
-        tv_smc, tv_obs = max(runs["smc"]["torque_tv_per_s"]), max(runs["usosmo"]["torque_tv_per_s"])
-        us = 1e6 * runs["usosmo"]["wall_time_s"] / runs["usosmo"]["steps"]
-        print(
-            f"| {spec.name}: {spec.title} | {model.n} | {spec.kappa:g} | {e_smc:.2e} | {e_obs:.2e} "
-            f"| {e_smc / e_obs:.0f}× | {tv_smc:.3g} | {tv_obs:.3g} | {us:.0f} |"
-        )
+        config = dataclasses.replace(robot_config(spec, model), duration=DURATION)
+        rows.append(row(spec, model.n, {r.name: r.metrics for r in run_controllers(config, model=model)}))
+        print(rows[-1], end="", file=sys.stderr)
+    OUT.write_text(HEADER + "".join(rows))
 
 
 if __name__ == "__main__":

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,10 +13,10 @@ from smc_core import ModelError, RobotModel, SimConfig, make_reference, run_cont
 from smc_core.robots import ROBOTS, custom, get, load_model, robot_config
 from smc_core.trajectory import JointTask
 
-NAMED = [name for name in ROBOTS if name != "arm3"]
+ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(scope="module", params=NAMED)
+@pytest.fixture(scope="module", params=list(ROBOTS))
 def arm(request):
     """(spec, model, config, reference) of one named arm, 10 s at dt = 1 ms."""
     spec = get(request.param)
@@ -48,13 +50,26 @@ def test_reference_velocity_is_the_derivative_of_the_positions(arm):
     assert np.abs(integrated - ref.q).max() < 1e-6
 
 
-def test_observer_smc_beats_smc_on_error_and_chattering(arm):
-    """Both run 10 s without diverging; USOSMO-SMC's RMS error and torque variation are 10x lower."""
-    _, model, config, _ = arm
+def test_observer_smc_beats_smc_on_error_and_chattering_as_the_docs_table_says(arm):
+    """Both run 10 s without diverging; USOSMO-SMC's RMS error and torque variation are 10x lower;
+    and the arm's row of the docs' table (docs/figures/arms.md) is what these runs measure."""
+    spec, model, config, _ = arm
     runs = {r.name: r for r in run_controllers(config, model=model)}
     smc, usosmo = runs["smc"].metrics, runs["usosmo"].metrics
     assert max(usosmo["rms_error_joint"]) * 10 <= max(smc["rms_error_joint"])
     assert max(usosmo["torque_tv_per_s"]) * 10 <= max(smc["torque_tv_per_s"])
+    table = _table_script()
+    assert config.duration == table.DURATION
+    row = table.row(spec, model.n, {name: r.metrics for name, r in runs.items()})
+    assert row in (ROOT / "docs" / "figures" / "arms.md").read_text(), "run scripts/robots_table.py"
+
+
+def _table_script():
+    spec = importlib.util.spec_from_file_location("robots_table", ROOT / "scripts" / "robots_table.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def test_a_ur5_locked_to_three_joints_is_the_letters_topology():

@@ -286,10 +286,10 @@ def script() -> NoReturn:
     """The console script: main() in a process that is smc-sim's alone, which it sets up for a
     quick start and end (tests call main(), which changes neither):
 
-    - numba's start-up skips its BLAS check (`laws.skip_blas_check`: 0.1 s);
+    - numba's start-up skips its BLAS check (`laws.skip_blas_check`);
     - the interpreter exits without its last garbage collection, which walks every object numba
-      and pinocchio made (0.2 s, a sixth of a whole run, measured) only to free memory the exit
-      frees anyway: gc.freeze() takes them out of its sight. The files are written and closed by
+      and pinocchio made (a tenth of a whole run: bench/bench_startup.py) only to free memory the
+      exit frees anyway: gc.freeze() takes them out of its sight. The files are written and closed by
       then, and the shutdown otherwise runs as usual (atexit, flushing the streams);
     - a SIGINT or SIGTERM once main() is done is ignored (it could only lose the exit code).
 

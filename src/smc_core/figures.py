@@ -184,20 +184,23 @@ def window_figure(logs: list[RunLog], t0: float, t1: float, dt: float, *, title:
     return buf.getvalue()
 
 
-def metrics_table(results: list[RunResult]) -> str:
-    """A Markdown table of the steady-state metrics, one row per metric and joint/axis."""
+TABLE_METRICS = (
+    "rms_error_joint",
+    "max_error_joint",
+    "rms_error_cartesian",
+    "torque_tv_per_s",
+    "rms_estimation_error",
+)
+"""The rows of metrics.md."""
+
+
+def metrics_table(results: list[RunResult], keys: tuple[str, ...] = TABLE_METRICS) -> str:
+    """A Markdown table of the steady-state metrics `keys`, one row per metric, a value per joint/axis."""
 
     def fmt(values: list[float]) -> str:
         return ", ".join(f"{v:.3g}" for v in values)
 
     names = [r.name for r in results]
-    keys = (
-        "rms_error_joint",
-        "max_error_joint",
-        "rms_error_cartesian",
-        "torque_tv_per_s",
-        "rms_estimation_error",
-    )
     rows = [(METRICS[key].title, key) for key in keys]
     t_from = results[0].metrics.get("metrics_from_s", 2.0) if results else 2.0
     lines = [f"| metric (t >= {t_from:g} s) | " + " | ".join(LABELS[n] for n in names) + " |"]
