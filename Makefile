@@ -19,11 +19,17 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/python -m app $(ARGS)
 
+# The tests that start no browser run in two processes (pytest-xdist, a file's tests together, so
+# that a module's dashboard is built once); the browser tests then run alone, as Chromium renders
+# WebGL on the same two cores.
+FAST := -m "not browser" -n 2 --dist loadfile
+
 test: lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(FAST)
+	$(BIN)/python -m pytest -m browser
 
 test-fast: lint
-	$(BIN)/python -m pytest -m "not browser"
+	$(BIN)/python -m pytest $(FAST)
 
 DOCS_STAMP := $(VENV)/.docs-installed
 
