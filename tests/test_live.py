@@ -27,14 +27,21 @@ def test_steps_due_keeps_simulated_time_at_wall_time_times_speed():
     assert steps_due(0.01, 0.0, 1e-3, math.inf) > 10**6
 
 
+def commands_done(run: LiveRun):
+    """The snapshot once every command submitted so far is applied: the run publishes after each
+    batch of commands, so a Pause (nothing to do while paused) sent last shows up as a newer one."""
+    seq = run.snapshot().seq
+    run.submit(Pause())
+    return wait_for(lambda: (s := run.snapshot()).seq > seq and s, what="the commands applied")
+
+
 def test_step_command_advances_exactly_that_many_control_steps(paused):
     """While paused, Step(n) advances n control steps and nothing more."""
     paused.submit(Step(7))
     snap = wait_for(
         lambda: paused.snapshot().runs and paused.snapshot().runs[0].state.step == 7 and paused.snapshot()
     )
-    time.sleep(0.1)
-    assert paused.snapshot().runs[0].state.step == 7
+    assert commands_done(paused).runs[0].state.step == 7
     assert snap.t == pytest.approx(7 * SHORT.dt)
     assert [r.name for r in snap.runs] == ["smc", "usosmo"]
 
@@ -46,8 +53,7 @@ def test_play_pause_and_reset(paused):
     paused.submit(Pause())
     wait_for(lambda: paused.snapshot().status == "paused")
     t = paused.snapshot().t
-    time.sleep(0.2)
-    assert paused.snapshot().t == t
+    assert commands_done(paused).t == t
     paused.submit(Reset())
     wait_for(lambda: paused.snapshot().t == 0.0)
     assert paused.snapshot().status == "paused"

@@ -45,6 +45,16 @@ def applied(dash: Dashboard):
     return dash.live.snapshot().settings
 
 
+def through_the_guard(dash: Dashboard, client: WsClient) -> None:
+    """Wait until what `client` sent so far has been through the guard: it sends an honest change
+    of λ₂ (no compare-mode law uses it) and the run takes it. A client's messages are checked in
+    the order sent, so whatever the guard refused before it has been refused by then."""
+    lambda2 = dash.view.controls.sliders["lambda2"]
+    target = 101.0 if applied(dash).config.smc.lambda2 != 101.0 else 102.0
+    client.send(update(lambda2, target))
+    wait_for(lambda: applied(dash).config.smc.lambda2 == target, what="the honest change after them")
+
+
 def _first(value):
     return value[0] if isinstance(value, tuple) else value
 
@@ -128,7 +138,7 @@ def test_an_upload_into_a_control_is_refused(dash, url, attacker):
             _messages.FileTransferStartUpload(handle._impl.uuid, "t-" + handle._impl.uuid, "x", "a/b", 0, 0)
         )
     wait_for(lambda: not dash.server.gui._current_file_upload_states, what="no upload state")
-    time.sleep(0.3)
+    through_the_guard(dash, attacker)
     assert isinstance(dash.view.controls.sliders["beta"].value, float)
     assert isinstance(dash.view.controls.per_joint["beta"][1].value, float)
     honest_client_drives_everything(dash, url)
@@ -143,7 +153,7 @@ def test_values_no_widget_can_produce_are_refused_or_clamped(dash, url, attacker
     start = float(beta.value)
     for bad in (math.nan, math.inf, -math.inf, "12", [1.0], True):
         attacker.send(update(beta, bad))
-    time.sleep(0.3)
+    through_the_guard(dash, attacker)
     assert beta.value == start and applied(dash).config.smc.beta == start
     # The sender's widget is told the value in force (it had shown its own).
     wait_for(
@@ -161,7 +171,7 @@ def test_values_no_widget_can_produce_are_refused_or_clamped(dash, url, attacker
         attacker.send(update(handle, "bogus"))
     attacker.send(update(c.loop, "false"))
     attacker.send(update(c.run_buttons, "Explode"))
-    time.sleep(0.3)
+    through_the_guard(dash, attacker)
     assert (
         c.mode.value == "Compare SMC and USOSMO-SMC"
         and c.loop.value is True
@@ -276,7 +286,11 @@ def test_a_refused_origin_gets_not_even_its_first_message_through(dash, url):
         c = WsClient(url, origin="http://evil.example", first=(update(kd, 4.5), _messages.ShareUrlRequest()))
         c.wait_closed()
         c.close()
-    time.sleep(0.5)
+    honest = WsClient(url)
+    try:
+        through_the_guard(dash, honest)  # (and the refused ones' frames, which came before)
+    finally:
+        honest.close()
     assert kd.value == before and applied(dash).config.plant.disturbance_scale == before
 
 
@@ -291,7 +305,7 @@ def test_sharing_odd_cameras_and_huge_frames_are_refused(dash, url, attacker, mo
         (1.0, 0.0, 0.0, 0.0), (3.0, -2.0, 1.7), 1.0, 0.01, 100.0, 720, 1280, (0.3, -0.6, 0.7), (nan, nan, nan)
     )
     attacker.send(odd)
-    time.sleep(0.5)
+    through_the_guard(dash, attacker)
     assert not shared
     client = dash.server.get_clients()[max(dash.server.get_clients())]
     assert all(map(math.isfinite, client.camera.up_direction))
@@ -316,7 +330,7 @@ def test_many_stalled_downloads_do_not_block_the_controls(dash, url):
     before = dict(dash.view.downloads.counts)
     stalled = [WsClient(url, read=False) for _ in range(10)]
     try:
-        time.sleep(0.5)
+        wait_for(lambda: len(dash.server.get_clients()) >= 10, what="ten stalled pages connected")
         for c in stalled:
             c.send(update(dash.view.downloads.download, True))
         wait_for(
@@ -347,7 +361,8 @@ def test_two_browsers_moving_gains_at_once_leave_the_run_on_what_the_panel_shows
         for i in range(20):
             a.send(update(beta, 5.0 + (i % 7)))
             b.send(update(joint, 20.0 + (i % 5)))
-        time.sleep(0.5)
+        through_the_guard(dash, a)
+        through_the_guard(dash, b)
         wait_for(lambda: applied(dash) == dash.view.controls.settings(), what="run == panel")
     finally:
         a.close()
@@ -363,7 +378,7 @@ def test_with_y_none_the_y_inputs_are_disabled_and_refuse_changes(dash, attacker
         assert ls.y_lo.disabled and ls.y_hi.disabled and ls.y_n.disabled
         before = ls.y_n.value
         attacker.send(update(ls.y_n, 3))
-        time.sleep(0.3)
+        through_the_guard(dash, attacker)
         assert ls.y_n.value == before
     finally:
         ls.y.value = "pi1"
