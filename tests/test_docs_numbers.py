@@ -4,22 +4,15 @@ computes now, and a page includes each."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
+
+from script_module import load
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location("docs_numbers", ROOT / "scripts" / "docs_numbers.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_docs_numbers_are_what_the_runs_measure_now():
-    snippets = _script().snippets()
+    snippets = load("docs_numbers").snippets()
     pages = "\n".join(p.read_text() for p in (ROOT / "docs").glob("*.md"))
     for name, text in snippets.items():
         committed = (ROOT / "docs" / "figures" / name).read_text()
@@ -28,5 +21,5 @@ def test_the_docs_numbers_are_what_the_runs_measure_now():
 
 
 def test_a_span_reads_as_one_number_when_its_ends_agree():
-    span = _script().span
+    span = load("docs_numbers").span
     assert span([0.051, 0.077], ".2f") == "0.05–0.08" and span([0.311, 0.309], ".2f") == "0.31"

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
+from script_module import load
 
 from smc_core import ModelError, RobotModel, SimConfig, make_reference, run_controllers
 from smc_core.robots import ROBOTS, custom, get, load_model, robot_config
@@ -58,18 +58,10 @@ def test_observer_smc_beats_smc_on_error_and_chattering_as_the_docs_table_says(a
     smc, usosmo = runs["smc"].metrics, runs["usosmo"].metrics
     assert max(usosmo["rms_error_joint"]) * 10 <= max(smc["rms_error_joint"])
     assert max(usosmo["torque_tv_per_s"]) * 10 <= max(smc["torque_tv_per_s"])
-    table = _table_script()
+    table = load("robots_table")
     assert config.duration == table.DURATION
     row = table.row(spec, model.n, {name: r.metrics for name, r in runs.items()})
     assert row in (ROOT / "docs" / "figures" / "arms.md").read_text(), "run scripts/robots_table.py"
-
-
-def _table_script():
-    spec = importlib.util.spec_from_file_location("robots_table", ROOT / "scripts" / "robots_table.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_a_ur5_locked_to_three_joints_is_the_letters_topology():
