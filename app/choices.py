@@ -12,7 +12,7 @@ SLIDERS: tuple[Parameter, ...] = tuple(NUMBERS.values())
 """One slider per numeric setting the core declares (`smc_core.parameters`), keyed by its name, in
 the tab of its section; the per-joint ones also get a slider per joint in the tab's "Per joint"
 folder. Label, range, step and hint come from the declaration; defaults from the dataclasses."""
-TAB_TITLES = {"smc": "Controller", "observer": "Observer", "plant": "Plant"}
+TAB_TITLES = {"smc": "Controller", "observer": "Observer", "plant": "Plant", "arm": "Real arm"}
 """The tab of each section (one row of tabs with Presets)."""
 _SWITCHING = PARAMETERS["switching"]
 

@@ -13,8 +13,9 @@ from smc_core.sweep import apply
 
 
 def _other(p) -> float:
-    """A valid value that differs from the default, inside the slider's range."""
-    return p.spec.lo + 0.37 * (p.spec.hi - p.spec.lo)
+    """A valid value that differs from the default, inside the slider's range (whole, if it must be)."""
+    value = p.spec.lo + 0.37 * (p.spec.hi - p.spec.lo)
+    return float(round(value)) if p.spec.integer else value
 
 
 @pytest.mark.parametrize("name", list(PARAMETERS))

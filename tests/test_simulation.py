@@ -188,7 +188,7 @@ def test_the_laws_take_any_joint_count_and_batch(n, B):
     from smc_core import laws
 
     rng = np.random.default_rng(n * 10 + B)
-    state = rng.normal(size=(5, n, B))
+    state = rng.normal(size=(laws.STATE_ROWS, n, B))
     state[laws.NU] = 0.0
     ref = rng.normal(size=(3, 4, n))
     beta, gamma, K = rng.uniform(1, 5, size=(3, n, B))
@@ -198,6 +198,7 @@ def test_the_laws_take_any_joint_count_and_batch(n, B):
         n, B, beta=beta, gamma=gamma, width=width, K=K, uses=np.broadcast_to(uses, (n, B))
     )
     work = np.zeros((laws.WORK_ROWS, n, B))
+    laws.measure(np.zeros(n), state, params, work)  # (ideal: the law reads the true state)
     laws.control(2, ref, state, params, work)
     q_des, v_des, a_des = (ref[i, 2][:, None] for i in range(3))
     e_dot = state[laws.V] - v_des
@@ -211,7 +212,11 @@ def test_the_compiled_laws_refuse_wrong_shapes_in_words():
     """The compiled code checks no bounds itself: a mis-shaped array is a ValueError, not a crash."""
     from smc_core import laws
 
-    state, params, work = np.zeros((5, 3, 1)), laws.params_for(3), np.zeros((laws.WORK_ROWS, 3, 1))
+    state, params, work = (
+        np.zeros((laws.STATE_ROWS, 3, 1)),
+        laws.params_for(3),
+        np.zeros((laws.WORK_ROWS, 3, 1)),
+    )
     with pytest.raises(ValueError, match="1 \\+ 10n"):
         laws.observe(state, params, work, 1e-3, 0.0, np.zeros(7))
     with pytest.raises(ValueError, match="same"):

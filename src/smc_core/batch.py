@@ -1,8 +1,9 @@
 """Batched simulation: B variants of one closed loop stepped together, vectorised over the batch.
 
 Each variant is a full SimConfig; they may differ in gains, observer gains, plant (model error,
-disturbance scale, friction), initial offset and controller, and must share the time grid (dt,
-duration, substeps, task) and the divergence bound. The arithmetic is the single run's
+disturbance scale, friction), the real arm's effects (`real_arm`), initial offset and controller,
+and must share the time grid (dt, duration, substeps, task), the divergence bound and the noise's
+seed. The arithmetic is the single run's
 (`simulation.py`: the same control law, the same semi-implicit Euler sub-steps, the same observer
 step), on arrays of shape (n, B), with pinocchio's `rneaInParallel` / `abaInParallel` for the
 dynamics. A variant that diverges is marked with its time and frozen; the others go on.
@@ -25,7 +26,7 @@ from .external import kick_torques
 from .metrics import METRICS, STEADY_STATE_FROM
 from .model import RobotModel
 from .reference import Reference
-from .simulation import TIME_GRID, SimConfig, make_reference, step_params
+from .simulation import TIME_GRID, SimConfig, make_reference, measurement_noise, step_params
 
 METRIC_NAMES = (
     "rms_error_joint",
@@ -77,6 +78,10 @@ class BatchSimulation:
                     )
             if cfg.plant.disturbance != first.plant.disturbance:
                 raise ConfigError(f"variant {i} has another disturbance shape than variant 0")
+            if cfg.arm.noise_seed != first.arm.noise_seed:
+                raise ConfigError(
+                    f"variant {i} has another noise seed than variant 0: a batch shares its noise"
+                )
         self.model = model if model is not None else RobotModel()
         n, B = self.model.n, len(configs)
         for i, cfg in enumerate(configs):
@@ -92,7 +97,7 @@ class BatchSimulation:
         dt, n_sub = first.dt, first.substeps
         self.dt, self.n_sub, self.steps_total = dt, n_sub, first.steps
         # The laws' params, one column per variant (the single run's, side by side).
-        per_variant = [step_params(c, n) for c in configs]
+        per_variant = [step_params(c, n, self.model.effort_limits) for c in configs]
         self._params = laws.pack_params(
             {
                 name: np.stack(
@@ -110,6 +115,11 @@ class BatchSimulation:
         self._ref = np.stack([self.reference.q, self.reference.v, self.reference.a])
         self._work = np.zeros((laws.WORK_ROWS, n, B))
         self._no_row = np.zeros(0)
+        # The real arm (real_arm): the position noise (one draw per step, each variant's size), and
+        # each variant's delay, served from the last commands.
+        self._noise = measurement_noise(max(configs, key=lambda c: c.arm.position_noise), n)
+        self._delays = np.array([int(c.arm.delay) for c in configs])
+        self._history = np.zeros((int(self._delays.max()) + 1, n, B))
         # External torques: each variant's kicks, as (n, B) columns by control step.
         self._kicks: dict[int, np.ndarray] = {}
         for col, c in enumerate(configs):
@@ -125,8 +135,9 @@ class BatchSimulation:
         """All variants back to t = 0 (q = q_des(0) + their offsets, v = 0, observers at rest)."""
         n, B = self.model.n, self.B
         self.k = 0
-        self._state = np.zeros((5, n, B))
-        """q, v, x2_hat, delta_hat of every variant (the layout of `laws`)."""
+        self._state = np.zeros((laws.STATE_ROWS, n, B))
+        """q, v, x2_hat, delta_hat, ... of every variant (the layout of `laws`)."""
+        self._state[[laws.TA, laws.QMP]] = np.nan  # (set by the first step)
         self._state[laws.Q] = self.reference.q[0][:, None] + self._offsets
         self.active = np.ones(B, dtype=bool)
         self.diverged_at = np.full(B, np.nan)
@@ -173,17 +184,25 @@ class BatchSimulation:
         # 0. External torque on the true plant (only kicks: a batch has no push).
         if self._kicks:
             work[laws.EXT] = self._kicks.get(k, 0.0)
-        # 1. Controller (eq. 9 or 12).
+        # 1. What the controllers read (real_arm), the laws (eq. 9 or 12), rnea on the measurement.
+        noise = self._noise
+        laws.measure(noise[k] if len(noise) > 1 else noise[0], state, params, work)
         laws.control(k, self._ref, state, params, work)
-        b["q"][:] = state[laws.Q]
-        b["v"][:] = state[laws.V]
+        b["q"][:] = work[laws.QM]
+        b["v"][:] = work[laws.VM]
         b["a"][:] = work[laws.A]
         self.model.rnea_batch(b["q"], b["v"], b["a"], b["tau"], self.threads)
+        cmd = b["tau"]
+        if len(self._history) > 1:  # each variant's command of `delay` steps ago (the first until then)
+            size = len(self._history)
+            self._history[k % size] = b["tau"]
+            rows = (k - np.minimum(self._delays, k)) % size
+            cmd = np.ascontiguousarray(self._history[rows, :, np.arange(self.B)].T)
 
         # 2. True plant, semi-implicit Euler sub-steps with tau held.
         h = dt / n_sub
         for i in range(n_sub):
-            laws.plant_input(self._waves[k * n_sub + i], b["tau"], state, params, work)
+            laws.plant_input(self._waves[k * n_sub + i], b["tau"], cmd, state, params, work)
             if i:
                 b["q"][:] = state[laws.Q]
                 b["v"][:] = state[laws.V]

@@ -166,7 +166,7 @@ def commanded_acceleration(
     leading batch shape) and one reference (q_des, v_des, a_des)."""
     q = np.asarray(q, dtype=float)
     shape, n = q.shape, q.shape[-1]
-    state = np.zeros((5, n, max(1, q.size // n)))
+    state = np.zeros((laws.STATE_ROWS, n, max(1, q.size // n)))
     state[laws.Q] = laws.columns(q, n)
     state[laws.V] = laws.columns(np.broadcast_to(v, shape), n)
     if delta_hat is not None:
@@ -185,6 +185,7 @@ def commanded_acceleration(
     )
     work = np.zeros((laws.WORK_ROWS, *state.shape[1:]))
     reference = np.stack([np.broadcast_to(np.asarray(r, dtype=float), (n,)) for r in ref])[:, None, :]
+    laws.measure(np.zeros(n), state, params, work)  # (exact: the law reads the state as it is)
     laws.control(0, reference, state, params, work)
     return work[laws.A].T.reshape(shape), work[laws.S].T.reshape(shape)
 

@@ -20,12 +20,13 @@ import numpy as np
 import orjson
 
 from ._files import write_atomic
-from .laws import ROW_BLOCKS
+from .laws import REAL_BLOCKS, ROW_BLOCKS
 
 _BLOCKS = ROW_BLOCKS
 """Per-joint column blocks, in the order of a row after t."""
 CSV_BLOCKS = ("q", "q_des", "tau", "delta", "delta_hat", "s", "tau_ext", "v")
-"""The blocks a CSV holds (x2 and nu are the observer's and the law's inner state)."""
+"""The blocks a CSV holds (x2 and nu are the observer's and the law's inner state); a run on the
+real arm adds REAL_BLOCKS (q_meas, v_meas, tau_applied) after them."""
 
 CHUNK = 4096
 """Rows per packed block."""
@@ -41,14 +42,20 @@ class RunLog:
     rad/s^2, rad/s.
     """
 
-    def __init__(self, n: int, controller: str, *, has_estimate: bool) -> None:
+    def __init__(self, n: int, controller: str, *, has_estimate: bool, real: bool = False) -> None:
         self.n = n
         """Number of joints."""
         self.controller = controller
         """Short name of the controller that produced it."""
         self.has_estimate = has_estimate
         """Whether delta_hat fed the controller (the CSV leaves it empty otherwise)."""
-        self.width = 1 + len(_BLOCKS) * n
+        self.real = real
+        """Whether the rows add the measured signals and the applied torque (a run on the real arm)."""
+        self.blocks = _BLOCKS + (REAL_BLOCKS if real else ())
+        """The per-joint blocks of a row after t."""
+        self.csv_blocks = CSV_BLOCKS + (REAL_BLOCKS if real else ())
+        """The blocks its CSV holds."""
+        self.width = 1 + len(self.blocks) * n
         """Floats per row."""
         self._open: list[Sequence[float]] = []
         self._state: tuple[tuple[np.ndarray, ...], list[Sequence[float]]] = ((), self._open)
@@ -65,13 +72,16 @@ class RunLog:
             self._state = (blocks, self._open)  # one assignment: readers see old or new, whole
 
     @classmethod
-    def from_rows(cls, rows: np.ndarray, controller: str, *, has_estimate: bool) -> RunLog:
-        """A log holding these rows, an (N, 1 + 10n) array (a recording read back)."""
+    def from_rows(
+        cls, rows: np.ndarray, controller: str, *, has_estimate: bool, real: bool = False
+    ) -> RunLog:
+        """A log holding these rows, an (N, 1 + 10n) array (1 + 13n if `real`: a recording read back)."""
         rows = np.asarray(rows, dtype=float)
-        n = (rows.shape[1] - 1) // len(_BLOCKS)
-        out = cls(n, controller, has_estimate=has_estimate)
+        per = len(_BLOCKS) + (len(REAL_BLOCKS) if real else 0)
+        n = (rows.shape[1] - 1) // per
+        out = cls(n, controller, has_estimate=has_estimate, real=real)
         if rows.ndim != 2 or rows.shape[1] != out.width:
-            raise ValueError(f"rows of {rows.shape[1]} floats are not 1 + {len(_BLOCKS)}n")
+            raise ValueError(f"rows of {rows.shape[1]} floats are not 1 + {per}n")
         whole = len(rows) // CHUNK * CHUNK
         blocks = tuple(rows[i : i + CHUNK].copy() for i in range(0, whole, CHUNK))
         out._open = [tuple(row) for row in rows[whole:].tolist()]
@@ -81,7 +91,7 @@ class RunLog:
     def copy(self) -> RunLog:
         """A log with the rows appended so far (safe while another thread appends)."""
         blocks, rows = self._state
-        out = RunLog(self.n, self.controller, has_estimate=self.has_estimate)
+        out = RunLog(self.n, self.controller, has_estimate=self.has_estimate, real=self.real)
         out._open = rows[:]
         out._state = (blocks, out._open)
         return out
@@ -92,7 +102,7 @@ class RunLog:
         blocks = self._state[0]
         count = max(0, min(count, len(self)))
         whole = count // CHUNK
-        out = RunLog(self.n, self.controller, has_estimate=self.has_estimate)
+        out = RunLog(self.n, self.controller, has_estimate=self.has_estimate, real=self.real)
         rest = self.rows(whole * CHUNK, count)
         out._open = [tuple(row) for row in rest.tolist()]
         out._state = (tuple(blocks[:whole]), out._open)
@@ -150,7 +160,7 @@ class RunLog:
     def _columns(self, name: str) -> slice:
         if name == "t":
             return slice(0, 1)
-        b = _BLOCKS.index(name)
+        b = self.blocks.index(name)
         return slice(1 + b * self.n, 1 + (b + 1) * self.n)
 
     def array(self, name: str) -> np.ndarray:
@@ -200,7 +210,7 @@ class RunLog:
         """CSV column names: t, q1..qn, q_des1.., tau1.., delta1.., delta_hat1.., s1.., tau_ext1..,
         v1.., then x, y, z, x_des, y_des, z_des."""
         cols = ["t"]
-        for name in CSV_BLOCKS:
+        for name in self.csv_blocks:
             cols += [f"{name}{j + 1}" for j in range(self.n)]
         return [*cols, "x", "y", "z", "x_des", "y_des", "z_des"]
 
@@ -220,7 +230,9 @@ class RunLog:
         """
         data = self.matrix()
         ee, ee_des = np.asarray(ee, dtype=float), np.asarray(ee_des, dtype=float)
-        keep = np.concatenate([[0], *(np.arange(c.start, c.stop) for c in map(self._columns, CSV_BLOCKS))])
+        keep = np.concatenate(
+            [[0], *(np.arange(c.start, c.stop) for c in map(self._columns, self.csv_blocks))]
+        )
         hat = self._columns("delta_hat")  # (the CSV blocks lead the row: its columns are the CSV's)
         f.write(",".join(self.csv_header()) + "\n")
         for start in range(0, len(data), CSV_ROWS):

@@ -85,11 +85,11 @@ def observer_step(
     """
     x2_hat = np.asarray(x2_hat, dtype=float)
     n = x2_hat.shape[-1]
-    state = np.zeros((5, n, 1))
+    state = np.zeros((laws.STATE_ROWS, n, 1))
     work = np.zeros((laws.WORK_ROWS, n, 1))
     state[laws.X2, :, 0] = x2_hat
     state[laws.DH, :, 0] = delta_hat
-    state[laws.V, :, 0] = work[laws.V0, :, 0] = v
+    state[laws.V, :, 0] = work[laws.V0, :, 0] = work[laws.VM, :, 0] = v
     work[laws.A, :, 0] = a_nominal
     per = gains.per_joint(n)
     params = laws.params_for(

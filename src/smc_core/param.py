@@ -49,6 +49,8 @@ class Param:
     """Whether it may take one value per joint (a tuple)."""
     choices: tuple[tuple[str, str], ...] = ()
     """For a choice: (value, how a menu names it) pairs; empty for a number."""
+    integer: bool = False
+    """Whether it takes whole numbers only (a count: steps, bits, a seed)."""
 
     @property
     def label(self) -> str:
@@ -68,9 +70,10 @@ def param(
     bound: Literal["positive", "non_negative"] = "non_negative",
     per_joint: bool = False,
     choices: tuple[tuple[str, str], ...] = (),
+    integer: bool = False,
 ) -> dict[str, Param]:
     """The metadata of a declared field: `field(default=..., metadata=param(...))`."""
-    return {KEY: Param(symbol, unit, help, lo, hi, step, word, bound, per_joint, choices)}
+    return {KEY: Param(symbol, unit, help, lo, hi, step, word, bound, per_joint, choices, integer)}
 
 
 def declared(cls: type) -> list[tuple[str, Param, Any]]:
@@ -98,3 +101,5 @@ def validate(instance: object) -> None:
             check.positive(owner, name, value)
         else:
             check.non_negative(owner, name, value)
+        if p.integer and not float(value).is_integer():
+            raise ConfigError(f"{owner}.{name} must be a whole number, got {value!r}")

@@ -3,7 +3,7 @@
 The name ("beta", "disturbance_scale") is the field's: it is the command-line flag (`--beta`,
 `--disturbance-scale`), the sweep's parameter, the dashboard's control key and the column name in
 sweep.csv. Adding a field declared with `param(...)` to SmcGains, ObserverGains or PlantSettings
-makes it appear in all of those.
+makes it appear in all of those (RealArmSettings' too: the real arm's effects).
 """
 
 from __future__ import annotations
@@ -15,8 +15,14 @@ from .controllers import SmcGains
 from .observer import ObserverGains
 from .param import Param, declared
 from .plant import PlantSettings
+from .real_arm import RealArmSettings
 
-SECTIONS: dict[str, type] = {"smc": SmcGains, "observer": ObserverGains, "plant": PlantSettings}
+SECTIONS: dict[str, type] = {
+    "smc": SmcGains,
+    "observer": ObserverGains,
+    "plant": PlantSettings,
+    "arm": RealArmSettings,
+}
 """SimConfig's field for each settings dataclass that declares parameters."""
 
 
@@ -26,7 +32,7 @@ class Parameter(NamedTuple):
     name: str
     """Its name everywhere (the dataclass field's)."""
     section: str
-    """The SimConfig field holding it: "smc", "observer" or "plant"."""
+    """The SimConfig field holding it: "smc", "observer", "plant" or "arm"."""
     spec: Param
     """Its declaration: symbol, unit, help, range."""
     default: Any

@@ -166,10 +166,11 @@ def effective_torque(
         viscous=b * scale,
         inv_1u=1.0 / (1.0 + settings.uncertainty),
     )
-    state = np.zeros((5, n, 1))
+    state = np.zeros((laws.STATE_ROWS, n, 1))
     state[laws.Q, :, 0], state[laws.V, :, 0] = q, v
     work = np.zeros((laws.WORK_ROWS, n, 1))
-    laws.plant_input(np.asarray(wave, dtype=float), np.asarray(tau, dtype=float), state, params, work)
+    tau = np.asarray(tau, dtype=float)
+    laws.plant_input(np.asarray(wave, dtype=float), tau, tau, state, params, work)
     return work[laws.TE, :, 0].copy()
 
 

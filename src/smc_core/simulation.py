@@ -35,6 +35,7 @@ from .log import RunLog
 from .model import RobotModel
 from .observer import ObserverGains
 from .plant import PlantSettings
+from .real_arm import VELOCITIES, RealArmSettings
 from .reference import Reference
 from .trajectory import CartesianTask, JointTask
 
@@ -79,6 +80,8 @@ class SimConfig:
     """USOSMO gains."""
     plant: PlantSettings = field(default_factory=PlantSettings)
     """Model error, friction and disturbance of the true robot."""
+    arm: RealArmSettings = field(default_factory=RealArmSettings)
+    """Actuator lag, torque limits, delay and sensors (`real_arm`; all off: the letter's ideal loop)."""
     task: CartesianTask | JointTask = field(default_factory=CartesianTask)
     """The end-effector path, or a joint-space task."""
     kicks: tuple[Kick, ...] = ()
@@ -95,7 +98,13 @@ class SimConfig:
             check.numbers("SimConfig", "posture", self.posture)
         if not isinstance(self.kicks, tuple) or not all(isinstance(k, Kick) for k in self.kicks):
             raise ConfigError(f"SimConfig.kicks must be a tuple of Kick, got {self.kicks!r}")
-        for name, kind in (("smc", SmcGains), ("observer", ObserverGains), ("plant", PlantSettings)):
+        sections = (
+            ("smc", SmcGains),
+            ("observer", ObserverGains),
+            ("plant", PlantSettings),
+            ("arm", RealArmSettings),
+        )
+        for name, kind in sections:
             if not isinstance(getattr(self, name), kind):
                 raise ConfigError(f"SimConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
         if not isinstance(self.initial_offset, tuple):
@@ -171,9 +180,10 @@ def make_reference(model: RobotModel, config: SimConfig, q_seed=None) -> Referen
     return joint_reference(model, config.task, t, seed)
 
 
-def step_params(config: SimConfig, n: int) -> dict[str, np.ndarray]:
-    """What `laws` needs of a config, by `laws.PARAMS` name, each (n,) or a number (computed once)."""
-    g, pl, ob = config.smc, config.plant, config.observer
+def step_params(config: SimConfig, n: int, effort: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """What `laws` needs of a config, by `laws.PARAMS` name, each (n,) or a number (computed once).
+    `effort`: the arm's effort limits [N m] (the torque limit is a multiple of them; None: none)."""
+    g, pl, ob, arm = config.smc, config.plant, config.observer, config.arm
     smc, obs = g.per_joint(n), ob.per_joint(n)
     c, b = (pl.coulomb, pl.viscous) if pl.friction else (0.0, 0.0)
     scale = pl.scale()
@@ -197,7 +207,36 @@ def step_params(config: SimConfig, n: int) -> dict[str, np.ndarray]:
         "lambda1": np.asarray(smc["lambda1"]) if law.twisting else np.asarray(0.0),
         "lambda2_dt": dt * np.asarray(smc["lambda2"]) if law.twisting else np.asarray(0.0),
         "switching": np.asarray(laws.SWITCHINGS[g.switching]),
+        **_arm_params(arm, dt / config.substeps, dt, n, effort),
     }
+
+
+def _arm_params(arm: RealArmSettings, h: float, dt: float, n: int, effort) -> dict[str, np.ndarray]:
+    """The real arm's rows of the params (`real_arm`): each off is the ideal loop's value."""
+    limit = np.full(n, math.inf)
+    if arm.torque_limit > 0:
+        if effort is None or len(effort) != n or not np.all(np.asarray(effort) > 0):
+            raise ConfigError(
+                "a torque limit needs the arm's effort limits (> 0 on every joint, from its URDF)"
+            )
+        limit = arm.torque_limit * np.asarray(effort, dtype=float)
+    return {
+        "lag": np.asarray(1.0 - math.exp(-h / arm.actuator_lag) if arm.actuator_lag > 0 else 1.0),
+        "limit": limit,
+        "qstep": np.asarray(arm.encoder_step()),
+        "vel": np.asarray(float(VELOCITIES.index(arm.velocity))),
+        "valpha": np.asarray(1.0 - math.exp(-2.0 * math.pi * arm.velocity_cutoff * dt)),
+        "inv_dt": np.asarray(1.0 / dt),
+        "noise": np.asarray(arm.position_noise),
+    }
+
+
+def measurement_noise(config: SimConfig, n: int) -> np.ndarray:
+    """Standard normal draws for each control step's measured positions, (steps, n), from the
+    config's seed (zeros without position noise): the same seed gives the same noise."""
+    if config.arm.position_noise == 0:
+        return np.zeros((1, n))
+    return np.random.default_rng(int(config.arm.noise_seed)).standard_normal((config.steps, n))
 
 
 class Simulation:
@@ -233,7 +272,9 @@ class Simulation:
         """Whether the estimate feeds the control law (the USOSMO-SMC)."""
         self._ref = np.stack([reference.q, reference.v, reference.a])  # (3, N, n), as laws take it
         self._work = np.zeros((laws.WORK_ROWS, n, 1))
-        self._row = np.zeros(1 + len(laws.ROW_BLOCKS) * n)
+        self._real = not config.arm.ideal
+        """Whether the log keeps the measured signals and the applied torque (REAL_BLOCKS)."""
+        self._row = np.zeros(1 + len(laws.ROW_BLOCKS + (laws.REAL_BLOCKS if self._real else ())) * n)
         self.push: Push | None = None
         """A spring pulling the end effector (the live run's push), or None; read every step."""
         self.push_force = np.zeros(3)
@@ -246,10 +287,13 @@ class Simulation:
         n = self.model.n
         self.k = 0
         """Index of the next control step."""
-        self._state = np.zeros((5, n, 1))
-        """q, v, x2_hat, delta_hat as (n, 1) columns (the layout of `laws`)."""
+        self._state = np.zeros((laws.STATE_ROWS, n, 1))
+        """q, v, x2_hat, delta_hat, ... as (n, 1) columns (the layout of `laws`)."""
+        self._state[[laws.TA, laws.QMP]] = np.nan  # (set by the first step)
+        self._commands: list[np.ndarray] = []
+        """The last `delay` torque commands, oldest first (the actuator's queue)."""
         self._state[laws.Q, :, 0] = self.reference.q[0] + np.asarray(self.config.initial_offset, dtype=float)
-        self.log = RunLog(n, self.config.controller, has_estimate=self.uses_observer)
+        self.log = RunLog(n, self.config.controller, has_estimate=self.uses_observer, real=self._real)
         """Everything logged since the last reset."""
         self.observer_restarts = 0
         """Times the observer beside the SMC blew up and was restarted (its estimate is unused)."""
@@ -310,9 +354,15 @@ class Simulation:
     def _set_config(self, config: SimConfig) -> None:
         """Keep config and the params array the laws take (computed once, not per step)."""
         n = self.model.n
+        if hasattr(self, "_real") and (not config.arm.ideal) != self._real:
+            raise ConfigError(
+                "the real arm's effects go on or off only with a new Simulation (its log's columns)"
+            )
         self._config_kicks = kick_torques(config.kicks, n, config.dt, config.steps)
+        params = laws.pack_params(step_params(config, n, self.model.effort_limits), n, 1)
         self.config = config
-        self._params = laws.pack_params(step_params(config, n), n, 1)
+        self._params = params
+        self._noise = measurement_noise(config, n)
         if hasattr(self, "_live_kicks"):
             self._merge_kicks()
 
@@ -350,6 +400,10 @@ class Simulation:
             (laws.NU, "nu"),
         ):
             self._state[index, :, 0] = row[c(block)]
+        # The real arm's actuator and filter start again from there (their state is not logged).
+        self._state[[laws.TA, laws.QMP], :, 0] = np.nan
+        self._state[laws.VF, :, 0] = self._state[laws.V, :, 0]
+        self._commands.clear()
         if k > 0:
             prev = self.log.rows(k - 1, k)[0]
             self._last = tuple(prev[c(b)].copy() for b in ("tau", "delta", "delta_hat", "s"))
@@ -387,7 +441,8 @@ class Simulation:
         dt, n_sub, max_speed = cfg.dt, cfg.substeps, cfg.max_speed
         h = dt / n_sub
         ref, waves, state, params, work = self._ref, self._waves, self._state, self._params, self._work
-        control, plant_input, integrate, observe = (
+        measure, control, plant_input, integrate, observe = (
+            laws.measure,
             laws.control,
             laws.plant_input,
             laws.integrate,
@@ -398,6 +453,10 @@ class Simulation:
         q, v, delta_hat = state[laws.Q, :, 0], state[laws.V, :, 0], state[laws.DH, :, 0]
         a_cmd, tau_eff = work[laws.A, :, 0], work[laws.TE, :, 0]
         q0, v0 = work[laws.Q0, :, 0], work[laws.V0, :, 0]
+        q_meas, v_meas = work[laws.QM, :, 0], work[laws.VM, :, 0]
+        noise = self._noise
+        noisy = len(noise) > 1
+        delay, commands = int(cfg.arm.delay), self._commands
         ext, kicks, push, model = work[laws.EXT, :, 0], self._kicks, self.push, self.model
         ext_set = self._ext_set
         row = self._row
@@ -418,13 +477,20 @@ class Simulation:
                 elif ext_set:
                     ext[:] = 0.0
                     ext_set = False
-                # 1. Controller (eq. 9 or 12): a_cmd and s, then tau = rnea(q, v, a_cmd).
+                # 1. What the controller reads (real_arm: exact by default), then the law (eq. 9 or
+                # 12): a_cmd and s, and tau = rnea(q_meas, v_meas, a_cmd), which reaches the
+                # actuator `delay` control periods later (the first command until then).
+                measure(noise[k] if noisy else noise[0], state, params, work)
                 control(k, ref, state, params, work)
-                tau = rnea(q, v, a_cmd)
+                tau = rnea(q_meas, v_meas, a_cmd)
+                cmd = tau
+                if delay:
+                    commands.append(tau)
+                    cmd = commands.pop(0) if len(commands) > delay else commands[0]
                 # 2. True plant, semi-implicit Euler sub-steps with tau held (docs/letter.md §1).
                 ok = True
                 for i in range(n_sub):
-                    plant_input(waves[k * n_sub + i], tau, state, params, work)
+                    plant_input(waves[k * n_sub + i], tau, cmd, state, params, work)
                     ok = integrate(state, aba(q, v, tau_eff), h, max_speed) and ok
                 if not ok:
                     speeds = v.tolist()

@@ -281,6 +281,8 @@ class LiveRun:
         self._settings = new
         grid = (*TIME_GRID, "initial_offset")  # (a new start is a new run)
         restart = old.mode != new.mode or any(getattr(old.config, f) != getattr(new.config, f) for f in grid)
+        # The real arm's first effect on (or its last off) adds (drops) the log's measured columns.
+        restart = restart or old.config.arm.ideal != new.config.arm.ideal
         if restart or not self._sims:
             self._rebuild()
         else:
