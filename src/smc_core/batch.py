@@ -119,6 +119,7 @@ class BatchSimulation:
         # each variant's delay, served from the last commands.
         self._noise = measurement_noise(max(configs, key=lambda c: c.arm.position_noise), n)
         self._delays = np.array([int(c.arm.delay) for c in configs])
+        self._measured_ideal = all(c.arm.measured_ideal for c in configs)
         self._history = np.zeros((int(self._delays.max()) + 1, n, B))
         # External torques: each variant's kicks, as (n, B) columns by control step.
         self._kicks: dict[int, np.ndarray] = {}
@@ -200,10 +201,10 @@ class BatchSimulation:
             cmd = np.ascontiguousarray(self._history[rows, :, np.arange(self.B)].T)
 
         # 2. True plant, semi-implicit Euler sub-steps with tau held.
-        h = dt / n_sub
+        h, measured_ideal = dt / n_sub, self._measured_ideal
         for i in range(n_sub):
             laws.plant_input(self._waves[k * n_sub + i], b["tau"], cmd, state, params, work)
-            if i:
+            if i or not measured_ideal:  # (rnea took the measured state; the true plant is the state's)
                 b["q"][:] = state[laws.Q]
                 b["v"][:] = state[laws.V]
             b["tau_eff"][:] = work[laws.TE]
