@@ -12,6 +12,8 @@ The metrics:
     rms_error      RMS joint error [rad]                  torque_tv    torque variation [N m/s]
     observer_rms   observer RMS δ − δ̂ [rad/s²]            switch_rate  sign changes of s [1/s]
     max_abs_s      max |s| [rad/s]                        reach_time   reaching time [s] (inf: not yet)
+    chatter        chattering of s, RMS [rad/s]           chatter_hz   its frequency [Hz]
+    torque_chatter chattering of the applied τ, RMS [N m]
 
 A claim is one comparison (<, <=, >, >=) between two expressions of names and numbers joined by
 + − × ÷ and parentheses; a placeholder in `say` is such an expression in braces with an optional
@@ -38,6 +40,9 @@ METRICS = {
     "switch_rate": "switch_rate",
     "max_abs_s": "max_abs_s",
     "reach_time": "reach_time",
+    "chatter": "chatter_amplitude",
+    "chatter_hz": "chatter_frequency",
+    "torque_chatter": "torque_chatter_amplitude",
 }
 """A claim's metric name, and the live metric it reads (`smc_core.metrics.LiveMetrics`)."""
 _COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge}

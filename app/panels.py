@@ -107,6 +107,9 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
         "rms_estimation_error",
         "switch_rate",
         "max_abs_s",
+        "chatter_amplitude",
+        "chatter_frequency",
+        "torque_chatter_amplitude",
         "reach_time",
     )
     for key in keys:

@@ -16,7 +16,7 @@ from smc_core import (
     SmcGains,
     make_reference,
 )
-from smc_core.batch import BatchSimulation
+from smc_core.batch import METRIC_NAMES, BatchSimulation
 from smc_core.external import Kick
 from smc_core.metrics import summarize
 
@@ -70,8 +70,9 @@ def test_each_column_is_the_single_run(model, short_reference):
         ee, ee_des = model.ee_positions(log.array("q")), model.ee_positions(log.array("q_des"))
         single = summarize(log.array("t"), log.array("q"), log.array("q_des"), log.array("tau"), ee, ee_des,
                            log.array("delta"), log.array("delta_hat"))  # fmt: skip
-        for name, values in single.items():
-            assert result.metrics[i][name] == pytest.approx(values, rel=1e-6, abs=1e-12), name
+        assert set(result.metrics[i]) == set(METRIC_NAMES)  # (the chattering needs the whole signal)
+        for name in METRIC_NAMES:
+            assert result.metrics[i][name] == pytest.approx(single[name], rel=1e-6, abs=1e-12), name
     assert not result.diverged.any()
 
 

@@ -87,3 +87,19 @@ def test_every_face_names_a_metric_from_the_one_table():
     assert set(Metrics.__annotations__) | set(SlidingMetrics.__annotations__) == set(METRICS)
     assert {name: METRICS[name].title for name in METRIC_NAMES} == METRIC_LABELS
     assert len({m.title for m in METRICS.values()}) == len(METRICS)
+
+
+def test_chatter_is_the_fast_part_s_rms_and_its_frequency():
+    """A slow wave plus a fast one: the chattering is the fast one's RMS (a/√2) at its frequency;
+    a sign flipping every step is at the Nyquist frequency 1 / (2 dt)."""
+    from smc_core.metrics import chatter
+
+    t = np.arange(0, 4.0, 1e-3)
+    slow = 0.5 * np.sin(2 * np.pi * 0.5 * t)
+    fast = 0.01 * np.sin(2 * np.pi * 120.0 * t)
+    amplitude, frequency = chatter(t, np.column_stack([slow + fast, slow]))
+    assert amplitude[0] == pytest.approx(0.01 / np.sqrt(2), rel=0.05) and frequency[0] == pytest.approx(120, abs=1)
+    assert amplitude[1] < 1e-4  # (the slow wave alone hardly chatters)
+    flips = 0.003 * (-1.0) ** np.arange(len(t))
+    amplitude, frequency = chatter(t, flips[:, None])
+    assert amplitude[0] == pytest.approx(0.003, rel=0.01) and frequency[0] == pytest.approx(500.0)

@@ -58,7 +58,13 @@ def _table(results: Sequence[RunSummary]) -> str:
         lines.append(
             f"  {METRICS['reach_time'].title:<40} {reach}  (|s| < {REACH_THRESHOLD:g} rad/s from then on)"
         )
-        for key in ("max_abs_s", "switch_rate"):
+        for key in (
+            "max_abs_s",
+            "switch_rate",
+            "chatter_amplitude",
+            "chatter_frequency",
+            "torque_chatter_amplitude",
+        ):
             lines.append(f"  {METRICS[key].title:<40} {vec(values.get(key, []))}")
     return "\n".join(lines)
 

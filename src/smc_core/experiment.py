@@ -116,6 +116,7 @@ def run_metrics(
             log.array("delta") if uses_observer else None,
             log.array("delta_hat") if uses_observer else None,
             t_from=metrics_from,
+            tau_applied=log.array("tau_applied") if log.real else None,
         )
     )
     return out

@@ -47,6 +47,9 @@ METRICS: dict[str, MetricInfo] = {
         MetricInfo("switch_rate", "switching, sign changes of s", "1/s"),
         MetricInfo("max_abs_s", "max |s|", "rad/s"),
         MetricInfo("reach_time", "reaching time", "s"),
+        MetricInfo("chatter_amplitude", "chattering of s, RMS", "rad/s"),
+        MetricInfo("chatter_frequency", "chattering of s, frequency", "Hz"),
+        MetricInfo("torque_chatter_amplitude", "chattering of the applied τ, RMS", "N m"),
     )
 }
 """Every metric's name, words and unit: the one table the faces read."""
@@ -66,6 +69,8 @@ class Metrics(TypedDict, total=False):
     """Total variation of tau per second, the chattering measure [N m/s]."""
     rms_estimation_error: list[float]
     """RMS of delta - delta_hat, when the observer fed the law [rad/s^2]."""
+    torque_chatter_amplitude: list[float]
+    """RMS of the applied torque's fast part (`chatter`) [N m]."""
 
 
 class SlidingMetrics(TypedDict, total=False):
@@ -78,6 +83,10 @@ class SlidingMetrics(TypedDict, total=False):
     """Largest |s| in the steady state [rad/s]."""
     switch_rate: list[float]
     """Sign changes of s per second in the steady state [1/s]."""
+    chatter_amplitude: list[float]
+    """RMS of s's fast part in the steady state (`chatter`) [rad/s]."""
+    chatter_frequency: list[float]
+    """The dominant frequency of s's fast part in the steady state (`chatter`) [Hz]."""
 
 
 class Divergence(TypedDict):
@@ -115,6 +124,12 @@ class LiveMetrics(TypedDict, total=False):
     """Largest |s| [rad/s]."""
     reach_time: list[float | None]
     """Reaching time of the current run (see SlidingMetrics) [s]."""
+    chatter_amplitude: list[float]
+    """[rad/s]"""
+    chatter_frequency: list[float]
+    """[Hz]"""
+    torque_chatter_amplitude: list[float]
+    """[N m]"""
 
 
 def metric(record: Metrics | RunMetrics | LiveMetrics, name: str) -> list[float]:
@@ -145,6 +160,36 @@ def total_variation_per_second(x: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.sum(np.abs(np.diff(x, axis=0)), axis=0) / span
 
 
+CHATTER_FROM = 10.0
+"""The chattering is what a signal holds above this frequency [Hz]: the letter's path and
+disturbance vary below 1 Hz, the switching of a sampled sliding-mode law at tens to hundreds."""
+
+
+def chatter(t: np.ndarray, x: np.ndarray, above: float = CHATTER_FROM) -> tuple[np.ndarray, np.ndarray]:
+    """The chattering of each column of x (N, n), sampled evenly at t: (amplitude, frequency).
+
+    The fast part of x is its content above `above` Hz: amplitude is its RMS [x's unit] (from the
+    power spectrum of x less its mean under a Hann window, by Parseval), frequency the frequency of
+    its largest spectral peak [Hz]. A sign flipping every control step is at the
+    Nyquist frequency 1 / (2 dt); an actuator lag or a delay shows as a lower frequency. Zeros
+    when the samples cannot hold that frequency (fewer than two periods of it)."""
+    x = np.asarray(x, dtype=float)
+    t = np.asarray(t, dtype=float)
+    n = x.shape[1] if x.ndim > 1 else 1
+    x = x.reshape(len(x), n)
+    count = len(x)
+    dt = float(t[1] - t[0]) if count > 1 else 0.0
+    if dt <= 0 or count * dt * above < 2 or above >= 0.5 / dt:
+        return np.zeros(n), np.zeros(n)
+    window = np.hanning(count)[:, None]  # (keeps the slow part's leakage out of the fast band)
+    power = np.abs(np.fft.rfft((x - x.mean(axis=0)) * window, axis=0)) ** 2 / np.mean(window**2)
+    freqs = np.fft.rfftfreq(count, dt)
+    fast = freqs >= above
+    weight = np.where(freqs[fast] < 0.5 / dt, 2.0, 1.0)  # (rfft holds each frequency but Nyquist once)
+    amplitude = np.sqrt(weight @ power[fast] / count**2)
+    return amplitude, freqs[fast][np.argmax(power[fast], axis=0)]
+
+
 def steady_state(t: np.ndarray, t_from: float = STEADY_STATE_FROM) -> np.ndarray:
     """Boolean mask of the samples with t >= t_from."""
     return np.asarray(t) >= t_from
@@ -161,11 +206,13 @@ def summarize(
     delta_hat: np.ndarray | None = None,
     *,
     t_from: float = STEADY_STATE_FROM,
+    tau_applied: np.ndarray | None = None,
 ) -> Metrics:
     """The steady-state metrics of one run (metrics.json's per-controller entry, without timing).
 
-    rms_error_joint and max_error_joint [rad], rms_error_cartesian [m], torque_tv_per_s [N m/s], and
-    rms_estimation_error [rad/s^2] when delta and delta_hat are given.
+    rms_error_joint and max_error_joint [rad], rms_error_cartesian [m], torque_tv_per_s [N m/s] of
+    the commanded tau, torque_chatter_amplitude [N m] of the applied torque (`tau_applied`, or tau
+    where the two are one), and rms_estimation_error [rad/s^2] when delta and delta_hat are given.
     """
     m = steady_state(t, t_from)
     if not m.any():
@@ -176,6 +223,9 @@ def summarize(
         "max_error_joint": max_abs(e).tolist(),
         "rms_error_cartesian": rms((ee - ee_des)[m]).tolist(),
         "torque_tv_per_s": total_variation_per_second(tau[m], t[m]).tolist(),
+        "torque_chatter_amplitude": chatter(t[m], (tau if tau_applied is None else tau_applied)[m])[
+            0
+        ].tolist(),
     }
     if delta is not None and delta_hat is not None:
         out["rms_estimation_error"] = rms((delta - delta_hat)[m]).tolist()
@@ -221,12 +271,17 @@ def reach_time(t: np.ndarray, s: np.ndarray, threshold: float = REACH_THRESHOLD)
 def sliding_metrics(
     t: np.ndarray, s: np.ndarray, *, t_from: float = STEADY_STATE_FROM, threshold: float = REACH_THRESHOLD
 ) -> SlidingMetrics:
-    """reach_time over the whole log, and max_abs_s and switch_rate over t >= t_from (empty lists
-    when no sample is that late)."""
+    """reach_time over the whole log, and max_abs_s, switch_rate and the chattering of s
+    (chatter_amplitude, chatter_frequency) over t >= t_from (empty lists when no sample is that late)."""
     m = steady_state(t, t_from)
-    steady = m.any()
+    if not m.any():
+        return {"reach_time": reach_time(t, s, threshold), "max_abs_s": [], "switch_rate": []}
+    s_m, t_m = np.asarray(s)[m], np.asarray(t)[m]
+    amplitude, frequency = chatter(t_m, s_m)
     return {
         "reach_time": reach_time(t, s, threshold),
-        "max_abs_s": max_abs(np.asarray(s)[m]).tolist() if steady else [],
-        "switch_rate": switch_rate(np.asarray(s)[m], np.asarray(t)[m]).tolist() if steady else [],
+        "max_abs_s": max_abs(s_m).tolist(),
+        "switch_rate": switch_rate(s_m, t_m).tolist(),
+        "chatter_amplitude": amplitude.tolist(),
+        "chatter_frequency": frequency.tolist(),
     }

@@ -9,6 +9,7 @@ from ..log import CHUNK, RunLog
 from ..metrics import (
     REACH_THRESHOLD,
     LiveMetrics,
+    chatter,
     max_abs,
     rms,
     switch_rate,
@@ -185,7 +186,12 @@ def window_metrics(log: RunLog, seconds: float, dt: float, end: int | None = Non
         return {}
     c = log.columns
     t, s = rows[:, 0], rows[:, c("s")]
+    amplitude, frequency = chatter(t, s)
+    applied = rows[:, c("tau_applied")] if log.real else rows[:, c("tau")]
     return {
+        "chatter_amplitude": amplitude.tolist(),
+        "chatter_frequency": frequency.tolist(),
+        "torque_chatter_amplitude": chatter(t, applied)[0].tolist(),
         "rms_error_joint": rms(rows[:, c("q")] - rows[:, c("q_des")]).tolist(),
         "torque_tv_per_s": total_variation_per_second(rows[:, c("tau")], t).tolist(),
         "rms_estimation_error": rms(rows[:, c("delta")] - rows[:, c("delta_hat")]).tolist(),
