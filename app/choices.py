@@ -14,12 +14,16 @@ the tab of its section; the per-joint ones also get a slider per joint in the ta
 folder. Label, range, step and hint come from the declaration; defaults from the dataclasses."""
 TAB_TITLES = {"smc": "Controller", "observer": "Observer", "plant": "Plant", "arm": "Real arm"}
 """The tab of each section (one row of tabs with Presets)."""
-_SWITCHING = PARAMETERS["switching"]
+MENUS: tuple[Parameter, ...] = tuple(p for p in PARAMETERS.values() if p.spec.choices)
+"""One menu per choice the core declares (the switching function, the measured velocity), in the
+tab of its section."""
+MENU_WORDS: dict[str, dict[str, str]] = {p.name: {words: v for v, words in p.spec.choices} for p in MENUS}
+"""Each menu's entries: the words it shows, and the value each stands for."""
 
 
 MODES: dict[str, str] = {words: mode for mode, words in RUN_SETTINGS["mode"].choices}
 """The Controller menu: each of the live run's modes (derived from the registry) by its words."""
-SWITCHINGS = {label: value for value, label in _SWITCHING.spec.choices}
+SWITCHINGS = MENU_WORDS["switching"]
 """The switching functions of every law, as the menu names them."""
 
 
@@ -31,7 +35,8 @@ def _preset(mode: str = "compare", **values: float) -> Callable[[], dict[str, ob
 
     def build() -> dict[str, object]:
         out: dict[str, object] = {p.name: p.default for p in SLIDERS}
-        out.update(defaults(), mode=mode, switching=_SWITCHING.default)
+        out.update(defaults(), mode=mode)
+        out.update({p.name: p.default for p in MENUS})
         out.update(values)
         return out
 

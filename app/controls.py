@@ -20,7 +20,7 @@ from smc_core import ConfigError, SimConfig, set_parameters
 from smc_core.live import Apply, LiveRun, LiveSettings, Mode, Step
 from smc_core.run_settings import RUN_SETTINGS, SHOWN, run_values, with_run_values
 
-from .choices import PRESETS, SLIDERS
+from .choices import MENUS, PRESETS, SLIDERS
 from .gains import GainSliders
 from .part import Frame, Part
 from .run_buttons import RunButtons
@@ -129,7 +129,7 @@ class Controls(Part):
         """The settings in force as a preset's values (what `load` takes)."""
         applied = self.applied
         out: dict[str, object] = {p.name: p.get(applied.config) for p in SLIDERS}
-        out["switching"] = applied.config.smc.switching
+        out.update({p.name: p.get(applied.config) for p in MENUS})
         return out | run_values(applied)
 
     def load_config(self, config: SimConfig, mode: Mode) -> None:
@@ -158,7 +158,7 @@ class Controls(Part):
         with self._lock:
             values: dict[str, object] = {p.name: p.get(base) for p in SLIDERS}
             values["friction"] = base.plant.friction
-            values["switching"] = base.smc.switching
+            values.update({p.name: p.get(base) for p in MENUS})
             with self._held():
                 self._base = base
                 self._path_task = base.task
@@ -233,7 +233,7 @@ class Controls(Part):
         with self._lock:
             config = settings.config
             values: dict[str, object] = {p.name: p.get(config) for p in SLIDERS}
-            values["switching"] = config.smc.switching
+            values.update({p.name: p.get(config) for p in MENUS})
             with self._held():
                 self._set_values(values | run_values(settings))
 

@@ -1,6 +1,7 @@
-"""The gains' tabs: one slider per declared gain (Controller, Observer, Plant), a "Per joint" folder
-of each per-joint gain, and the switching-function menu, all from the core's declarations
-(`smc_core.parameters`); their values as a dict of names, and back."""
+"""The gains' tabs: one slider per declared number (Controller, Observer, Plant, Real arm), a "Per
+joint" folder of each per-joint gain, and a menu per declared choice (the switching function, the
+measured velocity), all from the core's declarations (`smc_core.parameters`); their values as a
+dict of names, and back."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from typing import Any
 
 import viser
 
-from .choices import _SWITCHING, SLIDERS, SWITCHINGS, TAB_TITLES
+from .choices import MENU_WORDS, MENUS, SLIDERS, TAB_TITLES
 
 
 class GainSliders:
@@ -22,6 +23,8 @@ class GainSliders:
         """The main slider of each gain, by its name ("beta")."""
         self.per_joint: dict[str, list[viser.GuiSliderHandle[float]]] = {}
         """Per-joint sliders of each per-joint gain, in its tab's "Per joint" folder."""
+        self.menus: dict[str, viser.GuiDropdownHandle] = {}
+        """The menu of each declared choice, by its name ("switching", "velocity")."""
         self.tabs: dict[str, viser.GuiTabHandle] = {}
         self._folders: list[viser.GuiFolderHandle] = []
         for section, title in TAB_TITLES.items():
@@ -32,19 +35,20 @@ class GainSliders:
                         par.title, min=par.spec.lo, max=par.spec.hi, step=par.spec.step,
                         initial_value=float(par.default), hint=par.hint,
                     )  # fmt: skip
-                if section == _SWITCHING.section:
-                    self.switching = gui.add_dropdown(
-                        f"Switching {_SWITCHING.spec.symbol}",
-                        tuple(SWITCHINGS),
-                        initial_value=next(k for k, v in SWITCHINGS.items() if v == _SWITCHING.default),
-                        hint=_SWITCHING.spec.help,
+                for par in (p for p in MENUS if p.section == section):
+                    words = {v: w for w, v in MENU_WORDS[par.name].items()}
+                    self.menus[par.name] = gui.add_dropdown(
+                        f"{par.spec.word[:1].upper()}{par.spec.word[1:]} {par.spec.symbol}",
+                        tuple(MENU_WORDS[par.name]),
+                        initial_value=words[par.default],
+                        hint=par.spec.help,
                     )
         for handle in self.inputs():
             handle.on_update(changed)
 
     def inputs(self) -> Iterator[viser.GuiInputHandle[Any]]:
-        """The main sliders and the switching menu (not the per-joint sliders)."""
-        yield self.switching
+        """The main sliders and the menus (not the per-joint sliders)."""
+        yield from self.menus.values()
         yield from self.sliders.values()
 
     def build_per_joint(self, n: int) -> None:
@@ -74,9 +78,9 @@ class GainSliders:
                     self.per_joint[par.name] = handles
 
     def values(self) -> dict[str, Any]:
-        """Each gain's value ({"beta": 10.0, "rho": (1, 2, 3), "switching": "sign", ...}): one number
+        """Each setting's value ({"beta": 10.0, "rho": (1, 2, 3), "switching": "sign", ...}): one number
         where every joint's slider agrees, a tuple where they differ."""
-        chosen: dict[str, Any] = {"switching": SWITCHINGS[self.switching.value]}
+        chosen: dict[str, Any] = {name: MENU_WORDS[name][menu.value] for name, menu in self.menus.items()}
         for name, handle in self.sliders.items():
             values = [float(h.value) for h in self.per_joint.get(name, [])] or [float(handle.value)]
             chosen[name] = values[0] if len(set(values)) == 1 else tuple(values)
@@ -92,9 +96,9 @@ class GainSliders:
             h.value = float(value)
 
     def show(self, name: str, value: Any) -> None:
-        """Set the controls of one gain (or "switching") to `value` (a number, or one per joint)."""
-        if name == "switching":
-            self.switching.value = next(k for k, v in SWITCHINGS.items() if v == value)
+        """Set the controls of one setting to `value` (a number, one per joint, or a menu's value)."""
+        if name in self.menus:
+            self.menus[name].value = next(w for w, v in MENU_WORDS[name].items() if v == value)
         elif isinstance(value, tuple):  # one value per joint
             for h, v in zip(self.per_joint.get(name, []), value):
                 h.value = float(v)

@@ -27,7 +27,8 @@ every shipped lesson headless and fails, naming the lesson, the step and the val
 that its run does not bear out.
 
 `settings` takes the keys of a preset (app/choices.py), each with a value, never a menu's words:
-every gain's name ("beta", "pi2", "disturbance_scale", ...), "switching" (sign, tanh, fraction),
+every gain's name ("beta", "pi2", "disturbance_scale", "actuator_lag", ...), each menu's (with its
+value: "switching" sign, tanh or fraction, "velocity" exact, difference or filtered),
 and the run's own settings, declared in `smc_core.run_settings` with the values each takes:
 "mode" ("compare", "smc", ...), "dt" [s] (0.001), "task" ("cartesian" or "joint"), "speed",
 "window" [s], "loop" and "friction" (true or false). Starting a lesson puts the letter's settings back first;
@@ -54,7 +55,7 @@ from smc_core.run_settings import RUN_SETTINGS, SHOWN
 from smc_core.user_files import read_text
 
 from .charts import CHARTS, PlotView
-from .choices import PRESETS, SWITCHINGS
+from .choices import MENU_WORDS, PRESETS
 from .claims import PLACEHOLDER, Claim, ClaimError, fill, measure, placeholders
 from .part import Frame, Part
 
@@ -151,9 +152,9 @@ def _step(path: Path, i: int, data: Any) -> Step:
         if key in NUMBERS:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise LessonError(f"{where}: {key} must be a number")
-        elif key == "switching":
-            if value not in SWITCHINGS.values():
-                raise LessonError(f"{where}: switching must be one of {', '.join(SWITCHINGS.values())}")
+        elif key in MENU_WORDS:
+            if value not in MENU_WORDS[key].values():
+                raise LessonError(f"{where}: {key} must be one of {', '.join(MENU_WORDS[key].values())}")
         elif key in SHOWN:
             try:
                 settings[key] = RUN_SETTINGS[key].check(value)  # (a value, not a menu's words)

@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 from playwright.sync_api import sync_playwright
-from smc_lab.choices import PRESETS
+from smc_lab.choices import MENU_WORDS, PRESETS
 from smc_lab.dashboard import Dashboard
 from smc_lab.headless import CHROMIUM, CHROMIUM_ARGS
 
@@ -72,6 +72,12 @@ def main() -> None:
         metavar="N.K",
         help="start lesson N at its step K (as Start and Next do) and wait for its pause (1.1: the first)",
     )
+    ap.add_argument("--panel-tab", help="open this tab of the control panel (Controller, ..., Real arm)")
+    ap.add_argument(
+        "--set",
+        metavar="NAME=VALUE,...",
+        help="load these settings first, by name (actuator_lag=0.002,delay=3)",
+    )
     args = ap.parse_args()
     dash = Dashboard(port=0, verbose=False, presenter=args.presenter, playing=False)
     if args.robot != "arm3":
@@ -82,6 +88,10 @@ def main() -> None:
         dash.view.options.joint.value = dash.view.options.joint.options[args.joint]
     if args.phase_scale is not None:
         dash.view.phase.scale.value = args.phase_scale
+    if args.set:
+        values = dict(item.split("=", 1) for item in args.set.split(","))
+        numbers = {k: v if k in MENU_WORDS or k == "mode" else float(v) for k, v in values.items()}
+        dash.view.controls.load(dash.view.controls.values() | numbers)
     try:
         with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
             browser = p.chromium.launch_persistent_context(
@@ -105,6 +115,8 @@ def main() -> None:
                         timeout=60_000,
                     )
                     page.locator(f'[role=tab][data-dock-tab][title="{args.tab}"]').click()
+                if args.panel_tab is not None:
+                    page.get_by_role("tab", name=args.panel_tab, exact=True).click()
                 if args.lesson is not None:
                     number, step = (int(x) for x in args.lesson.split("."))
                     lesson = dash.view.lessons.lessons[number - 1]

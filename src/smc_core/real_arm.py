@@ -61,7 +61,8 @@ class RealArmSettings:
     )  # fmt: skip
     velocity: str = field(
         default="exact",
-        metadata=param("v_meas", "", "what the controllers take as the velocity", choices=(
+        metadata=param("v_meas", "", "what the controllers take as the velocity", word="measured velocity",
+                       choices=(
             ("exact", "exact"), ("difference", "difference of measured positions"),
             ("filtered", "filtered difference"))),
     )  # fmt: skip
