@@ -16,6 +16,7 @@ nav:
   - User guide:
       - The dashboard: dashboard.md
       - Other arms: arms.md
+      - The real arm: real-arm.md
       - Gain landscapes: landscapes.md
   - Teaching: teaching.md
   - Headless:

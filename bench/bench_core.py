@@ -3,8 +3,8 @@
     .venv/bin/python bench/bench_core.py [--repeat 3] [--baseline SRC ...]
 
 Reports real-time factor (simulated seconds per wall second) and microseconds per control step for
-smc_core's Simulation and for a plain loop that builds H with crba and solves a linear system each
-step (what one writes first). Both run the same laws on the same reference; the script checks that
+smc_core's Simulation (ideal, and with every effect of the real arm on) and for a plain loop that
+builds H with crba and solves a linear system each step (what one writes first). Both run the same laws on the same reference; the script checks that
 they agree. Then the cost at dt = 0.1 ms. Timing excludes the reference (IK), reported separately.
 
 Last, the whole `smc-sim run` process as a user runs it (interpreter start, import, IK, both
@@ -31,6 +31,17 @@ from report import Report, markdown_option  # (bench/report.py)
 
 from smc_core import RobotModel, SimConfig, Simulation, make_reference
 from smc_core.controllers import switching_gain
+from smc_core.real_arm import RealArmSettings
+
+EVERY_EFFECT = RealArmSettings(
+    actuator_lag=0.002,
+    torque_limit=1.0,
+    delay=1.0,
+    encoder_bits=17.0,
+    position_noise=1e-5,
+    velocity="filtered",
+)
+"""The real arm with each effect on, at the docs' sizes (docs/real-arm.md)."""
 
 out = Report()
 
@@ -111,6 +122,9 @@ def main() -> None:
             cfg = dataclasses.replace(base, controller=name)
             ours, log = best_of(lambda cfg=cfg, ref=ref: Simulation(cfg, model, ref).run(), args.repeat)
             rows.append((name, dt, "smc_core.Simulation", cfg.steps, ours))
+            real = dataclasses.replace(cfg, arm=EVERY_EFFECT)  # the real arm's every effect on
+            wall, _ = best_of(lambda cfg=real, ref=ref: Simulation(cfg, model, ref).run(), args.repeat)
+            rows.append((name, dt, "smc_core.Simulation, every real-arm effect on", cfg.steps, wall))
             if dt == 1e-3:
                 plain, qs = best_of(lambda cfg=cfg, ref=ref: straightforward_run(model, cfg, ref), 1)
                 gap = np.abs(qs - log.array("q")).max()

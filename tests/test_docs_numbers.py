@@ -23,3 +23,11 @@ def test_the_docs_numbers_are_what_the_runs_measure_now():
 def test_a_span_reads_as_one_number_when_its_ends_agree():
     span = load("docs_numbers").span
     assert span([0.051, 0.077], ".2f") == "0.05–0.08" and span([0.311, 0.309], ".2f") == "0.31"
+
+
+def test_the_real_arm_table_and_its_findings_are_what_the_runs_give_now():
+    """docs/figures/real-arm.md: the table of scripts/real_arm_table.py and the findings it checks."""
+    table = load("real_arm_table")
+    results = [(label, table.runs(arm, effects)) for label, arm, effects in table.CONDITIONS]
+    committed = (ROOT / "docs" / "figures" / "real-arm.md").read_text()
+    assert committed == table.table(results) + "\n" + table.findings(results), "run scripts/real_arm_table.py"

@@ -166,8 +166,11 @@ def _common(p: argparse.ArgumentParser) -> None:
         "controller and observer gains (defaults: the letter's Table 1, or the arm's; "
         "each takes one value or one per joint, comma-separated)"
     )
+    real = p.add_argument_group(
+        "the real arm (each effect off by default: the letter's ideal loop; docs: The real arm)"
+    )
     for par in PARAMETERS.values():  # every declared setting (smc_core.parameters), one flag each
-        group = plant if par.section == "plant" else gains
+        group = {"plant": plant, "arm": real}.get(par.section, gains)
         spec = par.spec
         if spec.choices:
             values = [v for v, _ in spec.choices]
