@@ -12,8 +12,10 @@ SLIDERS: tuple[Parameter, ...] = tuple(NUMBERS.values())
 """One slider per numeric setting the core declares (`smc_core.parameters`), keyed by its name, in
 the tab of its section; the per-joint ones also get a slider per joint in the tab's "Per joint"
 folder. Label, range, step and hint come from the declaration; defaults from the dataclasses."""
-TAB_TITLES = {"smc": "Controller", "observer": "Observer", "plant": "Plant", "arm": "Real arm"}
-"""The tab of each section (one row of tabs with Presets)."""
+TAB_TITLES = {"smc": "Controller", "observer": "Observer", "plant": "Plant"}
+"""The tab of each section (one row of tabs with Lessons)."""
+FOLDERS = {"arm": ("plant", "Real arm: motor, delay, sensors")}
+"""The sections drawn as a folder in another's tab: (that tab's section, the folder's title)."""
 MENUS: tuple[Parameter, ...] = tuple(p for p in PARAMETERS.values() if p.spec.choices)
 """One menu per choice the core declares (the switching function, the measured velocity), in the
 tab of its section."""

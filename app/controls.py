@@ -70,6 +70,7 @@ class Controls(Part):
         self.gains = GainSliders(server, self.tabs, self._changed)
         with self.gains.tabs["plant"]:
             self.menus["friction"] = _control(gui, "friction")
+        self.gains.add_folders()  # (the real arm's folder, below the plant's own)
         self.lessons_tab = self.tabs.add_tab("Lessons")
         """The tab of the lessons (app/lessons.py adds them) and of the presets."""
         with self.lessons_tab:

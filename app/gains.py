@@ -10,15 +10,15 @@ from typing import Any
 
 import viser
 
-from .choices import MENU_WORDS, MENUS, SLIDERS, TAB_TITLES
+from .choices import FOLDERS, MENU_WORDS, MENUS, SLIDERS, TAB_TITLES
 
 
 class GainSliders:
-    """The gains' sliders and menus in their tabs of `tabs`; `changed` is each one's callback."""
+    """The gains' sliders and menus in their tabs of `tabs`; `changed` is each one's callback (given
+    once `add_folders` has added the rest)."""
 
     def __init__(self, server: Any, tabs: viser.GuiTabGroupHandle, changed: Callable[[Any], None]) -> None:
         self._server, self._changed = server, changed
-        gui = server.gui
         self.sliders: dict[str, viser.GuiInputHandle] = {}
         """The main slider of each gain, by its name ("beta")."""
         self.per_joint: dict[str, list[viser.GuiSliderHandle[float]]] = {}
@@ -30,21 +30,33 @@ class GainSliders:
         for section, title in TAB_TITLES.items():
             self.tabs[section] = tab = tabs.add_tab(title)
             with tab:
-                for par in (p for p in SLIDERS if p.section == section):
-                    self.sliders[par.name] = gui.add_slider(
-                        par.title, min=par.spec.lo, max=par.spec.hi, step=par.spec.step,
-                        initial_value=float(par.default), hint=par.hint,
-                    )  # fmt: skip
-                for par in (p for p in MENUS if p.section == section):
-                    words = {v: w for w, v in MENU_WORDS[par.name].items()}
-                    self.menus[par.name] = gui.add_dropdown(
-                        f"{par.spec.word[:1].upper()}{par.spec.word[1:]} {par.spec.symbol}",
-                        tuple(MENU_WORDS[par.name]),
-                        initial_value=words[par.default],
-                        hint=par.spec.help,
-                    )
+                self._add(section)
+
+    def add_folders(self) -> None:
+        """The sections drawn as a folder at the end of another's tab (`FOLDERS`: the real arm's, in
+        the Plant tab); then every control gets its callback."""
+        for section, (host, title) in FOLDERS.items():
+            with self.tabs[host], self._server.gui.add_folder(title, expand_by_default=False):
+                self._add(section)
         for handle in self.inputs():
-            handle.on_update(changed)
+            handle.on_update(self._changed)
+
+    def _add(self, section: str) -> None:
+        """A slider per declared number of `section`, then a menu per declared choice."""
+        gui = self._server.gui
+        for par in (p for p in SLIDERS if p.section == section):
+            self.sliders[par.name] = gui.add_slider(
+                par.title, min=par.spec.lo, max=par.spec.hi, step=par.spec.step,
+                initial_value=float(par.default), hint=par.hint,
+            )  # fmt: skip
+        for par in (p for p in MENUS if p.section == section):
+            words = {v: w for w, v in MENU_WORDS[par.name].items()}
+            self.menus[par.name] = gui.add_dropdown(
+                f"{par.spec.word[:1].upper()}{par.spec.word[1:]} {par.spec.symbol}",
+                tuple(MENU_WORDS[par.name]),
+                initial_value=words[par.default],
+                hint=par.spec.help,
+            )
 
     def inputs(self) -> Iterator[viser.GuiInputHandle[Any]]:
         """The main sliders and the menus (not the per-joint sliders)."""

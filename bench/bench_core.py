@@ -4,8 +4,9 @@
 
 Reports real-time factor (simulated seconds per wall second) and microseconds per control step for
 smc_core's Simulation (ideal, and with every effect of the real arm on) and for a plain loop that
-builds H with crba and solves a linear system each step (what one writes first). Both run the same laws on the same reference; the script checks that
-they agree. Then the cost at dt = 0.1 ms. Timing excludes the reference (IK), reported separately.
+builds H with crba and solves a linear system each step (what one writes first). Both run the same
+laws on the same reference; the script checks that they agree. Then the cost at dt = 0.1 ms.
+Timing excludes the reference (IK), reported separately.
 
 Last, the whole `smc-sim run` process as a user runs it (interpreter start, import, IK, both
 simulations, metrics and the files), median of `--repeat` runs; with `--baseline SRC` (the `src/`

@@ -256,3 +256,31 @@ def test_a_fourth_law_is_its_law_and_its_registry_entry(tmp_path):
         timeout=300,
     )
     assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr[-2000:]
+
+
+def test_the_reaching_law_is_a_choice_and_the_letters_stays_the_default(model):
+    """Exponential reaching (Γ s + K ψ(s)) is the default and the letter's run; the constant rate
+    drops Γ s (the SMC reaches later), the power rate takes K |s|^a ψ(s) (its s chatters less);
+    the super-twisting SMC keeps its own terms whatever the choice."""
+    import dataclasses
+
+    from smc_core import SimConfig, Simulation, make_reference
+    from smc_core.metrics import chatter, reach_time
+
+    config = SimConfig(duration=3.0, controller="smc")
+    ref = make_reference(model, config)
+
+    def run(controller="smc", **smc):
+        cfg = dataclasses.replace(config, controller=controller, smc=dataclasses.replace(config.smc, **smc))
+        return Simulation(cfg, model, ref).run()
+
+    letter = run()
+    assert np.array_equal(run(reaching="exponential").matrix(), letter.matrix())
+    t = letter.array("t")
+    reached = lambda log: max(reach_time(t, log.array("s")))  # noqa: E731
+    assert reached(run(reaching="constant")) > reached(letter)
+    steady = t >= 1.0
+    fast = lambda log: chatter(t[steady], log.array("s")[steady])[0].max()  # noqa: E731
+    assert fast(run(reaching="power", reaching_power=0.5)) < 0.1 * fast(letter)
+    sta = run("sta")
+    assert np.array_equal(run("sta", reaching="power").matrix(), sta.matrix())

@@ -98,7 +98,9 @@ def test_chatter_is_the_fast_part_s_rms_and_its_frequency():
     slow = 0.5 * np.sin(2 * np.pi * 0.5 * t)
     fast = 0.01 * np.sin(2 * np.pi * 120.0 * t)
     amplitude, frequency = chatter(t, np.column_stack([slow + fast, slow]))
-    assert amplitude[0] == pytest.approx(0.01 / np.sqrt(2), rel=0.05) and frequency[0] == pytest.approx(120, abs=1)
+    assert amplitude[0] == pytest.approx(0.01 / np.sqrt(2), rel=0.05) and frequency[0] == pytest.approx(
+        120, abs=1
+    )
     assert amplitude[1] < 1e-4  # (the slow wave alone hardly chatters)
     flips = 0.003 * (-1.0) ** np.arange(len(t))
     amplitude, frequency = chatter(t, flips[:, None])

@@ -85,6 +85,25 @@ class SmcGains:
             0.0, 1000.0, 5.0, word="super-twisting", per_joint=True,
         ),
     )  # fmt: skip
+    reaching: str = field(
+        default="exponential",
+        metadata=param(
+            "ṡ", "", "the reaching law of the SMC and the USOSMO-SMC (not the super-twisting SMC's)",
+            word="reaching law",
+            choices=(
+                ("exponential", "exponential: Γ s + K ψ(s)"),
+                ("constant", "constant rate: K ψ(s)"),
+                ("power", "power rate: K |s|^a ψ(s)"),
+            ),
+        ),
+    )  # fmt: skip
+    reaching_power: float = field(
+        default=0.5,
+        metadata=param(
+            "a", "", "the power rate reaching law's exponent on |s| (0 < a < 1)", 0.05, 0.95, 0.05,
+            word="power rate", bound="positive",
+        ),
+    )  # fmt: skip
     switching: str = field(
         default="sign",
         metadata=param(

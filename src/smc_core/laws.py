@@ -14,7 +14,7 @@ arrays with one column per variant (B = 1 for a single run, B variants for the b
                        Q0, V0, QD (q_des), EXT (an external torque on the true plant: a kick or a
                        push), NU0 (nu at the step's start), QM, VM (the measured q, v), TAP (the
                        applied torque)
-    params (24, n, B)  the gains and plant terms, rows named below (built by `pack_params`)
+    params (25, n, B)  the gains and plant terms, rows named below (built by `pack_params`)
     ref    (3, N, n)   q_des, v_des, a_des on the control instants
 
 so that a call passes few arguments (numba's dispatch costs ~80 ns per array argument). A control
@@ -64,10 +64,11 @@ STATE_ROWS = 8
 A, S, TAU, TE, ACC, DELTA, Q0, V0, QD, EXT, NU0, QM, VM, TAP = range(14)
 WORK_ROWS = 14
 (BETA, GAMMA, WIDTH, K, USES, KD, PGAIN, EXPONENT, COULOMB, VISCOUS, INV_1U, ALPHA, K1, K2,
- LAMBDA1, LAMBDA2_DT, SWITCHING, LAG, LIMIT, QSTEP, VEL, VALPHA, INV_DT, NOISE) = range(24)  # fmt: skip
+ LAMBDA1, LAMBDA2_DT, SWITCHING, LAG, LIMIT, QSTEP, VEL, VALPHA, INV_DT, NOISE,
+ POWER) = range(25)  # fmt: skip
 PARAMS = ("beta", "gamma", "width", "K", "uses", "kd", "pgain", "exponent", "coulomb", "viscous",
           "inv_1u", "alpha", "k1", "k2", "lambda1", "lambda2_dt", "switching", "lag", "limit", "qstep",
-          "vel", "valpha", "inv_dt", "noise")  # fmt: skip
+          "vel", "valpha", "inv_dt", "noise", "power")  # fmt: skip
 """The params rows, in order (see `pack_params`)."""
 SWITCHINGS = {"sign": 0.0, "tanh": 1.0, "fraction": 2.0}
 """The switching functions psi(s) a law can use, by name, as the SWITCHING param holds them."""
@@ -161,7 +162,9 @@ def control(k, ref, state, params, work):
         nu += dt lambda2 psi(s)
 
     with K = delta + rho and uses = 0 for the conventional SMC (eq. 12), K = rho and uses = 1 for
-    the USOSMO-SMC (eq. 9), and K = 0 with lambda1, lambda2 > 0 for the super-twisting SMC
+    the USOSMO-SMC (eq. 9) (their reaching law: Gamma = 0 for the constant rate, and K |s|^a in
+    place of K for the power rate, POWER = a > 0), and K = 0 with lambda1, lambda2 > 0 for the
+    super-twisting SMC
     (Levant's second-order algorithm on the letter's s: continuous, nu integrates psi(s)). Writes A
     and S, and keeps q, v, nu of the step's start in Q0, V0, NU0 and the step's q_des in QD. The law
     reads the measured QM and VM (`measure`); Q0 and V0 keep the truth.
@@ -179,11 +182,14 @@ def control(k, ref, state, params, work):
             s = e_dot + beta * (q - q_des)
             psi = switch(s, params[WIDTH, j, b], params[SWITCHING, j, b])
             nu = state[NU, j, b]
+            gain = params[K, j, b]
+            if params[POWER, j, b] > 0.0:  # the power rate reaching law: K |s|^a psi(s)
+                gain = gain * abs(s) ** params[POWER, j, b]
             work[A, j, b] = (
                 a_des
                 - beta * e_dot
                 - params[GAMMA, j, b] * s
-                - (params[K, j, b] + params[LAMBDA1, j, b] * math.sqrt(abs(s))) * psi
+                - (gain + params[LAMBDA1, j, b] * math.sqrt(abs(s))) * psi
                 - nu
                 - params[USES, j, b] * state[DH, j, b]
             )

@@ -189,9 +189,11 @@ def step_params(config: SimConfig, n: int, effort: np.ndarray | None = None) -> 
     scale = pl.scale()
     dt = config.dt
     law = CONTROLLERS[config.controller]
+    reaching = "exponential" if law.twisting else g.reaching  # (the super-twisting SMC's terms are its own)
     return {
         "beta": np.asarray(smc["beta"]),
-        "gamma": np.asarray(smc["gamma"]),
+        "gamma": np.asarray(smc["gamma"]) if reaching == "exponential" else np.asarray(0.0),
+        "power": np.asarray(g.reaching_power if reaching == "power" else 0.0),
         "width": np.asarray(smc["boundary_layer"]),
         "K": np.broadcast_to(law.switch_gain(g), (n,)),
         "uses": np.asarray(1.0 if law.uses_observer else 0.0),

@@ -40,7 +40,21 @@ TABS = {
         "Switching ψ(s)",
     ),
     "Observer": ("π₁ observer", "π₂ observer", "α observer"),
-    "Plant": ("k_d disturbance", "u model error", "f_c Coulomb", "f_v viscous", "Friction f_r"),
+    "Plant": (
+        "k_d disturbance",
+        "u model error",
+        "f_c Coulomb",
+        "f_v viscous",
+        "Friction f_r",
+        "τ_a actuator lag",  # (in its folder REAL_ARM, which the test opens)
+        "τ_max torque limit",
+        "k_τ delay",
+        "b encoder",
+        "σ_q position noise",
+        "Measured velocity v_meas",
+        "f_cut velocity filter",
+        "seed of the noise",
+    ),
     "Lessons": ("Lesson", "Preset"),
 }
 """The control panel's tabs (one row) and what each shows."""
@@ -83,6 +97,8 @@ DROPDOWNS = {
     "Step by": ["1 control step", "10 ms", "100 ms"],
 }
 BUTTONS = ("Play", "Pause", "Step", "Reset", "Download CSV")
+REAL_ARM = "Real arm: motor, delay, sensors"
+"""The Plant tab's folder of the real arm's effects (collapsed at first)."""
 FOLDERS = ("Plot options", "Live metrics", "Equations being simulated", "Export")
 # Max |δ| over the δ chart's true-δ series, on the points at or after simulated time `since`
 # (all points if `since` is null, or if the run looped back to t = 0 after `since`).
@@ -176,6 +192,8 @@ def test_every_control_is_present(ui):
     specs = {p.title: p for p in SLIDERS}
     for tab, tab_labels in TABS.items():
         ui.select_tab(tab)
+        if tab == "Plant":
+            ui.open_folder(REAL_ARM)
         shown = ui.wait_js(
             "(H, want) => { const v = H.visibleLabels(); return want.every((l) => v.includes(l)) && v; }",
             tab_labels,
