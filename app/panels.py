@@ -10,10 +10,15 @@ from smc_core import PARAMETERS, REGISTRY
 from smc_core.controllers import switching_gain
 from smc_core.live import MODES, LiveSnapshot
 from smc_core.metrics import METRICS, REACH_THRESHOLD, metric
+from smc_core.run_settings import mode_words
 
 TITLES = {name: c.label for name, c in REGISTRY.items()}
 MODE_TEXT = {
-    mode: "both controllers" if mode == "compare" else " and ".join(TITLES[n] for n in names)
+    mode: "both controllers"
+    if mode == "compare"
+    else f"{mode_words(mode).lower()} controllers"
+    if mode == "all"
+    else " and ".join(TITLES[n] for n in names)
     for mode, names in MODES.items()
 }
 """What each Controller choice runs, in words."""

@@ -2,9 +2,10 @@
 
     .venv/bin/python scripts/real_arm_table.py        # writes docs/figures/real-arm.md
 
-SMC, USOSMO-SMC and the super-twisting SMC, each effect of `smc_core.real_arm` at a realistic size
-on the letter's arm, and the UR5 at its own torque limits: `smc-sim run --controller all` at the
-defaults otherwise (10 s at dt = 1 ms, metrics over t >= 2 s, the worst joint shown). Nothing in it
+SMC, USOSMO-SMC, the super-twisting SMC and the computed-torque PD baseline, each effect of
+`smc_core.real_arm` at a realistic size on the letter's arm, and the UR5 at its own torque limits:
+`smc-sim run --controller all` at the defaults otherwise (10 s at dt = 1 ms, metrics over t >= 2 s,
+the worst joint shown). Nothing in it
 is timing, so tests/test_docs_numbers.py recomputes it and fails when the committed file differs.
 """
 
@@ -36,7 +37,9 @@ CONDITIONS: tuple[tuple[str, str, RealArmSettings], ...] = (
     ("UR5 at a quarter of them", "ur5", RealArmSettings(torque_limit=0.25)),
 )  # fmt: skip
 """(row label, arm, effects) of each row."""
-CONTROLLERS = ("smc", "usosmo", "sta")
+CONTROLLERS = ("smc", "usosmo", "sta", "ctc")
+SLIDING = CONTROLLERS[:3]
+"""The sliding-mode laws (the computed-torque PD is the baseline)."""
 KEYS = ("rms_error_joint", "torque_tv_per_s", "chatter_amplitude")
 
 
@@ -91,7 +94,13 @@ def findings(results: list[tuple[str, dict[str, dict]]]) -> str:
         > 0.5 * worst(encoder, "smc", "rms_error_joint")
         and worst(encoder, "usosmo", "torque_tv_per_s") < worst(encoder, "smc", "torque_tv_per_s"),
         "the super-twisting SMC tracks best with the encoder": worst(encoder, "sta", "rms_error_joint")
-        < min(worst(encoder, law, "rms_error_joint") for law in ("smc", "usosmo")),
+        < min(worst(encoder, law, "rms_error_joint") for law in CONTROLLERS if law != "sta"),
+        "the PD tracks worst everywhere, with the smoothest torque": all(
+            worst(row, "ctc", "rms_error_joint") > max(worst(row, law, "rms_error_joint") for law in SLIDING)
+            and worst(row, "ctc", "torque_tv_per_s")
+            < min(worst(row, law, "torque_tv_per_s") for law in SLIDING)
+            for row in by
+        ),
         "the UR5's limits do not bind": by["UR5 at its URDF's torque limits"] == by["UR5, ideal"],
         "a quarter of them binds the SMC only": worst("UR5 at a quarter of them", "smc", "rms_error_joint")
         > worst("UR5, ideal", "smc", "rms_error_joint")
@@ -116,6 +125,8 @@ def findings(results: list[tuple[str, dict[str, dict]]]) -> str:
         "from a velocity that jumps by a count per step, and its joint error is no better than the SMC's; "
         "its torque still varies less. The super-twisting SMC, which uses no observer, keeps its accuracy "
         "best there.\n"
+        "- **The computed-torque PD tracks worst in every row**, with the smoothest torque: without a "
+        "robust term, nothing answers the 30 % model error, the friction and the disturbance.\n"
         "- **The UR5's torques stay within its URDF's limits** (that row equals the ideal one); at a "
         "quarter of them the SMC's torque is clipped and it tracks worse, while the USOSMO-SMC's stays "
         "below the limit and its run is unchanged.\n"

@@ -199,12 +199,13 @@ from smc_core.controllers import REGISTRY, ControllerInfo, ObserverSMC
 
 @dataclass
 class DummySMC(ObserverSMC):
-    """A fourth law: the observer-fed one under another name."""
+    """One law more: the observer-fed one under another name."""
 
     name: ClassVar[str] = "dummy"
 
 
 # Its registry entry, as the source would list it: the one place a law is registered.
+REGISTRY_BEFORE = tuple(REGISTRY)
 REGISTRY["dummy"] = ControllerInfo(
     DummySMC, "DUMMY", "Dummy-SMC", "Dummy SMC", "#9467bd", (1.0, 2.0), "dash-dotted", 2.0
 )
@@ -226,7 +227,7 @@ from app.charts import DASH
 from app.choices import MODES as MENU
 from app.scene import SIDES
 
-assert MODES["all"] == ("smc", "usosmo", "sta", "dummy") and LiveSettings(mode="usosmo_dummy")
+assert MODES["all"] == (*REGISTRY_BEFORE, "dummy") and LiveSettings(mode="usosmo_dummy")
 assert "Dummy SMC" in MENU and "SMC and Dummy-SMC" in MENU
 assert DASH["dummy"] == [1.0, 2.0] and SIDES["dummy"] == 2.0
 
@@ -240,7 +241,7 @@ print("ok")
 '''
 
 
-def test_a_fourth_law_is_its_law_and_its_registry_entry(tmp_path):
+def test_one_more_law_is_its_law_and_its_registry_entry(tmp_path):
     """Registering a fourth law (a subclass and one REGISTRY entry, before the rest is imported) is
     all it takes: smc-sim run writes its CSV and metrics, figures draws it, a sweep varies it, and
     the dashboard's modes, Controller menu, line style and scene place include it."""

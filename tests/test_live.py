@@ -289,18 +289,21 @@ def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
         assert np.array_equal(window["abs_s_hi"], env.hi[:, 15:18])
 
 
-def test_all_three_controllers_run_side_by_side(paused):
-    """The "all" choice runs SMC, USOSMO-SMC and super-twisting from the same start, each with its
-    plot window; the super-twisting run's torque varies far less than the SMC's."""
+def test_every_controller_runs_side_by_side(paused):
+    """The "all" choice runs every registered law (SMC, USOSMO-SMC, super-twisting, computed-torque
+    PD) from the same start, each with its plot window; the super-twisting run's torque varies far
+    less than the SMC's, and the PD without robust terms tracks worst."""
     paused.submit(Apply(LiveSettings(mode="all", config=SHORT)))
     paused.submit(Step(1500))
     snap = wait_for(
-        lambda: (s := paused.snapshot()).runs and len(s.runs) == 3 and s.runs[0].state.step == 1500 and s
+        lambda: (s := paused.snapshot()).runs and len(s.runs) == 4 and s.runs[0].state.step == 1500 and s
     )
-    assert [r.name for r in snap.runs] == ["smc", "usosmo", "sta"]
-    assert len({r.state.q for r in snap.runs}) == 3  # three different closed loops
+    assert [r.name for r in snap.runs] == ["smc", "usosmo", "sta", "ctc"]
+    assert len({r.state.q for r in snap.runs}) == 4  # four different closed loops
     tv = {r.name: max(r.metrics["torque_tv_per_s"]) for r in snap.runs}
     assert tv["sta"] * 10 < tv["smc"], tv
+    error = {r.name: max(r.metrics["rms_error_joint"]) for r in snap.runs}
+    assert error["ctc"] > max(error[name] for name in ("smc", "usosmo", "sta")), error
 
 
 def test_each_kind_of_command_has_one_handler_and_the_dispatch_is_a_table():

@@ -79,7 +79,7 @@ def test_paused_the_status_shows_time_to_the_control_step(compare_snapshot):
 
 
 def test_every_controller_choice_has_a_status_line(compare_snapshot):
-    """Each Controller choice (one, two or three laws) is named on the status line."""
+    """Each Controller choice (one law, two, or all of them) is named on the status line."""
     from smc_core.live import MODES
 
     for mode in MODES:
@@ -87,10 +87,12 @@ def test_every_controller_choice_has_a_status_line(compare_snapshot):
             compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, mode=mode)
         )
         assert snap.settings.mode == mode and " · dt = " in status_markdown(snap)
-    three = dataclasses.replace(
+    every = dataclasses.replace(
         compare_snapshot, settings=dataclasses.replace(compare_snapshot.settings, mode="all")
     )
-    assert "SMC and USOSMO-SMC and STA-SMC" in status_markdown(three)
+    pair = dataclasses.replace(every, settings=dataclasses.replace(every.settings, mode="usosmo_sta"))
+    assert "all four controllers" in status_markdown(every)  # (SMC, USOSMO-SMC, STA-SMC, CTC-PD)
+    assert "USOSMO-SMC and STA-SMC" in status_markdown(pair)
 
 
 def test_ratios_read_as_factors_of_at_least_one():

@@ -136,7 +136,7 @@ def test_configure_changes_gains_between_steps(model, default_reference):
         ({"dt": -1e-3}, r"SimConfig.dt must be > 0"),
         ({"duration": float("inf")}, r"SimConfig.duration must be finite"),
         ({"substeps": 0}, r"SimConfig.substeps must be an integer >= 1, got 0"),
-        ({"controller": "pid"}, r"SimConfig.controller must be one of smc, usosmo, sta, got 'pid'"),
+        ({"controller": "pid"}, r"SimConfig.controller must be one of smc, usosmo, sta, ctc, got 'pid'"),
         ({"dt": 2.0, "duration": 1.0}, r"dt \(2.0 s\) is longer than the run"),
     ],
 )

@@ -31,8 +31,8 @@ Gain = float | tuple[float, ...]
 
 @dataclass(frozen=True)
 class SmcGains:
-    """Gains of the sliding-mode laws (letter Table 1; lambda1, lambda2 for the super-twisting SMC).
-    Gamma = diag(gamma).
+    """Gains of the sliding-mode laws (letter Table 1; lambda1, lambda2 for the super-twisting SMC;
+    omega_n, zeta for the computed-torque PD baseline). Gamma = diag(gamma).
 
     Each gain is one number for every joint, or a tuple with one value per joint. Each field's
     declaration (`param`) gives its symbol, unit, help and slider range (docs in `smc_core.param`).
@@ -83,6 +83,20 @@ class SmcGains:
         metadata=param(
             "λ₂", "rad/s³", "super-twisting SMC only: the gain of its integral term ν′ = λ₂ ψ(s)",
             0.0, 1000.0, 5.0, word="super-twisting", per_joint=True,
+        ),
+    )  # fmt: skip
+    omega_n: Gain = field(
+        default=10.0,
+        metadata=param(
+            "ω_n", "rad/s", "computed-torque PD only: its natural frequency, K_p = ω_n²", 0.5, 50.0, 0.5,
+            word="computed torque", bound="positive", per_joint=True,
+        ),
+    )  # fmt: skip
+    zeta: Gain = field(
+        default=1.0,
+        metadata=param(
+            "ζ", "", "computed-torque PD only: its damping ratio, K_d = 2 ζ ω_n", 0.1, 3.0, 0.05,
+            word="computed torque", bound="positive", per_joint=True,
         ),
     )  # fmt: skip
     reaching: str = field(
@@ -179,10 +193,12 @@ def commanded_acceleration(
     switch_gain: float | np.ndarray,
     *,
     lambda1: float | tuple[float, ...] = 0.0,
+    computed_torque: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(a_cmd, s) with a_cmd = a_des - beta e_dot - Gamma s - (K + lambda1 |s|^1/2) psi(s)
-    [- delta_hat], the integral term nu at 0: `laws.control` for states of shape (..., n) (any
-    leading batch shape) and one reference (q_des, v_des, a_des)."""
+    [- delta_hat], the integral term nu at 0 (`computed_torque`: a_cmd = a_des - K_d e_dot - K_p e
+    instead): `laws.control` for states of shape (..., n) (any leading batch shape) and one
+    reference (q_des, v_des, a_des)."""
     q = np.asarray(q, dtype=float)
     shape, n = q.shape, q.shape[-1]
     state = np.zeros((laws.STATE_ROWS, n, max(1, q.size // n)))
@@ -201,6 +217,9 @@ def commanded_acceleration(
         uses=0.0 if delta_hat is None else 1.0,
         switching=laws.SWITCHINGS[gains.switching],
         lambda1=np.broadcast_to(np.asarray(lambda1, dtype=float), (n,)),
+        pd=1.0 if computed_torque else 0.0,
+        kp=np.asarray(per["omega_n"]) ** 2,
+        kdv=2.0 * np.asarray(per["zeta"]) * np.asarray(per["omega_n"]),
     )
     work = np.zeros((laws.WORK_ROWS, *state.shape[1:]))
     reference = np.stack([np.broadcast_to(np.asarray(r, dtype=float), (n,)) for r in ref])[:, None, :]
@@ -220,6 +239,8 @@ class SlidingModeLaw:
     uses_observer: ClassVar[bool]
     twisting: ClassVar[bool] = False
     """Whether the lambda1 |s|^1/2 psi(s) term and the integral nu' = lambda2 psi(s) act."""
+    computed_torque: ClassVar[bool] = False
+    """Whether the law is the PD of `ComputedTorquePD` instead of the sliding surface's terms."""
 
     @staticmethod
     def switch_gain(gains: SmcGains) -> np.ndarray:
@@ -235,6 +256,7 @@ class SlidingModeLaw:
             self.gains,
             switching_gain(self.name, self.gains),
             lambda1=self.gains.lambda1 if self.twisting else 0.0,
+            computed_torque=self.computed_torque,
         )
         return ControlOutput(self.model.rnea(q, v, a_cmd), a_cmd, s)
 
@@ -274,6 +296,23 @@ class SuperTwistingSMC(SlidingModeLaw):
     @staticmethod
     def switch_gain(gains: SmcGains) -> np.ndarray:
         """0: its switching acts through lambda1 and lambda2."""
+        return np.zeros_like(np.asarray(gains.rho, dtype=float))
+
+
+@dataclass
+class ComputedTorquePD(SlidingModeLaw):
+    """The baseline a course compares against: computed torque with a PD and no switching term,
+    a_cmd = a_des - K_d e_dot - K_p e with K_p = omega_n^2 and K_d = 2 zeta omega_n, through the
+    same nominal model. The letter's defaults (omega_n = 10, zeta = 1) are the PD part of its
+    sliding-mode laws (K_p = beta Gamma, K_d = beta + Gamma): what the robust terms add to it."""
+
+    name: ClassVar[str] = "ctc"
+    uses_observer: ClassVar[bool] = False
+    computed_torque: ClassVar[bool] = True
+
+    @staticmethod
+    def switch_gain(gains: SmcGains) -> np.ndarray:
+        """0: it has no switching term."""
         return np.zeros_like(np.asarray(gains.rho, dtype=float))
 
 
@@ -317,6 +356,16 @@ REGISTRY: dict[str, ControllerInfo] = {
     "usosmo": ControllerInfo(ObserverSMC, "USOSMO", "USOSMO-SMC", "USOSMO-SMC (eq. 9)", "#1f77b4"),
     "sta": ControllerInfo(
         SuperTwistingSMC, "STA", "STA-SMC", "Super-twisting SMC", "#2ca02c", (2.0, 3.0), "dotted", 1.0
+    ),
+    "ctc": ControllerInfo(
+        ComputedTorquePD,
+        "CTC",
+        "CTC-PD",
+        "Computed-torque PD",
+        "#ff7f0e",
+        (8.0, 3.0, 2.0, 3.0),
+        "dash-dotted",
+        2.0,
     ),
 }
 """Every controller by its short name (the one in files and flags): the one place to register a law."""

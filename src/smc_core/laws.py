@@ -14,7 +14,7 @@ arrays with one column per variant (B = 1 for a single run, B variants for the b
                        Q0, V0, QD (q_des), EXT (an external torque on the true plant: a kick or a
                        push), NU0 (nu at the step's start), QM, VM (the measured q, v), TAP (the
                        applied torque)
-    params (25, n, B)  the gains and plant terms, rows named below (built by `pack_params`)
+    params (28, n, B)  the gains and plant terms, rows named below (built by `pack_params`)
     ref    (3, N, n)   q_des, v_des, a_des on the control instants
 
 so that a call passes few arguments (numba's dispatch costs ~80 ns per array argument). A control
@@ -65,10 +65,10 @@ A, S, TAU, TE, ACC, DELTA, Q0, V0, QD, EXT, NU0, QM, VM, TAP = range(14)
 WORK_ROWS = 14
 (BETA, GAMMA, WIDTH, K, USES, KD, PGAIN, EXPONENT, COULOMB, VISCOUS, INV_1U, ALPHA, K1, K2,
  LAMBDA1, LAMBDA2_DT, SWITCHING, LAG, LIMIT, QSTEP, VEL, VALPHA, INV_DT, NOISE,
- POWER) = range(25)  # fmt: skip
+ POWER, PD, KP, KDV) = range(28)  # fmt: skip
 PARAMS = ("beta", "gamma", "width", "K", "uses", "kd", "pgain", "exponent", "coulomb", "viscous",
           "inv_1u", "alpha", "k1", "k2", "lambda1", "lambda2_dt", "switching", "lag", "limit", "qstep",
-          "vel", "valpha", "inv_dt", "noise", "power")  # fmt: skip
+          "vel", "valpha", "inv_dt", "noise", "power", "pd", "kp", "kdv")  # fmt: skip
 """The params rows, in order (see `pack_params`)."""
 SWITCHINGS = {"sign": 0.0, "tanh": 1.0, "fraction": 2.0}
 """The switching functions psi(s) a law can use, by name, as the SWITCHING param holds them."""
@@ -164,7 +164,8 @@ def control(k, ref, state, params, work):
     with K = delta + rho and uses = 0 for the conventional SMC (eq. 12), K = rho and uses = 1 for
     the USOSMO-SMC (eq. 9) (their reaching law: Gamma = 0 for the constant rate, and K |s|^a in
     place of K for the power rate, POWER = a > 0), and K = 0 with lambda1, lambda2 > 0 for the
-    super-twisting SMC
+    super-twisting SMC; PD = 1 for the computed-torque PD, a_cmd = a_des - KDV e_dot - KP e (s is
+    still the letter's, for the readouts)
     (Levant's second-order algorithm on the letter's s: continuous, nu integrates psi(s)). Writes A
     and S, and keeps q, v, nu of the step's start in Q0, V0, NU0 and the step's q_des in QD. The law
     reads the measured QM and VM (`measure`); Q0 and V0 keep the truth.
@@ -185,14 +186,17 @@ def control(k, ref, state, params, work):
             gain = params[K, j, b]
             if params[POWER, j, b] > 0.0:  # the power rate reaching law: K |s|^a psi(s)
                 gain = gain * abs(s) ** params[POWER, j, b]
-            work[A, j, b] = (
-                a_des
-                - beta * e_dot
-                - params[GAMMA, j, b] * s
-                - (gain + params[LAMBDA1, j, b] * math.sqrt(abs(s))) * psi
-                - nu
-                - params[USES, j, b] * state[DH, j, b]
-            )
+            if params[PD, j, b] > 0.0:  # the computed-torque PD: no surface, no switching
+                work[A, j, b] = a_des - params[KDV, j, b] * e_dot - params[KP, j, b] * (q - q_des)
+            else:
+                work[A, j, b] = (
+                    a_des
+                    - beta * e_dot
+                    - params[GAMMA, j, b] * s
+                    - (gain + params[LAMBDA1, j, b] * math.sqrt(abs(s))) * psi
+                    - nu
+                    - params[USES, j, b] * state[DH, j, b]
+                )
             state[NU, j, b] = nu + params[LAMBDA2_DT, j, b] * psi
             work[NU0, j, b] = nu
             work[S, j, b] = s

@@ -118,7 +118,8 @@ def mode_words(mode: str) -> str:
     if mode == "compare":
         return f"Compare {labels[0]} and {labels[1]}"
     if mode == "all":
-        return "All three" if len(names) == 3 else f"All {len(names)}"
+        words = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
+        return f"All {words.get(len(names), len(names))}"
     return REGISTRY[names[0]].title if len(names) == 1 else " and ".join(labels)
 
 

@@ -84,12 +84,16 @@ MAIN_LABELS = (
 DROPDOWNS = {
     "Controller": [
         "Compare SMC and USOSMO-SMC",
-        "All three",
+        "All four",
         "SMC and STA-SMC",
+        "SMC and CTC-PD",
         "USOSMO-SMC and STA-SMC",
+        "USOSMO-SMC and CTC-PD",
+        "STA-SMC and CTC-PD",
         "SMC (eq. 12)",
         "USOSMO-SMC (eq. 9)",
         "Super-twisting SMC",
+        "Computed-torque PD",
     ],
     "Speed": ["0.25×", "0.5×", "1×", "2×", "as fast as possible"],
     "dt (control period)": ["0.1 ms", "0.2 ms", "0.5 ms", "1 ms", "2 ms", "5 ms"],
