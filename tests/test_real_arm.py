@@ -126,3 +126,14 @@ def test_the_csv_keeps_the_truth_beside_the_measurement(model, reference):
 def test_a_bad_real_arm_setting_is_refused_by_name(field, value, message):
     with pytest.raises(ConfigError, match=f"RealArmSettings.{field}.*{message}"):
         RealArmSettings(**{field: value})
+
+
+def test_a_delay_changed_during_a_run_takes_effect_at_once(model, reference):
+    """Shortened from 3 periods to 1 mid-run (a slider), the command is 1 period late from then on."""
+    config = dataclasses.replace(SHORT, controller="smc", arm=RealArmSettings(delay=3.0))
+    sim = Simulation(config, model, reference)
+    sim.advance(100)
+    sim.configure(dataclasses.replace(config, arm=RealArmSettings(delay=1.0)))
+    sim.advance(100)
+    tau, applied = sim.log.array("tau"), sim.log.array("tau_applied")
+    assert np.array_equal(applied[97:100], tau[94:97]) and np.array_equal(applied[101:], tau[100:-1])

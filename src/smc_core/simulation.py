@@ -489,9 +489,13 @@ class Simulation:
                 control(k, ref, state, params, work)
                 tau = rnea(q_meas, v_meas, a_cmd)
                 cmd = tau
-                if delay:
+                if delay:  # (the queue holds the last delay + 1 commands, the oldest first)
                     commands.append(tau)
-                    cmd = commands.pop(0) if len(commands) > delay else commands[0]
+                    while len(commands) > delay + 1:  # (also when the delay was just shortened)
+                        commands.pop(0)
+                    cmd = commands[0]
+                elif commands:
+                    commands.clear()
                 # 2. True plant, semi-implicit Euler sub-steps with tau held (docs/letter.md §1).
                 ok = True
                 for i in range(n_sub):
