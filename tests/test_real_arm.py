@@ -137,3 +137,23 @@ def test_a_delay_changed_during_a_run_takes_effect_at_once(model, reference):
     sim.advance(100)
     tau, applied = sim.log.array("tau"), sim.log.array("tau_applied")
     assert np.array_equal(applied[97:100], tau[94:97]) and np.array_equal(applied[101:], tau[100:-1])
+
+
+def test_a_real_arm_run_reads_back_as_a_recording_with_its_measured_signals(tmp_path):
+    """smc-sim run on the real arm, read back (as Open recording and --open do): the measured
+    signals and the applied torque are the run's, to the bit; its log resumes in a Simulation."""
+    from smc_core.cli import main
+    from smc_core.recording import read_recording
+
+    out = tmp_path / "run"
+    flags = ["--actuator-lag", "0.002", "--delay", "1", "--encoder-bits", "14", "--velocity", "filtered"]
+    assert main(["run", "--duration", "1", *flags, "--out", str(out)]) == 0
+    recording = read_recording(out)
+    config = recording.settings.config
+    for name, log in recording.logs.items():
+        run = Simulation(dataclasses.replace(config, controller=name)).run()
+        for block in ("q_meas", "v_meas", "tau_applied", "q", "tau"):
+            assert np.array_equal(log.array(block), run.array(block)), (name, block)
+        sim = Simulation(dataclasses.replace(config, controller=name))
+        sim.adopt(log)  # (a replayed recording goes on from its end)
+        assert sim.log.real and len(sim.log) == len(log) - 1

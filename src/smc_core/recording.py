@@ -21,6 +21,7 @@ import numpy as np
 from . import settings_file
 from .controllers import REGISTRY
 from .errors import ConfigError
+from .laws import REAL_BLOCKS
 from .log import CSV_BLOCKS, RunLog
 from .settings_file import Settings
 from .user_files import read_bytes
@@ -68,11 +69,14 @@ def _read(files: _Files, source: str, max_steps: int | None) -> Recording:
         )
     n = len(config.initial_offset)
     logs = {}
-    columns = len(RunLog(n, "smc", has_estimate=True).csv_header())
+    real = not config.arm.ideal  # (a run on the real arm: its CSVs hold the measured signals too)
+    columns = len(RunLog(n, "smc", has_estimate=True, real=real).csv_header())
     cap = min(MAX_CSV_BYTES, 1000 + (config.steps + 1) * columns * CELL_BYTES)  # (before it is inflated)
     for controller in settings.controllers:
         text = files.read(f"{controller}.csv", cap, max_lines=config.steps + 1)
-        logs[controller] = log_from_csv(text, controller, n, config.dt, f"{controller}.csv", config.steps)
+        logs[controller] = log_from_csv(
+            text, controller, n, config.dt, f"{controller}.csv", config.steps, real=real
+        )
     lengths = {len(log) for log in logs.values()}
     if len(lengths) != 1:
         raise ConfigError(f"recording: the controllers' CSVs differ in length ({sorted(lengths)} rows)")
@@ -82,12 +86,20 @@ def _read(files: _Files, source: str, max_steps: int | None) -> Recording:
 
 
 def log_from_csv(
-    text: bytes, controller: str, n: int, dt: float, where: str, max_rows: int | None = None
+    text: bytes,
+    controller: str,
+    n: int,
+    dt: float,
+    where: str,
+    max_rows: int | None = None,
+    *,
+    real: bool = False,
 ) -> RunLog:
     """The RunLog a CSV of `RunLog.write_csv_to` was written from (x̂₂ = v and ν = 0, see above);
-    more than `max_rows` rows are refused before any is parsed."""
+    more than `max_rows` rows are refused before any is parsed. `real`: a run on the real arm,
+    whose CSV adds the measured signals and the applied torque."""
     has_estimate = REGISTRY[controller].uses_observer
-    log = RunLog(n, controller, has_estimate=has_estimate)
+    log = RunLog(n, controller, has_estimate=has_estimate, real=real)
     header, _, body = text.partition(b"\n")
     if header.decode("ascii", "replace").strip().split(",") != log.csv_header():
         raise ConfigError(f"recording: {where} has not the columns of smc-sim run for {n} joints")
@@ -113,8 +125,11 @@ def log_from_csv(
         raise ConfigError(f"recording: {where}: t is not the settings' grid of dt = {dt:g} s from 0")
     rows = np.zeros((len(table), log.width))
     rows[:, : 1 + len(CSV_BLOCKS) * n] = table[:, : 1 + len(CSV_BLOCKS) * n]
+    for i, block in enumerate(REAL_BLOCKS if real else ()):  # (after the CSV's blocks, as in a row)
+        start = 1 + (len(CSV_BLOCKS) + i) * n
+        rows[:, log.columns(block)] = table[:, start : start + n]
     rows[:, log.columns("x2")] = rows[:, log.columns("v")]
-    return RunLog.from_rows(rows, controller, has_estimate=has_estimate)
+    return RunLog.from_rows(rows, controller, has_estimate=has_estimate, real=real)
 
 
 class _Files:

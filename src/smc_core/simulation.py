@@ -423,7 +423,7 @@ class Simulation:
     def adopt(self, log: RunLog) -> None:
         """Take a recorded log of this controller, arm and time grid as the steps taken so far, and
         go on from its last row (`resume_from`): a replayed recording continues from its end."""
-        if log.controller != self.config.controller or log.n != self.model.n:
+        if log.controller != self.config.controller or log.n != self.model.n or log.real != self._real:
             raise ConfigError(
                 f"a log of {log.controller} for {log.n} joints is not this run's ({self.config.controller}, "
                 f"{self.model.n} joints)"
