@@ -55,6 +55,7 @@ CHARTS = {
     "delta": "δ̂ against δ",
     "estimate": "observer error |δ − δ̂|",
     "tau": "torques τ",
+    "tau_applied": "applied torque (real arm)",
     "error": "tracking error |e|",
     "s": "sliding variable |s|",
     "tau_ext": "external torque τ_ext",

@@ -128,32 +128,13 @@ class Plots(Part):
         run = REGISTRY[observer_run]
         passive = "" if run.uses_observer else f": the observer runs passively, not used by the {run.label}"
 
-        def sub(j: int) -> str:
-            return str(j + 1).translate(SUBSCRIPTS)
-
         delta, estimate = _Chart(), _Chart()
         for j in joints:
             c = JOINT_COLORS[j % 7]
-            delta.signal(f"δ{sub(j)}", c, width=4, alpha=0.35)
-            delta.signal(f"δ̂{sub(j)}", c, dash=[6, 3])
+            delta.signal(f"δ{_sub(j)}", c, width=4, alpha=0.35)
+            delta.signal(f"δ̂{_sub(j)}", c, dash=[6, 3])
             estimate.signal(f"joint {j + 1}", c, log10=("rad/s²", ESTIMATE_DECADES))
-        tau, error = _Chart(), _Chart()
-        sliding, external = _Chart(), _Chart()
-        for name in names:
-            for i, j in enumerate(joints):
-                # The controller is named once, at the first of its series: "SMC τ₁ τ₂ τ₃ USOSMO τ₁ …".
-                who = f"{NAMES[name]} " if i == 0 else ""
-                style: dict[str, Any] = {"dash": DASH[name]} if DASH[name] else {}
-                tau.signal(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **style)
-                error.signal(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], log10=("rad", ERROR_DECADES), **style)
-                sliding.signal(f"{who}s{sub(j)}", JOINT_COLORS[j % 7], log10=("rad/s", S_DECADES), **style)
-                external.signal(f"{who}τ_ext{sub(j)}", JOINT_COLORS[j % 7], **style)
-        for name in layout.pinned:  # the pinned run: wide, pale, under the same colours
-            for i, j in enumerate(joints):
-                who = f"pinned {NAMES[name]} " if i == 0 else ""
-                pale: dict[str, Any] = {"width": 5, "alpha": 0.25, "band_alpha": 0.1}
-                tau.signal(f"{who}τ{sub(j)}", JOINT_COLORS[j % 7], **pale)
-                error.signal(f"{who}e{sub(j)}", JOINT_COLORS[j % 7], log10=("rad", ERROR_DECADES), **pale)
+        tau, error, sliding, external, applied = _controller_charts(names, joints, layout.pinned)
         # One cursor for all the charts (uPlot's cursor sync): the values at one instant, everywhere.
         # Values at the cursor, unless that would wrap the legend: then the legend only names its
         # series (choose a joint for values).
@@ -164,7 +145,7 @@ class Plots(Part):
 
         # Fewer charts, taller ones: four fill the panel at the base aspect, one or two take the height
         # the others would have had (within what keeps a chart readable).
-        shown = [key for key in view.charts if key in CHARTS] or list(CHARTS)[:4]
+        shown = [key for key in view.charts if key in CHARTS] or list(PlotView().charts)
         aspect = ASPECTS[min(len(shown), len(ASPECTS)) - 1] * (
             2.6 / 3.6 if view.presenter and len(shown) > 2 else 1.0
         )
@@ -203,6 +184,12 @@ class Plots(Part):
             "error": (error, "Tracking error |φ − φ_d| [rad], log scale" + pinned_note, err_scale, err_axis),
             "s": (sliding, "Sliding variable |s| = |ė + β e| [rad/s], log scale", s_scale, s_axis),
             "tau_ext": (external, "External torque τ_ext (kick, push) [N m]", {"auto": True}, y_axis),
+            "tau_applied": (
+                applied,
+                "Applied torque [N m], after the real arm's motor, limit and delay" + _styles(names),
+                {"auto": True},
+                y_axis,
+            ),
         }
         charts: dict[str, dict[str, Any]] = {}
         for key in shown:
@@ -269,7 +256,7 @@ class Plots(Part):
         def part(window: dict[str, np.ndarray] | None, key: str, log10=None) -> list[Signal]:
             return joint_signals(window, key, joints, m, log10)
 
-        delta, estimate, tau, err, sliding, external = [], [], [], [], [], []
+        delta, estimate, tau, err, sliding, external, applied = [], [], [], [], [], [], []
         w = obs.window
         for a, b in zip(part(w, "delta"), part(w, "delta_hat")):
             delta += [a, b]
@@ -280,6 +267,7 @@ class Plots(Part):
             err += part(r.window if r else None, "error", ERROR_DECADES)
             sliding += part(r.window if r else None, "abs_s", S_DECADES)
             external += part(r.window if r else None, "tau_ext")
+            applied += part(r.window if r else None, "tau_applied")
         self._ranges = (_padded([x for s in delta for x in s[1:]]), _padded([x for s in tau for x in s[1:]]))
         for name in layout.pinned:
             pin = by_name[name].pinned
@@ -287,10 +275,12 @@ class Plots(Part):
             tau += part(pin, "tau")
             err += part(pin, "error", ERROR_DECADES)
         signals = {"delta": delta, "estimate": estimate, "tau": tau, "error": err, "s": sliding}
-        signals["tau_ext"] = external
+        signals["tau_ext"], signals["tau_applied"] = external, applied
         with self._server.atomic():
             for key, handle in self.handles.items():
-                handle.data = _data(t, signals[key], decimated, stairs=key in ("tau", "tau_ext"))
+                handle.data = _data(
+                    t, signals[key], decimated, stairs=key in ("tau", "tau_ext", "tau_applied")
+                )
 
     def draw(self, frame: Frame) -> None:
         if frame.snap is not None and frame.plot:
@@ -299,3 +289,30 @@ class Plots(Part):
     def set_presenter(self, on: bool) -> None:
         self.width = PANEL_WIDTH[on]
         self.set_view(presenter=on)
+
+
+def _sub(j: int) -> str:
+    return str(j + 1).translate(SUBSCRIPTS)
+
+
+def _controller_charts(names, joints, pinned) -> tuple[_Chart, ...]:
+    """The charts with a series per controller and joint: τ, the error, |s|, τ_ext and the applied
+    torque; the pinned run's τ and error wide, pale, under the same colours."""
+    tau, error, sliding, external, applied = (_Chart() for _ in range(5))
+    for name in names:
+        for i, j in enumerate(joints):
+            # The controller is named once, at the first of its series: "SMC τ₁ τ₂ τ₃ USOSMO τ₁ …".
+            who, color = (f"{NAMES[name]} " if i == 0 else ""), JOINT_COLORS[j % 7]
+            style: dict[str, Any] = {"dash": DASH[name]} if DASH[name] else {}
+            tau.signal(f"{who}τ{_sub(j)}", color, **style)
+            error.signal(f"{who}e{_sub(j)}", color, log10=("rad", ERROR_DECADES), **style)
+            sliding.signal(f"{who}s{_sub(j)}", color, log10=("rad/s", S_DECADES), **style)
+            external.signal(f"{who}τ_ext{_sub(j)}", color, **style)
+            applied.signal(f"{who}τ{_sub(j)}", color, **style)
+    for name in pinned:
+        for i, j in enumerate(joints):
+            who, color = (f"pinned {NAMES[name]} " if i == 0 else ""), JOINT_COLORS[j % 7]
+            pale: dict[str, Any] = {"width": 5, "alpha": 0.25, "band_alpha": 0.1}
+            tau.signal(f"{who}τ{_sub(j)}", color, **pale)
+            error.signal(f"{who}e{_sub(j)}", color, log10=("rad", ERROR_DECADES), **pale)
+    return tau, error, sliding, external, applied

@@ -16,7 +16,7 @@ from ..metrics import (
     total_variation_per_second,
 )
 
-SIGNALS = ("delta", "delta_hat", "tau", "error", "estimation_error", "abs_s", "tau_ext")
+SIGNALS = ("delta", "delta_hat", "tau", "error", "estimation_error", "abs_s", "tau_ext", "tau_applied")
 """The signals of a plot window, in the order of `plot_columns`."""
 
 
@@ -51,7 +51,8 @@ class PlotWindows:
         steps per bucket) and, per signal of SIGNALS (delta, delta_hat, tau, error = |q - q_des| and
         estimation_error = |delta - delta_hat|), its mean per bucket and `<signal>_lo`,
         `<signal>_hi`, the bucket's minimum and maximum (equal to it where the stride is 1); also
-        abs_s = |s| (the sliding variable) and tau_ext (a kick's or a push's torque)."""
+        abs_s = |s| (the sliding variable), tau_ext (a kick's or a push's torque) and tau_applied
+        (what the plant receives: tau, but on the real arm)."""
         n = log.n
         blocks, open_rows = log.pieces()
         total = len(blocks) * CHUNK + len(open_rows)
@@ -151,8 +152,8 @@ def phase_trail(
 
 
 def plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
-    """delta, delta_hat, tau, |q - q_des|, |delta - delta_hat|, |s| and tau_ext of log rows, side by
-    side (N, 7n), in the order of SIGNALS.
+    """delta, delta_hat, tau, |q - q_des|, |delta - delta_hat|, |s|, tau_ext and the applied torque
+    (tau itself but on the real arm) of log rows, side by side (N, 8n), in the order of SIGNALS.
 
     The distances are taken before decimation, so that each bucket keeps their true extremes.
     """
@@ -167,6 +168,7 @@ def plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
             np.abs(delta - delta_hat),
             np.abs(rows[:, c("s")]),
             rows[:, c("tau_ext")],
+            rows[:, c("tau_applied" if log.real else "tau")],
         ]
     )
 
