@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 from geometry import project
-from waiting import wait_for
+from waiting import scaled, wait_for
 
 from app.phase import AGES, CORE, SCALES
 from smc_core.live import Pause, Play, Reset, Step
@@ -27,6 +27,16 @@ def _canvas_rect(ui) -> list[float]:
     )
 
 
+def _within(predicate, seconds: float) -> bool:
+    """Whether predicate() holds within `seconds` (scaled as every wait is); no failure if not."""
+    deadline = time.monotonic() + scaled(seconds)
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return False
+
+
 def _paused_at(ui, t: float):
     ui.dash.live.submit(Pause())
     ui.wait_snapshot(lambda s: s.status == "paused", what="paused")
@@ -42,22 +52,29 @@ def test_ctrl_drag_on_an_end_effector_pushes_the_arm_and_draws_the_force(ui):
     the log records a nonzero tau_ext and the scene shows the red force arrow; letting go ends it."""
     ui.dash.live.submit(Reset())
     snap = _paused_at(ui, 1.0)
-    time.sleep(1.0)  # the page draws the paused arms (software WebGL)
     run = next(r for r in snap.runs if r.name == "usosmo")
     arm = ui.dash.view.scene._arms["usosmo"]
-    ee_world = np.asarray(run.ee) + arm.offset
-    left, top, width, height = _canvas_rect(ui)
-    cam = _client(ui).camera
-    x, y = project(ee_world, cam.position, cam.look_at, width / height, cam.fov)
-    px, py = left + (x + 1) / 2 * width, top + (1 - y) / 2 * height
     page = ui.page
-    page.keyboard.down("Control")
-    try:
+    # Software WebGL may draw the paused arms late on a busy machine: a drag that found no ball is
+    # let go and made again, from the camera as the page has it then (at most three tries).
+    for _attempt in range(3):
+        time.sleep(1.0)  # the page draws the paused arms
+        ee_world = np.asarray(run.ee) + arm.offset
+        left, top, width, height = _canvas_rect(ui)
+        cam = _client(ui).camera
+        x, y = project(ee_world, cam.position, cam.look_at, width / height, cam.fov)
+        px, py = left + (x + 1) / 2 * width, top + (1 - y) / 2 * height
+        page.keyboard.down("Control")
         page.mouse.move(px, py)
         page.mouse.down()
         for i in range(1, 9):
             page.mouse.move(px, py - 6 * i)
             time.sleep(0.05)
+        if _within(lambda: ui.dash.live.pushing, 10.0):
+            break
+        page.mouse.up()
+        page.keyboard.up("Control")
+    try:
         wait_for(lambda: ui.dash.live.pushing, 10.0, "the push arrived")
         ui.dash.live.submit(Step(300))
         snap = ui.wait_snapshot(lambda s: s.t_end >= 1.3 - 1e-9, what="stepped while pushed")
