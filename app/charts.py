@@ -59,6 +59,7 @@ CHARTS = {
     "error": "tracking error |e|",
     "s": "sliding variable |s|",
     "tau_ext": "external torque τ_ext",
+    "velocity_error": "measured velocity's error (real arm)",
 }
 """The charts a panel can show (their keys, as lessons name them, and the menu's words)."""
 

@@ -134,7 +134,7 @@ class Plots(Part):
             delta.signal(f"δ{_sub(j)}", c, width=4, alpha=0.35)
             delta.signal(f"δ̂{_sub(j)}", c, dash=[6, 3])
             estimate.signal(f"joint {j + 1}", c, log10=("rad/s²", ESTIMATE_DECADES))
-        tau, error, sliding, external, applied = _controller_charts(names, joints, layout.pinned)
+        tau, error, sliding, external, applied, measured = _controller_charts(names, joints, layout.pinned)
         # One cursor for all the charts (uPlot's cursor sync): the values at one instant, everywhere.
         # Values at the cursor, unless that would wrap the legend: then the legend only names its
         # series (choose a joint for values).
@@ -184,6 +184,12 @@ class Plots(Part):
             "error": (error, "Tracking error |φ − φ_d| [rad], log scale" + pinned_note, err_scale, err_axis),
             "s": (sliding, "Sliding variable |s| = |ė + β e| [rad/s], log scale", s_scale, s_axis),
             "tau_ext": (external, "External torque τ_ext (kick, push) [N m]", {"auto": True}, y_axis),
+            "velocity_error": (
+                measured,
+                "Measured velocity's error |φ̇_meas − φ̇| [rad/s], log scale (real arm)",
+                s_scale,
+                s_axis,
+            ),
             "tau_applied": (
                 applied,
                 "Applied torque [N m], after the real arm's motor, limit and delay" + _styles(names),
@@ -256,7 +262,7 @@ class Plots(Part):
         def part(window: dict[str, np.ndarray] | None, key: str, log10=None) -> list[Signal]:
             return joint_signals(window, key, joints, m, log10)
 
-        delta, estimate, tau, err, sliding, external, applied = [], [], [], [], [], [], []
+        delta, estimate, tau, err, sliding, external, applied, measured = [], [], [], [], [], [], [], []
         w = obs.window
         for a, b in zip(part(w, "delta"), part(w, "delta_hat")):
             delta += [a, b]
@@ -268,6 +274,7 @@ class Plots(Part):
             sliding += part(r.window if r else None, "abs_s", S_DECADES)
             external += part(r.window if r else None, "tau_ext")
             applied += part(r.window if r else None, "tau_applied")
+            measured += part(r.window if r else None, "velocity_error", S_DECADES)
         self._ranges = (_padded([x for s in delta for x in s[1:]]), _padded([x for s in tau for x in s[1:]]))
         for name in layout.pinned:
             pin = by_name[name].pinned
@@ -275,7 +282,7 @@ class Plots(Part):
             tau += part(pin, "tau")
             err += part(pin, "error", ERROR_DECADES)
         signals = {"delta": delta, "estimate": estimate, "tau": tau, "error": err, "s": sliding}
-        signals["tau_ext"], signals["tau_applied"] = external, applied
+        signals.update(tau_ext=external, tau_applied=applied, velocity_error=measured)
         with self._server.atomic():
             for key, handle in self.handles.items():
                 handle.data = _data(
@@ -298,7 +305,7 @@ def _sub(j: int) -> str:
 def _controller_charts(names, joints, pinned) -> tuple[_Chart, ...]:
     """The charts with a series per controller and joint: τ, the error, |s|, τ_ext and the applied
     torque; the pinned run's τ and error wide, pale, under the same colours."""
-    tau, error, sliding, external, applied = (_Chart() for _ in range(5))
+    tau, error, sliding, external, applied, measured = (_Chart() for _ in range(6))
     for name in names:
         for i, j in enumerate(joints):
             # The controller is named once, at the first of its series: "SMC τ₁ τ₂ τ₃ USOSMO τ₁ …".
@@ -309,10 +316,11 @@ def _controller_charts(names, joints, pinned) -> tuple[_Chart, ...]:
             sliding.signal(f"{who}s{_sub(j)}", color, log10=("rad/s", S_DECADES), **style)
             external.signal(f"{who}τ_ext{_sub(j)}", color, **style)
             applied.signal(f"{who}τ{_sub(j)}", color, **style)
+            measured.signal(f"{who}φ̇{_sub(j)}", color, log10=("rad/s", S_DECADES), **style)
     for name in pinned:
         for i, j in enumerate(joints):
             who, color = (f"pinned {NAMES[name]} " if i == 0 else ""), JOINT_COLORS[j % 7]
             pale: dict[str, Any] = {"width": 5, "alpha": 0.25, "band_alpha": 0.1}
             tau.signal(f"{who}τ{_sub(j)}", color, **pale)
             error.signal(f"{who}e{_sub(j)}", color, log10=("rad", ERROR_DECADES), **pale)
-    return tau, error, sliding, external, applied
+    return tau, error, sliding, external, applied, measured

@@ -88,11 +88,11 @@ def test_the_same_seed_gives_the_same_noise_and_another_seed_other_noise(model, 
 
 def test_a_differenced_velocity_is_the_measured_positions_difference(model, reference):
     log = _run(model, reference, encoder_bits=16.0, velocity="difference")
-    q, v = log.array("q_meas"), log.array("v_meas")
+    q, v = log.array("q_meas"), log.array("dq_meas")
     assert np.allclose(v[1:], np.diff(q, axis=0) / SHORT.dt, rtol=0, atol=1e-9)
     filtered = _run(model, reference, encoder_bits=16.0, velocity="filtered", velocity_cutoff=50.0)
     rough = lambda x: np.abs(np.diff(x[100:], axis=0)).mean()  # noqa: E731
-    assert rough(filtered.array("v_meas")) < 0.5 * rough(v)
+    assert rough(filtered.array("dq_meas")) < 0.5 * rough(v)
 
 
 def test_the_batch_runs_the_real_arm_as_the_single_run_does(model, reference):
@@ -114,7 +114,7 @@ def test_the_batch_runs_the_real_arm_as_the_single_run_does(model, reference):
 def test_the_csv_keeps_the_truth_beside_the_measurement(model, reference):
     log = _run(model, reference, encoder_bits=10.0, actuator_lag=1e-3)
     header = log.csv_header()
-    for block in ("q_meas", "v_meas", "tau_applied"):
+    for block in ("q_meas", "dq_meas", "tau_applied"):
         assert all(f"{block}{j + 1}" in header for j in range(model.n))
     assert "q_meas1" not in _run(model, reference).csv_header()
 
@@ -152,7 +152,7 @@ def test_a_real_arm_run_reads_back_as_a_recording_with_its_measured_signals(tmp_
     config = recording.settings.config
     for name, log in recording.logs.items():
         run = Simulation(dataclasses.replace(config, controller=name)).run()
-        for block in ("q_meas", "v_meas", "tau_applied", "q", "tau"):
+        for block in ("q_meas", "dq_meas", "tau_applied", "q", "tau"):
             assert np.array_equal(log.array(block), run.array(block)), (name, block)
         sim = Simulation(dataclasses.replace(config, controller=name))
         sim.adopt(log)  # (a replayed recording goes on from its end)

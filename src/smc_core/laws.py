@@ -74,7 +74,7 @@ SWITCHINGS = {"sign": 0.0, "tanh": 1.0, "fraction": 2.0}
 """The switching functions psi(s) a law can use, by name, as the SWITCHING param holds them."""
 ROW_BLOCKS = ("q", "q_des", "tau", "delta", "delta_hat", "s", "tau_ext", "v", "x2", "nu")
 """The blocks of n values of a log row after t, in the order `observe` writes them (RunLog's)."""
-REAL_BLOCKS = ("q_meas", "v_meas", "tau_applied")
+REAL_BLOCKS = ("q_meas", "dq_meas", "tau_applied")
 """The blocks a row of a run on the real arm adds (`real_arm`): what the controllers measured and
 the torque the plant received."""
 

@@ -26,7 +26,7 @@ _BLOCKS = ROW_BLOCKS
 """Per-joint column blocks, in the order of a row after t."""
 CSV_BLOCKS = ("q", "q_des", "tau", "delta", "delta_hat", "s", "tau_ext", "v")
 """The blocks a CSV holds (x2 and nu are the observer's and the law's inner state); a run on the
-real arm adds REAL_BLOCKS (q_meas, v_meas, tau_applied) after them."""
+real arm adds REAL_BLOCKS (q_meas, dq_meas, tau_applied) after them."""
 
 CHUNK = 4096
 """Rows per packed block."""

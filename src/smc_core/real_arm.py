@@ -5,7 +5,7 @@ switch infinitely fast, a torque that arrives late or clipped, positions read by
 noise, and a velocity differentiated from them. Each is one declared setting (`param`), off by
 default, so the letter's loop stays the default and its results do not change; on, the
 controllers and the observer see only the measured signals, and the log keeps the truth beside
-them (`q_meas`, `v_meas`, `tau_applied`). One control step with them (`laws.measure`, then the
+them (`q_meas`, `dq_meas`, `tau_applied`). One control step with them (`laws.measure`, then the
 law on the measurement, the command `delay` steps late into `laws.plant_input`'s actuator):
 
     q_meas  = round((q + σ_q w_k) / Δ) Δ,  Δ = 2π / 2^bits   (w_k normal noise, seeded; bits = 0: exact)

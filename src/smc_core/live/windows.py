@@ -16,7 +16,10 @@ from ..metrics import (
     total_variation_per_second,
 )
 
-SIGNALS = ("delta", "delta_hat", "tau", "error", "estimation_error", "abs_s", "tau_ext", "tau_applied")
+SIGNALS = (
+    "delta", "delta_hat", "tau", "error", "estimation_error", "abs_s", "tau_ext", "tau_applied",
+    "velocity_error",
+)  # fmt: skip
 """The signals of a plot window, in the order of `plot_columns`."""
 
 
@@ -152,8 +155,9 @@ def phase_trail(
 
 
 def plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
-    """delta, delta_hat, tau, |q - q_des|, |delta - delta_hat|, |s|, tau_ext and the applied torque
-    (tau itself but on the real arm) of log rows, side by side (N, 8n), in the order of SIGNALS.
+    """delta, delta_hat, tau, |q - q_des|, |delta - delta_hat|, |s|, tau_ext, the applied torque
+    (tau itself but on the real arm) and |dq_meas - v|, the measured velocity's error (0 but on the
+    real arm), of log rows, side by side (N, 9n), in the order of SIGNALS.
 
     The distances are taken before decimation, so that each bucket keeps their true extremes.
     """
@@ -169,6 +173,7 @@ def plot_columns(log: RunLog, rows: np.ndarray) -> np.ndarray:
             np.abs(rows[:, c("s")]),
             rows[:, c("tau_ext")],
             rows[:, c("tau_applied" if log.real else "tau")],
+            np.abs(rows[:, c("dq_meas")] - rows[:, c("v")]) if log.real else np.zeros_like(delta),
         ]
     )
 
