@@ -12,15 +12,14 @@ writes the table there (the docs include docs/bench/memory.md).
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_soak import ROOT, Page, _free_port, _proc
-from report import print_and_write
+from bench_soak import Page, _proc, serve
+from report import markdown_option, print_and_write
 
 from smc_core import robots
 
@@ -29,16 +28,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pages", type=int, default=10)
     ap.add_argument("--settle", type=float, default=8.0, help="seconds to wait before each reading")
-    ap.add_argument("--markdown", type=Path, default=None, help="also write the table there")
+    markdown_option(ap)
     args = ap.parse_args()
-    port = _free_port()
-    server = subprocess.Popen(
-        [sys.executable, "-m", "app", "--port", str(port)],
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    url = f"ws://127.0.0.1:{port}"
+    server, url = serve()
     rows: list[tuple[str, int]] = []
 
     def settle(pages: list[Page]) -> int:

@@ -29,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from report import print_and_write  # noqa: E402
+from report import markdown_option, print_and_write  # noqa: E402
 from viser import _messages  # noqa: E402
 from wsclient import WsClient  # noqa: E402
 
@@ -40,6 +40,19 @@ def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def serve(stderr: int = subprocess.DEVNULL) -> tuple[subprocess.Popen, str]:
+    """`python -m app` on a free loopback port in a process of its own, and its websocket URL."""
+    port = _free_port()
+    server = subprocess.Popen(
+        [sys.executable, "-m", "app", "--port", str(port)],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=stderr,
+        text=True,
+    )
+    return server, f"ws://127.0.0.1:{port}"
 
 
 def _proc(pid: int) -> tuple[int, int, int]:
@@ -132,17 +145,9 @@ def main() -> None:
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--period", type=float, default=20.0, help="seconds between two cycles")
     ap.add_argument("--warmup", type=float, default=150.0, help="seconds left out of the verdict")
-    ap.add_argument("--markdown", type=Path, default=None, help="also write the results there")
+    markdown_option(ap)
     args = ap.parse_args()
-    port = _free_port()
-    server = subprocess.Popen(
-        [sys.executable, "-m", "app", "--port", str(port)],
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    url = f"ws://127.0.0.1:{port}"
+    server, url = serve(subprocess.PIPE)
     samples: list[tuple[float, int, int, int]] = []
     errors = cycles = 0
     try:
