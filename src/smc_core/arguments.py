@@ -290,7 +290,12 @@ def parser() -> argparse.ArgumentParser:
     sw.add_argument(
         "--workers", type=int, default=os.cpu_count() or 1, help="local processes (default: one per core)"
     )
-    sw.add_argument("--chunk", type=int, default=64, help="variants per batch (default: 64)")
+    sw.add_argument(
+        "--chunk",
+        type=int,
+        default=None,
+        help=f"variants per batch (default: shared evenly between the workers, at most {sweep.MAX_CHUNK})",
+    )
     sw.add_argument(
         "--scheduler",
         default=None,

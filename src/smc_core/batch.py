@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
-from . import laws
+from . import batch_laws, laws
 from .errors import ConfigError
 from .external import kick_torques
 from .metrics import METRICS, STEADY_STATE_FROM
@@ -38,6 +38,12 @@ METRIC_NAMES = (
 """Per-variant metrics, as in metrics.json (rms_estimation_error for every variant here)."""
 METRIC_LABELS = {name: METRICS[name].title for name in METRIC_NAMES}
 """Each metric in words, with its unit (for axes and menus): `metrics.METRICS`'."""
+
+
+def _rows(rows: int, n: int, B: int) -> np.ndarray:
+    """A laws' array (rows, n, B) of zeros whose every row is an (n, B) Fortran-ordered block, the
+    layout pinocchio's batched calls read: they take its rows as they are, without a copy."""
+    return np.zeros((rows, B, n)).transpose(0, 2, 1)
 
 
 class BatchResult(NamedTuple):
@@ -113,13 +119,12 @@ class BatchSimulation:
         self._waves = dist.waves(sub_t)  # (steps * n_sub, n)
         self._max_speed = first.max_speed
         self._ref = np.stack([self.reference.q, self.reference.v, self.reference.a])
-        self._work = np.zeros((laws.WORK_ROWS, n, B))
+        self._work = _rows(laws.WORK_ROWS, n, B)
         self._no_row = np.zeros(0)
         # The real arm (real_arm): the position noise (one draw per step, each variant's size), and
         # each variant's delay, served from the last commands.
         self._noise = measurement_noise(max(configs, key=lambda c: c.arm.position_noise), n)
         self._delays = np.array([int(c.arm.delay) for c in configs])
-        self._measured_ideal = all(c.arm.measured_ideal for c in configs)
         self._history = np.zeros((int(self._delays.max()) + 1, n, B))
         # External torques: each variant's kicks, as (n, B) columns by control step.
         self._kicks: dict[int, np.ndarray] = {}
@@ -128,7 +133,9 @@ class BatchSimulation:
                 self._kicks.setdefault(k, np.zeros((n, B)))[:, col] += tau
         self._offsets = np.array([c.initial_offset for c in configs], dtype=float).T  # (n, B)
         self._ee_des = self.model.ee_positions(self.reference.q[: first.steps])
-        self._buf = {k: np.zeros((n, B), order="F") for k in ("q", "v", "a", "tau", "acc", "tau_eff")}
+        self._fk = self.model.fk_tables()
+        self._ee = np.zeros((3, B))
+        self._buf = {k: np.zeros((n, B), order="F") for k in ("tau", "acc")}  # (what pinocchio writes)
         self.B = B
         self.reset()
 
@@ -136,23 +143,17 @@ class BatchSimulation:
         """All variants back to t = 0 (q = q_des(0) + their offsets, v = 0, observers at rest)."""
         n, B = self.model.n, self.B
         self.k = 0
-        self._state = np.zeros((laws.STATE_ROWS, n, B))
+        self._state = _rows(laws.STATE_ROWS, n, B)
         """q, v, x2_hat, delta_hat, ... of every variant (the layout of `laws`)."""
         self._state[[laws.TA, laws.QMP]] = np.nan  # (set by the first step)
         self._state[laws.Q] = self.reference.q[0][:, None] + self._offsets
         self.active = np.ones(B, dtype=bool)
+        self._all_active = True
         self.diverged_at = np.full(B, np.nan)
-        self._acc: dict[str, Any] = {
-            "count": 0,
-            "e2": np.zeros((n, B)),
-            "emax": np.zeros((n, B)),
-            "c2": np.zeros((3, B)),
-            "tv": np.zeros((n, B)),
-            "d2": np.zeros((n, B)),
-            "t_first": math.nan,
-            "t_last": math.nan,
-        }
-        self._tau_prev: np.ndarray | None = None
+        self._acc = np.zeros((batch_laws.ACC_ROWS, n, B))
+        self._cart = np.zeros((3, B))
+        self._count = 0
+        self._t_first = self._t_last = math.nan
         self.log: dict[str, list[np.ndarray]] = {k: [] for k in ("q", "tau", "delta", "delta_hat", "s")}
 
     @property
@@ -189,10 +190,7 @@ class BatchSimulation:
         noise = self._noise
         laws.measure(noise[k] if len(noise) > 1 else noise[0], state, params, work)
         laws.control(k, self._ref, state, params, work)
-        b["q"][:] = work[laws.QM]
-        b["v"][:] = work[laws.VM]
-        b["a"][:] = work[laws.A]
-        self.model.rnea_batch(b["q"], b["v"], b["a"], b["tau"], self.threads)
+        self.model.rnea_batch(work[laws.QM], work[laws.VM], work[laws.A], b["tau"], self.threads)
         cmd = b["tau"]
         if len(self._history) > 1:  # each variant's command of `delay` steps ago (the first until then)
             size = len(self._history)
@@ -201,31 +199,29 @@ class BatchSimulation:
             cmd = np.ascontiguousarray(self._history[rows, :, np.arange(self.B)].T)
 
         # 2. True plant, semi-implicit Euler sub-steps with tau held.
-        h, measured_ideal = dt / n_sub, self._measured_ideal
+        h = dt / n_sub
+        sane = True
         for i in range(n_sub):
             laws.plant_input(self._waves[k * n_sub + i], b["tau"], cmd, state, params, work)
-            if i or not measured_ideal:  # (rnea took the measured state; the true plant is the state's)
-                b["q"][:] = state[laws.Q]
-                b["v"][:] = state[laws.V]
-            b["tau_eff"][:] = work[laws.TE]
-            self.model.aba_batch(b["q"], b["v"], b["tau_eff"], b["acc"], self.threads)
-            laws.integrate(state, b["acc"], h, self._max_speed)
+            self.model.aba_batch(state[laws.Q], state[laws.V], work[laws.TE], b["acc"], self.threads)
+            sane = laws.integrate(state, b["acc"], h, self._max_speed) and sane
 
         # 3. True lumped uncertainty; 4. observer (eq. 4-5, sign fixed).
         laws.observe(state, params, work, dt, k * dt, self._no_row)
 
-        # Divergence: mark and freeze the variants that left the sane region.
-        with np.errstate(invalid="ignore"):
-            ok = np.max(np.abs(state[laws.V]), axis=0) < self._max_speed
-        newly = active & ~ok
-        if newly.any():
-            self.diverged_at[newly] = (k + 1) * dt
-            active = self.active = active & ok
+        # Divergence (integrate said some |v| left the sane region): mark and freeze those variants.
+        if not sane:
+            with np.errstate(invalid="ignore"):
+                ok = np.max(np.abs(state[laws.V]), axis=0) < self._max_speed
+            newly = active & ~ok
+            if newly.any():
+                self.diverged_at[newly] = (k + 1) * dt
+                active = self.active = active & ok
 
         q0, tau, delta = work[laws.Q0], work[laws.TAU], work[laws.DELTA]
         t = k * dt
         if t >= self.t_from:
-            self._accumulate(t, q0, tau.copy(), delta, before[laws.DH], active)
+            self._accumulate(t, q0, tau, delta, before[laws.DH], active)
         if self.record:
             for name, value in (
                 ("q", q0),
@@ -235,7 +231,9 @@ class BatchSimulation:
                 ("s", work[laws.S]),
             ):
                 self.log[name].append(value.copy())
-        state[:, :, ~active] = before[:, :, ~active]
+        if not sane or not self._all_active:
+            self._all_active = bool(active.all())
+            state[:, :, ~active] = before[:, :, ~active]
         self.k = k + 1
 
     def _accumulate(
@@ -248,43 +246,39 @@ class BatchSimulation:
         active: np.ndarray,
     ) -> None:
         """Add one step to the online metrics (delta_hat: the estimate the controller used)."""
-        acc = self._acc
         k = self.k
-        e = q - self.reference.q[k][:, None]
-        acc["count"] += 1
-        acc["e2"] += np.where(active, e * e, 0.0)
-        acc["emax"] = np.maximum(acc["emax"], np.where(active, np.abs(e), 0.0))
-        ce = self.model.ee_positions_batch(q).T - self._ee_des[k][:, None]
-        acc["c2"] += np.where(active, ce * ce, 0.0)
-        d = delta - delta_hat
-        acc["d2"] += np.where(active, d * d, 0.0)
-        if self._tau_prev is not None:
-            acc["tv"] += np.where(active, np.abs(tau - self._tau_prev), 0.0)
-        else:
-            acc["t_first"] = t
-        acc["t_last"] = t
-        self._tau_prev = tau
+        first = self._count == 0
+        batch_laws.accumulate(
+            first, self._fk, q, self.reference.q[k], self._ee, self._ee_des[k], tau, delta, delta_hat,
+            active, self._acc, self._cart,
+        )  # fmt: skip
+        if first:
+            self._t_first = t
+        self._count += 1
+        self._t_last = t
 
     def run(self) -> BatchResult:
         """Step to the end and summarise."""
         while self.k < self.steps_total:
             self.step()
-            if not self.active.any():
+            if not self._all_active and not self.active.any():
                 break
         return self.result()
 
     def result(self) -> BatchResult:
         """The metrics so far (NaN for diverged variants)."""
-        acc = self._acc
-        count = acc["count"]
-        span = acc["t_last"] - acc["t_first"] if count > 1 else math.nan
+        acc, count = self._acc, self._count
+        span = self._t_last - self._t_first if count > 1 else math.nan
         metrics = []
+        e2, emax, tv, d2 = (
+            acc[row] for row in (batch_laws.E2, batch_laws.EMAX, batch_laws.TV, batch_laws.D2)
+        )
         with np.errstate(invalid="ignore", divide="ignore"):
-            rms_e = np.sqrt(acc["e2"] / count) if count else np.full_like(acc["e2"], np.nan)
-            rms_c = np.sqrt(acc["c2"] / count) if count else np.full_like(acc["c2"], np.nan)
-            rms_d = np.sqrt(acc["d2"] / count) if count else np.full_like(acc["d2"], np.nan)
-            tv = acc["tv"] / span if count > 1 else np.full_like(acc["tv"], np.nan)
-        arrays = dict(zip(METRIC_NAMES, (rms_e, acc["emax"], rms_c, tv, rms_d)))
+            rms_e = np.sqrt(e2 / count) if count else np.full_like(e2, np.nan)
+            rms_c = np.sqrt(self._cart / count) if count else np.full_like(self._cart, np.nan)
+            rms_d = np.sqrt(d2 / count) if count else np.full_like(d2, np.nan)
+            tv = tv / span if count > 1 else np.full_like(tv, np.nan)
+        arrays = dict(zip(METRIC_NAMES, (rms_e, emax, rms_c, tv, rms_d)))
         for i in range(self.B):
             bad = not self.active[i] or count == 0
             metrics.append(

@@ -88,11 +88,12 @@ class _Progress:
 
 
 def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:
+    from . import figures
     from .figures import sweep_figure
     from .sweep import check_metric, run_sweep, variants_from
 
     check_metric(args.metric)
-    if args.workers < 1 or args.chunk < 1:
+    if args.workers < 1 or (args.chunk is not None and args.chunk < 1):
         raise ConfigError("--workers and --chunk must be >= 1")
     variants, kind = variants_from(args.vary, args.ranges, args.samples, args.seed)
     _make_folder(args.out)
@@ -117,6 +118,7 @@ def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> in
             workers=args.workers,
             chunk_size=args.chunk,
             progress=_Progress(),
+            meanwhile=figures.preload,
         )
     finally:
         if client is not None:

@@ -185,14 +185,7 @@ def _run_all(
         ]
     context = multiprocessing.get_context("fork")
     spec = (str(model.path), model.ee_frame, dict(model.lock))
-    # numba's start-up (~0.3 s: its import, and loading the cached laws) here, once, while a child
-    # computes the reference (the IK, ~0.2 s); the workers forked below inherit the loaded laws.
-    # (Importing smc_core imports no numba, so that the child is forked without it, sooner.)
-    with ProcessPoolExecutor(1, mp_context=context, initializer=_worker_start) as helper:
-        with _interrupts_deferred():
-            pending = helper.submit(_reference_in_worker, spec, config)
-            laws.warm_up()
-        reference = pending.result()
+    reference = reference_while_warming(model, config)
     first, *rest = _jobs(config, controllers, reference, metrics_from, csv_dir)
     # This process runs the first controller itself, and workers the others meanwhile.
     with ProcessPoolExecutor(
@@ -202,6 +195,26 @@ def _run_all(
             others = [pool.submit(_run_in_worker, spec, job, summaries) for job in rest]
         mine = _run_one(model, first, summaries)
         return [mine, *(f.result() for f in others)]
+
+
+def reference_while_warming(model: RobotModel, config: SimConfig) -> Reference:
+    """The run's reference, computed in a forked child while this process loads numba's laws
+    (`laws.warm_up`): the first thing a process does that forks workers after (they inherit the
+    loaded laws). Where fork is missing, one after the other.
+
+    numba's start-up is ~0.3 s (its import, and loading the cached laws), the IK ~0.2 s.
+    (Importing smc_core imports no numba, so that the child is forked without it, sooner.)
+    """
+    if "fork" not in multiprocessing.get_all_start_methods():
+        laws.warm_up()
+        return make_reference(model, config)
+    spec = (str(model.path), model.ee_frame, dict(model.lock))
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(1, mp_context=context, initializer=_worker_start) as helper:
+        with _interrupts_deferred():
+            pending = helper.submit(_reference_in_worker, spec, config)
+            laws.warm_up()
+        return pending.result()
 
 
 def _jobs(

@@ -20,6 +20,11 @@ LABELS = {**{name: c.title for name, c in REGISTRY.items()}, "desired": "desired
 SWEEP_COLOR = "#1f77b4"  # a sweep's curve and histogram (one controller's variants)
 
 
+def preload() -> None:
+    """Import matplotlib's pyplot now (~0.4 s), say while workers compute what it will draw."""
+    _pyplot()
+
+
 def _pyplot():
     import matplotlib
 

@@ -50,9 +50,34 @@ numba.njit(cache=True) dispatcher."""
 
 
 def _law(fn: _F) -> _F:
-    """A compiled law: numba.njit(cache=True), applied when a law is first looked up."""
+    """A compiled law: numba.njit(cache=True), applied when a law is first looked up. A law may live
+    in another module of smc_core (`batch_laws`), which then hides its laws with `hide_laws` and
+    finds them with `looked_up`; names are unique across modules."""
+    if fn.__name__ in _LAWS:
+        raise ValueError(f"a law named {fn.__name__!r} exists already")
     _LAWS[fn.__name__] = fn
     return fn
+
+
+def hide_laws(module: dict[str, Any]) -> None:
+    """Take the Python functions of a module's laws out of its namespace (the module's `globals()`),
+    so that a lookup reaches the module's __getattr__ (`looked_up`), which compiles them."""
+    for name, fn in _LAWS.items():
+        if module.get(name) is fn:
+            del module[name]
+
+
+def looked_up(module_name: str) -> Callable[[str], Any]:
+    """A module __getattr__ that compiles the laws on their first lookup (PEP 562)."""
+
+    def __getattr__(name: str) -> Any:  # noqa: N807  (a module __getattr__)  # noqa: N807  (the module's __getattr__)
+        fn = _LAWS.get(name)
+        if fn is not None and fn.__module__ == module_name:
+            _compile()
+            return vars(sys.modules[module_name])[name]
+        raise AttributeError(f"module {module_name!r} has no attribute {name!r}")
+
+    return __getattr__
 
 
 OBSERVER_BOUND = 1e100
@@ -313,34 +338,31 @@ def observe(state, params, work, dt, t, row) -> bool:
     return ok
 
 
-for _name in _LAWS:  # looked up, they are compiled (module __getattr__ below)
-    del globals()[_name]
+hide_laws(globals())  # looked up, they are compiled (module __getattr__ below)
 
 _compiling = threading.Lock()
 _blas_check = True  # see skip_blas_check
 
 if not TYPE_CHECKING:  # mypy checks the laws against their definitions above
-
-    def __getattr__(name: str) -> Any:
-        if name in _LAWS:
-            _compile()
-            return globals()[name]
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    __getattr__ = looked_up(__name__)
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAWS})
+    return sorted({*globals(), *(name for name, fn in _LAWS.items() if fn.__module__ == __name__)})
 
 
 def _compile() -> None:
-    """Put every law's dispatcher in this module (once; numba compiles each on its first call)."""
+    """Put every law's dispatcher in its module (once; numba compiles each on its first call)."""
     with _compiling:
-        if all(name in globals() for name in _LAWS):
+        if all(name in vars(sys.modules[fn.__module__]) for name, fn in _LAWS.items()):
             return
         from numba import njit
 
-        # All at once: a law's callees are looked up in this module when it is first compiled.
-        globals().update({name: njit(cache=True)(fn) for name, fn in _LAWS.items()})
+        # All at once: a law's callees are looked up in its module when it is first compiled.
+        for name, fn in _LAWS.items():
+            namespace = vars(sys.modules[fn.__module__])
+            if name not in namespace:  # (a module imported after the first compilation adds its own)
+                namespace[name] = njit(cache=True)(fn)
 
 
 def pack_params(columns: dict[str, np.ndarray], n: int, B: int) -> np.ndarray:

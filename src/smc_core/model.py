@@ -252,6 +252,24 @@ class RobotModel:
         j = frame.parentJoint
         return p[j] + R[j] @ frame.placement.translation
 
+    def fk_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The forward kinematics as flat tables, for compiled code (`batch_laws.ee_positions`):
+        per joint i = 1.. (in pinocchio's order, a parent before its children) the ints (parent,
+        kind: 0 revolute or 1 prismatic, index in q) and the floats (its placement's rotation, row
+        by row, and translation, then its axis), and the end-effector's (joint, translation in its
+        frame [m]) as floats (joint, x, y, z)."""
+        if not hasattr(self, "_fk_plan"):
+            self._fk_plan = self._make_fk_plan()
+        ints = np.array(
+            [(parent, 0 if kind == "R" else 1, iq) for _, parent, _, _, kind, _, iq in self._fk_plan]
+        )
+        floats = np.array(
+            [np.concatenate([R.ravel(), p, axis]) for _, _, R, p, _, axis, _ in self._fk_plan], dtype=float
+        )
+        frame = self.model.frames[self.ee_id]
+        ee = np.array([frame.parentJoint, *frame.placement.translation], dtype=float)
+        return ints.reshape(-1, 3).astype(np.int64), floats.reshape(-1, 15), ee
+
     def _make_fk_plan(self) -> list:
         plan = []
         axes = {"X": np.array([1.0, 0, 0]), "Y": np.array([0, 1.0, 0]), "Z": np.array([0, 0, 1.0])}

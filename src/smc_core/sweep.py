@@ -22,10 +22,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import laws
+from . import batch_laws
 from ._files import write_atomic
 from .batch import METRIC_NAMES, BatchSimulation
 from .errors import ConfigError, SmcError
+from .experiment import reference_while_warming
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .param import Param
@@ -83,6 +84,19 @@ def _distinct(names: list[str]) -> None:
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise ConfigError(f"each parameter can be varied once; repeated: {', '.join(repeated)}")
+
+
+MAX_CHUNK = 256
+"""Most variants in one batch by default: past some hundred, a run-step costs no less (bench_batch)
+and a bigger chunk only delays the partial CSV and a cancel."""
+
+
+def chunk_for(variants: int, workers: int) -> int:
+    """The default chunk: the variants shared evenly between the workers (one chunk each where that
+    is at most MAX_CHUNK), so that no worker waits for another's last small chunk."""
+    per_worker = math.ceil(variants / max(1, workers))
+    rounds = math.ceil(per_worker / MAX_CHUNK)
+    return max(1, math.ceil(per_worker / rounds))
 
 
 MAX_VARIANTS = 100_000
@@ -176,17 +190,20 @@ def run_sweep(
     model: RobotModel | None = None,
     executor: Executor | None = None,
     workers: int = 1,
-    chunk_size: int = 64,
+    chunk_size: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     cancel: threading.Event | None = None,
+    meanwhile: Callable[[], object] | None = None,
 ) -> Sweep:
     """Run every variant and write `out_csv`; rows appear in `<stem>.partial.csv` as chunks finish.
 
-    Without an executor, chunks run in `workers` local processes (in this process if workers == 1).
+    Without an executor, chunks run in `workers` local processes (in this process if workers == 1);
+    chunk_size defaults to `chunk_for` then.
     When all are done, `out_csv` is written whole (in variant order) and the partial file removed.
     KeyboardInterrupt (or setting `cancel`, checked as each chunk ends) cancels what has not started,
     leaves the partial file with every finished row (and an earlier `out_csv` untouched), and
-    returns with complete=False. Workers started here end when this process ends.
+    returns with complete=False. Workers started here end when this process ends. `meanwhile` is
+    called once the chunks are given to the workers (say, to import what the caller draws with).
     """
     if base.duration <= STEADY_STATE_FROM:
         raise ConfigError(
@@ -195,19 +212,24 @@ def run_sweep(
         )
     model = model if model is not None else RobotModel()
     configs = [apply(base, v) for v in variants]  # validates every variant before anything runs
-    reference = make_reference(model, base)
+    own_executor = executor is None and workers > 1
+    if own_executor:  # the workers fork below with the loaded laws
+        reference = reference_while_warming(model, base)
+        batch_laws.warm_up()
+    else:
+        reference = make_reference(model, base)
     names = list(variants[0]) if variants else []
     header = ["variant", *names]
     for m in METRIC_NAMES:
         count = 3 if m == "rms_error_cartesian" else model.n
         header += [f"{m}{j + 1}" for j in range(count)]
     header += ["diverged", "diverged_at"]
+    if chunk_size is None:  # (an executor's workers are not known here: chunks of 64 then)
+        chunk_size = chunk_for(len(configs), workers) if executor is None else 64
     chunks = [(start, configs[start : start + chunk_size]) for start in range(0, len(configs), chunk_size)]
     rows: list[dict] = []
     out_csv = Path(out_csv)
-    own_executor = executor is None and workers > 1
     if own_executor:
-        laws.warm_up()  # once here: the workers fork with the loaded laws
         executor = ProcessPoolExecutor(max_workers=workers, initializer=exit_with_parent)
     complete = False
     partial = out_csv.with_name(out_csv.stem + ".partial.csv")
@@ -238,6 +260,8 @@ def run_sweep(
                     executor.submit(run_chunk, str(model.path), model.ee_frame, chunk, reference, start)
                     for start, chunk in chunks
                 ]
+                if meanwhile is not None:
+                    meanwhile()
                 try:
                     for fut in as_completed(futures):
                         try:
