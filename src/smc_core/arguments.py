@@ -14,6 +14,7 @@ import os
 from importlib.metadata import entry_points
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 from . import parameters, robots, settings_file, sweep
 from .batch import METRIC_NAMES
@@ -303,14 +304,75 @@ def parser() -> argparse.ArgumentParser:
         help="run the chunks on a Dask distributed scheduler (needs the 'dask' extra)",
     )
     sw.add_argument("--out", type=_out_dir, default=Path("sweep"), help="output folder (default: ./sweep)")
+    _tune_parser(sub)
     for name, command in plugins().items():  # what other packages add (the dashboard's export-html)
         command.add_arguments(sub.add_parser(name, help=command.HELP))
     return top
 
 
+def _tune_parser(sub: Any) -> None:
+    from . import tune
+
+    tu = sub.add_parser(
+        "tune",
+        help="each controller's trade-off front of two metrics (NSGA-II), optionally over a family of plants",
+        description=f"Settings: {', '.join(sweep.PARAMETERS)}. Metrics: {', '.join(METRIC_NAMES)}. "
+        "Writes trials.csv, front.csv, front.png, summary.json and points/ (a settings file per front "
+        "point: smc-sim run --config points/FILE reruns it).",
+    )
+    _common(tu)
+    tu.set_defaults(duration=5.0)
+    for action in tu._actions:
+        if action.dest == "duration":
+            action.help = "each candidate's run [s] (default: 5)"
+    tu.add_argument(
+        "--tune",
+        action="append",
+        default=[],
+        metavar="NAME=LO:HI",
+        help=f"a setting to search in [LO, HI] (repeatable; default: {' '.join(tune.DEFAULT_RANGES)})",
+    )
+    tu.add_argument(
+        "--objectives",
+        default=",".join(tune.OBJECTIVES),
+        metavar="A,B",
+        help=f"the two metrics minimised (default: {','.join(tune.OBJECTIVES)})",
+    )
+    tu.add_argument("--budget", type=int, default=2000, help="candidates scored in all (default: 2000)")
+    tu.add_argument(
+        "--population", type=int, default=50, help="candidates per generation and controller (default: 50)"
+    )
+    tu.add_argument(
+        "--robust",
+        type=int,
+        default=0,
+        metavar="N",
+        help="score each candidate over N plants drawn from --family (default: 0, the base plant)",
+    )
+    tu.add_argument(
+        "--family",
+        action="append",
+        default=[],
+        metavar="NAME=LO:HI",
+        help=f"a plant setting the robust mode draws (repeatable; default: {' '.join(tune.DEFAULT_FAMILY)})",
+    )
+    tu.add_argument("--score", choices=tune.SCORES, default="mean", help="robust score over the plants")
+    tu.add_argument("--seed", type=int, default=0, help="seeds the search and the plants (default: 0)")
+    tu.add_argument(
+        "--workers", type=int, default=os.cpu_count() or 1, help="local processes (default: one per core)"
+    )
+    tu.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run each generation's batches on a Dask distributed scheduler (needs the 'dask' extra)",
+    )
+    tu.add_argument("--out", type=_out_dir, default=Path("tune"), help="output folder (default: ./tune)")
+
+
 FREE_WITH_CONFIG = {"command", "config", "out", "metrics_from", "workers", "chunk", "scheduler"} | {
     "vary", "samples", "ranges", "seed", "metric"
-}  # fmt: skip
+} | {"tune", "objectives", "budget", "population", "robust", "family", "score"}  # fmt: skip
 """Flags that may go with --config: where and how to run, and a sweep's own (what it varies)."""
 
 

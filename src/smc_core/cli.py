@@ -2,6 +2,8 @@
 
     smc-sim run [--controller smc,usosmo,sta|both|all] [--duration 20] [--dt 0.001] [--out DIR] ...
     smc-sim figures [--out DIR] ...
+    smc-sim sweep --vary NAME=LO:HI:N [--vary ...] | --samples N --range NAME=LO:HI ... [--out DIR]
+    smc-sim tune [--controller smc,usosmo] [--tune NAME=LO:HI ...] [--budget 2000] [--robust N] ...
 
 Exit codes: 0 done; 2 bad input (a bad flag, a negative gain, an unusable URDF, an unreachable
 task), with one line on stderr and no file written; 3 a controller diverged: every log is written
@@ -14,6 +16,7 @@ Nothing here is random and the files hold no timing: the same flags give the sam
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
 import json
 import os
@@ -21,7 +24,8 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -72,7 +76,8 @@ def _table(results: Sequence[RunSummary]) -> str:
 class _Progress:
     """A one-line progress bar on stderr (a line per update when stderr is not a terminal)."""
 
-    def __init__(self) -> None:
+    def __init__(self, unit: str = "variants") -> None:
+        self.unit = unit
         self.start = time.perf_counter()
         self.tty = sys.stderr.isatty()
 
@@ -81,7 +86,7 @@ class _Progress:
         bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
         elapsed = time.perf_counter() - self.start
         eta = elapsed / frac - elapsed if frac > 0 else float("nan")
-        line = f"[{bar}] {done}/{total} variants  {elapsed:5.1f} s  eta {eta:5.1f} s"
+        line = f"[{bar}] {done}/{total} {self.unit}  {elapsed:5.1f} s  eta {eta:5.1f} s"
         print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
         if self.tty and done == total:
             print(file=sys.stderr)
@@ -97,18 +102,7 @@ def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> in
         raise ConfigError("--workers and --chunk must be >= 1")
     variants, kind = variants_from(args.vary, args.ranges, args.samples, args.seed)
     _make_folder(args.out)
-    executor = client = None
-    if args.scheduler:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise ConfigError("--scheduler needs Dask: pip install 'smc-lab[dask]'") from None
-        try:
-            client = Client(args.scheduler, timeout=10)
-        except Exception as exc:  # Dask raises ValueError, OSError, TimeoutError... for a bad address
-            raise ConfigError(f"cannot use the Dask scheduler {args.scheduler!r}: {exc}") from None
-        executor = client.get_executor()
-    try:
+    with _executor(args.scheduler) as executor:
         result = run_sweep(
             config,
             variants,
@@ -120,9 +114,6 @@ def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> in
             progress=_Progress(),
             meanwhile=figures.preload,
         )
-    finally:
-        if client is not None:
-            client.close()
     if not result.complete:
         print(
             f"smc-sim: interrupted: {len(result.rows)} of {len(variants)} variants are in "
@@ -141,6 +132,73 @@ def _sweep(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> in
     )
     diverged = sum(1 for r in result.rows if r["diverged"])
     print(f"{len(result.rows)} variants ({diverged} diverged); wrote sweep.csv, sweep.png in {args.out}")
+    return 0
+
+
+@contextlib.contextmanager
+def _executor(scheduler: str | None) -> Iterator[Executor | None]:
+    """--scheduler ADDRESS: a Dask client's executor for the block (None without an address)."""
+    if not scheduler:
+        yield None
+        return
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ConfigError("--scheduler needs Dask: pip install 'smc-lab[dask]'") from None
+    try:
+        client = Client(scheduler, timeout=10)
+    except Exception as exc:  # Dask raises ValueError, OSError, TimeoutError... for a bad address
+        raise ConfigError(f"cannot use the Dask scheduler {scheduler!r}: {exc}") from None
+    try:
+        yield client.get_executor()
+    finally:
+        client.close()
+
+
+def _tune(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:
+    """smc-sim tune: trials.csv (after each generation), then front.csv, points/, summary.json, front.png."""
+    from . import figures, tune, tune_files
+
+    if args.workers < 1:
+        raise ConfigError("--workers must be >= 1")
+    robust = args.robust > 0
+    spec = tune.TuneSpec(
+        controllers=tuple(args.controller),
+        ranges=tune.ranges_from(args.tune or tune.DEFAULT_RANGES),
+        objectives=tuple(args.objectives.split(",")),  # type: ignore[arg-type]  # (checked: two)
+        budget=args.budget,
+        population=args.population,
+        seed=args.seed,
+        family=tune.ranges_from(args.family or tune.DEFAULT_FAMILY) if robust else (),
+        family_size=args.robust,
+        score=args.score,
+    )
+    if args.family and not robust:
+        raise ConfigError("--family draws the plants of the robust mode: give --robust N too")
+    _make_folder(args.out)
+    progress = _Progress("candidates")
+
+    def generation_done(result: tune.TuneResult, done: int, budget: int) -> None:
+        tune_files.write_trials(result, args.out)  # (an interrupted search keeps these)
+        progress(done, budget)
+
+    with _executor(args.scheduler) as executor:
+        result = tune.run_tune(
+            config, spec, model=model, executor=executor, workers=args.workers, on_generation=generation_done
+        )
+    tune_files.write_trials(result, args.out)
+    tune_files.write_front(result, args.out, config, args.robot_choice)
+    figures.front_figure(result, args.out / "front.png")
+    for line in tune_files.describe(result):
+        print(line)
+    if not result.complete:
+        print(
+            f"smc-sim: interrupted: {len(result.trials)} of {spec.budget} candidates are in "
+            f"{args.out / 'trials.csv'} (front.csv and front.png show them)",
+            file=sys.stderr,
+        )
+        return 130
+    print(f"wrote trials.csv, front.csv, front.png, summary.json and points/ in {args.out}")
     return 0
 
 
@@ -272,6 +330,7 @@ HANDLERS = {
     "run": _run,
     "figures": _figures,
     "sweep": lambda args, config, model: _sweep(args, config, model),
+    "tune": lambda args, config, model: _tune(args, config, model),
 }
 """One handler per subcommand (main wraps them all in one error handler)."""
 

@@ -339,3 +339,52 @@ def _edges(centers: list[float]) -> np.ndarray:
         return np.array([c[0] - 0.5, c[0] + 0.5])
     mid = (c[1:] + c[:-1]) / 2
     return np.concatenate([[c[0]], mid, [c[-1]]])
+
+
+def front_figure(result, path: Path | None = None, *, size: tuple[float, float] = (7, 5.2)) -> bytes:
+    """front.png: each controller's trials (faint) and front (a line, in its colour), the letter's
+    settings starred in the same colour; both objectives on log axes. Returns the PNG, and writes it
+    to `path` if given."""
+    import io
+
+    from .batch import METRIC_LABELS
+
+    plt = _pyplot()
+    spec = result.spec
+    fig, ax = plt.subplots(figsize=size)
+    drawn = False
+    for c, front in result.fronts().items():
+        info = REGISTRY[c]
+        pts = np.array([t.objective(spec) for t in result.trials if t.controller == c and not t.diverged])
+        pts = pts[np.all(pts > 0, axis=1)] if pts.size else pts
+        if pts.size:
+            ax.scatter(pts[:, 0], pts[:, 1], s=6, color=info.color, alpha=0.18, lw=0)
+            drawn = True
+        f = np.array([t.objective(spec) for t in front])
+        if f.size:
+            ax.plot(f[:, 0], f[:, 1], "o-", ms=3.5, lw=1.6, color=info.color, label=f"{info.label} front")
+        letter = result.letter.get(c)
+        if letter is not None and not letter.diverged:
+            x, y = letter.objective(spec)
+            ax.plot(x, y, marker="*", ms=15, color=info.color, mec="black", mew=0.8, ls="none",
+                    label=f"{info.label}, the letter's settings")  # fmt: skip
+    if drawn:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    ax.set_xlabel(f"{METRIC_LABELS[spec.objectives[0]]}, worst joint")
+    ax.set_ylabel(f"{METRIC_LABELS[spec.objectives[1]]}, worst joint")
+    how = f"{spec.score} over {spec.family_size} plants" if spec.family_size else "nominal plant"
+    done = len(result.trials)
+    ax.set_title(
+        f"Trade-off fronts: {done} of {spec.budget} candidates, {how}"
+        + ("" if result.complete else " (interrupted)")
+    )
+    ax.grid(True, which="both", alpha=0.25)
+    if ax.get_legend_handles_labels()[0]:  # (below the axes: a front may run anywhere inside)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    if path is not None:
+        write_atomic(path, buf.getvalue())
+    return buf.getvalue()

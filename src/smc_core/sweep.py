@@ -10,12 +10,13 @@ the observer that runs beside the loop without feeding it.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import io
 import math
 import threading
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Generator, Iterable, Sequence
 from concurrent.futures import CancelledError, Executor, Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import NamedTuple
@@ -167,6 +168,43 @@ def run_chunk(
     return rows
 
 
+class WorkersLost(SmcError):
+    """The executor's workers stopped answering (a Dask scheduler that died, a killed process)."""
+
+
+def chunk_results(
+    model: RobotModel,
+    reference: Reference,
+    chunks: Sequence[tuple[int, list[SimConfig]]],
+    executor: Executor | None = None,
+    meanwhile: Callable[[], object] | None = None,
+) -> Generator[list[dict], None, None]:
+    """Each chunk's rows (`run_chunk`; chunks are (first variant's index, configs)) as it finishes:
+    in this process without an executor, else on it, in the order they finish. `meanwhile` is
+    called once the chunks are given to the executor. Closed early (wrap it in
+    `contextlib.closing`), it cancels the chunks not started. Raises WorkersLost."""
+    spec = (str(model.path), model.ee_frame)
+    if executor is None:
+        for start, chunk in chunks:
+            yield run_chunk(*spec, chunk, reference, start)
+        return
+    futures: list[Future] = [
+        executor.submit(run_chunk, *spec, chunk, reference, start) for start, chunk in chunks
+    ]
+    if meanwhile is not None:
+        meanwhile()
+    try:
+        for fut in as_completed(futures):
+            try:
+                result = fut.result()
+            except (CancelledError, OSError) as exc:  # (Dask: a scheduler that died)
+                raise WorkersLost(f"the workers stopped answering ({type(exc).__name__})") from None
+            yield result
+    finally:
+        for fut in futures:
+            fut.cancel()
+
+
 class _Cancelled(Exception):
     """The caller set the sweep's cancel event."""
 
@@ -250,34 +288,16 @@ def run_sweep(
                 progress(len(rows), len(configs))
 
         try:
-            if executor is None:
-                for start, chunk in chunks:
+            if cancel is not None and cancel.is_set():
+                raise _Cancelled
+            with contextlib.closing(chunk_results(model, reference, chunks, executor, meanwhile)) as done:
+                for result in done:
+                    emit(result)
                     if cancel is not None and cancel.is_set():
                         raise _Cancelled
-                    emit(run_chunk(str(model.path), model.ee_frame, chunk, reference, start))
-            else:
-                futures: list[Future] = [
-                    executor.submit(run_chunk, str(model.path), model.ee_frame, chunk, reference, start)
-                    for start, chunk in chunks
-                ]
-                if meanwhile is not None:
-                    meanwhile()
-                try:
-                    for fut in as_completed(futures):
-                        try:
-                            result = fut.result()
-                        except (CancelledError, OSError) as exc:  # (Dask: a scheduler that died)
-                            raise SmcError(
-                                f"the sweep's workers stopped answering ({type(exc).__name__}): "
-                                f"{len(rows)} of {len(configs)} variants are in {partial}"
-                            ) from None
-                        emit(result)
-                        if cancel is not None and cancel.is_set():
-                            raise _Cancelled
-                finally:
-                    for fut in futures:
-                        fut.cancel()
             complete = True
+        except WorkersLost as exc:
+            raise SmcError(f"{exc}: {len(rows)} of {len(configs)} variants are in {partial}") from None
         except (KeyboardInterrupt, _Cancelled):
             complete = False
         finally:
