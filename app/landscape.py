@@ -1,9 +1,11 @@
 """The Landscape tab: a gain sweep in the background, its map, and loading a point into the live run.
 
-The sweep runs in a separate process (spawned, so the server's threads are not forked), one chunk
-of variants at a time, so that the live run keeps its core and the progress bar moves. A page's
-landscape ends with its page: `close` ends the worker process at once (mid-chunk), waits for it, and
-refuses a Run that arrives afterwards (a click can be delivered while the page is closing).
+The sweep runs in a worker process (`background.BackgroundJob`: it ends with the page), one chunk
+of variants at a time, so that the live run keeps its core and the progress bar moves. The map is
+progressive: a coarse grid first (three points per axis: the ends and the middle), simulated in the
+server's own process (its laws are loaded: no worker to wait for) while the worker starts, and drawn
+as soon as it is done, its cells spanning the range; then the worker runs the other points, and the
+full map replaces it.
 """
 
 from __future__ import annotations
@@ -11,11 +13,8 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-import multiprocessing
 import tempfile
-import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -26,9 +25,9 @@ from smc_core import REGISTRY, ConfigError, RobotModel, SmcError
 from smc_core.batch import METRIC_LABELS, METRIC_NAMES
 from smc_core.live import MODES as LIVE_MODES
 from smc_core.simulation import ControllerName
-from smc_core.sweep import PARAMETERS, apply, check_metric, grid, run_sweep, scalar
-from smc_core.workers import exit_with_parent
+from smc_core.sweep import PARAMETERS, Sweep, apply, check_metric, grid, run_sweep, scalar
 
+from .background import BackgroundJob
 from .choices import SLIDERS
 from .controls import Controls
 from .part import Part
@@ -44,7 +43,8 @@ LABELS = {name: PARAMETERS[name].spec.label for name in CHOICES}
 """What the menus show for each parameter: its symbol and unit ("π₂", "ρ [rad/s²]")."""
 BY_LABEL = {label: name for name, label in LABELS.items()}
 METRICS = {METRIC_LABELS[m]: m for m in METRIC_NAMES}
-_SPAWN = multiprocessing.get_context("spawn")  # (the server's threads are not forked)
+COARSE = 3
+"""Points per axis of the first, coarse map."""
 MAP_SIZE = (4.6, 3.5)  # [in] at 110 dpi: about the plot panel's width, type at ~14 px
 
 
@@ -56,11 +56,7 @@ class Landscape(Part):
         self._controls = controls
         self.model = model
         """The arm the sweep runs on (the dashboard replaces it when the robot changes)."""
-        self._lock = threading.Lock()
-        self._job: threading.Thread | None = None
-        self._cancel = threading.Event()
-        self._closed = False
-        self._stop_workers: Any = None  # the running job's multiprocessing Event: its workers end
+        self._jobs = BackgroundJob("landscape")
         self._points: dict[str, dict[str, float]] = {}
         gui = server.gui
         names = tuple(LABELS.values())
@@ -88,7 +84,7 @@ class Landscape(Part):
         self.x.on_update(lambda _: self._default_range(self.x, self.x_lo, self.x_hi))
         self.y.on_update(lambda _: self._y_changed())
         self.run.on_click(self._run_clicked)
-        self.cancel.on_click(lambda _: self._cancel.set())
+        self.cancel.on_click(lambda _: self._jobs.cancel.set())
         self.load.on_click(lambda _: self._load())
 
     def _run_clicked(self, _: viser.GuiEvent) -> None:
@@ -108,67 +104,50 @@ class Landscape(Part):
 
     def start(self) -> bool:
         """Start a sweep with the current widgets; False if one is already running."""
-        with self._lock:
-            if self._closed or (self._job is not None and self._job.is_alive()):
-                return False
-            try:
-                counts = (int(self.x_n.value), int(self.y_n.value))
-                duration = float(self.duration.value)
-                if not all(2 <= n <= MAX_POINTS for n in counts):
-                    raise ConfigError(f"a landscape has 2 to {MAX_POINTS} points per axis")
-                if not DURATION[0] <= duration <= DURATION[1]:
-                    raise ConfigError(f"a landscape's run length is {DURATION[0]:g} to {DURATION[1]:g} s")
-                metric = METRICS.get(self.metric.value, self.metric.value)
-                check_metric(metric)
-                x, y = BY_LABEL[self.x.value], BY_LABEL.get(self.y.value)
-                ranges = [(x, float(self.x_lo.value), float(self.x_hi.value), int(self.x_n.value))]
-                if y is not None:
-                    if y == x:
-                        raise SmcError("choose two different parameters (or y = none)")
-                    ranges.insert(0, (y, float(self.y_lo.value), float(self.y_hi.value), int(self.y_n.value)))
-                variants = grid(ranges)
-                settings = self._controls.settings()
-                running = LIVE_MODES[settings.mode]  # the live run's controllers: the observer's if any
-                controller: ControllerName = next(
-                    (n for n in running if REGISTRY[n].uses_observer), running[-1]
-                )
-                base = dataclasses.replace(settings.config, controller=controller, duration=duration)
-                for corner in (variants[0], variants[-1]):
-                    apply(base, corner)  # a bad range (say a negative gain) is refused here, in words
-            except SmcError as exc:
-                self.status.content = f"<span style='color:#c0392b'>⚠ {exc}</span>"
-                return False
-            self.run.disabled = True
-            self.cancel.disabled = False
-            self._cancel.clear()
-            self.progress.value = 0.0
-            self._controller = REGISTRY[controller].label
-            self._stop_workers = _SPAWN.Event()
-            self.status.content = f"running {len(variants)} variants of the {self._controller} run…"
-            self._job = threading.Thread(
-                target=self._work,
-                args=(base, variants, metric, self._stop_workers),
-                name="landscape",
-                daemon=True,
-            )
-            self._job.start()
-            return True
+        return self._jobs.start(self._prepare, self._work)
+
+    def _prepare(self) -> tuple | None:
+        """The sweep the widgets ask for (base, variants, metric), or None (said in the status)."""
+        try:
+            counts = (int(self.x_n.value), int(self.y_n.value))
+            duration = float(self.duration.value)
+            if not all(2 <= n <= MAX_POINTS for n in counts):
+                raise ConfigError(f"a landscape has 2 to {MAX_POINTS} points per axis")
+            if not DURATION[0] <= duration <= DURATION[1]:
+                raise ConfigError(f"a landscape's run length is {DURATION[0]:g} to {DURATION[1]:g} s")
+            metric = METRICS.get(self.metric.value, self.metric.value)
+            check_metric(metric)
+            x, y = BY_LABEL[self.x.value], BY_LABEL.get(self.y.value)
+            ranges = [(x, float(self.x_lo.value), float(self.x_hi.value), int(self.x_n.value))]
+            if y is not None:
+                if y == x:
+                    raise SmcError("choose two different parameters (or y = none)")
+                ranges.insert(0, (y, float(self.y_lo.value), float(self.y_hi.value), int(self.y_n.value)))
+            variants = grid(ranges)
+            settings = self._controls.settings()
+            running = LIVE_MODES[settings.mode]  # the live run's controllers: the observer's if any
+            controller: ControllerName = next((n for n in running if REGISTRY[n].uses_observer), running[-1])
+            base = dataclasses.replace(settings.config, controller=controller, duration=duration)
+            for corner in (variants[0], variants[-1]):
+                apply(base, corner)  # a bad range (say a negative gain) is refused here, in words
+        except SmcError as exc:
+            self.status.content = f"<span style='color:#c0392b'>⚠ {exc}</span>"
+            return None
+        self.run.disabled = True
+        self.cancel.disabled = False
+        self.progress.value = 0.0
+        self._controller = REGISTRY[controller].label
+        self.status.content = f"running {len(variants)} variants of the {self._controller} run…"
+        return base, variants, metric, ranges
 
     def close(self) -> None:
         """End a running landscape, its worker process at once, and wait for it (the page or the
         dashboard is closing); no landscape starts afterwards."""
-        with self._lock:
-            self._closed = True
-            self._cancel.set()
-            if self._stop_workers is not None:
-                self._stop_workers.set()
-        self.wait(10.0)
+        self._jobs.close()
 
     def wait(self, timeout: float | None = None) -> None:
         """Block until the current sweep (if any) ends."""
-        job = self._job
-        if job is not None:
-            job.join(timeout)
+        self._jobs.wait(timeout)
 
     def _progress(self, started: float, done: int, total: int) -> None:
         """Move the bar and say how long the rest will take (from the pace so far)."""
@@ -179,77 +158,100 @@ class Landscape(Part):
                 f"{done} of {total} variants of the {self._controller} run · about {left:.0f} s left"
             )
 
-    def _work(self, base, variants: list[dict[str, float]], metric: str, stop: Any) -> None:
+    def _work(self, base, variants: list[dict[str, float]], metric: str, ranges: list, stop: Any) -> None:
         started = time.monotonic()
+        coarse = _coarse(variants, ranges)
+        rest = [v for v in variants if v not in coarse]
+        rows: list[dict] = []
         try:
-            with (
-                tempfile.TemporaryDirectory() as tmp,
-                ProcessPoolExecutor(
-                    max_workers=1, mp_context=_SPAWN, initializer=exit_with_parent, initargs=(stop,)
-                ) as pool,
-            ):
-                chunk = max(1, math.ceil(len(variants) / 24))  # a cancel waits for one chunk at most
-                result = run_sweep(
-                    base,
-                    variants,
-                    Path(tmp) / "sweep.csv",
-                    model=self.model,
-                    executor=pool,
-                    chunk_size=chunk,
-                    progress=lambda done, total: self._progress(started, done, total),
-                    cancel=self._cancel,
-                )
-                if not result.complete:
-                    self.status.content = f"cancelled after {len(result.rows)} of {len(variants)} variants"
-                    return
-                from matplotlib.image import imread
+            with tempfile.TemporaryDirectory() as tmp, self._jobs.pool(stop) as pool:
+                for phase, todo in enumerate((coarse, rest)):
+                    if not todo:  # (a grid of at most 3 x 3 is its coarse grid)
+                        continue
+                    first = len(rows)
 
-                from smc_core.figures import sweep_figure
+                    def tick(done: int, total: int, first: int = first) -> None:
+                        self._progress(started, first + done, len(variants))
 
-                png = Path(tmp) / "sweep.png"
-                mark = {k: PARAMETERS[k].get(base) for k in variants[0]}
-                sweep_figure(
-                    result,
-                    "grid",
-                    metric,
-                    png,
-                    mark=mark,
-                    mark_label="the live run's point",
-                    title=f"{self._controller}, {base.duration:g} s runs",
-                    size=MAP_SIZE,
-                )
-                image = (imread(png)[..., :3] * 255).astype(np.uint8)
-            scored = sorted(
-                ((scalar(r, metric), {k: r[k] for k in variants[0]}) for r in result.rows),
-                key=lambda p: (math.isnan(p[0]), p[0]),
-            )
-            labels = {}
-            for value, point in scored:
-                text = ", ".join(f"{PARAMETERS[k].spec.symbol} = {v:.4g}" for k, v in point.items())
-                labels[f"{text} → {'diverged' if math.isnan(value) else f'{value:.3g}'}"] = point
-            self._points = labels
-            diverged = sum(1 for r in result.rows if r["diverged"])
-            with self._server.atomic():
-                self.image.image = image
-                self.image.visible = True
-                self.point.options = tuple(labels)
-                self.point.value = next(iter(labels))
-                self.point.disabled = False
-                self.load.disabled = False
-                self.status.content = (
-                    f"{self._controller} runs: {len(result.rows)} variants, {diverged} diverged; the star is "
-                    "the live run's point. Pick a point and load it."
-                )
+                    result = run_sweep(
+                        base,
+                        todo,
+                        Path(tmp) / f"sweep{phase}.csv",
+                        model=self.model,
+                        executor=pool if phase else None,
+                        # (one chunk for the coarse map; then chunks such that a cancel waits for one)
+                        chunk_size=len(todo) if phase == 0 else max(1, math.ceil(len(todo) / 24)),
+                        progress=tick,
+                        cancel=self._jobs.cancel,
+                    )
+                    rows += result.rows
+                    if not result.complete:
+                        shown = " (the map shows the coarse grid)" if phase else ""
+                        self.status.content = (
+                            f"cancelled after {len(rows)} of {len(variants)} variants" + shown
+                        )
+                        return
+                    done = Sweep(variants if phase else todo, rows, True)
+                    self._draw(base, done, metric, tmp, done=len(rows), total=len(variants))
         except Exception as exc:  # report in the page; the server goes on
-            if self._closed:  # its worker was ended with the page (a broken pool): nobody to tell
+            if self._jobs.closed:  # its worker was ended with the page (a broken pool): nobody to tell
                 return
             log.exception("landscape")
             self.status.content = f"<span style='color:#c0392b'>⚠ landscape failed: {exc}</span>"
         finally:
-            if not self._closed:  # (a closed page's widgets are gone)
-                self.progress.value = 100.0
+            if not self._jobs.closed:  # (a closed page's widgets are gone)
+                self.progress.value = 100.0 * len(rows) / max(1, len(variants))
                 self.run.disabled = False
                 self.cancel.disabled = True
+
+    def _draw(self, base, result: Sweep, metric: str, tmp: str, *, done: int, total: int) -> None:
+        """The map of the rows so far, the points best first in the menu, and the status."""
+        from matplotlib.image import imread
+
+        from smc_core.figures import sweep_figure
+
+        png = Path(tmp) / "sweep.png"
+        names = list(result.variants[0])
+        mark = {k: PARAMETERS[k].get(base) for k in names}
+        final = done == total
+        sweep_figure(
+            result,
+            "grid",
+            metric,
+            png,
+            mark=mark,
+            mark_label="the live run's point",
+            title=f"{self._controller}, {base.duration:g} s runs"
+            + ("" if final else f": coarse, {done} of {total} points"),
+            size=MAP_SIZE,
+        )
+        image = (imread(png)[..., :3] * 255).astype(np.uint8)
+        scored = sorted(
+            ((scalar(r, metric), {k: r[k] for k in names}) for r in result.rows),
+            key=lambda p: (math.isnan(p[0]), p[0]),
+        )
+        labels = {}
+        for value, point in scored:
+            text = ", ".join(f"{PARAMETERS[k].spec.symbol} = {v:.4g}" for k, v in point.items())
+            labels[f"{text} → {'diverged' if math.isnan(value) else f'{value:.3g}'}"] = point
+        self._points = labels
+        diverged = sum(1 for r in result.rows if r["diverged"])
+        with self._server.atomic():
+            self.image.image = image
+            self.image.visible = True
+            self.point.options = tuple(labels)
+            self.point.value = next(iter(labels))
+            self.point.disabled = False
+            self.load.disabled = False
+            if final:
+                self.status.content = (
+                    f"{self._controller} runs: {len(result.rows)} variants, {diverged} diverged; the star is "
+                    "the live run's point. Pick a point and load it."
+                )
+            else:
+                self.status.content = (
+                    f"coarse map ({done} of {total} variants, each cell spans its neighbours'); refining…"
+                )
 
     def _load(self) -> None:
         point = self._points.get(self.point.value)
@@ -263,3 +265,12 @@ class Landscape(Part):
 
     def robot_changed(self, model: RobotModel) -> None:
         self.model = model.copy()
+
+
+def _coarse(variants: list[dict[str, float]], ranges: list) -> list[dict[str, float]]:
+    """The variants of the coarse grid: on each axis its ends and its middle point."""
+    keep = []
+    for name, _, _, n in ranges:
+        values = sorted({v[name] for v in variants})
+        keep.append({values[i] for i in sorted({0, (n - 1) // 2, n - 1})[:COARSE]})
+    return [v for v in variants if all(v[r[0]] in k for r, k in zip(ranges, keep))]

@@ -1,0 +1,88 @@
+"""One background job at a time for a tab (the landscape, the search), in a thread of the server,
+with its simulations in a worker process that ends with the page.
+
+The worker is spawned (the server's threads are not forked) and watches an Event: `close` (the
+page or the server is closing) sets it, which ends the worker at once, mid-chunk, and refuses a
+start that arrives afterwards (a click can be delivered while the page is closing).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import threading
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+from smc_core.workers import exit_with_parent
+
+_SPAWN = multiprocessing.get_context("spawn")
+
+
+def _warm_up() -> None:
+    """In the worker: numba and the compiled laws, before the first chunk arrives."""
+    from smc_core import batch_laws, laws
+
+    laws.warm_up()
+    batch_laws.warm_up()
+
+
+class BackgroundJob:
+    """A tab's job: started from a click, cancelled by a button, ended with the page."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.cancel = threading.Event()
+        """Set by the tab's Cancel button (and by `close`): the job ends at its next check."""
+        self.closed = False
+        """True once the page has gone: its widgets are gone too, and no job starts."""
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self._stop: Any = None  # the running job's multiprocessing Event: its worker ends
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def start(self, prepare: Callable[[], tuple | None], work: Callable[..., None]) -> bool:
+        """Unless a job runs or the page has gone: `prepare()` (under the lock; it checks the
+        widgets, returns work's arguments or None to refuse), then `work(*args, stop)` in a thread,
+        where `stop` is for `pool`. Returns whether it started."""
+        with self._lock:
+            if self.closed or self.running:
+                return False
+            args = prepare()
+            if args is None:
+                return False
+            self.cancel.clear()
+            self._stop = _SPAWN.Event()
+            self._thread = threading.Thread(
+                target=work, args=(*args, self._stop), name=self.name, daemon=True
+            )
+            self._thread.start()
+            return True
+
+    @staticmethod
+    def pool(stop: Any) -> ProcessPoolExecutor:
+        """The job's worker process: spawned, ended at once when `stop` is set (or this process ends).
+        It starts now, and loads the laws (about a second), while the caller does its first part."""
+        pool = ProcessPoolExecutor(
+            max_workers=1, mp_context=_SPAWN, initializer=exit_with_parent, initargs=(stop,)
+        )
+        pool.submit(_warm_up)
+        return pool
+
+    def close(self, timeout: float = 10.0) -> None:
+        """End a running job and its worker at once, and wait for it; no job starts afterwards."""
+        with self._lock:
+            self.closed = True
+            self.cancel.set()
+            if self._stop is not None:
+                self._stop.set()
+        self.wait(timeout)
+
+    def wait(self, timeout: float | None = None) -> None:
+        """Block until the current job (if any) ends."""
+        thread = self._thread
+        if thread is not None:
+            thread.join(timeout)
