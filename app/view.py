@@ -48,6 +48,7 @@ from .scene import Drawing, Scene, load_urdf
 from .settings_io import SettingsFiles
 from .target import ClientTarget
 from .text_panels import METRICS_WINDOW, TextPanels
+from .tune_tab import TuneTab
 from .zoom import Zooms
 
 log = logging.getLogger(__name__)
@@ -120,6 +121,7 @@ class View:
         self.plots_tab = self.plot_panel.add_tab("Live plots")
         phase_tab = self.plot_panel.add_tab("Phase plane")
         landscape_tab = self.plot_panel.add_tab("Landscape")
+        tune_tab = self.plot_panel.add_tab("Tune")
         self.plot_panel.dock_right()
         self.plot_panel.set_width(PANEL_WIDTH[presenter])
         with self.plots_tab:
@@ -134,6 +136,8 @@ class View:
         self.phase = PhasePlane(server, phase_tab, presenter)
         with landscape_tab:
             self.landscape = Landscape(server, self.controls, model.copy())
+        with tune_tab:
+            self.tune = TuneTab(server, self.controls, model.copy())
         with gui.add_folder("Live metrics"):
             metrics = gui.add_markdown(metrics_markdown(None, METRICS_WINDOW))
         with gui.add_folder("Equations being simulated", expand_by_default=False):
@@ -158,7 +162,7 @@ class View:
             *([around.classroom] if around.classroom is not None else []),
             self.last_settings, self.controls, self.notices, self.lessons, self.framing, self.scene,
             self.instruments, self.plots, self.zooms, self.phase, self.text, self.options,
-            self.landscape, self.downloads, self.settings_files, self.recordings,
+            self.landscape, self.tune, self.downloads, self.settings_files, self.recordings,
         ]  # fmt: skip
         """Every part of the view, in the order each pass of the render loop draws them."""
         self._each("robot_changed", model)  # (its joints in the menus, its cameras)

@@ -72,6 +72,11 @@ def main() -> None:
         metavar="N.K",
         help="start lesson N at its step K (as Start and Next do) and wait for its pause (1.1: the first)",
     )
+    ap.add_argument(
+        "--job",
+        choices=("landscape", "tune"),
+        help="run the Landscape's sweep or the Tune tab's search with its widgets' values, to its end",
+    )
     ap.add_argument("--panel-tab", help="open this tab of the control panel (Controller, ..., Real arm)")
     ap.add_argument(
         "--set",
@@ -142,6 +147,10 @@ def main() -> None:
                     ee = dash.live.snapshot().runs[0].ee
                     dash.live.submit(Pull((ee[0], ee[1], ee[2] + args.pull), 300.0))
                 _run_to(dash, args.seconds)
+                if args.job is not None:
+                    job = getattr(dash.view, args.job)
+                    job.start()
+                    job.wait(600.0)
                 if args.pause:
                     dash.live.submit(Pause())
                     time.sleep(1.0)

@@ -62,6 +62,7 @@ PLOT_TABS = {
     "Live plots": ("Plot window", "Joints", "Hold y scales"),
     "Phase plane": ("Phase joint", "Phase scale"),
     "Landscape": ("x parameter", "Metric"),
+    "Tune": ("Minimise (x)", "Candidates"),
 }
 """The plot panel's tabs."""
 MAIN_LABELS = (
@@ -366,6 +367,42 @@ def test_landscape_runs_in_the_background_and_loads_a_point(restore):
     ui.select_tab("Lessons")
     ui.click_button("Reset to defaults")
     ui.wait_snapshot(lambda s: s.settings.config.observer.pi1 == 10.0, 5.0, "defaults back")
+    ui.select_tab("Controller")
+    ui.select_tab("Live plots")
+
+
+def test_the_tune_tab_shows_the_fronts_and_loads_a_point(restore):
+    """A search of 100 candidates runs while the live run goes on, shows the fronts and its
+    findings in words, and loads a front point's beta, Gamma and rho into the live run."""
+    ui = restore
+    ui.select_tab("Tune")
+    ui.set_number("Candidates", 100)
+    ui.set_number("Run length [s]", 2.5)
+    tune = ui.dash.view.tune
+    ui.wait_snapshot(lambda s: int(tune.budget.value) == 100, 5.0, "100 candidates")
+    t0 = ui.dash.live.snapshot().t
+    ui.click_button("Run search")
+    ui.wait_js(
+        "(H) => document.body.textContent.includes('points on the front from 50 trials')", timeout=120.0
+    )
+    assert ui.dash.live.snapshot().t != t0 and ui.dash.live.snapshot().status == "running"
+    ui.wait_js("() => [...document.querySelectorAll('img')].some((i) => i.naturalWidth > 300)", timeout=10.0)
+    assert ui.js('(H) => document.body.textContent.includes("front dominates")')
+    point = tune._points[tune.point.value]
+    assert set(point) == {"beta", "gamma", "rho"}
+    ui.click_button("Load front point into the live run")
+    snap = ui.wait_snapshot(
+        lambda s: (
+            (s.settings.config.smc.beta, s.settings.config.smc.gamma, s.settings.config.smc.rho)
+            == (point["beta"], point["gamma"], point["rho"])
+        ),
+        5.0,
+        "the point's gains in the live run",
+    )
+    assert snap.status == "running"
+    ui.select_tab("Lessons")
+    ui.click_button("Reset to defaults")
+    ui.wait_snapshot(lambda s: s.settings.config.smc.beta == 10.0, 5.0, "defaults back")
     ui.select_tab("Controller")
     ui.select_tab("Live plots")
 
