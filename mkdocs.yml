@@ -18,6 +18,7 @@ nav:
       - Other arms: arms.md
       - The real arm: real-arm.md
       - Gain landscapes: landscapes.md
+      - Tuning: tune.md
   - Teaching: teaching.md
   - Headless:
       - The headless core: headless.md

@@ -8,7 +8,8 @@
    beside it the floor: the two pinocchio calls a step needs (rneaInParallel, abaInParallel) on the
    same states, timed alone; and the single run's loop (Simulation).
 2. The whole commands, each a fresh process, in turn `repeats` times (medians): `smc-sim run
-   --controller usosmo` (the 20 s run) and `smc-sim sweep` of 12 x 12 variants of it.
+   --controller usosmo` (the 20 s run) and `smc-sim sweep` of 12 x 12 variants of it; then
+   `smc-sim tune` at its defaults (2000 candidates of 5 s runs), once.
 pinocchio's batched calls run on one thread (the sweep's workers are processes).
 """
 
@@ -36,6 +37,7 @@ out = Report()
 SMC_SIM = str(Path(sys.executable).with_name("smc-sim"))
 RUN = [SMC_SIM, "run", "--controller", "usosmo"]
 SWEEP = [SMC_SIM, "sweep", "--controller", "usosmo", "--vary", "rho=0.1:2:12", "--vary", "pi1=5:30:12"]
+TUNE = [SMC_SIM, "tune"]  # (its defaults: 2000 candidates of 5 s runs, the SMC and the USOSMO-SMC)
 
 
 def _floor(model: RobotModel, batch: BatchSimulation, steps: int) -> float:
@@ -109,6 +111,9 @@ def main() -> None:
     out("|---|---|---|")
     out(f"| `smc-sim run --controller usosmo` (the 20 s run) | {run:.2f} | 1.0x |")
     out(f"| `smc-sim sweep`, 12 × 12 variants of it (rho × pi1) | {sweep:.2f} | {sweep / run:.1f}x |")
+    with tempfile.TemporaryDirectory() as folder:
+        tune = _whole(TUNE, f"{folder}/tune")
+    out(f"| `smc-sim tune`: 2000 candidates of 5 s runs (10 M run-steps) | {tune:.2f} | {tune / run:.1f}x |")
     out.save(args.markdown)
 
 

@@ -31,3 +31,11 @@ def test_the_real_arm_table_and_its_findings_are_what_the_runs_give_now():
     results = [(label, table.runs(arm, effects)) for label, arm, effects in table.CONDITIONS]
     committed = (ROOT / "docs" / "figures" / "real-arm.md").read_text()
     assert committed == table.table(results) + "\n" + table.findings(results), "run scripts/real_arm_table.py"
+
+
+def test_the_tune_findings_are_what_the_default_search_finds_now():
+    """docs/figures/tune.md: scripts/tune_findings.py's sentences from the default search (2000
+    candidates of 5 s runs: about 15 s here), every number and every claim recomputed."""
+    findings = load("tune_findings")
+    committed = (ROOT / "docs" / "figures" / "tune.md").read_text()
+    assert committed == findings.findings(findings.search()), "run scripts/tune_findings.py"

@@ -135,7 +135,7 @@ def describe(result: TuneResult) -> list[str]:
         where = (
             "on its front"
             if info["letter_on_front"]
-            else f"beaten by {info['letter_beaten_by']} of its front's points"
+            else f"dominated by {info['letter_beaten_by']} of its front's points"
             if info["letter_beaten_by"] is not None
             else "diverged"
         )
