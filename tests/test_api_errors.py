@@ -21,6 +21,7 @@ from smc_core import (
     SmcError,
     SmcGains,
     TaskUnreachable,
+    WorkersLost,
 )
 from smc_core.plant import Disturbance
 from smc_core.trajectory import CartesianTask, JointTask
@@ -104,6 +105,7 @@ ERRORS = [
     ModelError("c"),
     TaskUnreachable("d", t=21.5, point=(1.0, 0.2, 0.3)),
     SimulationDiverged("e", t=3.0, joint=2, value=math.inf),
+    WorkersLost("f"),
 ]
 
 

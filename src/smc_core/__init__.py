@@ -26,6 +26,7 @@ if _typing.TYPE_CHECKING:
     from .errors import SimulationDiverged as SimulationDiverged
     from .errors import SmcError as SmcError
     from .errors import TaskUnreachable as TaskUnreachable
+    from .errors import WorkersLost as WorkersLost
     from .experiment import RunResult as RunResult
     from .experiment import RunSummary as RunSummary
     from .experiment import run_controllers as run_controllers
@@ -74,6 +75,7 @@ _WHERE = {
     "SimulationDiverged": "errors",
     "SmcError": "errors",
     "TaskUnreachable": "errors",
+    "WorkersLost": "errors",
     "RunResult": "experiment",
     "RunSummary": "experiment",
     "run_controllers": "experiment",
@@ -157,6 +159,7 @@ __all__ = [
     "SmcGains",
     "Snapshot",
     "TaskUnreachable",
+    "WorkersLost",
     "commanded_acceleration",
     "effective_torque",
     "friction_torque",

@@ -51,3 +51,8 @@ class SimulationDiverged(SmcError):
 
 def _diverged(message: str, t: float, joint: int, value: float) -> SimulationDiverged:
     return SimulationDiverged(message, t=t, joint=joint, value=value)
+
+
+class WorkersLost(SmcError):
+    """The workers of a sweep or a search stopped answering (a Dask scheduler that died, a killed
+    process): what they had finished is kept."""

@@ -26,7 +26,7 @@ import numpy as np
 from . import batch_laws
 from ._files import write_atomic
 from .batch import METRIC_NAMES, BatchSimulation
-from .errors import ConfigError, SmcError
+from .errors import ConfigError, SmcError, WorkersLost
 from .experiment import reference_while_warming
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
@@ -166,10 +166,6 @@ def run_chunk(
             }
         )
     return rows
-
-
-class WorkersLost(SmcError):
-    """The executor's workers stopped answering (a Dask scheduler that died, a killed process)."""
 
 
 def chunk_results(
