@@ -139,3 +139,19 @@ def test_a_negative_gain_in_the_tuned_range_is_one_line_and_exit_2(tmp_path, cap
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("smc-sim: error:") and "beta" in err[0]
+
+
+def test_the_trials_do_not_depend_on_where_the_batches_run():
+    """In this process, on two local workers and on Dask (a LocalCluster): the same trials."""
+    distributed = pytest.importorskip("distributed")
+    spec = dataclasses.replace(SMALL, budget=12)
+    inline = run_tune(BASE, spec)
+    local = run_tune(BASE, spec, workers=2)
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        ) as c,
+        distributed.Client(c) as client,
+    ):
+        dask = run_tune(BASE, spec, executor=client.get_executor())
+    assert inline.trials == local.trials == dask.trials and len(inline.trials) == 12
