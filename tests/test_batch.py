@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -99,3 +101,11 @@ def test_variants_must_share_the_time_grid(model, short_reference):
     """A batch refuses variants with different dt (they could not step together)."""
     with pytest.raises(ConfigError, match="variant 1 has another dt than variant 0"):
         BatchSimulation([BASE, dataclasses.replace(BASE, dt=2e-3)], model, short_reference)
+
+
+def test_the_batch_laws_warm_up_in_a_fresh_process():
+    """batch_laws.warm_up() alone (as a worker calls it, before any law was looked up) loads them."""
+    code = "from smc_core import batch_laws as b; b.warm_up(); print(type(b.accumulate).__name__)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "CPUDispatcher"

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import laws
 from .laws import _law, hide_laws, looked_up
 
 E2, EMAX, TV, D2, TP = range(5)
@@ -102,7 +103,9 @@ if not TYPE_CHECKING:  # mypy checks the laws against their definitions above
 
 
 def warm_up() -> None:
-    """Load (or compile) the batch's laws now (as `laws.warm_up`, before a process forks workers)."""
+    """Load (or compile) the laws and the batch's laws now (`laws.warm_up` first: it puts the
+    compiled dispatchers in their modules), as before a process forks workers."""
+    laws.warm_up()
     ints, floats, ee = np.zeros((1, 3), dtype=np.int64), np.zeros((1, 15)), np.zeros(4)
     ee_positions(ints, floats, ee, np.zeros((1, 1)), np.zeros((3, 1)))
     one, three = np.zeros((1, 1)), np.zeros((3, 1))
