@@ -15,6 +15,7 @@ from smc_core import REGISTRY, ModelError, RobotModel
 from smc_core.live import MODES, LiveSnapshot, robot_key
 
 from .part import Frame, Part
+from .urdf_pose import JointPoser
 
 # Which side each controller's arm stands on (times the arm's spacing), and its colour.
 SIDES = {name: info.side for name, info in REGISTRY.items()}
@@ -94,6 +95,7 @@ class _Arm:
         self.offset = np.array([0.0, SIDES[name] * spacing, 0.0])
         self.root = server.scene.add_frame(f"/{name}", show_axes=False, position=tuple(self.offset))
         self.urdf = ViserUrdf(server, drawing.urdf, root_node_name=f"/{name}")
+        self.poser = JointPoser(self.urdf)
         order = self.urdf.get_actuated_joint_names()
         missing = set(order) - set(drawing.joint_names) - set(drawing.lock)
         if missing:
@@ -192,6 +194,7 @@ class Scene(Part):
         """Drawings by robot key (LiveSnapshot.robot); filled before the run switches to a robot."""
         self._robot: str | None = None
         self._arms: dict[str, _Arm] = {}
+        self._layout: tuple[object, tuple[float, float, float]] = (None, (1.0, 0.5, 1.45))
         self.on_pull: PullCallback | None = None
         """Called when a page Ctrl/Cmd-drags an end effector (set by the dashboard)."""
         server.scene.set_up_direction("+z")
@@ -213,7 +216,9 @@ class Scene(Part):
                 self._arms.pop(name).remove()
         self._robot = snap.robot
         # Arms side by side, far enough apart for this arm's path; labels above the path.
-        _, spacing, height = arm_layout(snap.path)
+        if self._layout[0] is not snap.path:  # (a path of 20 000 points: once per path, not per frame)
+            self._layout = (snap.path, arm_layout(snap.path))
+        _, spacing, height = self._layout[1]
         for run in snap.runs:
             arm = self._arms.get(run.name)
             if arm is None:
@@ -231,7 +236,7 @@ class Scene(Part):
                 arm.trail_points.clear()
             arm.last_t = t
             if run.state.q != arm.last_q:
-                arm.urdf.update_cfg(
+                arm.poser.pose(
                     np.array([run.state.q[i] if i is not None else x for i, x in zip(arm.index, arm.locked)])
                 )
                 arm.last_q = run.state.q

@@ -19,9 +19,14 @@ from __future__ import annotations
 import argparse
 import asyncio
 import multiprocessing as mp
+import os
 import resource
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 from report import Report, markdown_option  # (bench/report.py)
 
@@ -112,7 +117,62 @@ def _client_main(url: str, n: int, warmup: float, seconds: float, slider: str | 
     asyncio.run(main())
 
 
-def measure(dash, n: int, seconds: float, warmup: float, with_latency: bool) -> dict:
+CATEGORIES = (
+    ("simulation (laws, pinocchio, IK)", ("smc_core/simulation.py", "smc_core/laws.py", "smc_core/model.py",
+                                          "smc_core/external.py", "smc_core/ik.py", "numba/")),
+    ("log packing, snapshots, the run's loop", ("smc_core/log.py", "smc_core/live/")),
+    ("plot windows and decimation", ("smc_core/decimate.py",)),
+    ("charts: building their data", ("app/plots.py", "app/charts.py", "app/zoom.py", "app/phase.py")),
+    ("scene transforms", ("app/scene.py", "app/framing.py", "app/instruments.py")),
+    ("texts (markdown)", ("app/text_panels.py", "app/panels.py", "app/notices.py")),
+    ("the guard", ("app/guard.py", "app/checks.py", "app/upload_gate.py", "app/refusals.py")),
+    ("messages: building, serialising, sending", ("viser/", "msgspec", "websockets/", "zstandard")),
+    ("event loop, threads, other", ("",)),
+)  # fmt: skip
+"""Where a sample's CPU goes: the first category, from the innermost frame outwards, that names one
+of its frames' files (numpy and the standard library count for the code that called them). The
+plot windows are `smc_core/live/windows.py`, checked before the rest of `smc_core/live/`."""
+
+
+def _category(stack: str) -> str:
+    frames = stack.split(";")[::-1]  # innermost first
+    for frame in frames:
+        if "smc_core/live/windows.py" in frame:
+            return CATEGORIES[2][0]
+        for name, files in CATEGORIES[:-1]:
+            if any(f in frame for f in files):
+                return name
+    return CATEGORIES[-1][0]
+
+
+def profile_shares(path: str) -> dict[str, float]:
+    """py-spy's raw (collapsed) samples -> the share of the sampled CPU in each category."""
+    counts: dict[str, int] = {name: 0 for name, _ in CATEGORIES}
+    with open(path) as f:
+        for line in f:
+            stack, _, count = line.rstrip().rpartition(" ")
+            if stack:
+                counts[_category(stack)] += int(count)
+    total = sum(counts.values()) or 1
+    return {name: c / total for name, c in counts.items()}
+
+
+def _profiler(seconds: float, path: str):
+    """py-spy sampling this process for `seconds`: the thread that holds the GIL (a thread asleep in
+    time.sleep or waiting in select reads as active to py-spy otherwise); None without py-spy."""
+    import shutil
+
+    spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
+    if not Path(spy).exists():
+        return None
+    cmd = [spy, "record", "--pid", str(os.getpid()), "--duration", str(max(1, int(seconds))), "--rate", "200",
+           "--format", "raw", "--gil", "--nonblocking", "--output", path]  # fmt: skip
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def measure(
+    dash, n: int, seconds: float, warmup: float, with_latency: bool, profile: str | None = None
+) -> dict:
     parent, child = mp.Pipe()
     slider = dash.view.controls.sliders["disturbance_scale"]._impl.uuid if with_latency else None
     url = dash.url.replace("http://", "ws://").replace("localhost", "127.0.0.1")
@@ -121,6 +181,7 @@ def measure(dash, n: int, seconds: float, warmup: float, with_latency: bool) -> 
     time.sleep(warmup)
     # The runs to follow: the one shared run, or (--sandbox) each client's private run.
     runs = [dash.live] if dash.sandbox is None else [v.live for v in dash.sandbox.views.values()]
+    spy = _profiler(seconds, profile) if profile else None
     usage0 = resource.getrusage(resource.RUSAGE_SELF)
     wall0 = time.perf_counter()
     sim_time = [0.0] * len(runs)
@@ -136,6 +197,8 @@ def measure(dash, n: int, seconds: float, warmup: float, with_latency: bool) -> 
     cpu = (usage1.ru_utime - usage0.ru_utime) + (usage1.ru_stime - usage0.ru_stime)
     result = parent.recv()
     proc.join()
+    if spy is not None:
+        spy.wait(60)
     return {"clients": n, "runs": len(runs), "cpu": cpu / wall, "rtf": min(sim_time) / wall, **result}
 
 
@@ -224,6 +287,12 @@ def main() -> None:
     ap.add_argument("--clients", default="1,5,20", help="comma-separated client counts")
     ap.add_argument("--no-browser", action="store_true", help="skip the latency measured in Chromium")
     ap.add_argument(
+        "--profile",
+        action="store_true",
+        help="with the first client count, sample the server with py-spy (pip install py-spy) and say "
+        "where its CPU goes",
+    )
+    ap.add_argument(
         "--classroom",
         action="store_true",
         help="serve classroom roles with every client watching (greyed controls), as a class does",
@@ -248,11 +317,12 @@ def main() -> None:
             time.sleep(0.1)
         time.sleep(2.0)
         rows = []
+        spy_file = str(Path(tempfile.mkdtemp()) / "spy.txt") if args.profile else None
         for i, n in enumerate(counts):
             latency = i == 0 and not (args.sandbox or args.classroom)  # (a watcher's slider is refused)
-            rows.append(
-                measure(dash, n, args.seconds, warmup=3.0 + (n if args.sandbox else 0), with_latency=latency)
-            )
+            warmup = 3.0 + (n if args.sandbox else 0)
+            spy = spy_file if i == 0 else None
+            rows.append(measure(dash, n, args.seconds, warmup, with_latency=latency, profile=spy))
         what = (
             "a private run per client"
             if args.sandbox
@@ -272,6 +342,16 @@ def main() -> None:
                 f"\nslider -> plots latency at the client over {len(lat)} moves: median "
                 f"{1e3 * statistics.median(lat):.0f} ms, max {1e3 * max(lat):.0f} ms"
             )
+        if spy_file is not None:
+            shares = profile_shares(spy_file) if Path(spy_file).stat().st_size else {}
+            cpu = 100 * rows[0]["cpu"]
+            out(f"\n# Where the server's CPU goes, {counts[0]} client(s): {cpu:.1f} % of a core (py-spy)\n")
+            out("| part | share of the server's CPU | % of one core |")
+            out("|---|---|---|")
+            for name, share in sorted(shares.items(), key=lambda kv: -kv[1]):
+                out(f"| {name} | {share:.0%} | {cpu * share:.1f} |")
+            if not shares:
+                out("| (py-spy is not installed: pip install py-spy) | | |")
         seen = [] if args.no_browser or args.sandbox or args.classroom else browser_latency(dash)
         if seen:
             out(

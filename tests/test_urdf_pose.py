@@ -1,0 +1,43 @@
+"""The drawn arms' joint frames, posed without yourdfpy's scene graph, sit where yourdfpy puts them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import viser
+import yourdfpy
+from viser import transforms as tf
+from viser.extras import ViserUrdf
+
+from app.scene import load_urdf
+from app.urdf_pose import JointPoser
+from smc_core import robots
+
+
+@pytest.fixture(scope="module")
+def server():
+    s = viser.ViserServer(port=0, verbose=False)
+    yield s
+    s.stop()
+
+
+@pytest.mark.parametrize("name", ["arm3", "ur5", "panda"])
+def test_every_joint_frame_matches_yourdfpy(server, name):
+    """For random configurations (and a repeated one, which sends nothing), each joint frame's
+    rotation and position equal yourdfpy's parent-to-child transform, fixed joints included."""
+    path = robots.load_model(robots.get(name)).path
+    drawn = ViserUrdf(server, load_urdf(path), root_node_name=f"/{name}", load_meshes=False)
+    poser = JointPoser(drawn)
+    assert poser.exact
+    reference = yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
+    rng = np.random.default_rng(0)
+    n = len(reference.actuated_joint_names)
+    for cfg in (*rng.uniform(-2.5, 2.5, (4, n)), np.zeros(n)):
+        poser.pose(cfg)
+        poser.pose(cfg)  # (the same values again: the frames stay)
+        reference.update_cfg(cfg)
+        for joint, frame in zip(drawn._joint_map_values, drawn._joint_frames):
+            T = reference.get_transform(joint.child, joint.parent)
+            want = tf.SO3.from_matrix(T[:3, :3]).wxyz
+            assert np.allclose(frame.wxyz, want, atol=1e-9) or np.allclose(frame.wxyz, -want, atol=1e-9)
+            assert np.allclose(frame.position, T[:3, 3], atol=1e-9), joint.name
