@@ -1,11 +1,13 @@
-"""Notices on every page of a view: a divergence or an error in the run, and the commands the run
-could not take (a kick, a push, a recording). A divergence's notice stays until the run recovers.
+"""Notices on every page of a view: a divergence or an error in the run, the commands the run
+could not take (a kick, a push, a recording), and a run that cannot keep its speed. A divergence's
+notice stays until the run recovers; the pace's, until the run keeps up again.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
+import math
 from typing import Any
 
 from smc_core.live import LiveRun, LiveSnapshot
@@ -13,6 +15,15 @@ from smc_core.live import LiveRun, LiveSnapshot
 from .part import Frame, Part
 
 log = logging.getLogger(__name__)
+
+BEHIND = 0.97
+"""A run that goes slower than this share of its speed (the real-time factor against the Speed
+menu's) for BEHIND_SECONDS is behind, and its pages are told; at 0.99 of it again, it keeps up."""
+BEHIND_SECONDS = 3.0
+BEHIND_TEXT = (
+    "This server cannot keep the run at {speed:g}× real time: it goes at {rtf:.2f}×. Its cores are "
+    "busy (with private runs, each takes its share): the plots' time runs slower than the clock."
+)
 
 
 class Notices(Part):
@@ -22,6 +33,9 @@ class Notices(Part):
         self.server, self.live = server, live
         self._alerts: list = []  # divergence notices on screen, taken down once the run recovers
         self._alerts_shown = False
+        self._slow_since: float | None = None  # when the run fell behind its speed
+        self._behind: dict[int, Any] = {}  # the pace notice on each page, while the run is behind
+        self._behind_text = ""
 
     def update(self, snap: LiveSnapshot | None) -> None:
         """Tell every browser about a divergence or an error; take the notice down once recovered."""
@@ -55,3 +69,40 @@ class Notices(Part):
 
     def draw(self, frame: Frame) -> None:
         self.update(frame.snap)
+        self.pace(frame.snap, frame.now)
+
+    def pace(self, snap: LiveSnapshot | None, now: float) -> None:
+        """Tell the pages when the run has been behind its speed for BEHIND_SECONDS, and take the
+        notice down once it keeps up (or stops, or runs as fast as possible)."""
+        speed = snap.settings.speed if snap is not None else math.nan
+        rtf = snap.rtf if snap is not None else math.nan
+        timed = snap is not None and snap.status == "running" and math.isfinite(speed) and rtf > 0
+        if timed and rtf < BEHIND * speed:
+            if self._slow_since is None:
+                self._slow_since = now
+            if now - self._slow_since >= BEHIND_SECONDS and not self._behind:
+                self._behind_text = BEHIND_TEXT.format(speed=speed, rtf=rtf)
+                for client in self.server.get_clients().values():
+                    self._tell_behind(client)
+            return
+        self._slow_since = None
+        if self._behind and (not timed or rtf >= 0.99 * speed):
+            for note in self._behind.values():
+                with contextlib.suppress(Exception):
+                    note.remove()
+            self._behind = {}
+
+    def _tell_behind(self, client: Any) -> None:
+        try:
+            self._behind[client.client_id] = client.add_notification(
+                "Slower than real time", self._behind_text, color="yellow", with_close_button=True
+            )
+        except Exception:  # a browser that just left
+            log.debug("notification to a closed client")
+
+    def client_connected(self, client: Any) -> None:
+        if self._behind:  # (a page that joins while the run is behind is told too)
+            self._tell_behind(client)
+
+    def client_left(self, client_id: int) -> None:
+        self._behind.pop(client_id, None)

@@ -292,5 +292,6 @@ class View:
                 last_seq = snap.seq
                 if plot:
                     last_plot, drawn_seq, drawn_config = start, snap.seq, snap.settings.config
-            self._each("draw", frame)  # (one bad part's frame must not end the dashboard)
+            with self.server.atomic():  # (one pass's messages together: the page applies them at once)
+                self._each("draw", frame)  # (one bad part's frame must not end the dashboard)
             self._stop.wait(max(0.0, 1.0 / SCENE_HZ - (time.perf_counter() - start)))

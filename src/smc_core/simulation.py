@@ -305,6 +305,8 @@ class Simulation:
         self.diverged: SimulationDiverged | None = None
         """Set once the loop has diverged; every later step raises it again."""
         self._last: tuple[np.ndarray, ...] = (np.zeros(n),) * 4
+        self._last_row: np.ndarray | None = None
+        """The last step's log row, until a snapshot splits it into `_last`."""
         self._live_kicks: dict[int, np.ndarray] = {}
         """Kicks given during the run (`kick`), by control step."""
         self._ext_set = False
@@ -409,6 +411,7 @@ class Simulation:
         self._state[[laws.TA, laws.QMP], :, 0] = np.nan
         self._state[laws.VF, :, 0] = self._state[laws.V, :, 0]
         self._commands.clear()
+        self._last_row = None
         if k > 0:
             prev = self.log.rows(k - 1, k)[0]
             self._last = tuple(prev[c(b)].copy() for b in ("tau", "delta", "delta_hat", "s"))
@@ -518,8 +521,7 @@ class Simulation:
         finally:
             self._ext_set = ext_set
             if k > self.k:  # tau, delta, delta_hat and s of the last step taken
-                n = len(q)
-                self._last = tuple(row[1 + i * n : 1 + (i + 1) * n].copy() for i in (2, 3, 4, 5))
+                self._last_row = row.copy()  # (split into those when a snapshot asks: not per call)
             self.k = k
 
     def _diverge(self, t: float, v: list[float]) -> None:
@@ -559,6 +561,10 @@ class Simulation:
     def snapshot(self) -> Snapshot:
         """The current state, for display."""
         k = min(self.k, self.config.steps - 1)
+        if self._last_row is not None:
+            n, row = self.model.n, self._last_row
+            self._last = tuple(row[1 + i * n : 1 + (i + 1) * n].copy() for i in (2, 3, 4, 5))
+            self._last_row = None
         tau, delta, delta_hat, s = self._last
         return Snapshot(
             self.k,

@@ -51,7 +51,7 @@ from .pacing import steps_due
 from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, robot_key
 from .windows import PlotWindows, ReachTracker, aligned, phase_trail, window_metrics
 
-WAKE_PERIOD = 0.002
+WAKE_PERIOD = 0.005
 """Shortest sleep of the simulation thread between two batches of steps [s]."""
 
 log = logging.getLogger(__name__)
