@@ -250,6 +250,16 @@ class Controls(Part):
                 return False
             return self.submit()
 
+    def load_point(self, point: dict[str, float]) -> bool:
+        """Set these sliders (each value within its slider's range, which shows it) and keep every
+        other control; one submission (a landscape's or a front's point)."""
+        specs = {p.name: p.spec for p in SLIDERS}
+        values = self.values()
+        for name, value in point.items():
+            spec = specs[name]
+            values[name] = float(min(max(value, spec.lo), spec.hi))
+        return self.load(values)
+
     @contextlib.contextmanager
     def _held(self):
         """Hold the controls' callbacks back while values are set (one submission, afterwards)."""

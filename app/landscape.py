@@ -257,11 +257,7 @@ class Landscape(Part):
         point = self._points.get(self.point.value)
         if point is None:
             return
-        values = self._controls.values()
-        for name, value in point.items():  # (within the sliders' ranges, which show it)
-            spec = CHOICES[name].spec
-            values[name] = float(min(max(value, spec.lo), spec.hi))
-        self._controls.load(values)  # one submission of both gains, as a preset's
+        self._controls.load_point(point)  # one submission of both gains, as a preset's
 
     def robot_changed(self, model: RobotModel) -> None:
         self.model = model.copy()

@@ -21,7 +21,6 @@ from smc_core.live import MODES as LIVE_MODES
 from smc_core.sweep import PARAMETERS
 
 from .background import BackgroundJob
-from .choices import SLIDERS
 from .controls import Controls
 from .part import Part
 
@@ -33,7 +32,6 @@ DURATION = (2.5, 10.0)
 """Shortest and longest run of a candidate [s]."""
 METRICS = {METRIC_LABELS[m]: m for m in METRIC_NAMES}
 FIGURE_SIZE = (4.6, 3.9)  # [in] at 110 dpi: about the plot panel's width
-SLIDER_SPECS = {p.name: p.spec for p in SLIDERS}
 
 
 class TuneTab(Part):
@@ -172,12 +170,7 @@ class TuneTab(Part):
         point = self._points.get(self.point.value)
         if point is None:
             return
-        values = self._controls.values()
-        for name, value in point.items():  # (within the sliders' ranges, which show it)
-            spec = SLIDER_SPECS.get(name)
-            if spec is not None:
-                values[name] = float(min(max(value, spec.lo), spec.hi))
-        self._controls.load(values)  # one submission of all three gains
+        self._controls.load_point(point)  # one submission of all three gains
 
     def robot_changed(self, model: RobotModel) -> None:
         self.model = model.copy()

@@ -288,26 +288,31 @@ def parser() -> argparse.ArgumentParser:
     sw.add_argument(
         "--metric", default="rms_error_joint", help="what sweep.png shows (default: rms_error_joint)"
     )
-    sw.add_argument(
-        "--workers", type=int, default=os.cpu_count() or 1, help="local processes (default: one per core)"
-    )
+    _where_to_run(sw, "the chunks")
     sw.add_argument(
         "--chunk",
         type=int,
         default=None,
         help=f"variants per batch (default: shared evenly between the workers, at most {sweep.MAX_CHUNK})",
     )
-    sw.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="run the chunks on a Dask distributed scheduler (needs the 'dask' extra)",
-    )
     sw.add_argument("--out", type=_out_dir, default=Path("sweep"), help="output folder (default: ./sweep)")
     _tune_parser(sub)
     for name, command in plugins().items():  # what other packages add (the dashboard's export-html)
         command.add_arguments(sub.add_parser(name, help=command.HELP))
     return top
+
+
+def _where_to_run(p: argparse.ArgumentParser, what: str) -> None:
+    """--workers and --scheduler: local processes or a Dask cluster."""
+    p.add_argument(
+        "--workers", type=int, default=os.cpu_count() or 1, help="local processes (default: one per core)"
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help=f"run {what} on a Dask distributed scheduler (needs the 'dask' extra)",
+    )
 
 
 def _tune_parser(sub: Any) -> None:
@@ -358,15 +363,7 @@ def _tune_parser(sub: Any) -> None:
     )
     tu.add_argument("--score", choices=tune.SCORES, default="mean", help="robust score over the plants")
     tu.add_argument("--seed", type=int, default=0, help="seeds the search and the plants (default: 0)")
-    tu.add_argument(
-        "--workers", type=int, default=os.cpu_count() or 1, help="local processes (default: one per core)"
-    )
-    tu.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="run each generation's batches on a Dask distributed scheduler (needs the 'dask' extra)",
-    )
+    _where_to_run(tu, "each generation's batches")
     tu.add_argument("--out", type=_out_dir, default=Path("tune"), help="output folder (default: ./tune)")
 
 
