@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from waiting import wait_for
 
-from smc_core import SimConfig, SmcGains
+from smc_core import ObserverGains, SimConfig, SmcGains
 from smc_core.live import Apply, LiveRun, LiveSettings, Pause, Play, Reset, Step, steps_due
 from smc_core.simulation import Simulation
 
@@ -107,18 +107,36 @@ def test_divergence_pauses_reports_and_reset_recovers(paused):
     wait_for(lambda: paused.snapshot().status == "running" and paused.snapshot().t > 0.05)
 
 
+def test_when_one_controller_diverges_the_others_stop_at_the_same_step(paused):
+    """The runs take their steps together (an advance of several steps each): when the observer-fed
+    law diverges (observer gains far too high) and the SMC does not, both logs end at one step."""
+    settings = paused.snapshot().settings
+    wild = dataclasses.replace(
+        settings, config=dataclasses.replace(SHORT, observer=ObserverGains(pi1=3000.0, pi2=3e6))
+    )
+    paused.submit(Apply(wild))
+    paused.submit(Step(400))  # (one Step of many steps: a few calls of advance)
+    snap = wait_for(lambda: paused.snapshot().status == "diverged" and paused.snapshot())
+    assert "USOSMO" in snap.message
+    lengths = {name: len(log) for name, log in paused.logs().items()}
+    assert len(lengths) == 2 and len(set(lengths.values())) == 1 and 0 < lengths["smc"] < 400, lengths
+    paused.submit(Apply(settings))
+    paused.submit(Reset())
+    wait_for(lambda: paused.snapshot().status == "paused" and paused.snapshot().t == 0.0)
+
+
 def test_an_exception_in_the_simulation_is_reported_not_fatal(paused, monkeypatch):
     """An unexpected exception in a step becomes status 'error' and an event; Reset recovers."""
     calls = {"n": 0}
-    original = Simulation.step
+    original = Simulation.advance
 
-    def flaky(self):
+    def flaky(self, count):
         calls["n"] += 1
-        if calls["n"] == 3:
+        if calls["n"] == 2:
             raise RuntimeError("boom")
-        return original(self)
+        return original(self, count)
 
-    monkeypatch.setattr(Simulation, "step", flaky)
+    monkeypatch.setattr(Simulation, "advance", flaky)
     paused.submit(Step(5))
     snap = wait_for(lambda: paused.snapshot().status == "error" and paused.snapshot())
     assert "RuntimeError: boom" in snap.message

@@ -9,6 +9,7 @@ in the simulation, so that Reset recovers. Nothing here imports a GUI toolkit.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import math
@@ -51,7 +52,7 @@ from .pacing import steps_due
 from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, robot_key
 from .windows import PlotWindows, ReachTracker, aligned, phase_trail, window_metrics
 
-WAKE_PERIOD = 0.005
+WAKE_PERIOD = 0.010
 """Shortest sleep of the simulation thread between two batches of steps [s]."""
 
 log = logging.getLogger(__name__)
@@ -516,10 +517,17 @@ class LiveRun:
         self._rtf_samples.clear()
 
     def _step_all(self, count: int) -> bool:
-        """Step every simulation `count` times in lockstep; False if the run ended or diverged."""
+        """Step every simulation `count` times, together; False if the run ended or diverged.
+
+        Each simulation takes the steps up to the next stop (the end, a Play(until=...)) in one
+        `advance` (a call costs about as much as a step at 1x, where a wake takes a few steps). If
+        one diverges meanwhile, the others are brought to the step where it stopped (back, or on),
+        as if they had gone step by step beside it."""
         sims = self._sims
-        for _ in range(count):
-            if self._until is not None and sims[0].k >= round(self._until / sims[0].config.dt):
+        done = 0
+        while done < count:
+            k = sims[0].k
+            if self._until is not None and k >= round(self._until / sims[0].config.dt):
                 self._until = None
                 self._playing = False
                 self._set_status("paused", f"paused at t = {sims[0].t:.3f} s, as asked")
@@ -527,18 +535,36 @@ class LiveRun:
             if sims[0].done:
                 if self._settings.loop:
                     self._reset()
+                    k = sims[0].k
                 else:
                     self._set_status("finished", f"finished at t = {sims[0].t:.2f} s; Play starts over")
                     return False
+            n = min(count - done, sims[0].config.steps - k)
+            if self._until is not None:
+                n = min(n, round(self._until / sims[0].config.dt) - k)
             try:
                 for sim in sims:
-                    sim.step()
+                    sim.advance(n)
             except SimulationDiverged as exc:
+                self._line_up(min(sim.k for sim in sims if sim.diverged is not None))
                 self._set_status("diverged", f"{exc}. Change the settings and press Reset.")
                 self._events.append(LiveEvent("diverged", str(exc)))
                 log.warning("%s", exc)
                 return False
+            done += n
         return True
+
+    def _line_up(self, k: int) -> None:
+        """After a divergence at step k: every simulation at step k (the ones ahead go back to it,
+        the ones behind go on to it, or to their own divergence)."""
+        for sim in self._sims:
+            if sim.diverged is not None:
+                continue
+            if sim.k > k:
+                sim.resume_from(k)
+            else:
+                with contextlib.suppress(SimulationDiverged):
+                    sim.advance(k - sim.k)
 
     def _advance(self, anchor_wall: float, anchor_sim: float) -> tuple[float, float]:
         """Step until simulated time catches up with wall time x speed (bounded work per call)."""
