@@ -134,8 +134,8 @@ def parser() -> argparse.ArgumentParser:
         default=0,
         metavar="N",
         help="classroom roles, and every page but the presenter's gets a private run of its own, at most "
-        f"N at once (default {DEFAULT_SANDBOXES}: each takes about a fifth of a core, and about four keep "
-        "real time)",
+        f"N at once (default {DEFAULT_SANDBOXES}: on two cores about four keep real time, and a run that "
+        "cannot says so on its page)",
     )
     ap.add_argument(
         "--classroom",

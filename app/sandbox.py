@@ -5,8 +5,9 @@ GUI and scene, through `ClientTarget`), built when it connects. The presenter's 
 server's machine, or any page once it has entered the presenter key) view the presenter's run; every
 other page views a private run, a LiveRun of its own that starts from the arm's defaults, which
 only that page drives. A page that enters the key gives up its private run for the presenter's.
-At most `limit` private runs go at once (each takes about a fifth of a core at 1× real time, and
-in one server process about four keep real time); a page beyond that is told so and watches the
+At most `limit` private runs go at once (in one server process on two cores about four keep real
+time: docs/performance.md; a run that cannot says so on its page); a page beyond that is told so
+and watches the
 presenter's run (a view whose controls are greyed and refused, `MessageGuard.read_only`) until it
 enters the key, or reloads once a place is free.
 

@@ -284,6 +284,9 @@ def browser_latency(dash, values=(1.5, 2.0, 2.5, 3.0, 1.0)) -> list[float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=10.0, help="measurement window per client count")
+    ap.add_argument(
+        "--repeats", type=int, default=1, help="measure each client count this many times (default: 1)"
+    )
     ap.add_argument("--clients", default="1,5,20", help="comma-separated client counts")
     ap.add_argument("--no-browser", action="store_true", help="skip the latency measured in Chromium")
     ap.add_argument(
@@ -322,7 +325,18 @@ def main() -> None:
             latency = i == 0 and not (args.sandbox or args.classroom)  # (a watcher's slider is refused)
             warmup = 3.0 + (n if args.sandbox else 0)
             spy = spy_file if i == 0 else None
-            rows.append(measure(dash, n, args.seconds, warmup, with_latency=latency, profile=spy))
+            tries = [
+                measure(
+                    dash,
+                    n,
+                    args.seconds,
+                    warmup,
+                    with_latency=latency and r == 0,
+                    profile=spy if r == 0 else None,
+                )
+                for r in range(max(1, args.repeats))
+            ]
+            rows.append({**tries[0], "cpus": [t["cpu"] for t in tries], "rtfs": [t["rtf"] for t in tries]})
         what = (
             "a private run per client"
             if args.sandbox
@@ -331,11 +345,16 @@ def main() -> None:
             else "one shared run"
         )
         out(f"# Dashboard load (default run, compare mode, 1x, {what}; server = this process, all threads)\n")
-        out("| clients | runs | server CPU [% of one core] | real-time factor (slowest) | KiB/s per client |")
+        reps = max(1, args.repeats)
+        cpu_head = "server CPU [% of one core]" + (f", median of {reps}" if reps > 1 else "")
+        rtf_head = "real-time factor (slowest run)" + (f", each of {reps} windows" if reps > 1 else "")
+        out(f"| clients | runs | {cpu_head} | {rtf_head} | KiB/s per client |")
         out("|---|---|---|---|---|")
         for r in rows:
             per = statistics.mean(r["bytes_per_s"]) / 1024
-            out(f"| {r['clients']} | {r['runs']} | {100 * r['cpu']:.1f} | {r['rtf']:.3f} | {per:.0f} |")
+            cpu = statistics.median(r["cpus"])
+            rtf = " / ".join(f"{x:.3f}" for x in r["rtfs"])
+            out(f"| {r['clients']} | {r['runs']} | {100 * cpu:.1f} | {rtf} | {per:.0f} |")
         lat = rows[0].get("latency_s")
         if lat:
             out(
