@@ -47,10 +47,14 @@ class JointPoser:
         self._last: list[float] = []
         if not self.exact:
             return
+        # ViserUrdf adds the joint frames at the origin and leaves them for update_cfg to place: one
+        # call here puts every frame where it belongs (the fixed ones for good), then only the
+        # moving joints are posed.
+        urdf.update_cfg(np.zeros(len(actuated)))
         scale = float(urdf._scale)
         for joint, frame in zip(joints, frames):
             if joint.type == "fixed":
-                continue  # (placed once, when the drawing was built)
+                continue  # (placed by the update_cfg above)
             origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
             axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else np.asarray(joint.axis, dtype=float)
             axis = axis / np.linalg.norm(axis)
@@ -64,7 +68,7 @@ class JointPoser:
                     actuated.index(joint.name),
                 )
             )
-            self._last.append(math.nan)
+            self._last.append(0.0)  # (where update_cfg put it)
         self._scale = scale
 
     def pose(self, configuration: np.ndarray) -> None:

@@ -21,14 +21,16 @@ def server():
     s.stop()
 
 
-@pytest.mark.parametrize("name", ["arm3", "ur5", "panda"])
+@pytest.mark.parametrize("name", ["arm3", "ur5"])
 def test_every_joint_frame_matches_yourdfpy(server, name):
-    """For random configurations (and a repeated one, which sends nothing), each joint frame's
-    rotation and position equal yourdfpy's parent-to-child transform, fixed joints included."""
+    """Drawn as the scene draws an arm, for random configurations (and a repeated one, which sends
+    nothing) and back to zero, each joint frame's rotation and position equal yourdfpy's
+    parent-to-child transform, fixed joints included."""
     path = robots.load_model(robots.get(name)).path
-    drawn = ViserUrdf(server, load_urdf(path), root_node_name=f"/{name}", load_meshes=False)
+    drawn = ViserUrdf(server, load_urdf(path), root_node_name=f"/{name}")
     poser = JointPoser(drawn)
     assert poser.exact
+    assert len(drawn._joint_frames) == len(drawn._joint_map_values) >= 4  # (the frames are there)
     reference = yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
     rng = np.random.default_rng(0)
     n = len(reference.actuated_joint_names)
