@@ -182,10 +182,21 @@ def _tune(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int
         tune_files.write_trials(result, args.out)  # (an interrupted search keeps these)
         progress(done, budget)
 
-    with _executor(args.scheduler) as executor:
-        result = tune.run_tune(
-            config, spec, model=model, executor=executor, workers=args.workers, on_generation=generation_done
+    try:
+        with _executor(args.scheduler) as executor:
+            result = tune.run_tune(
+                config,
+                spec,
+                model=model,
+                executor=executor,
+                workers=args.workers,
+                on_generation=generation_done,
+            )
+    except _Terminated:  # (the folder is not as it was: trials.csv holds the generations done)
+        print(
+            f"smc-sim: terminated: the generations scored are in {args.out / 'trials.csv'}", file=sys.stderr
         )
+        return 143
     tune_files.write_trials(result, args.out)
     tune_files.write_front(result, args.out, config, args.robot_choice)
     figures.front_figure(result, args.out / "front.png")
