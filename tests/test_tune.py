@@ -116,6 +116,14 @@ def test_the_robust_score_is_a_sweep_over_the_same_plants(tmp_path):
         assert (trial.scores["rms_error_joint"] == pytest.approx(worst)) == (how == "worst")
 
 
+def test_tuned_ranges_come_as_repeated_flags_or_comma_separated():
+    """--tune rho=0:5,pi1=1:50 is --tune rho=0:5 --tune pi1=1:50."""
+    both = (("rho", 0.0, 5.0), ("pi1", 1.0, 50.0))
+    assert ranges_from(["rho=0:5,pi1=1:50"]) == ranges_from(["rho=0:5", "pi1=1:50"]) == both
+    with pytest.raises(ConfigError, match="no number of points"):
+        ranges_from(["rho=0:5:3"])
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [

@@ -335,7 +335,8 @@ def _tune_parser(sub: Any) -> None:
         action="append",
         default=[],
         metavar="NAME=LO:HI",
-        help=f"a setting to search in [LO, HI] (repeatable; default: {' '.join(tune.DEFAULT_RANGES)})",
+        help=f"settings to search, each in [LO, HI] (repeatable, or comma-separated: rho=0:5,pi1=1:50; "
+        f"default: {','.join(tune.DEFAULT_RANGES)})",
     )
     tu.add_argument(
         "--objectives",

@@ -112,9 +112,10 @@ class TuneSpec:
 
 
 def ranges_from(texts: Sequence[str]) -> tuple[tuple[str, float, float], ...]:
-    """NAME=LO:HI texts (as the flags give them) as (name, lo, hi); ConfigError if malformed."""
+    """NAME=LO:HI texts (as the flags give them, each flag one or several, comma-separated:
+    "rho=0:5,pi1=1:50") as (name, lo, hi); ConfigError if malformed."""
     out = []
-    for text in texts:
+    for text in (part.strip() for flag in texts for part in flag.split(",")):
         name, lo, hi, n = parse_range(text)
         if n is not None:
             raise ConfigError(f"{text!r}: a search takes NAME=LO:HI (no number of points)")
