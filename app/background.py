@@ -21,10 +21,9 @@ _SPAWN = multiprocessing.get_context("spawn")
 
 def _warm_up() -> None:
     """In the worker: numba and the compiled laws, before the first chunk arrives."""
-    from smc_core import batch_laws, laws
+    from smc_core import batch_laws
 
-    laws.warm_up()
-    batch_laws.warm_up()
+    batch_laws.warm_up()  # (the single run's laws first, then the batch's)
 
 
 class BackgroundJob:

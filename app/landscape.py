@@ -191,8 +191,8 @@ class Landscape(Part):
                             f"cancelled after {len(rows)} of {len(variants)} variants" + shown
                         )
                         return
-                    done = Sweep(variants if phase else todo, rows, True)
-                    self._draw(base, done, metric, tmp, done=len(rows), total=len(variants))
+                    so_far = Sweep(variants if phase else todo, rows, True)
+                    self._draw(base, so_far, metric, tmp, done=len(rows), total=len(variants))
         except Exception as exc:  # report in the page; the server goes on
             if self._jobs.closed:  # its worker was ended with the page (a broken pool): nobody to tell
                 return

@@ -340,6 +340,15 @@ def test_divergence_is_reported_and_reset_recovers(restore):
     ui.select_tab("Controller")
 
 
+def _back_to_defaults(ui, restored) -> None:
+    """Reset to defaults (Lessons tab), wait until `restored(snapshot)`, and show the first tabs again."""
+    ui.select_tab("Lessons")
+    ui.click_button("Reset to defaults")
+    ui.wait_snapshot(restored, 5.0, "defaults back")
+    ui.select_tab("Controller")
+    ui.select_tab("Live plots")
+
+
 def test_landscape_runs_in_the_background_and_loads_a_point(restore):
     """A 2 x 2 landscape runs while the live run goes on, shows its map, and loads a point's gains."""
     ui = restore
@@ -364,11 +373,7 @@ def test_landscape_runs_in_the_background_and_loads_a_point(restore):
         "the point's gains in the live run",
     )
     assert snap.status == "running"
-    ui.select_tab("Lessons")
-    ui.click_button("Reset to defaults")
-    ui.wait_snapshot(lambda s: s.settings.config.observer.pi1 == 10.0, 5.0, "defaults back")
-    ui.select_tab("Controller")
-    ui.select_tab("Live plots")
+    _back_to_defaults(ui, lambda s: s.settings.config.observer.pi1 == 10.0)
 
 
 def test_the_tune_tab_shows_the_fronts_and_loads_a_point(restore):
@@ -400,11 +405,7 @@ def test_the_tune_tab_shows_the_fronts_and_loads_a_point(restore):
         "the point's gains in the live run",
     )
     assert snap.status == "running"
-    ui.select_tab("Lessons")
-    ui.click_button("Reset to defaults")
-    ui.wait_snapshot(lambda s: s.settings.config.smc.beta == 10.0, 5.0, "defaults back")
-    ui.select_tab("Controller")
-    ui.select_tab("Live plots")
+    _back_to_defaults(ui, lambda s: s.settings.config.smc.beta == 10.0)
 
 
 def test_switching_robots_rebuilds_the_scene_and_the_plots(restore):
