@@ -22,8 +22,7 @@ from typing import Any
 
 import viser
 
-from smc_core.live import LiveRun, LiveSnapshot
-from smc_core.live.windows import detail_window
+from smc_core.live import LiveSnapshot, Run
 
 from .page_script import ZOOM_LABEL
 from .part import Frame, Part
@@ -53,7 +52,7 @@ class Zooms(Part):
     def __init__(
         self,
         server: Any,
-        live: LiveRun,
+        live: Run,
         open_inputs: set[str],
         view: Callable[[], PlotView],
     ) -> None:
@@ -160,14 +159,13 @@ class Zooms(Part):
         view = self._view_for(key)
         if detail.plots.view != view:
             detail.plots.set_view(**view._asdict())
-        logs = {x.controller: x for x in self._live.export_logs()}
-        dt = snap.settings.config.dt
+        windows = self._live.detail_windows(t0, t1, DETAIL_POINTS)
         runs = []
         for run in snap.runs:
-            run_log = logs.get(run.name)
-            if run_log is None:
+            window = windows.get(run.name)
+            if window is None:
                 return
-            runs.append(run._replace(window=detail_window(run_log, t0, t1, dt, DETAIL_POINTS), pinned=None))
+            runs.append(run._replace(window=window, pinned=None))
         detail.plots.update(dataclasses.replace(snap, runs=tuple(runs)))
 
     def draw(self, frame: Frame) -> None:

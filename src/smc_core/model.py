@@ -294,6 +294,11 @@ class RobotModel:
         """A model with its own workspace (pinocchio data are not shareable between threads)."""
         return RobotModel(self.path, ee_frame=self.ee_frame, lock=self.lock)
 
+    def __reduce__(self) -> tuple:
+        """Pickled as what it is built from (its URDF's path, the end-effector frame, the locked
+        joints): another process on this machine builds its own (pinocchio's objects do not pickle)."""
+        return (_rebuilt, (str(self.path), self.ee_frame, dict(self.lock)))
+
     def ee_body_mass(self) -> float:
         """The mass of the body the end-effector frame is on (its joint's link, with the links
         fixed to it) [kg]: what MuJoCo's viewer critically damps its perturbation spring for."""
@@ -348,3 +353,8 @@ class RobotModel:
         """World placements of every joint frame (4x4 homogeneous), for drawing [m]."""
         pin.forwardKinematics(self.model, self.data, q)
         return [self.data.oMi[i].homogeneous.copy() for i in range(1, self.model.njoints)]
+
+
+def _rebuilt(path: str, ee_frame: str, lock: dict[str, float]) -> RobotModel:
+    """A RobotModel unpickled (`RobotModel.__reduce__`)."""
+    return RobotModel(path, ee_frame=ee_frame, lock=lock)

@@ -5,6 +5,8 @@
     pacing     simulated time kept to wall-clock time x speed
     windows    the plot windows (envelope-decimated) and the live metrics of a log
     run        LiveRun, the thread that owns every Simulation
+    remote     RemoteRun, a LiveRun in a worker process (RunWorkers), through the same interface
+    interface  Run, that interface: what a view may do with either
 
 Nothing here imports a GUI toolkit.
 """
@@ -28,7 +30,10 @@ from .commands import Resume as Resume
 from .commands import Seek as Seek
 from .commands import Step as Step
 from .commands import Unpin as Unpin
+from .interface import Run as Run
 from .pacing import steps_due as steps_due
+from .remote import RemoteRun as RemoteRun
+from .remote import RunWorkers as RunWorkers
 from .run import REFERENCE_CACHE as REFERENCE_CACHE
 from .run import LiveRun as LiveRun
 from .snapshots import LiveEvent as LiveEvent

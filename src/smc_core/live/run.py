@@ -50,7 +50,7 @@ from .commands import (
 )
 from .pacing import steps_due
 from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, robot_key
-from .windows import PlotWindows, ReachTracker, aligned, phase_trail, window_metrics
+from .windows import PlotWindows, ReachTracker, aligned, detail_window, phase_trail, window_metrics
 
 WAKE_PERIOD = 0.010
 """Shortest sleep of the simulation thread between two batches of steps [s]."""
@@ -179,6 +179,13 @@ class LiveRun:
         from any thread."""
         with self._lock:
             return [sim.log.copy() for sim in self._sims]
+
+    def detail_windows(self, t0: float, t1: float, points: int) -> dict[str, dict[str, np.ndarray]]:
+        """Each running controller's log between t0 and t1 [s], envelope-decimated to about `points`
+        (a drag-zoom's detail), by name. Safe from any thread."""
+        logs = self.export_logs()
+        dt = self._dt()
+        return {x.controller: detail_window(x, t0, t1, dt, points) for x in logs}
 
     def logs(self) -> dict[str, RunLog]:
         """A copy of each running controller's log, by controller name (safe from any thread)."""
