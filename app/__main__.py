@@ -47,6 +47,16 @@ def _sandboxes(text: str) -> int:
     return n
 
 
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of worker processes: {text!r}") from None
+    if not 0 <= n <= MAX_SANDBOXES:
+        raise argparse.ArgumentTypeError(f"--sandbox-workers takes 0 to {MAX_SANDBOXES} processes, got {n}")
+    return n
+
+
 def _free(host: str, port: int) -> bool:
     """Whether `port` can be bound on `host`; StartError if `host` is not an address of this machine."""
     try:
@@ -138,6 +148,14 @@ def parser() -> argparse.ArgumentParser:
         "cannot says so on its page)",
     )
     ap.add_argument(
+        "--sandbox-workers",
+        type=_workers,
+        default=None,
+        metavar="P",
+        help="with --sandbox: the worker processes the private runs simulate in (default: one per core "
+        "but one, at least one; 0: in the server's own process)",
+    )
+    ap.add_argument(
         "--classroom",
         action="store_true",
         help="classroom roles on this machine too: every page watches until it enters the presenter key "
@@ -206,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
             classroom=classroom,
             local_drives=not args.classroom,
             sandbox=args.sandbox,
+            sandbox_workers=args.sandbox_workers,
         )
     except (SmcError, RuntimeError) as exc:
         print(f"smc-lab: error: {exc}", file=sys.stderr)

@@ -17,7 +17,7 @@ from typing import Any
 import viser
 
 from smc_core import ConfigError, SimConfig, set_parameters
-from smc_core.live import Apply, LiveRun, LiveSettings, Mode, Step
+from smc_core.live import Apply, LiveSettings, Mode, Run, Step
 from smc_core.run_settings import RUN_SETTINGS, SHOWN, run_values, with_run_values
 
 from .choices import MENUS, PRESETS, SLIDERS
@@ -37,7 +37,7 @@ class Controls(Part):
     def __init__(
         self,
         server: viser.ViserServer,
-        live: LiveRun,
+        live: Run,
         base: SimConfig,
         plot_container=None,
         *,

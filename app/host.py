@@ -11,11 +11,12 @@ from __future__ import annotations
 import threading
 import warnings
 from pathlib import Path
+from typing import Any
 
 import viser
 
 from smc_core import DEFAULT_URDF, ConfigError, RobotModel, robots
-from smc_core.live import Apply, ChangeRobot, LiveRun, LiveSettings, Open
+from smc_core.live import Apply, ChangeRobot, LiveRun, LiveSettings, Open, Run, RunWorkers
 from smc_core.recording import Recording
 from smc_core.robots import RobotSpec
 
@@ -49,6 +50,7 @@ class Host:
         classroom: bool = False,
         local_drives: bool = True,
         sandbox: int = 0,
+        sandbox_workers: int | None = None,
     ) -> None:
         # A page that leaves may still be drawn once (its camera framed, its view's last frame) before
         # the server hears it left: viser warns of each message so queued, which is harmless here.
@@ -63,6 +65,10 @@ class Host:
         """The arm the presenter's run simulates now (--sandbox: for the views built on it)."""
         self._shared_robot_lock = threading.RLock()
         """Held by a view of the presenter's run while it changes the arm (one change at a time)."""
+        self.workers: RunWorkers | None = None
+        """With `sandbox`: the worker processes every run simulates in (None: in this one)."""
+        if sandbox and sandbox_workers != 0:
+            self.workers = RunWorkers(sandbox_workers)  # started now: ready for the first student
         live = self._new_live(robots.robot_config(spec, model), model, playing)
         server = viser.ViserServer(host=host, port=port, label="smc-lab", verbose=verbose)
         try:
@@ -70,6 +76,8 @@ class Host:
         except RuntimeError:
             server.stop()
             live.stop()
+            if self.workers is not None:
+                self.workers.close()
             raise
         self.server, self.live = server, live
         self.classroom = (
@@ -167,6 +175,8 @@ class Host:
         if self.view is not None:
             self.view.close()
         self.live.stop()
+        if self.workers is not None:
+            self.workers.close()
         exports.shutdown()
         self.server.stop()
 
@@ -176,12 +186,14 @@ class Host:
         if self.sandbox is not None:
             self.sandbox.rebuild_shared(but=view)
 
-    def _new_live(self, base, model: RobotModel, playing: bool) -> LiveRun:
-        return LiveRun(
-            LiveSettings(config=base),
-            model,
-            metrics_window=METRICS_WINDOW,
-            plot_hz=PLOT_HZ,
-            plot_points=PLOT_POINTS,
-            playing=playing,
-        )
+    def _new_live(self, base, model: RobotModel, playing: bool) -> Run:
+        """A run (not started): in a worker process when there are workers (--sandbox)."""
+        options: dict[str, Any] = {
+            "metrics_window": METRICS_WINDOW,
+            "plot_hz": PLOT_HZ,
+            "plot_points": PLOT_POINTS,
+            "playing": playing,
+        }
+        if self.workers is not None:
+            return self.workers.run(LiveSettings(config=base), model, **options)
+        return LiveRun(LiveSettings(config=base), model, **options)

@@ -15,7 +15,7 @@ import time
 import viser
 
 from smc_core import RobotModel
-from smc_core.live import Kick, LiveRun, LiveSnapshot, Pause, Pin, Pull, Resume, Seek, Unpin
+from smc_core.live import Kick, LiveSnapshot, Pause, Pin, Pull, Resume, Run, Seek, Unpin
 
 from .controls import Controls
 from .part import Frame, Part
@@ -31,7 +31,7 @@ TYPING_GRACE = 0.6
 class Instruments(Part):
     """The Replay and Compare rows under the Run buttons, and Kick and push in the Plant tab."""
 
-    def __init__(self, server: viser.ViserServer, live: LiveRun, controls: Controls, scene: Scene) -> None:
+    def __init__(self, server: viser.ViserServer, live: Run, controls: Controls, scene: Scene) -> None:
         self._server = server
         self._live = live
         self._controls = controls

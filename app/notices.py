@@ -10,7 +10,7 @@ import logging
 import math
 from typing import Any
 
-from smc_core.live import LiveRun, LiveSnapshot
+from smc_core.live import LiveSnapshot, Run
 
 from .part import Frame, Part
 
@@ -29,7 +29,7 @@ BEHIND_TEXT = (
 class Notices(Part):
     """The run's events, as notifications on the pages of `server` (the render thread calls `update`)."""
 
-    def __init__(self, server: Any, live: LiveRun) -> None:
+    def __init__(self, server: Any, live: Run) -> None:
         self.server, self.live = server, live
         self._alerts: list = []  # divergence notices on screen, taken down once the run recovers
         self._alerts_shown = False

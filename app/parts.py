@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
     from smc_core import RobotModel
-    from smc_core.live import LiveRun
+    from smc_core.live import Run
     from smc_core.settings_file import Settings
 
     from .controls import Controls
@@ -38,7 +38,7 @@ class ViewApi(Protocol):
 
     server: Any
     """Where the part draws: the viser server (every page) or one page's `ClientTarget`."""
-    live: LiveRun
+    live: Run
     """The run the view shows: parts send it commands (`live.submit`) and read its snapshots."""
     controls: Controls
     """The run's controls (what is applied, and loading values into them)."""

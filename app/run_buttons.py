@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 import viser
 
-from smc_core.live import Command, LiveRun, Pause, Play, Reset, Step
+from smc_core.live import Command, Pause, Play, Reset, Run, Step
 
 STEPS = {"1 control step": None, "10 ms": 0.01, "100 ms": 0.1}
 """What Step advances: one control step, or this many seconds of simulation [s]."""
@@ -17,7 +17,7 @@ class RunButtons:
     """The Run buttons and "Step by" (drawn where the panel is), sending their commands to `live`;
     `dt()` is the control period in force [s]."""
 
-    def __init__(self, server: Any, live: LiveRun, dt: Callable[[], float]) -> None:
+    def __init__(self, server: Any, live: Run, dt: Callable[[], float]) -> None:
         self._live, self._dt = live, dt
         gui = server.gui
         self.buttons = gui.add_button_group("Run", ("Play", "Pause", "Step", "Reset"))

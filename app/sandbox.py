@@ -3,13 +3,12 @@
 In sandbox mode nothing is shared on the page: every page gets a view of its own (viser's per-page
 GUI and scene, through `ClientTarget`), built when it connects. The presenter's pages (on the
 server's machine, or any page once it has entered the presenter key) view the presenter's run; every
-other page views a private run, a LiveRun of its own that starts from the arm's defaults, which
-only that page drives. A page that enters the key gives up its private run for the presenter's.
-At most `limit` private runs go at once (in one server process on two cores about four keep real
-time: docs/performance.md; a run that cannot says so on its page); a page beyond that is told so
-and watches the
-presenter's run (a view whose controls are greyed and refused, `MessageGuard.read_only`) until it
-enters the key, or reloads once a place is free.
+other page views a private run of its own, which starts from the arm's defaults and which only that
+page drives; it simulates in one of the host's worker processes (`smc_core.live.RunWorkers`). A page
+that enters the key gives up its private run for the presenter's. At most `limit` private runs go
+at once (how many keep real time: docs/performance.md; a run that cannot says so on its page); a
+page beyond that is told so and watches the presenter's run (a view whose controls are greyed and
+refused, `MessageGuard.read_only`) until it enters the key, or reloads once a place is free.
 
 Each page's view is built, traded for the presenter's and closed under that page's own lock, so
 that a key entered while the view is being built, or a page leaving meanwhile, waits its turn.

@@ -1,4 +1,4 @@
-"""A view: what one audience sees, the control panel, the scene and the plots over one LiveRun.
+"""A view: what one audience sees, the control panel, the scene and the plots over one run.
 
 The shared view draws into the viser server (every page sees it); with --sandbox each page gets a
 view of its own, drawn into that page's GUI and scene (`ClientTarget`), over the presenter's run or
@@ -6,10 +6,11 @@ a private one. The host (`app.host`) makes the views; a view knows nothing of th
 is given: the guard, the classroom roles, the arms it may switch to, and whom to tell when it
 changes the arm of the presenter's run.
 
-Threads: viser's (callbacks only enqueue commands), the LiveRun's (simulates and publishes
-snapshots) and one render thread per view, which reads the latest snapshot and draws it: the arms
-at ~20 Hz; the plots, trails and text at ~5 Hz. Nothing a control can do stops the server: a
-divergence or an error in the simulation is shown on every page, and Reset recovers.
+Threads: viser's (callbacks only enqueue commands), the run's (a LiveRun's thread, or the reader of
+a RemoteRun's worker process: it simulates and publishes snapshots) and one render thread per view,
+which reads the latest snapshot and draws it: the arms at ~20 Hz; the plots, trails and text at
+~5 Hz. Nothing a control can do stops the server: a divergence or an error in the simulation is
+shown on every page, and Reset recovers.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from typing import Any
 import viser
 
 from smc_core import RobotModel, SmcError, robots
-from smc_core.live import ChangeRobot, LiveRun, robot_key
+from smc_core.live import ChangeRobot, Run, robot_key
 from smc_core.robots import RobotSpec
 
 from .classroom import Classroom
@@ -82,7 +83,7 @@ class View:
     def __init__(
         self,
         server: Any,
-        live: LiveRun,
+        live: Run,
         spec: RobotSpec,
         model: RobotModel,
         around: Surroundings,

@@ -157,17 +157,27 @@ def profile_shares(path: str) -> dict[str, float]:
     return {name: c / total for name, c in counts.items()}
 
 
-def _profiler(seconds: float, path: str):
-    """py-spy sampling this process for `seconds`: the thread that holds the GIL (a thread asleep in
-    time.sleep or waiting in select reads as active to py-spy otherwise); None without py-spy."""
+def _profiler(seconds: float, path: str, pid: int | None = None):
+    """py-spy sampling this process (or `pid`) for `seconds`: the thread that holds the GIL (a thread
+    asleep in time.sleep or waiting in select reads as active to py-spy otherwise); None without
+    py-spy."""
     import shutil
 
     spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
     if not Path(spy).exists():
         return None
-    cmd = [spy, "record", "--pid", str(os.getpid()), "--duration", str(max(1, int(seconds))), "--rate", "200",
-           "--format", "raw", "--gil", "--nonblocking", "--output", path]  # fmt: skip
+    cmd = [spy, "record", "--pid", str(pid or os.getpid()), "--duration", str(max(1, int(seconds))),
+           "--rate", "200", "--format", "raw", "--gil", "--nonblocking", "--output", path]  # fmt: skip
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _cpu_seconds(pids: list[int]) -> float:
+    """User and system CPU time of these processes so far [s] (Linux: /proc/PID/stat)."""
+    total = 0
+    for pid in pids:
+        fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
+        total += int(fields[11]) + int(fields[12])  # utime and stime, in clock ticks
+    return total / os.sysconf("SC_CLK_TCK")
 
 
 def measure(
@@ -182,7 +192,10 @@ def measure(
     # The runs to follow: the one shared run, or (--sandbox) each client's private run.
     runs = [dash.live] if dash.sandbox is None else [v.live for v in dash.sandbox.views.values()]
     spy = _profiler(seconds, profile) if profile else None
+    workers = dash.workers.pids if dash.workers is not None else []
+    worker_spy = _profiler(seconds, profile + ".worker", workers[0]) if profile and workers else None
     usage0 = resource.getrusage(resource.RUSAGE_SELF)
+    workers0 = _cpu_seconds(workers)
     wall0 = time.perf_counter()
     sim_time = [0.0] * len(runs)
     last_t = [run.snapshot().t for run in runs]
@@ -194,12 +207,21 @@ def measure(
             last_t[i] = t
     wall = time.perf_counter() - wall0
     usage1 = resource.getrusage(resource.RUSAGE_SELF)
+    worker_cpu = _cpu_seconds(workers) - workers0
     cpu = (usage1.ru_utime - usage0.ru_utime) + (usage1.ru_stime - usage0.ru_stime)
     result = parent.recv()
     proc.join()
-    if spy is not None:
-        spy.wait(60)
-    return {"clients": n, "runs": len(runs), "cpu": cpu / wall, "rtf": min(sim_time) / wall, **result}
+    for p in (spy, worker_spy):
+        if p is not None:
+            p.wait(60)
+    return {
+        "clients": n,
+        "runs": len(runs),
+        "cpu": cpu / wall,
+        "worker_cpu": worker_cpu / wall,
+        "rtf": min(sim_time) / wall,
+        **result,
+    }
 
 
 # In the page: note when Enter is pressed in the k_d box, and the δ chart's first redraw after
@@ -305,6 +327,13 @@ def main() -> None:
         action="store_true",
         help="serve --sandbox: every client gets a private run (the real-time factor is the slowest run's)",
     )
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="with --sandbox: the worker processes of the private runs (the dashboard's --sandbox-workers; "
+        "default: one per core but one; 0: in the server's process)",
+    )
     markdown_option(ap)
     args = ap.parse_args()
 
@@ -312,7 +341,14 @@ def main() -> None:
 
     counts = [int(x) for x in args.clients.split(",")]
     if args.sandbox:
-        dash = Dashboard(port=0, verbose=False, classroom=True, local_drives=False, sandbox=max(counts))
+        dash = Dashboard(
+            port=0,
+            verbose=False,
+            classroom=True,
+            local_drives=False,
+            sandbox=max(counts),
+            sandbox_workers=args.workers,
+        )
     else:
         dash = Dashboard(port=0, verbose=False, classroom=args.classroom, local_drives=not args.classroom)
     try:
@@ -336,7 +372,14 @@ def main() -> None:
                 )
                 for r in range(max(1, args.repeats))
             ]
-            rows.append({**tries[0], "cpus": [t["cpu"] for t in tries], "rtfs": [t["rtf"] for t in tries]})
+            rows.append(
+                {
+                    **tries[0],
+                    "cpus": [t["cpu"] for t in tries],
+                    "worker_cpus": [t["worker_cpu"] for t in tries],
+                    "rtfs": [t["rtf"] for t in tries],
+                }
+            )
         what = (
             "a private run per client"
             if args.sandbox
@@ -344,17 +387,25 @@ def main() -> None:
             if args.classroom
             else "one shared run"
         )
-        out(f"# Dashboard load (default run, compare mode, 1x, {what}; server = this process, all threads)\n")
+        pool = dash.workers
+        where = f", in {pool.processes} worker process(es)" if pool is not None else ""
+        out(
+            f"# Dashboard load (default run, compare mode, 1x, {what}{where}; server = this process, "
+            "all threads)\n"
+        )
         reps = max(1, args.repeats)
-        cpu_head = "server CPU [% of one core]" + (f", median of {reps}" if reps > 1 else "")
+        median = f", median of {reps}" if reps > 1 else ""
+        cpu_head = "server CPU [% of one core]" + median
         rtf_head = "real-time factor (slowest run)" + (f", each of {reps} windows" if reps > 1 else "")
-        out(f"| clients | runs | {cpu_head} | {rtf_head} | KiB/s per client |")
-        out("|---|---|---|---|---|")
+        workers_head = f" workers' CPU [% of one core]{median} |" if pool is not None else ""
+        out(f"| clients | runs | {cpu_head} |{workers_head} {rtf_head} | KiB/s per client |")
+        out("|---|---|---|---|---|" + ("---|" if pool is not None else ""))
         for r in rows:
             per = statistics.mean(r["bytes_per_s"]) / 1024
             cpu = statistics.median(r["cpus"])
             rtf = " / ".join(f"{x:.3f}" for x in r["rtfs"])
-            out(f"| {r['clients']} | {r['runs']} | {100 * cpu:.1f} | {rtf} | {per:.0f} |")
+            w = f" {100 * statistics.median(r['worker_cpus']):.1f} |" if pool is not None else ""
+            out(f"| {r['clients']} | {r['runs']} | {100 * cpu:.1f} |{w} {rtf} | {per:.0f} |")
         lat = rows[0].get("latency_s")
         if lat:
             out(
@@ -371,6 +422,16 @@ def main() -> None:
                 out(f"| {name} | {share:.0%} | {cpu * share:.1f} |")
             if not shares:
                 out("| (py-spy is not installed: pip install py-spy) | | |")
+            worker_file = Path(spy_file + ".worker")
+            if worker_file.exists() and worker_file.stat().st_size:
+                shares = profile_shares(str(worker_file))
+                cpu = 100 * rows[0]["worker_cpu"] / max(1, dash.workers.processes)
+                out(f"\n# Where a worker process's CPU goes: {cpu:.1f} % of a core (py-spy)\n")
+                out("| part | share of the worker's CPU | % of one core |")
+                out("|---|---|---|")
+                for name, share in sorted(shares.items(), key=lambda kv: -kv[1]):
+                    if share > 0:
+                        out(f"| {name} | {share:.0%} | {cpu * share:.1f} |")
         seen = [] if args.no_browser or args.sandbox or args.classroom else browser_latency(dash)
         if seen:
             out(
