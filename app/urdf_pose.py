@@ -8,9 +8,15 @@ T_origin · Trans(axis q) for a prismatic one (yourdfpy's own formula), so `Join
 moving joints' frames alone, and assigns a frame only when its joint's value changed. A URDF with
 mimic joints or other joint types is posed by `update_cfg`, as before.
 
+A revolute joint's rotation is its origin's quaternion times the turn by q (a few multiplications,
+no matrix), and it is sent as viser's own setter sends it, without the setter's cast and numpy
+tolerance check, which cost more than the message (bench/bench_pose.py: about 45 µs per pose of the
+arm3, 450 µs with `SO3.from_matrix` and the setters, 1,100 µs through `update_cfg`).
+
 It reads two attributes of viser 1.1's ViserUrdf (`_joint_map_values`, `_joint_frames`: the frame
-of each joint, in order) and its `_scale`; pyproject pins viser to 1.1, and
-tests/test_urdf_pose.py checks the frames against yourdfpy's transforms.
+of each joint, in order), its `_scale`, and a frame handle's `_impl` (its pose and its scene's
+`_queue_scene_message`); pyproject pins viser to 1.1, and tests/test_urdf_pose.py checks the frames
+against yourdfpy's transforms.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
+from viser import _messages
 from viser import transforms as tf
 from viser.extras import ViserUrdf
 
@@ -28,9 +35,10 @@ MOVING = ("revolute", "continuous", "prismatic")
 class _Joint(NamedTuple):
     frame: Any  # its viser frame handle
     revolute: bool
-    axis: np.ndarray
-    rotation: np.ndarray  # of its origin, (3, 3)
-    position: np.ndarray  # of its origin [m], scaled
+    axis: tuple[float, float, float]  # unit
+    origin: tuple[float, float, float, float]  # its origin's rotation, a unit quaternion (w, x, y, z)
+    position: tuple[float, float, float]  # its origin's position [m], scaled
+    slide: tuple[float, float, float]  # (prismatic) its axis in its parent's frame
     slot: int  # its place in the configuration vector (the actuated joints, in yourdfpy's order)
 
 
@@ -62,14 +70,14 @@ class JointPoser:
                 _Joint(
                     frame,
                     joint.type != "prismatic",
-                    axis,
-                    origin[:3, :3].copy(),
-                    origin[:3, 3] * scale,
+                    _floats(axis),
+                    _floats(tf.SO3.from_matrix(origin[:3, :3]).wxyz),
+                    _floats(origin[:3, 3] * scale),
+                    _floats(origin[:3, :3] @ axis * scale),
                     actuated.index(joint.name),
                 )
             )
             self._last.append(0.0)  # (where update_cfg put it)
-        self._scale = scale
 
     def pose(self, configuration: np.ndarray) -> None:
         """Move the arm to `configuration` (the actuated joints' values, yourdfpy's order)."""
@@ -81,14 +89,42 @@ class JointPoser:
             if q == self._last[k]:
                 continue  # (its frame is where it was: no message)
             self._last[k] = q
-            if joint.revolute:
-                joint.frame.wxyz = tf.SO3.from_matrix(joint.rotation @ _rotation(joint.axis, q)).wxyz
+            if joint.revolute:  # origin · (the turn by q about the axis), as quaternions
+                c, s = math.cos(0.5 * q), math.sin(0.5 * q)
+                x, y, z = joint.axis
+                _orient(joint.frame, _product(joint.origin, (c, s * x, s * y, s * z)))
             else:
-                joint.frame.position = joint.position + joint.rotation @ joint.axis * (q * self._scale)
+                (px, py, pz), (dx, dy, dz) = joint.position, joint.slide
+                _place(joint.frame, (px + q * dx, py + q * dy, pz + q * dz))
 
 
-def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    """The rotation by `angle` [rad] about the unit `axis` (Rodrigues)."""
-    x, y, z = axis
-    K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
+def _orient(frame: Any, wxyz: tuple[float, float, float, float]) -> None:
+    """`frame.wxyz = wxyz` without viser's checks (a cast, a tolerance comparison with numpy: twice
+    the cost of the message), which `pose` does not need: it sends a rotation only when its joint
+    moved, and a unit quaternion by construction."""
+    impl = frame._impl
+    impl.wxyz[:] = wxyz  # (what the handle reads back)
+    impl.api._queue_scene_message(_messages.SetOrientationMessage(impl.name, wxyz))
+
+
+def _place(frame: Any, position: tuple[float, float, float]) -> None:
+    """`frame.position = position`, as `_orient` does it."""
+    impl = frame._impl
+    impl.position[:] = position
+    impl.api._queue_scene_message(_messages.SetPositionMessage(impl.name, position))
+
+
+def _floats(values: Any) -> Any:
+    return tuple(float(v) for v in values)
+
+
+def _product(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float, float, float]:
+    """The Hamilton product a·b of two quaternions (w, x, y, z): the rotation b, then a."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
