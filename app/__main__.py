@@ -19,8 +19,26 @@ from smc_core.arguments import OneLineParser
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 DEFAULT_PORT = 8080
-DEFAULT_SANDBOXES = 4
+PER_WORKER = 4
+"""Private runs per worker process that --sandbox allows by default: on this 2-core machine, with
+a worker per core, 8 keep real time (docs/performance.md)."""
+IN_PROCESS = 4
+"""Private runs --sandbox allows by default with --sandbox-workers 0 (all in the server)."""
+MOST_BY_DEFAULT = 16
+"""The default's bound whatever the cores: the pages of every run are served by one interpreter
+(about 4 % of a core per private page, docs/performance.md)."""
 MAX_SANDBOXES = 64
+_AUTO = -1
+
+
+def default_sandboxes(workers: int | None) -> int:
+    """What --sandbox allows when it is given no N: PER_WORKER per worker process (by default one
+    per core), at most MOST_BY_DEFAULT; IN_PROCESS without workers."""
+    from smc_core.live.remote import default_processes
+
+    if workers == 0:
+        return IN_PROCESS
+    return min(MOST_BY_DEFAULT, PER_WORKER * (workers or default_processes()))
 
 
 class StartError(Exception):
@@ -140,12 +158,12 @@ def parser() -> argparse.ArgumentParser:
         "--sandbox",
         type=_sandboxes,
         nargs="?",
-        const=DEFAULT_SANDBOXES,
+        const=_AUTO,
         default=0,
         metavar="N",
         help="classroom roles, and every page but the presenter's gets a private run of its own, at most "
-        f"N at once (default {DEFAULT_SANDBOXES}: on two cores about four keep real time, and a run that "
-        "cannot says so on its page)",
+        f"N at once (default {PER_WORKER} per worker process, at most {MOST_BY_DEFAULT}: on two cores "
+        "eight keep real time; a run that cannot says so on its page)",
     )
     ap.add_argument(
         "--sandbox-workers",
@@ -187,6 +205,8 @@ def main(argv: list[str] | None = None) -> int:
         args = ap.parse_args(argv)
     except SystemExit as exc:  # argparse has printed its one-line usage error
         return 0 if exc.code == 0 else 2
+    if args.sandbox == _AUTO:
+        args.sandbox = default_sandboxes(args.sandbox_workers)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     from .memory import limit_malloc_arenas
 

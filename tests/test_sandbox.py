@@ -201,3 +201,31 @@ def test_a_students_landscape_ends_with_the_page_mid_chunk_and_none_starts_after
     wait_for(lambda: not view.live.alive, 30.0, "the view closed with its page")
     assert not children() - before, "the landscape's worker outlived its page"
     assert not ls.start() and not children() - before  # (a click delivered after the close)
+
+
+def test_every_run_of_a_sandbox_simulates_in_a_worker_process(sandbox):
+    """The presenter's run and a student's private run are RemoteRuns over the host's worker
+    processes: the server has no simulation thread of its own, and a private run still plays."""
+    from smc_core.live import RemoteRun
+
+    assert isinstance(sandbox.live, RemoteRun) and sandbox.workers is not None
+    c = WsClient(f"ws://127.0.0.1:{sandbox.server.get_port()}")
+    try:
+        (page,) = wait_for(lambda: sorted(sandbox.sandbox.views) or None, 30.0, "the page's view")
+        run = sandbox.sandbox.views[page].live
+        assert isinstance(run, RemoteRun) and run is not sandbox.live
+        wait_for(lambda: (s := run.snapshot()) is not None and s.status == "running" and s.t > 0.2, 60.0)
+        assert "smc-live" not in [t.name for t in threading.enumerate()]
+    finally:
+        c.close()
+    wait_for(lambda: not sandbox.sandbox.views, 30.0, "closed")
+
+
+def test_the_default_number_of_private_runs_grows_with_the_workers():
+    """--sandbox alone allows 4 private runs per worker process, at most 16, and 4 in the server."""
+    from app.__main__ import default_sandboxes, parser
+
+    assert [default_sandboxes(w) for w in (0, 1, 2, 3, 8)] == [4, 4, 8, 12, 16]
+    assert parser().parse_args(["--sandbox", "5", "--sandbox-workers", "0"]).sandbox_workers == 0
+    with pytest.raises(SystemExit):
+        parser().parse_args(["--sandbox-workers", "-1"])
