@@ -13,7 +13,7 @@ import pytest
 from waiting import wait_for
 
 from smc_core import DEFAULT_URDF, RobotModel, SimConfig
-from smc_core.live import LiveRun, LiveSettings, Pause, Play, Reset, RunWorkers, Step
+from smc_core.live import LiveRun, LiveSettings, Play, Reset, RunWorkers, Step
 from smc_core.live.remote import thicken, thin
 
 SHORT = SimConfig(duration=3.0)
