@@ -52,7 +52,7 @@ from ..model import RobotModel
 from ..simulation import SimConfig
 from .commands import ChangeRobot, Command, LiveSettings
 from .run import LiveRun
-from .snapshots import LiveEvent, LiveSnapshot, robot_key
+from .snapshots import LiveEvent, LiveSnapshot, drained, robot_key
 
 log = logging.getLogger(__name__)
 
@@ -397,10 +397,7 @@ class RemoteRun:
 
     def events(self) -> list[LiveEvent]:
         """Events since the last call, oldest first."""
-        out = []
-        while self._events:
-            out.append(self._events.popleft())
-        return out
+        return drained(self._events)
 
     def _call(self, name: str, *args: Any) -> Any:
         worker = self._worker

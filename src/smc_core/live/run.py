@@ -49,7 +49,7 @@ from .commands import (
     Unpin,
 )
 from .pacing import steps_due
-from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, robot_key
+from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, drained, robot_key
 from .windows import PlotWindows, ReachTracker, aligned, detail_window, phase_trail, window_metrics
 
 WAKE_PERIOD = 0.010
@@ -157,10 +157,7 @@ class LiveRun:
 
     def events(self) -> list[LiveEvent]:
         """Events since the last call, oldest first."""
-        out = []
-        while self._events:
-            out.append(self._events.popleft())
-        return out
+        return drained(self._events)
 
     def export_csv(self) -> dict[str, str]:
         """The current run of each controller as CSV text (the columns of `smc-sim run`), by name."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
@@ -89,3 +90,11 @@ class LiveEvent(NamedTuple):
 
     kind: Literal["diverged", "error", "info"]
     message: str
+
+
+def drained(events: deque[LiveEvent]) -> list[LiveEvent]:
+    """The events queued, oldest first, taken out of the queue (another thread may append meanwhile)."""
+    out = []
+    while events:
+        out.append(events.popleft())
+    return out
