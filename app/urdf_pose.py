@@ -103,6 +103,8 @@ def _orient(frame: Any, wxyz: tuple[float, float, float, float]) -> None:
     the cost of the message), which `pose` does not need: it sends a rotation only when its joint
     moved, and a unit quaternion by construction."""
     impl = frame._impl
+    if impl.removed:
+        return  # (as viser's setter refuses: a message would draw the removed frame again)
     impl.wxyz[:] = wxyz  # (what the handle reads back)
     impl.api._queue_scene_message(_messages.SetOrientationMessage(impl.name, wxyz))
 
@@ -110,6 +112,8 @@ def _orient(frame: Any, wxyz: tuple[float, float, float, float]) -> None:
 def _place(frame: Any, position: tuple[float, float, float]) -> None:
     """`frame.position = position`, as `_orient` does it."""
     impl = frame._impl
+    if impl.removed:
+        return
     impl.position[:] = position
     impl.api._queue_scene_message(_messages.SetPositionMessage(impl.name, position))
 
