@@ -17,7 +17,7 @@ from app.dashboard import Dashboard
 
 @pytest.fixture(scope="module")
 def sandbox() -> Iterator[Dashboard]:
-    d = Dashboard(port=0, verbose=False, classroom=True, local_drives=False, sandbox=1)
+    d = Dashboard(port=0, verbose=False, classroom=True, local_drives=False, sandbox=1, sandbox_workers=1)
     assert d.sandbox is not None
     yield d
     d.close()
