@@ -117,13 +117,6 @@ class Classroom(Part):
         first = text or (SANDBOXED if self.sandbox else WATCHING)
         line = client.gui.add_markdown(first, order=-1000.0)
         box = client.gui.add_text("Presenter key", "", order=-999.0, hint="printed where the server started")
-        with self._lock:
-            self._lines[client.client_id] = line
-            self.key_boxes[client.client_id] = box
-            self._watchers[client.client_id] = client
-        self._guard.open_inputs.add(box._impl.uuid)
-        self._send_disabled(client, self._inputs(), True)
-        self._send_commands(client, self._commands(), True)
 
         def entered(_event: viser.GuiEvent) -> None:
             # The box sends every keystroke: only a whole key's length is a try, so that typing
@@ -179,7 +172,17 @@ class Classroom(Part):
             if getattr(line._impl, "removed", False):  # a sandbox took its private view down
                 client.gui.add_markdown(DRIVING, order=-1000.0)
 
+        # Listened to before anything else is sent, and before it is listed: a key typed meanwhile
+        # (a page sends as soon as the box shows) was lost when the callback came last.
+        self._guard.open_inputs.add(box._impl.uuid)
+        with self._lock:
+            self._lines[client.client_id] = line
+            self._watchers[client.client_id] = client
         box.on_update(entered)
+        with self._lock:
+            self.key_boxes[client.client_id] = box
+        self._send_disabled(client, self._inputs(), True)
+        self._send_commands(client, self._commands(), True)
 
     def refresh(self) -> None:
         """Grey out, on every watching page, the shared inputs made or enabled since the last call."""

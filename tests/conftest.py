@@ -45,13 +45,3 @@ def dash() -> Iterator[Any]:
     wait_for(lambda: d.live.snapshot() is not None, 30.0, "first snapshot")
     yield d
     d.close()
-
-
-@pytest.fixture(scope="session", autouse=True)
-def _laws_compiled() -> None:
-    """The laws compiled (or loaded) once per test process before its tests: on a fresh clone the
-    worker processes a sandbox spawns then load numba's cache instead of each compiling the laws
-    at once beside the other tests."""
-    from smc_core import laws
-
-    laws.warm_up()
