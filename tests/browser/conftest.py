@@ -40,7 +40,11 @@ JS_HELPERS = r"""
   const H = {
     labels: () => labels().map((l) => l.textContent),
     visibleLabels: () => labels().filter((l) => l.getClientRects().length > 0).map((l) => l.textContent),
-    label: (text) => labels().find((l) => l.textContent === text) || null,
+    // The visible one first: two tabs may each have a "Run length [s]" (a visited tab stays mounted).
+    label: (text) => {
+      const all = labels().filter((l) => l.textContent === text);
+      return all.find((l) => l.getClientRects().length > 0) || all[0] || null;
+    },
     // The row of a labelled control: the closest ancestor of the label holding the control itself.
     row: (text) => {
       const l = H.label(text);
@@ -356,3 +360,7 @@ def restore(ui) -> Iterator[Ui]:
     if snap.status in ("diverged", "error"):  # only if the test left the run stuck
         ui.dash.live.submit(Reset())
     ui.wait_snapshot(lambda s: s.status == "running", timeout=15.0, what="running again")
+    # The first tabs again, whatever the test left open (a test that failed in another tab would
+    # leave the next one's charts hidden, at size 0).
+    ui.select_tab("Controller")
+    ui.select_tab("Live plots")

@@ -353,11 +353,11 @@ def test_landscape_runs_in_the_background_and_loads_a_point(restore):
     """A 2 x 2 landscape runs while the live run goes on, shows its map, and loads a point's gains."""
     ui = restore
     ui.select_tab("Landscape")
-    ui.set_number("x points", 2)
-    ui.set_number("y points", 2)
-    ui.set_number("Run length [s]", 2.5)
     land = ui.dash.view.landscape
-    ui.wait_snapshot(lambda s: int(land.x_n.value) == 2 and int(land.y_n.value) == 2, 5.0, "2 x 2 grid")
+    # (again if a keystroke was lost: a software-rendered page under load drops some)
+    ui.set_number_until("x points", 2, lambda _: int(land.x_n.value) == 2)
+    ui.set_number_until("y points", 2, lambda _: int(land.y_n.value) == 2)
+    ui.set_number_until("Run length [s]", 2.5, lambda _: float(land.duration.value) == 2.5)
     t0 = ui.dash.live.snapshot().t
     ui.click_button("Run landscape")
     ui.wait_js("(H) => document.body.textContent.includes('4 variants, 0 diverged')", timeout=90.0)
@@ -381,10 +381,10 @@ def test_the_tune_tab_shows_the_fronts_and_loads_a_point(restore):
     findings in words, and loads a front point's beta, Gamma and rho into the live run."""
     ui = restore
     ui.select_tab("Tune")
-    ui.set_number("Candidates", 100)
-    ui.set_number("Run length [s]", 2.5)
     tune = ui.dash.view.tune
-    ui.wait_snapshot(lambda s: int(tune.budget.value) == 100, 5.0, "100 candidates")
+    # (again if a keystroke was lost: a software-rendered page under load drops some)
+    ui.set_number_until("Candidates", 100, lambda _: int(tune.budget.value) == 100)
+    ui.set_number_until("Run length [s]", 2.5, lambda _: float(tune.duration.value) == 2.5)
     t0 = ui.dash.live.snapshot().t
     ui.click_button("Run search")
     ui.wait_js(
