@@ -130,3 +130,33 @@ def test_typing_the_key_with_a_typo_spends_one_try_not_one_per_keystroke(classro
     finally:
         c.close()
         dash.classroom._tries.clear()
+
+
+def test_a_key_typed_while_the_page_is_still_being_greyed_is_not_lost(classroom, monkeypatch):
+    """A page may send the key as soon as its box is listed, while the server still greys its
+    controls: the key is heard (the box's callback comes before the box is listed), and drives."""
+    import threading
+    import time
+
+    dash = classroom
+    listed = threading.Event()
+    greying = dash.classroom._send_disabled
+
+    def slow(client, inputs, disabled):  # greying that takes long, as on a loaded server
+        if disabled:
+            listed.set()
+            time.sleep(1.0)
+        greying(client, inputs, disabled)
+
+    monkeypatch.setattr(dash.classroom, "_send_disabled", slow)
+    before = set(dash.server.get_clients())
+    c = WsClient(f"ws://127.0.0.1:{dash.server.get_port()}")
+    try:
+        (client_id,) = wait_for(lambda: set(dash.server.get_clients()) - before, 10.0, "joined")
+        assert listed.wait(10.0)  # the greying has started: the box is listed by now
+        box = dash.classroom.key_boxes[client_id]
+        c.send(_update(box._impl.uuid, dash.classroom.key))
+        wait_for(lambda: dash.classroom.may_drive(client_id), 10.0, "the key heard")
+    finally:
+        c.close()
+        dash.classroom._tries.clear()
