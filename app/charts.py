@@ -8,6 +8,7 @@ import dataclasses
 from typing import Any, NamedTuple
 
 import numpy as np
+from viser import _messages
 
 from smc_core import REGISTRY
 
@@ -20,12 +21,13 @@ DASH = {name: list(info.dash) if info.dash else None for name, info in REGISTRY.
 SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 FONT_PX = {False: 14, True: 20}
+"""Tick, legend and title size [CSS px], normal and presenter view."""
 PANEL_TEXT_PX = 17
 """The panels' text in presenter view [CSS px] (viser's markdown is 13 px)."""
-"""Tick, legend and title size [CSS px], normal and presenter view."""
 ERROR_DECADES = (-9, 1)
 """The tracking-error axis, log₁₀ [rad]: 1 nrad to 10 rad (values outside are drawn at its edges)."""
 ESTIMATE_DECADES = (-6, 3)
+"""The observer-error axis, log₁₀ [rad/s²]."""
 ASPECTS = (2.2, 2.9, 3.3, 3.6, 4.2, 4.8)
 """A chart's width over height when the panel shows 1, 2, ... 6 charts (presenter view, with more
 than two: 2.6/3.6 of it): fewer charts are taller, so that two with a lesson's card above them fill
@@ -35,7 +37,6 @@ S_DECADES = (-8, 1)
 USOSMO-SMC's ρ·dt ≈ 1e-4 both sit inside it."""
 RETIRE_AFTER = 2.0
 """A replaced chart is removed this long after it was hidden (its last updates have left) [s]."""
-"""The observer-error axis, log₁₀ [rad/s²]."""
 
 
 class PlotView(NamedTuple):
@@ -211,6 +212,21 @@ def _data(t: np.ndarray, signals: list[Signal], decimated: bool, *, stairs: bool
         t = np.r_[np.column_stack([t[:-1], before_next]).ravel(), t[-1]]
         columns = [np.r_[np.repeat(c[:-1], 2), c[-1]] for c in columns]
     return (t, *(np.asarray(c).astype(np.float32) for c in columns))
+
+
+def send_data(handle: Any, data: tuple[np.ndarray, ...]) -> None:
+    """`handle.data = data` for a uPlot chart, each array sent in its own dtype. viser's setter casts
+    every array to float64 (its type hint) and copies it: that doubled the bytes of the float32
+    series `_data` makes (x stays float64: its steps are microseconds apart at 20 s) and was the
+    costliest part of an update. The page's uPlot draws a Float32Array as it draws a Float64Array.
+    The arrays become the chart's (views are copied); a removed chart is sent nothing, as viser's
+    setter refuses it."""
+    impl = handle._impl
+    if impl.removed:
+        return
+    data = tuple(a if a.flags.owndata and a.flags.c_contiguous else np.array(a) for a in data)
+    impl.props.data = data  # (what the handle reads back, and what a page joining later is sent)
+    impl.gui_api._websock_interface.queue_message(_messages.GuiUpdateMessage(impl.uuid, {"data": data}))
 
 
 def rgba(color: str, alpha: float) -> str:

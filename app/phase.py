@@ -24,7 +24,7 @@ import viser
 from smc_core import REGISTRY, RobotModel
 from smc_core.live import LiveSnapshot
 
-from .charts import FONT_PX, RETIRE_AFTER, SUPERSCRIPTS, rgba
+from .charts import FONT_PX, RETIRE_AFTER, SUPERSCRIPTS, rgba, send_data
 from .part import Frame, Part
 
 CORE = 1e-6
@@ -254,7 +254,8 @@ class PhasePlane(Part):
             lines += [(scale.x(e), scale.y(-beta * e + width)), (scale.x(e), scale.y(-beta * e - width))]
         x, series = scatter(trails, lines)
         assert self.handle is not None
-        self.handle.data = (x, *series)
+        # (x stays float64: its ties are 1e-9 apart; the values are sent as float32, half the bytes)
+        send_data(self.handle, (x, *(np.asarray(y, dtype=np.float32) for y in series)))
 
     def draw(self, frame: Frame) -> None:
         if frame.snap is not None and frame.plot:

@@ -42,6 +42,7 @@ from .charts import (
     joint_signals,
     legend_width,
     log_axis,
+    send_data,
     style_html,
 )
 from .page_script import PageCommands
@@ -285,8 +286,8 @@ class Plots(Part):
         signals.update(tau_ext=external, tau_applied=applied, velocity_error=measured)
         with self._server.atomic():
             for key, handle in self.handles.items():
-                handle.data = _data(
-                    t, signals[key], decimated, stairs=key in ("tau", "tau_ext", "tau_applied")
+                send_data(
+                    handle, _data(t, signals[key], decimated, stairs=key in ("tau", "tau_ext", "tau_applied"))
                 )
 
     def draw(self, frame: Frame) -> None:
