@@ -10,9 +10,11 @@ uPlot takes functions for two things the charts need, and viser passes its optio
   until it is resized: a visible chart whose axes have no ticks is resized by a pixel (and back on
   the next look, if it needs one), which recomputes them (`redraw(false, true)` does not).
 
-A drag-zoom on a time chart is the one thing the script tells the server: it writes the chart and
-the range ("tau 6.78 6.80") into the page's own hidden text box (`ZOOM_LABEL`, app/zoom.py), and
-the server answers that page alone with the range at every control step.
+Two things the script tells the server, each through a hidden text box of the page's own: a
+drag-zoom on a time chart, as the chart and the range ("tau 6.78 6.80", `ZOOM_LABEL`, app/zoom.py),
+which the server answers that page alone with the range at every control step; and the dock tabs
+the page shows ('["Live plots"]', `TABS_LABEL`, app/shown_tabs.py), so that the server draws only
+those.
 
 It also carries what the server asks of every page that viser has no call for: `PageCommands`
 writes a hidden element (`data-smc-tab`, with a sequence number), and the script opens that tab of
@@ -21,7 +23,7 @@ the plot panel once per number (a lesson step that shows the phase plane opens i
 viser's HTML element sets innerHTML, where a <script> does not run but an image's onerror does; the
 script finds the charts in `window.__viserTestpoints.uplots`, where viser's client registers every
 chart it draws (its own end-to-end hook). It runs once per page and only formats and redraws:
-apart from the zoom box, nothing it does reaches the server.
+apart from the two boxes, nothing it does reaches the server.
 """
 
 from __future__ import annotations
@@ -111,16 +113,21 @@ _SCRIPT = r"""
       if (u && u.root && u.root.contains(ev.target)) pressed = u;
     });
   }, true);
-  function zoomBox() {
+  function hiddenBox(text) {
     var label = Array.prototype.find.call(document.querySelectorAll("label"),
-                                          function (l) { return l.textContent === ZOOM_LABEL; });
+                                          function (l) { return l.textContent === text; });
     var row = label;
     while (row && !row.querySelector("input")) row = row.parentElement;
     if (row) row.style.display = "none";
     return row ? row.querySelector("input") : null;
   }
+  function report(box, text) {
+    var setter = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set;
+    setter.call(box, text);
+    box.dispatchEvent(new Event("input", {bubbles: true}));
+  }
   function zoom() {
-    var box = zoomBox();
+    var box = hiddenBox(ZOOM_LABEL);
     if (!box) return;
     var found = null;
     var charts = ((window.__viserTestpoints || {}).uplots) || {};
@@ -136,23 +143,39 @@ _SCRIPT = r"""
     var text = found ? found.key + " " + found.min.toFixed(6) + " " + found.max.toFixed(6) : "";
     if (text === reported) return;
     reported = text;
-    var setter = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set;
-    setter.call(box, text);
-    box.dispatchEvent(new Event("input", {bubbles: true}));
+    report(box, text);
+  }
+  // The dock tabs this page shows, as a JSON list of titles, each time they change (app/shown_tabs.py):
+  // the server draws only the parts in a tab that a page shows. No tab found: nothing is reported.
+  var tabsReported = null;
+  function tabs() {
+    var all = document.querySelectorAll("[role=tab][data-dock-tab]");
+    var box = all.length ? hiddenBox(TABS_LABEL) : null;
+    if (!box) return;
+    var shown = Array.prototype.filter.call(all, function (t) {
+      return t.getAttribute("aria-selected") === "true";
+    }).map(function (t) { return t.title; }).sort();
+    var text = JSON.stringify(shown);
+    if (text === tabsReported && box.value === text) return;
+    tabsReported = text;
+    report(box, text);
   }
   look();
-  setInterval(function () { look(); commands(); zoom(); }, 250);
+  setInterval(function () { look(); commands(); zoom(); tabs(); }, 250);
 })();
 """
 
 
 ZOOM_LABEL = "smc-zoom"
 """The label of each page's hidden text box that carries its drag-zoom to the server."""
+TABS_LABEL = "smc-tabs"
+"""The label of each page's hidden text box that tells the server which tabs the page shows."""
 
 
 def page_script_html() -> str:
     """An HTML fragment that runs the page script once (an image that fails to load, invisibly)."""
-    lines = [f"var ZOOM_LABEL = {json.dumps(ZOOM_LABEL)};", *(x.strip() for x in _SCRIPT.splitlines())]
+    labels = [f"var ZOOM_LABEL = {json.dumps(ZOOM_LABEL)};", f"var TABS_LABEL = {json.dumps(TABS_LABEL)};"]
+    lines = [*labels, *(x.strip() for x in _SCRIPT.splitlines())]
     code = "\n".join(lines)  # one statement a line: a // comment ends at its line
     return f'<img alt="" src="data:," style="display:none" onerror="{html.escape(code, quote=True)}">'
 

@@ -9,8 +9,9 @@ changes the arm of the presenter's run.
 Threads: viser's (callbacks only enqueue commands), the run's (a LiveRun's thread, or the reader of
 a RemoteRun's worker process: it simulates and publishes snapshots) and one render thread per view,
 which reads the latest snapshot and draws it: the arms at ~20 Hz; the plots, trails and text at
-~5 Hz. Nothing a control can do stops the server: a divergence or an error in the simulation is
-shown on every page, and Reset recovers.
+~5 Hz (the charts of a tab of the plot panel only while a page shows that tab: app/shown_tabs.py).
+Nothing a control can do stops the server: a divergence or an error in the simulation is shown on
+every page, and Reset recovers.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import dataclasses
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import viser
@@ -47,6 +48,7 @@ from .plots import PANEL_WIDTH, Plots, PlotView
 from .recordings import Recordings
 from .scene import Drawing, Scene, load_urdf
 from .settings_io import SettingsFiles
+from .shown_tabs import ShownTabs
 from .target import ClientTarget
 from .text_panels import METRICS_WINDOW, TextPanels
 from .tune_tab import TuneTab
@@ -58,6 +60,8 @@ SCENE_HZ = 20.0
 """Passes of the render loop per second (the arms move at each)."""
 PLOT_HZ = 5.0
 """Plot passes per second (charts, trails, text), and at once after a change of settings."""
+PLOT_TABS = ("Live plots", "Phase plane", "Landscape", "Tune")
+"""The plot panel's tabs, in order."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,10 +123,10 @@ class View:
         # left): on a projector the arms and the plot under discussion are on screen together.
         gui.main_panel.dock_left()
         self.plot_panel = gui.add_panel()
-        self.plots_tab = self.plot_panel.add_tab("Live plots")
-        phase_tab = self.plot_panel.add_tab("Phase plane")
-        landscape_tab = self.plot_panel.add_tab("Landscape")
-        tune_tab = self.plot_panel.add_tab("Tune")
+        self.plots_tab = self.plot_panel.add_tab(PLOT_TABS[0])
+        phase_tab = self.plot_panel.add_tab(PLOT_TABS[1])
+        landscape_tab = self.plot_panel.add_tab(PLOT_TABS[2])
+        tune_tab = self.plot_panel.add_tab(PLOT_TABS[3])
         self.plot_panel.dock_right()
         self.plot_panel.set_width(PANEL_WIDTH[presenter])
         with self.plots_tab:
@@ -159,13 +163,17 @@ class View:
         self.robot.on_update(self._robot_picked)
         self.framing = CameraFraming(server, lambda: self.controls.applied)
         self.notices = Notices(server, live)
+        self.shown_tabs = ShownTabs(PLOT_TABS, self.guard.open_inputs)
         self.parts: list[Part] = [
             *([around.classroom] if around.classroom is not None else []),
             self.last_settings, self.controls, self.notices, self.lessons, self.framing, self.scene,
             self.instruments, self.plots, self.zooms, self.phase, self.text, self.options,
             self.landscape, self.tune, self.downloads, self.settings_files, self.recordings,
+            self.shown_tabs,
         ]  # fmt: skip
         """Every part of the view, in the order each pass of the render loop draws them."""
+        self._in_tabs: list[tuple[Part, str]] = [(self.plots, PLOT_TABS[0]), (self.phase, PLOT_TABS[1])]
+        """The parts that a tab of the plot panel holds: drawn only while a page shows it."""
         self._each("robot_changed", model)  # (its joints in the menus, its cameras)
         server.on_client_connect(lambda client: self._each("client_connected", client))
         server.on_client_disconnect(lambda client: self._each("client_left", client.client_id))
@@ -260,9 +268,11 @@ class View:
         self.plot_panel.set_width(PANEL_WIDTH[on])
         self._each("set_presenter", on)
 
-    def _each(self, hook: str, *args: Any) -> None:
-        """Call one hook of every part; a part that fails is logged and the others still run."""
+    def _each(self, hook: str, *args: Any, skip: Sequence[Part] = ()) -> None:
+        """Call one hook of every part but `skip`; a part that fails is logged and the others still run."""
         for part in self.parts:
+            if part in skip:
+                continue
             try:
                 getattr(part, hook)(*args)
             except Exception:
@@ -276,13 +286,20 @@ class View:
         last_seq = drawn_seq = -1  # newest snapshot drawn in the scene; in the plots and text
         last_plot = 0.0
         drawn_config = None
+        hidden: list[Part] = []
         while not self._stop.is_set():
             start = time.perf_counter()
             if isinstance(self.server, ClientTarget) and not self.server.get_clients():
                 break  # its page left (the sandbox closes the view too)
+            # The parts in tabs that no page shows are not drawn; one whose tab a page has just
+            # opened is drawn at once.
+            was_hidden, hidden = hidden, [p for p, tab in self._in_tabs if not self.shown_tabs.shows(tab)]
+            for part in was_hidden:
+                if part not in hidden:
+                    part.stale = True
             snap = self.live.snapshot()
             plot = snap is not None and (
-                any(part.stale for part in self.parts)
+                any(part.stale for part in self.parts if part not in hidden)
                 or (
                     snap.seq != drawn_seq
                     and (start - last_plot >= 1.0 / PLOT_HZ or snap.settings.config != drawn_config)
@@ -294,5 +311,5 @@ class View:
                 if plot:
                     last_plot, drawn_seq, drawn_config = start, snap.seq, snap.settings.config
             with self.server.atomic():  # (one pass's messages together: the page applies them at once)
-                self._each("draw", frame)  # (one bad part's frame must not end the dashboard)
+                self._each("draw", frame, skip=hidden)  # (one bad part's frame must not end the dashboard)
             self._stop.wait(max(0.0, 1.0 / SCENE_HZ - (time.perf_counter() - start)))

@@ -642,6 +642,36 @@ def test_the_phase_plane_has_ticks_the_first_time_its_tab_opens(restore):
     assert all(len(axis) >= 3 for axis in labels)
 
 
+def test_the_page_says_which_tab_it_shows_and_the_hidden_charts_are_not_sent(restore):
+    """The page script reports the plot panel's open tab: at rest the Live plots, and the phase
+    plane gets no data meanwhile; with the Phase plane open, the phase plane is drawn and the time
+    charts get none; back on the Live plots, they are drawn again."""
+    ui = restore
+    view = ui.dash.view
+    (client_id,) = ui.dash.server.get_clients()
+    tabs = view.shown_tabs
+
+    def unchanged(handle, seconds: float = 1.0) -> bool:
+        before, end = handle._impl.props.data, time.monotonic() + seconds
+        while time.monotonic() < end:
+            if handle._impl.props.data is not before:
+                return False
+            time.sleep(0.05)
+        return True
+
+    wait_for(lambda: tabs.page(client_id) == {"Live plots"}, 10.0, "the Live plots reported")
+    assert unchanged(view.phase.handle) and not unchanged(view.plots.handles["delta"])
+    ui.select_tab("Phase plane")
+    try:
+        wait_for(lambda: tabs.page(client_id) == {"Phase plane"}, 10.0, "the Phase plane reported")
+        time.sleep(0.3)
+        assert unchanged(view.plots.handles["delta"]) and not unchanged(view.phase.handle)
+    finally:
+        ui.select_tab("Live plots")
+    wait_for(lambda: tabs.page(client_id) == {"Live plots"}, 10.0, "back on the Live plots")
+    assert not unchanged(view.plots.handles["delta"])
+
+
 def test_every_time_chart_labels_at_least_three_y_ticks(ui):
     """Each time chart's y axis, as uPlot drew it, carries three or more labelled ticks (a short
     torque chart had two: "0, −200")."""
