@@ -15,7 +15,7 @@ from smc_core import REGISTRY, ModelError, RobotModel
 from smc_core.live import MODES, LiveSnapshot, robot_key
 
 from .part import Frame, Part
-from .urdf_pose import JointPoser
+from .urdf_pose import JointPoser, place
 
 # Which side each controller's arm stands on (times the arm's spacing), and its colour.
 SIDES = {name: info.side for name, info in REGISTRY.items()}
@@ -240,8 +240,8 @@ class Scene(Part):
                     np.array([run.state.q[i] if i is not None else x for i, x in zip(arm.index, arm.locked)])
                 )
                 arm.last_q = run.state.q
-                arm.target.position = run.ee_des
-                arm.grab.position = run.ee
+                place(arm.target, run.ee_des)
+                place(arm.grab, run.ee)
                 if run.ee_trail is not None:  # scrubbing: the trail up to the shown instant
                     arm.trail_points = deque(map(tuple, run.ee_trail.tolist()))
                 else:

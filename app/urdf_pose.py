@@ -95,7 +95,7 @@ class JointPoser:
                 _orient(joint.frame, _product(joint.origin, (c, s * x, s * y, s * z)))
             else:
                 (px, py, pz), (dx, dy, dz) = joint.position, joint.slide
-                _place(joint.frame, (px + q * dx, py + q * dy, pz + q * dz))
+                place(joint.frame, (px + q * dx, py + q * dy, pz + q * dz))
 
 
 def _orient(frame: Any, wxyz: tuple[float, float, float, float]) -> None:
@@ -109,8 +109,9 @@ def _orient(frame: Any, wxyz: tuple[float, float, float, float]) -> None:
     impl.api._queue_scene_message(_messages.SetOrientationMessage(impl.name, wxyz))
 
 
-def _place(frame: Any, position: tuple[float, float, float]) -> None:
-    """`frame.position = position`, as `_orient` does it."""
+def place(frame: Any, position: tuple[float, float, float]) -> None:
+    """`frame.position = position`, as `_orient` does it (the scene's targets move at every frame
+    too: viser's setter cost them 0.1 ms each)."""
     impl = frame._impl
     if impl.removed:
         return
