@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import json
 import multiprocessing as mp
 import os
 import resource
@@ -35,12 +36,17 @@ out = Report()
 RECV_TIMEOUT = 10.0
 
 
-def _client_main(url: str, n: int, warmup: float, seconds: float, slider: str | None, out) -> None:
-    """Runs in a separate process: n connections; report bytes per second each, and latencies."""
+def _client_main(
+    url: str, n: int, warmup: float, seconds: float, slider: str | None, tab: str | None, out
+) -> None:
+    """Runs in a separate process: n connections; report bytes per second each, and latencies.
+    `tab`: each page reports it shows this tab of the plot panel, as a browser's page script does
+    (app/shown_tabs.py); None: it never reports (the server draws every tab for it)."""
     import msgspec
     import viser
     import websockets
     import zstandard
+    from smc_lab.page_script import TABS_LABEL
     from viser import _messages
 
     async def connection(i: int, counts: list[int], start: float, stop: float, inbox: asyncio.Queue | None):
@@ -63,16 +69,33 @@ def _client_main(url: str, n: int, warmup: float, seconds: float, slider: str | 
             await ws.send(msgspec.msgpack.encode(camera.as_serializable_dict()))
             if inbox is not None:
                 inbox.put_nowait(ws)
+            dctx, reported = zstandard.ZstdDecompressor(), tab is None
             while time.time() < stop:
                 try:
                     raw = await asyncio.wait_for(ws.recv(), timeout=RECV_TIMEOUT)
                 except asyncio.TimeoutError:
                     continue
+                if not reported:  # (the page's tabs box, once it comes: what the page script writes)
+                    box = _tabs_box(raw, dctx)
+                    if box is not None:
+                        update = _messages.GuiUpdateMessage(box, {"value": json.dumps([tab])})
+                        await ws.send(msgspec.msgpack.encode(update.as_serializable_dict()))
+                        reported = True
                 now = time.time()
                 if start <= now < count_stop:
                     counts[i] += len(raw)
                 if inbox is not None and i == 0:
                     await inbox.put((now, raw))
+
+    def _tabs_box(raw: bytes, dctx) -> str | None:
+        size = int.from_bytes(raw[8:16], "little")
+        body = dctx.decompress(raw[16 : 16 + size], max_output_size=1 << 28)
+        if TABS_LABEL.encode() not in body:
+            return None
+        for m in msgspec.msgpack.decode(body)["messages"]:
+            if m.get("type") == "GuiTextMessage" and m.get("props", {}).get("label") == TABS_LABEL:
+                return m["uuid"]
+        return None
 
     async def latency(inbox: asyncio.Queue, ws) -> list[float]:
         dctx = zstandard.ZstdDecompressor()
@@ -181,12 +204,20 @@ def _cpu_seconds(pids: list[int]) -> float:
 
 
 def measure(
-    dash, n: int, seconds: float, warmup: float, with_latency: bool, profile: str | None = None
+    dash,
+    n: int,
+    seconds: float,
+    warmup: float,
+    with_latency: bool,
+    tab: str | None = "Live plots",
+    profile: str | None = None,
 ) -> dict:
     parent, child = mp.Pipe()
     slider = dash.view.controls.sliders["disturbance_scale"]._impl.uuid if with_latency else None
     url = dash.url.replace("http://", "ws://").replace("localhost", "127.0.0.1")
-    proc = mp.get_context("spawn").Process(target=_client_main, args=(url, n, warmup, seconds, slider, child))
+    proc = mp.get_context("spawn").Process(
+        target=_client_main, args=(url, n, warmup, seconds, slider, tab, child)
+    )
     proc.start()
     time.sleep(warmup)
     # The runs to follow: the one shared run, or (--sandbox) each client's private run.
@@ -332,10 +363,17 @@ def main() -> None:
         type=int,
         default=None,
         help="with --sandbox: the worker processes of the private runs (the dashboard's --sandbox-workers; "
-        "default: one per core but one; 0: in the server's process)",
+        "default: one per core; 0: in the server's process)",
+    )
+    ap.add_argument(
+        "--tab",
+        default="Live plots",
+        help="the plot panel's tab each client says it shows, as a browser's page script does (default: "
+        "Live plots, the tab a page opens on); 'none': the clients never say (every tab is drawn)",
     )
     markdown_option(ap)
     args = ap.parse_args()
+    tab = None if args.tab.lower() == "none" else args.tab
 
     from smc_lab.dashboard import Dashboard
 
@@ -368,6 +406,7 @@ def main() -> None:
                     args.seconds,
                     warmup,
                     with_latency=latency and r == 0,
+                    tab=tab,
                     profile=spy if r == 0 else None,
                 )
                 for r in range(max(1, args.repeats))
@@ -390,8 +429,9 @@ def main() -> None:
         pool = dash.workers
         where = f", in {pool.processes} worker process(es)" if pool is not None else ""
         out(
-            f"# Dashboard load (default run, compare mode, 1x, {what}{where}; server = this process, "
-            "all threads)\n"
+            f"# Dashboard load (default run, compare mode, 1x, {what}{where}; each client shows "
+            f"{'the ' + repr(tab) + ' tab' if tab else 'every tab (it never says which)'}; server = this "
+            "process, all threads)\n"
         )
         reps = max(1, args.repeats)
         median = f", median of {reps}" if reps > 1 else ""
