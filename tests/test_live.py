@@ -282,19 +282,23 @@ def test_the_first_second_of_a_window_is_cut_for_one_second(model):
 
 
 def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
-    """The window built from cached per-block buckets equals the envelope of the rows it covers,
-    as the log grows across block boundaries (each redraw reduces only the open rows)."""
+    """The window built from cached buckets (per packed block, and the open rows' whole buckets)
+    equals the envelope of the rows it covers, as the log grows across block boundaries and by
+    passes that end inside a bucket, and for a window that ends earlier (scrubbing back), which
+    the open rows' cache does not fit."""
     from smc_core.decimate import envelope
     from smc_core.live.windows import PlotWindows, plot_columns
 
     config = SimConfig(duration=20.0, dt=1e-3)
     windows = PlotWindows(150)
     sim = Simulation(config, model)
-    for steps in (3000, 5000, 4100, 7000):
+    for steps, back in ((3000, 0), (5000, 0), (137, 0), (200, 0), (63, 0), (1, 0), (0, 900), (4100, 0),
+                        (7000, 0), (0, 2500), (200, 0)):  # fmt: skip
         sim.advance(steps)
-        window = windows.window("usosmo", sim.log, 20.0, config.dt)
+        end = len(sim.log) - back
+        window = windows.window("usosmo", sim.log, 20.0, config.dt, end if back else None)
         stride = int(window["stride"])
-        rows = sim.log.matrix()
+        rows = sim.log.matrix()[:end]
         start = round(window["t"][0] / config.dt) - stride + 1
         env = envelope(
             np.arange(start, len(rows)), rows[start:, 0], plot_columns(sim.log, rows[start:]), stride
@@ -305,6 +309,28 @@ def test_cached_plot_buckets_equal_a_fresh_envelope_of_the_same_rows(model):
         assert np.array_equal(window["error_hi"], env.hi[:, 9:12])
         assert np.array_equal(window["estimation_error"], env.mean[:, 12:15])
         assert np.array_equal(window["abs_s_hi"], env.hi[:, 15:18])
+
+
+def test_a_phase_trail_is_every_kth_row_of_its_seconds_ending_with_the_last(model):
+    """The trail's rows, gathered from the log's blocks, are every k-th of the window's rows,
+    ending with the newest (or with the row before `end`), with ė against the reference's v."""
+    from smc_core.live.windows import phase_trail
+
+    config = SimConfig(duration=20.0, dt=1e-3)
+    sim = Simulation(config, model)
+    for steps, end in ((50, None), (4000, None), (3000, None), (0, 6500), (0, 30), (2500, None)):
+        sim.advance(steps)
+        trail = phase_trail(sim.log, sim.reference.v, config.dt, 5.0, 90, end)
+        rows = sim.log.matrix()[: end if end is not None else len(sim.log)][-5000:]
+        if len(rows) > 90:
+            every = -(-len(rows) // 90)
+            rows = rows[(len(rows) - 1) % every :: every]
+        c = sim.log.columns
+        assert np.array_equal(trail["t"], rows[:, 0]) and len(rows) <= 90
+        assert np.array_equal(trail["e"], rows[:, c("q")] - rows[:, c("q_des")])
+        assert np.array_equal(
+            trail["e_dot"], rows[:, c("v")] - sim.reference.v[np.rint(rows[:, 0] / 1e-3).astype(int)]
+        )
 
 
 def test_every_controller_runs_side_by_side(paused):

@@ -60,7 +60,8 @@ class RunLog:
         self._open: list[Sequence[float]] = []
         self._state: tuple[tuple[np.ndarray, ...], list[Sequence[float]]] = ((), self._open)
         self._cache: tuple[int, np.ndarray] | None = None
-        self._open_cache: tuple[list[Sequence[float]], np.ndarray] | None = None
+        self._open_cache: tuple[list[Sequence[float]], np.ndarray, int] | None = None
+        """The open rows converted so far: (that open list, a buffer of up to CHUNK rows, rows filled)."""
 
     def append(self, row: Sequence[float]) -> None:
         """Add one row: a flat sequence of 1 + 10n floats (t, then each block's n values)."""
@@ -113,12 +114,19 @@ class RunLog:
         this open list are kept (they never change), so that a reader polling the newest rows
         converts only those appended since (the views read a log five times a second)."""
         cached = self._open_cache
-        have = cached[1] if cached is not None and cached[0] is rows else np.empty((0, self.width))
-        if len(have) < count:
-            new = np.array(rows[len(have) : count], dtype=float).reshape(-1, self.width)
-            have = np.concatenate([have, new]) if len(have) else new
-            self._open_cache = (rows, have)  # one assignment: another reader sees old or new
-        return have[:count]
+        if cached is not None and cached[0] is rows:
+            _, buffer, filled = cached
+        else:
+            buffer, filled = np.empty((0, self.width)), 0
+        if len(buffer) < count:  # (grown by doubling, up to the CHUNK rows an open list holds at most)
+            grown = np.empty((min(CHUNK, max(count, 2 * len(buffer), 256)), self.width))
+            grown[:filled] = buffer[:filled]
+            buffer = grown
+        if filled < count:
+            # Rows never change: two readers converting the same rows at once write the same values.
+            buffer[filled:count] = np.array(rows[filled:count], dtype=float).reshape(-1, self.width)
+            self._open_cache = (rows, buffer, count)  # one assignment: another reader sees old or new
+        return buffer[:count]
 
     def __getstate__(self) -> dict:
         """Pickled (a worker's log sent to its parent) without the arrays cached for readers, which
@@ -179,6 +187,29 @@ class RunLog:
         """
         blocks, rows = self._state
         return blocks, self._open_array(rows, len(rows)).copy()
+
+    def packed(self) -> tuple[tuple[np.ndarray, ...], int]:
+        """The packed blocks (block i holds rows i CHUNK .. (i+1) CHUNK - 1; they never change) and
+        the number of rows, read together. Safe while another thread appends."""
+        blocks, rows = self._state
+        return blocks, len(blocks) * CHUNK + len(rows)
+
+    def take(self, index: np.ndarray) -> np.ndarray:
+        """The rows at `index` (ascending row numbers below len(self)) as a fresh (m, 1 + 10n) array,
+        gathered from the blocks that hold them (a trail of 90 states out of 50 000 rows copies 90).
+        Safe while another thread appends."""
+        blocks, open_rows = self._state
+        index = np.asarray(index, dtype=np.int64)
+        out = np.empty((len(index), self.width))
+        first_open = len(blocks) * CHUNK
+        block = index // CHUNK
+        for i in np.unique(block[index < first_open]):
+            at = block == i
+            out[at] = blocks[i][index[at] - i * CHUNK]
+        at = index >= first_open
+        if at.any():
+            out[at] = self._open_array(open_rows, int(index[-1]) - first_open + 1)[index[at] - first_open]
+        return out
 
     def columns(self, name: str) -> slice:
         """Where block `name` ("t", "q", "q_des", ...) sits in a row."""

@@ -42,9 +42,32 @@ class PlotWindows:
         """Per name: the log (the object itself: an id() can be reused by the next log), the stride,
         and the buckets of each of its packed blocks."""
 
+        self._open: dict[str, tuple[RunLog, int, int, int, Fragments]] = {}
+        """Per name: the log, the stride, the first open row, the row its whole buckets end at, and
+        those buckets (the open rows before that row, reduced at an earlier pass)."""
+
     def forget(self, name: str) -> None:
         """Drop what is kept for `name` (a run that is no longer drawn)."""
         self._cache.pop(name, None)
+        self._open.pop(name, None)
+
+    def _open_fragments(self, name: str, log: RunLog, start: int, total: int, stride: int) -> list[Fragments]:
+        """The buckets of the open rows start .. total - 1: those of the whole buckets an earlier pass
+        reduced are kept (rows never change), so that a pass reduces only the rows appended since
+        (200 at 1x and 5 Hz, where the open rows grow to 4096)."""
+        kept = self._open.get(name)
+        if kept is not None and kept[0] is log and kept[1:3] == (stride, start) and kept[3] <= total:
+            done, first = [kept[4]], kept[3]
+        else:
+            done, first = [], start
+        fresh = _fragments(log, log.rows(first, total), first, stride)
+        whole = total // stride * stride  # (the rows before it fill whole buckets)
+        if whole > first:
+            k = int(np.searchsorted(fresh.bucket, whole // stride))
+            head = Fragments(*(x[:k] for x in fresh))
+            merged = Fragments(*(np.concatenate(x) for x in zip(done[0], head))) if done else head
+            self._open[name] = (log, stride, start, whole, merged)
+        return [*done, fresh]
 
     def window(
         self, name: str, log: RunLog, seconds: float, dt: float, end: int | None = None
@@ -57,8 +80,7 @@ class PlotWindows:
         abs_s = |s| (the sliding variable), tau_ext (a kick's or a push's torque) and tau_applied
         (what the plant receives: tau, but on the real arm)."""
         n = log.n
-        blocks, open_rows = log.pieces()
-        total = len(blocks) * CHUNK + len(open_rows)
+        blocks, total = log.packed()
         if end is not None:
             total = min(total, end)
         count = max(1, round(seconds / dt))
@@ -85,7 +107,7 @@ class PlotWindows:
                     parts.append(_fragments(log, block[: total - start], start, stride))
             start = len(blocks) * CHUNK
             if total > start:
-                parts.append(_fragments(log, open_rows[: total - start], start, stride))
+                parts += self._open_fragments(name, log, start, total, stride)
             keep = [
                 p._replace(**{f: getattr(p, f)[p.bucket >= first_bucket] for f in p._fields}) for p in parts
             ]
@@ -141,10 +163,12 @@ def phase_trail(
     """The phase-plane trail over the `seconds` that end at row `end` (None: the newest): every k-th
     row, so that at most `points` remain, ending with the last (each a real state of the run, not
     an envelope): t, e = q - q_des and e_dot = v - v_des, with `v_des` the reference's v (N, n)."""
-    rows = _rows(log, max(1, round(seconds / dt)), end)
-    if len(rows) > points:
-        every = -(-len(rows) // points)
-        rows = rows[(len(rows) - 1) % every :: every]
+    total = len(log) if end is None else min(end, len(log))
+    index = np.arange(max(0, total - max(1, round(seconds / dt))), total)
+    if len(index) > points:
+        every = -(-len(index) // points)
+        index = index[(len(index) - 1) % every :: every]
+    rows = log.take(index)  # (only the rows drawn: a trail is 90 of 5000)
     c = log.columns
     steps = np.clip(np.rint(rows[:, 0] / dt).astype(int), 0, len(v_des) - 1)
     return {
