@@ -52,8 +52,9 @@ from .pacing import steps_due
 from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, drained, robot_key
 from .windows import PlotWindows, ReachTracker, aligned, detail_window, phase_trail, window_metrics
 
-WAKE_PERIOD = 0.010
-"""Shortest sleep of the simulation thread between two batches of steps [s]."""
+SHORTEST_SLEEP = 0.001
+"""Shortest sleep of the simulation thread between two batches of steps [s] (it wakes once per
+publication, 30 times a second, unless it is behind)."""
 
 log = logging.getLogger(__name__)
 
@@ -224,11 +225,14 @@ class LiveRun:
                     self._publish()
                     last_publish = now
                 if self._running() and self._settings.speed != math.inf:
-                    # Sleep until the next control step is due, and at least WAKE_PERIOD: the steps
-                    # due meanwhile are taken together (a wake costs more than a step; the views
-                    # draw at 20 Hz at most), which also yields the GIL to the other threads.
+                    # Sleep until the next publication (or the next control step, if later, for a
+                    # period at most): the steps due meanwhile are taken together, just before they
+                    # are published. A wake costs more than a step: a step taken just after one
+                    # costs about twice a step in a long batch (bench/bench_wake.py), and the views
+                    # draw at 20 Hz at most. The sleep also yields the GIL to the other threads.
                     due = anchor_wall + (self._t() + self._dt() - anchor_sim) / self._settings.speed
-                    time.sleep(min(max(due - time.perf_counter(), WAKE_PERIOD), self._publish_period))
+                    wake = max(due, last_publish + self._publish_period) - time.perf_counter()
+                    time.sleep(min(max(wake, SHORTEST_SLEEP), self._publish_period))
                 elif self._running():
                     time.sleep(0.0005)
             except Exception as exc:  # never let the thread die; the page and the log say what happened

@@ -1,0 +1,71 @@
+"""Benchmark: what a control step costs when the steps come in batches, one batch per wake.
+
+    .venv/bin/python bench/bench_wake.py [--seconds 3] [--markdown docs/bench/wake.md]
+
+A live run at 1x sleeps between batches of steps: each wake takes the steps due since the last.
+This steps the default arm's two controllers (compare mode, dt = 1 ms) in batches of the steps
+due after 5, 10, 20, 33 and 100 ms of sleep, for `--seconds` each, and then in one long batch, and
+reports the simulation thread's CPU time per control step (time.thread_time). The steps after a
+wake are dearer than those of a long batch (the caches and the core are cold after the sleep), so
+the live run wakes once per publication, 30 times a second (`smc_core.live.run`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+from report import Report, markdown_option  # (bench/report.py)
+
+from smc_core import robots
+from smc_core.live import MODES, LiveSettings
+from smc_core.simulation import Simulation, make_reference
+
+out = Report()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seconds", type=float, default=3.0, help="wall time per batch size [s]")
+    markdown_option(ap)
+    args = ap.parse_args()
+
+    spec = robots.get("arm3")
+    model = robots.load_model(spec)
+    settings = LiveSettings(config=robots.robot_config(spec, model))
+    cfg = settings.config
+    ref = make_reference(model, cfg)
+
+    def sims() -> list[Simulation]:
+        return [Simulation(dataclasses.replace(cfg, controller=n), model, ref) for n in MODES[settings.mode]]
+
+    for sim in sims():
+        sim.advance(100)  # (numba's machine code loaded)
+    out("# A control step's CPU when the steps come in batches (2 controllers, dt = 1 ms, 1x)\n")
+    out(
+        "| sleep between batches [ms] | steps per batch and controller | CPU per step [us] "
+        "| share of a core at 1x |"
+    )
+    out("|---|---|---|---|")
+    for ms in (5, 10, 20, 33, 100):
+        per = max(1, round(ms * 1e-3 / cfg.dt))
+        run, steps = sims(), 0
+        cpu0, wall0 = time.thread_time(), time.perf_counter()
+        while time.perf_counter() - wall0 < args.seconds and run[0].k + per <= cfg.steps:
+            for sim in run:
+                sim.advance(per)
+            steps += per * len(run)
+            time.sleep(ms * 1e-3)
+        cost = (time.thread_time() - cpu0) / steps
+        out(f"| {ms} | {per} | {1e6 * cost:.1f} | {100 * cost * len(run) / cfg.dt:.1f} % |")
+    run = sims()
+    cpu0 = time.thread_time()
+    for sim in run:
+        sim.advance(5000)
+    cost = (time.thread_time() - cpu0) / (5000 * len(run))
+    out(f"| none (one batch) | 5000 | {1e6 * cost:.1f} | {100 * cost * len(run) / cfg.dt:.1f} % |")
+
+
+if __name__ == "__main__":
+    main()
