@@ -54,7 +54,7 @@ from .windows import PlotWindows, ReachTracker, aligned, detail_window, phase_tr
 
 SHORTEST_SLEEP = 0.001
 """Shortest sleep of the simulation thread between two batches of steps [s] (it wakes once per
-publication, 30 times a second, unless it is behind)."""
+publication, 30 times a second, unless it is behind or a command comes)."""
 
 log = logging.getLogger(__name__)
 
@@ -93,6 +93,7 @@ class LiveRun:
         self._metrics_window = metrics_window
         self._metrics_period = 1.0 / metrics_hz
         self._commands: queue.Queue[Command] = queue.Queue()
+        self._nudged = threading.Event()  # (set by submit: a command ends the thread's sleep)
         self._events: deque[LiveEvent] = deque()
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -139,6 +140,7 @@ class LiveRun:
         """Ask the thread to end and wait for it."""
         self._stop.set()
         self._commands.put(Pause())
+        self._nudged.set()
         if self._thread.is_alive():
             self._thread.join(timeout)
         self._builder.shutdown(wait=False, cancel_futures=True)
@@ -151,6 +153,7 @@ class LiveRun:
     def submit(self, command: Command) -> None:
         """Queue a command for the simulation thread (never blocks, never raises for a bad value)."""
         self._commands.put(command)
+        self._nudged.set()
 
     def snapshot(self) -> LiveSnapshot | None:
         """The latest published state (None until the first publication)."""
@@ -226,13 +229,14 @@ class LiveRun:
                     last_publish = now
                 if self._running() and self._settings.speed != math.inf:
                     # Sleep until the next publication (or the next control step, if later, for a
-                    # period at most): the steps due meanwhile are taken together, just before they
-                    # are published. A wake costs more than a step: a step taken just after one
-                    # costs about twice a step in a long batch (bench/bench_wake.py), and the views
-                    # draw at 20 Hz at most. The sleep also yields the GIL to the other threads.
+                    # period at most) or a command: the steps due meanwhile are taken together, just
+                    # before they are published. A wake costs more than a step: a step taken just
+                    # after one costs several times a step in a long batch (bench/bench_wake.py),
+                    # and the views draw at 20 Hz at most. The sleep also yields the GIL.
                     due = anchor_wall + (self._t() + self._dt() - anchor_sim) / self._settings.speed
                     wake = max(due, last_publish + self._publish_period) - time.perf_counter()
-                    time.sleep(min(max(wake, SHORTEST_SLEEP), self._publish_period))
+                    self._nudged.wait(min(max(wake, SHORTEST_SLEEP), self._publish_period))
+                    self._nudged.clear()  # (before the commands are drained: none is missed)
                 elif self._running():
                     time.sleep(0.0005)
             except Exception as exc:  # never let the thread die; the page and the log say what happened
