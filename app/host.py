@@ -26,11 +26,12 @@ from .guard import GuardLimits, MessageGuard
 from .sandbox import Sandbox
 from .settings_io import live_settings
 from .target import ClientTarget
-from .view import METRICS_WINDOW, PLOT_HZ, Surroundings, View
+from .view import METRICS_WINDOW, PLOT_HZ, SCENE_HZ, Surroundings, View
 
 PLOT_POINTS = 128
-"""Points per plotted series (64 min/max buckets; a 0.1 s window at 1 ms is every sample): with four
-charts at PLOT_HZ, about 130 KiB/s of plot data per browser."""
+"""Buckets per plot window, each drawn as its band's two edges and its mean (a 0.1 s window at 1 ms
+is every sample): the four charts at PLOT_HZ send a page that shows them about 110 KiB/s of plot
+data (float32 values, before viser's compression)."""
 
 
 class Host:
@@ -189,6 +190,7 @@ class Host:
     def _new_live(self, base, model: RobotModel, playing: bool) -> Run:
         """A run (not started): in a worker process when there are workers (--sandbox)."""
         options: dict[str, Any] = {
+            "publish_hz": SCENE_HZ,  # (the views draw the arms at SCENE_HZ: a snapshot more is never seen)
             "metrics_window": METRICS_WINDOW,
             "plot_hz": PLOT_HZ,
             "plot_points": PLOT_POINTS,

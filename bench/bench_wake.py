@@ -4,10 +4,10 @@
 
 A live run at 1x sleeps between batches of steps: each wake takes the steps due since the last.
 This steps the default arm's two controllers (compare mode, dt = 1 ms) in batches of the steps
-due after 5, 10, 20, 33 and 100 ms of sleep, for `--seconds` each, and then in one long batch, and
+due after 5, 10, 20, 33, 50 and 100 ms of sleep, for `--seconds` each, and then in one long batch, and
 reports the simulation thread's CPU time per control step (time.thread_time). The steps after a
 wake are dearer than those of a long batch (the caches and the core are cold after the sleep), so
-the live run wakes once per publication, 30 times a second (`smc_core.live.run`).
+the live run wakes once per publication (20 times a second in the dashboard; `smc_core.live.run`).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def main() -> None:
         "| share of a core at 1x |"
     )
     out("|---|---|---|---|")
-    for ms in (5, 10, 20, 33, 100):
+    for ms in (5, 10, 20, 33, 50, 100):
         per = max(1, round(ms * 1e-3 / cfg.dt))
         run, steps = sims(), 0
         cpu0, wall0 = time.thread_time(), time.perf_counter()

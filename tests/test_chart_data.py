@@ -35,7 +35,9 @@ def test_a_page_gets_float64_times_and_float32_series_and_a_removed_chart_gets_n
         assert data[0].dtype == np.float64 and data[1].dtype == np.float32
     finally:
         c.close()
-    gone = dash.server.gui.add_uplot(data=(np.arange(3.0), np.zeros(3)), series=({"label": "t"}, {"label": "y"}))
+    gone = dash.server.gui.add_uplot(
+        data=(np.arange(3.0), np.zeros(3)), series=({"label": "t"}, {"label": "y"})
+    )
     gone.remove()
     send_data(gone, (np.arange(4.0), np.ones(4, dtype=np.float32)))
     assert len(gone._impl.props.data[0]) == 3

@@ -59,7 +59,8 @@ log = logging.getLogger(__name__)
 _SPAWN = multiprocessing.get_context("spawn")  # (the server's threads are not forked)
 
 POLL = 1 / 60
-"""How often a worker looks for new snapshots and events of its runs [s] (they publish at 30 Hz)."""
+"""How often a worker looks for new snapshots and events of its runs [s] (the dashboard's runs
+publish at 20 Hz)."""
 CALL_TIMEOUT = 120.0
 """How long a call (the logs, their CSV) waits for its worker's answer [s]."""
 CALLS = frozenset({"export_logs", "export_csv", "detail_windows", "configs", "pushing"})

@@ -54,7 +54,7 @@ from .windows import PlotWindows, ReachTracker, aligned, detail_window, phase_tr
 
 SHORTEST_SLEEP = 0.001
 """Shortest sleep of the simulation thread between two batches of steps [s] (it wakes once per
-publication, 30 times a second, unless it is behind or a command comes)."""
+publication, `publish_hz` times a second, unless it is behind or a command comes)."""
 
 log = logging.getLogger(__name__)
 
