@@ -1,13 +1,14 @@
 """A drag-zoom's detail: the zoomed range of a chart at every control step, for the page that zoomed.
 
-The shared charts hold at most 150 buckets per window, so drag-zooming one only enlarges its
-buckets. The page script (app/page_script.py) reports a page's zoom, as "chart t0 t1", in that
-page's own hidden text box; the page then gets a panel of its own, docked under its controls (it
-hides neither the arms nor the plots), with that chart over that range: every control step when
-the range holds at most DETAIL_POINTS of them (the torque drawn as the steps it is held for, as a
-scope draws them), else bands of the power of two of steps that fits. It follows the run while it
-plays (the zoomed range moves with the window) and closes when the page zooms out (double-click)
-or leaves. Zooming changes nothing for anyone else, so a watching page may zoom too.
+The shared charts hold at most 128 buckets per window (app/host.py PLOT_POINTS), so drag-zooming
+one only enlarges its buckets. The page script (app/page_script.py) reports a page's zoom, as
+"chart t0 t1", in that page's own hidden text box; the page then gets a panel of its own, docked
+under its controls (it hides neither the arms nor the plots), with that chart over that range:
+every control step when the range holds at most DETAIL_POINTS of them (the torque drawn as the
+steps it is held for, as a scope draws them), else bands of the power of two of steps that fits.
+It follows the run while it plays (the zoomed range moves with the window) and closes when the
+page zooms out (double-click) or leaves. Zooming changes nothing for anyone else, so a watching
+page may zoom too.
 """
 
 from __future__ import annotations

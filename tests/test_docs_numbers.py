@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from script_module import load
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,3 +40,19 @@ def test_the_tune_findings_are_what_the_default_search_finds_now():
     findings = load("tune_findings")
     committed = (ROOT / "docs" / "figures" / "tune.md").read_text()
     assert committed == findings.findings(findings.search()), "run scripts/tune_findings.py"
+
+
+def test_the_dashboard_page_states_the_plot_windows_bucket_count():
+    """docs/dashboard.md says how many buckets a plot window holds and how long every sample lasts:
+    the dashboard's PLOT_POINTS and that many control steps at the default dt (it said 150 and
+    0.15 s while the dashboard drew 128)."""
+    import re
+
+    from app.host import PLOT_POINTS
+    from smc_core import SimConfig
+
+    text = " ".join((ROOT / "docs" / "dashboard.md").read_text().split())
+    found = re.search(r"at most (\d+) buckets, .*?: the first ([\d.]+) s of every run", text)
+    assert found, "docs/dashboard.md no longer states the window's buckets"
+    assert int(found[1]) == PLOT_POINTS
+    assert float(found[2]) == pytest.approx(PLOT_POINTS * SimConfig().dt)
