@@ -73,12 +73,34 @@ def test_rows_of_a_stretch_equal_the_whole_logs_rows():
 
 
 def test_a_pickled_log_has_every_row_and_none_of_the_readers_caches():
-    """A worker's log reaches its parent whole, without the arrays cached for readers."""
+    """A worker's log reaches its parent whole, without the matrix cached for readers and without
+    the open buffer's unused rows; it goes on taking rows, across a packed block."""
+    from smc_core.log import CHUNK
+
     rows = np.random.default_rng(3).normal(size=(5000, 21))
     log = _log(rows, has_estimate=True)
     log.matrix()  # fills the cache
-    back = pickle.loads(pickle.dumps(log))
-    assert back._cache is None and back._open_cache is None
+    data = pickle.dumps(log)
+    assert len(data) < 1.1 * rows.nbytes  # (not the matrix again, not a 4096-row open buffer)
+    back = pickle.loads(data)
+    assert back._cache is None
     assert np.array_equal(back.matrix(), rows)
-    back.append(rows[0].tolist())  # the open rows are still the list the state holds
-    assert len(back) == len(rows) + 1 and np.array_equal(back.matrix()[-1], rows[0])
+    for row in rows[: CHUNK - 5000 % CHUNK + 10]:  # (fills the open rows, packs them, opens anew)
+        back.append(row)
+    assert len(back) == 5000 + CHUNK - 5000 % CHUNK + 10
+    assert np.array_equal(back.matrix()[5000:], rows[: CHUNK - 5000 % CHUNK + 10])
+
+
+def test_rows_read_while_the_log_grows_stay_what_they_were():
+    """A reader's rows (a view of the open buffer) keep their values while the writer appends,
+    grows the open buffer and packs it (a row, once counted, never changes)."""
+    log = RunLog(2, "smc", has_estimate=False)
+    rows = np.arange(5000 * 21, dtype=float).reshape(-1, 21)
+    seen = []
+    for i, row in enumerate(rows):
+        log.append(row)
+        if i % 97 == 0:
+            seen.append((len(log), log.tail_matrix(300), log.copy()))
+    for count, tail, copied in seen:
+        assert np.array_equal(tail, rows[max(0, count - 300) : count])
+        assert len(copied) == count and np.array_equal(copied.matrix(), rows[:count])

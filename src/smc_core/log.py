@@ -2,11 +2,13 @@
 
 A row is one flat tuple of 1 + 10n floats: t, then n values of each block of `laws.ROW_BLOCKS`
 (q, q_des, tau, delta, delta_hat, s, tau_ext, v, x2, nu: the last three with q and delta_hat are
-the state the run can resume from). Rows are appended as tuples (cheap for the simulation's hot
-loop) and packed into float64 blocks of `CHUNK` rows as they fill, so that a run holds (1 + 10n) x 8
-bytes per step (248 B for three joints) instead of a few kilobytes of Python objects. Another
-thread may read (`tail`, `copy`, `array`) while the simulation appends: the packed blocks and the
-open list are published together.
+the state the run can resume from). Rows are written into an open float64 buffer, which becomes a
+packed block of `CHUNK` rows once it is full, so that a run holds (1 + 10n) x 8 bytes per step
+(248 B for three joints) and a reader takes the rows as they are (a row appended as a tuple of
+Python floats cost the simulation's hot loop twice as much, and each reader converted it back).
+Another thread may read (`tail`, `copy`, `array`) while the simulation appends: the packed blocks,
+the open buffer and the number of rows it holds are published together, and a row is written
+before it is counted (rows never change once written).
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ real arm adds REAL_BLOCKS (q_meas, dq_meas, tau_applied) after them."""
 
 CHUNK = 4096
 """Rows per packed block."""
+FIRST_OPEN = 256
+"""Rows of a new open buffer; it doubles as it fills, up to CHUNK (a short log holds little)."""
 CSV_ROWS = 50_000
 """Rows formatted at a time when writing CSV."""
 
@@ -57,20 +61,33 @@ class RunLog:
         """The blocks its CSV holds."""
         self.width = 1 + len(self.blocks) * n
         """Floats per row."""
-        self._open: list[Sequence[float]] = []
-        self._state: tuple[tuple[np.ndarray, ...], list[Sequence[float]]] = ((), self._open)
+        self._state: tuple[tuple[np.ndarray, ...], np.ndarray, int] = ((), self._buffer(0), 0)
+        """(packed blocks, the open buffer, the rows it holds): one assignment publishes all three."""
         self._cache: tuple[int, np.ndarray] | None = None
-        self._open_cache: tuple[list[Sequence[float]], np.ndarray, int] | None = None
-        """The open rows converted so far: (that open list, a buffer of up to CHUNK rows, rows filled)."""
 
-    def append(self, row: Sequence[float]) -> None:
-        """Add one row: a flat sequence of 1 + 10n floats (t, then each block's n values)."""
-        rows = self._open
-        rows.append(row)
-        if len(rows) >= CHUNK:
-            blocks = (*self._state[0], np.array(rows, dtype=float))
-            self._open = []
-            self._state = (blocks, self._open)  # one assignment: readers see old or new, whole
+    def _buffer(self, rows: int, keep: np.ndarray | None = None) -> np.ndarray:
+        """An open buffer for at least `rows` rows (doubling from FIRST_OPEN, at most CHUNK), holding
+        a copy of the rows `keep` first."""
+        size = FIRST_OPEN
+        while size < rows and size < CHUNK:
+            size = min(2 * size, CHUNK)
+        out = np.empty((size, self.width))
+        if keep is not None and len(keep):
+            out[: len(keep)] = keep
+        return out
+
+    def append(self, row: Sequence[float] | np.ndarray) -> None:
+        """Add one row: 1 + 10n floats (t, then each block's n values), a sequence or an array (its
+        values are copied)."""
+        blocks, buffer, count = self._state
+        if count == len(buffer):  # (full below CHUNK rows: a larger one, which readers see once counted)
+            buffer = self._buffer(count + 1, buffer[:count])
+        buffer[count] = row
+        count += 1
+        if count == CHUNK:
+            self._state = ((*blocks, buffer), self._buffer(0), 0)
+        else:
+            self._state = (blocks, buffer, count)  # (after the row is written: readers see it whole)
 
     @classmethod
     def from_rows(
@@ -85,16 +102,14 @@ class RunLog:
             raise ValueError(f"rows of {rows.shape[1]} floats are not 1 + {per}n")
         whole = len(rows) // CHUNK * CHUNK
         blocks = tuple(rows[i : i + CHUNK].copy() for i in range(0, whole, CHUNK))
-        out._open = [tuple(row) for row in rows[whole:].tolist()]
-        out._state = (blocks, out._open)
+        out._state = (blocks, out._buffer(len(rows) - whole, rows[whole:]), len(rows) - whole)
         return out
 
     def copy(self) -> RunLog:
         """A log with the rows appended so far (safe while another thread appends)."""
-        blocks, rows = self._state
+        blocks, buffer, count = self._state
         out = RunLog(self.n, self.controller, has_estimate=self.has_estimate, real=self.real)
-        out._open = rows[:]
-        out._state = (blocks, out._open)
+        out._state = (blocks, out._buffer(count, buffer[:count]), count)
         return out
 
     def head(self, count: int) -> RunLog:
@@ -105,53 +120,39 @@ class RunLog:
         whole = count // CHUNK
         out = RunLog(self.n, self.controller, has_estimate=self.has_estimate, real=self.real)
         rest = self.rows(whole * CHUNK, count)
-        out._open = [tuple(row) for row in rest.tolist()]
-        out._state = (tuple(blocks[:whole]), out._open)
+        out._state = (tuple(blocks[:whole]), out._buffer(len(rest), rest), len(rest))
         return out
 
-    def _open_array(self, rows: list[Sequence[float]], count: int) -> np.ndarray:
-        """The first `count` open rows as an (count, 1 + 10n) array. The rows already converted for
-        this open list are kept (they never change), so that a reader polling the newest rows
-        converts only those appended since (the views read a log five times a second)."""
-        cached = self._open_cache
-        if cached is not None and cached[0] is rows:
-            _, buffer, filled = cached
-        else:
-            buffer, filled = np.empty((0, self.width)), 0
-        if len(buffer) < count:  # (grown by doubling, up to the CHUNK rows an open list holds at most)
-            grown = np.empty((min(CHUNK, max(count, 2 * len(buffer), 256)), self.width))
-            grown[:filled] = buffer[:filled]
-            buffer = grown
-        if filled < count:
-            # Rows never change: two readers converting the same rows at once write the same values.
-            buffer[filled:count] = np.array(rows[filled:count], dtype=float).reshape(-1, self.width)
-            self._open_cache = (rows, buffer, count)  # one assignment: another reader sees old or new
-        return buffer[:count]
+    def _open_rows(self) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+        """The packed blocks and the open rows (a view of the open buffer), read together."""
+        blocks, buffer, count = self._state
+        return blocks, buffer[:count]
 
     def __getstate__(self) -> dict:
-        """Pickled (a worker's log sent to its parent) without the arrays cached for readers, which
-        are as big as the log itself: half the bytes to send."""
+        """Pickled (a worker's log sent to its parent) without the matrix cached for readers, which
+        is as big as the log itself, and with only the open buffer's rows: half the bytes to send."""
         state = self.__dict__.copy()
-        state["_cache"] = state["_open_cache"] = None
+        state["_cache"] = None
+        blocks, buffer, count = self._state
+        state["_state"] = (blocks, buffer[:count].copy(), count)
         return state
 
     def __len__(self) -> int:
-        blocks, rows = self._state
-        return len(blocks) * CHUNK + len(rows)
+        blocks, _, count = self._state
+        return len(blocks) * CHUNK + count
 
     def matrix(self) -> np.ndarray:
         """Every row as one (N, 1 + 10n) float64 array (cached until the next append)."""
-        blocks, rows = self._state
-        count = len(blocks) * CHUNK + len(rows)
+        blocks, open_rows = self._open_rows()
+        count = len(blocks) * CHUNK + len(open_rows)
         if self._cache is None or self._cache[0] != count:
-            parts = [*blocks, self._open_array(rows, count - len(blocks) * CHUNK)]
-            self._cache = (count, np.concatenate(parts).reshape(count, self.width))
+            self._cache = (count, np.concatenate([*blocks, open_rows]).reshape(count, self.width))
         return self._cache[1]
 
     def rows(self, start: int, stop: int) -> np.ndarray:
         """Rows start .. stop - 1 as a fresh (m, 1 + 10n) array, from the blocks that hold them only
         (no copy of the whole log is made or kept). Safe while another thread appends."""
-        blocks, open_rows = self._state
+        blocks, open_rows = self._open_rows()
         total = len(blocks) * CHUNK + len(open_rows)
         start, stop = max(0, start), min(stop, total)
         if stop <= start:
@@ -162,7 +163,7 @@ class RunLog:
             parts.append(blocks[i][max(start - lo, 0) : stop - lo])
         first_open = len(blocks) * CHUNK
         if stop > first_open:
-            parts.append(self._open_array(open_rows, stop - first_open)[max(start - first_open, 0) :])
+            parts.append(open_rows[max(start - first_open, 0) : stop - first_open])
         return np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
 
     def _columns(self, name: str) -> slice:
@@ -185,20 +186,20 @@ class RunLog:
         Packed blocks never change (a caller may cache what it derives from one); the open rows
         are a fresh (m, 1 + 10n) array. Safe while another thread appends.
         """
-        blocks, rows = self._state
-        return blocks, self._open_array(rows, len(rows)).copy()
+        blocks, open_rows = self._open_rows()
+        return blocks, open_rows.copy()
 
     def packed(self) -> tuple[tuple[np.ndarray, ...], int]:
         """The packed blocks (block i holds rows i CHUNK .. (i+1) CHUNK - 1; they never change) and
         the number of rows, read together. Safe while another thread appends."""
-        blocks, rows = self._state
-        return blocks, len(blocks) * CHUNK + len(rows)
+        blocks, _, count = self._state
+        return blocks, len(blocks) * CHUNK + count
 
     def take(self, index: np.ndarray) -> np.ndarray:
         """The rows at `index` (ascending row numbers below len(self)) as a fresh (m, 1 + 10n) array,
         gathered from the blocks that hold them (a trail of 90 states out of 50 000 rows copies 90).
         Safe while another thread appends."""
-        blocks, open_rows = self._state
+        blocks, open_rows = self._open_rows()
         index = np.asarray(index, dtype=np.int64)
         out = np.empty((len(index), self.width))
         first_open = len(blocks) * CHUNK
@@ -208,7 +209,7 @@ class RunLog:
             out[at] = blocks[i][index[at] - i * CHUNK]
         at = index >= first_open
         if at.any():
-            out[at] = self._open_array(open_rows, int(index[-1]) - first_open + 1)[index[at] - first_open]
+            out[at] = open_rows[index[at] - first_open]
         return out
 
     def columns(self, name: str) -> slice:
@@ -218,8 +219,7 @@ class RunLog:
     def tail_matrix(self, count: int) -> np.ndarray:
         """The last `count` rows as one (m, 1 + 10n) array, m <= count (only the blocks that hold
         them are touched). Safe while another thread appends."""
-        packed, rows = self._state
-        open_rows = self._open_array(rows, len(rows))
+        packed, open_rows = self._open_rows()
         need = max(0, count - len(open_rows))
         parts = list(packed[max(0, len(packed) - -(-need // CHUNK)) :]) if need else []
         tail = np.concatenate([*parts, open_rows])

@@ -516,7 +516,7 @@ class Simulation:
                     state[laws.X2] = state[laws.V]
                     state[laws.DH] = 0.0
                     self.observer_restarts += 1
-                append(row.tolist())
+                append(row)  # (copied into the log's open buffer)
                 k += 1
         finally:
             self._ext_set = ext_set
