@@ -27,6 +27,7 @@ import ast
 import math
 import operator
 import re
+import threading
 from collections.abc import Mapping
 from typing import Any, NamedTuple
 
@@ -79,13 +80,26 @@ def measure(snap: Any) -> dict[str, float]:
     return values
 
 
+_PARSING = threading.Lock()
+"""Held while `ast.parse` builds a tree: in CPython 3.11 two threads parsing at once can fail with
+SystemError "AST constructor recursion depth mismatch" (python/cpython#106905, a count shared
+between threads), and the sandbox builds its pages' views, lessons and claims included, on a
+thread each. A page whose view failed so got none."""
+
+
+def _parse(text: str) -> ast.expr:
+    """The expression `text` as a tree (SyntaxError if it is none)."""
+    with _PARSING:
+        return ast.parse(text, mode="eval").body
+
+
 class Expression:
     """A parsed expression over names and numbers (`evaluate` it on what `measure` returned)."""
 
     def __init__(self, text: str) -> None:
         self.text = text.strip()
         try:
-            tree = ast.parse(self.text, mode="eval").body
+            tree = _parse(self.text)
         except SyntaxError:
             raise ClaimError(f"{text!r} is not an expression") from None
         self._tree = tree
@@ -107,7 +121,7 @@ class Claim(NamedTuple):
     @classmethod
     def parse(cls, text: str) -> Claim:
         try:
-            tree = ast.parse(text.strip(), mode="eval").body
+            tree = _parse(text.strip())
         except SyntaxError:
             raise ClaimError(f"claim {text!r} is not a comparison") from None
         if not isinstance(tree, ast.Compare) or len(tree.ops) != 1 or type(tree.ops[0]) not in _COMPARE:

@@ -143,3 +143,24 @@ def test_every_step_that_changes_the_controller_runs_or_says_press_play():
             changes = "mode" in step.settings or step.robot is not None
             if changes and step.run_until is None:
                 assert "press Play" in step.say, (lesson.title, i + 1)
+
+
+def test_every_parse_of_a_claim_holds_the_lock_that_keeps_threads_apart(monkeypatch):
+    """In CPython 3.11 two threads in ast.parse at once can fail with SystemError "AST constructor
+    recursion depth mismatch" (python/cpython#106905): the sandbox's benchmark lost a page's view to
+    it, as twenty pages built their views (and read the lessons) at once. Each parse of a claim and
+    of its two sides holds app.claims' lock."""
+    import ast
+
+    import app.claims as claims
+
+    held: list[bool] = []
+    parse = ast.parse
+
+    def spy(*args, **kwargs):
+        held.append(claims._PARSING.locked())
+        return parse(*args, **kwargs)
+
+    monkeypatch.setattr(claims.ast, "parse", spy)
+    claims.Claim.parse("smc.torque_tv / usosmo.torque_tv > 50")
+    assert len(held) == 3 and all(held)
