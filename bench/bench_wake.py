@@ -65,6 +65,7 @@ def main() -> None:
         sim.advance(5000)
     cost = (time.thread_time() - cpu0) / (5000 * len(run))
     out(f"| none (one batch) | 5000 | {1e6 * cost:.1f} | {100 * cost * len(run) / cfg.dt:.1f} % |")
+    out.save(args.markdown)
 
 
 if __name__ == "__main__":

@@ -80,6 +80,7 @@ def main() -> None:
         med = statistics.median(values)
         share = 100 * 2 * rates[part] * med
         out(f"| {part} | {rates[part]:g} | {1e6 * med:.0f} | {1e6 * max(values):.0f} | {share:.2f} % |")
+    out.save(args.markdown)
 
 
 if __name__ == "__main__":

@@ -222,10 +222,10 @@ def test_every_run_of_a_sandbox_simulates_in_a_worker_process(sandbox):
 
 
 def test_the_default_number_of_private_runs_grows_with_the_workers():
-    """--sandbox alone allows 4 private runs per worker process, at most 16, and 4 in the server."""
+    """--sandbox alone allows 8 private runs per worker process, at most 16, and 8 in the server."""
     from app.__main__ import default_sandboxes, parser
 
-    assert [default_sandboxes(w) for w in (0, 1, 2, 3, 8)] == [4, 4, 8, 12, 16]
+    assert [default_sandboxes(w) for w in (0, 1, 2, 3, 8)] == [8, 8, 16, 16, 16]
     assert parser().parse_args(["--sandbox", "5", "--sandbox-workers", "0"]).sandbox_workers == 0
     with pytest.raises(SystemExit):
         parser().parse_args(["--sandbox-workers", "-1"])

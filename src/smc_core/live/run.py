@@ -231,7 +231,7 @@ class LiveRun:
                     # Sleep until the next publication (or the next control step, if later, for a
                     # period at most) or a command: the steps due meanwhile are taken together, just
                     # before they are published. A wake costs more than a step: a step taken just
-                    # after one costs several times a step in a long batch (bench/bench_wake.py),
+                    # after one costs two to five times one in a long batch (bench/bench_wake.py),
                     # and the views draw at 20 Hz at most. The sleep also yields the GIL.
                     due = anchor_wall + (self._t() + self._dt() - anchor_sim) / self._settings.speed
                     wake = max(due, last_publish + self._publish_period) - time.perf_counter()
