@@ -13,14 +13,12 @@ the live run wakes once per publication (20 times a second in the dashboard; `sm
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 
+from default_run import default_run, simulations  # (bench/default_run.py)
 from report import Report, markdown_option  # (bench/report.py)
 
-from smc_core import robots
-from smc_core.live import MODES, LiveSettings
-from smc_core.simulation import Simulation, make_reference
+from smc_core.simulation import Simulation
 
 out = Report()
 
@@ -31,14 +29,11 @@ def main() -> None:
     markdown_option(ap)
     args = ap.parse_args()
 
-    spec = robots.get("arm3")
-    model = robots.load_model(spec)
-    settings = LiveSettings(config=robots.robot_config(spec, model))
+    settings, model, ref = default_run()
     cfg = settings.config
-    ref = make_reference(model, cfg)
 
     def sims() -> list[Simulation]:
-        return [Simulation(dataclasses.replace(cfg, controller=n), model, ref) for n in MODES[settings.mode]]
+        return simulations(settings, model, ref)
 
     for sim in sims():
         sim.advance(100)  # (numba's machine code loaded)

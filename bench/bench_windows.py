@@ -13,18 +13,15 @@ all along, so every pass meets a longer log, and the open rows the log has not p
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import statistics
 import time
 
+from default_run import default_run, simulations  # (bench/default_run.py)
 from report import Report, markdown_option  # (bench/report.py)
 from smc_lab.text_panels import METRICS_WINDOW
 
-from smc_core import robots
-from smc_core.live import MODES, LiveSettings
 from smc_core.live.run import PHASE_POINTS
 from smc_core.live.windows import PlotWindows, phase_trail, window_metrics
-from smc_core.simulation import Simulation, make_reference
 
 out = Report()
 
@@ -40,12 +37,9 @@ def main() -> None:
     markdown_option(ap)
     args = ap.parse_args()
 
-    spec = robots.get("arm3")
-    model = robots.load_model(spec)
-    settings = LiveSettings(config=robots.robot_config(spec, model))
+    settings, model, ref = default_run()
     cfg = settings.config
-    ref = make_reference(model, cfg)
-    sims = [Simulation(dataclasses.replace(cfg, controller=n), model, ref) for n in MODES[settings.mode]]
+    sims = simulations(settings, model, ref)
     windows = PlotWindows(POINTS)
     seconds = settings.plot_window
     times: dict[str, list[float]] = {"plot window": [], "phase trail": [], "live metrics": []}
