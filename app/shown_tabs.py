@@ -3,8 +3,8 @@
 The page script (app/page_script.py) writes the titles of the dock tabs its page shows, as a JSON
 list ('["Live plots"]'), into the page's own hidden text box (`TABS_LABEL`) each time they change.
 The view's render loop then skips the parts in a tab that none of its pages shows (the live
-charts while the page looks at the phase plane; the phase plane, the largest chart of all, while
-it looks at the live charts) and draws a part at once when a page opens its tab.
+charts while the page looks at the phase plane; the phase plane, as many bytes as the largest
+time chart, while it looks at the live charts) and draws a part at once when a page opens its tab.
 
 Nothing is skipped on a guess: a page that has not reported (its script has not run yet, a script
 of its own), or whose report names none of the plot panel's tabs (a panel that one of viser's

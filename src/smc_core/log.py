@@ -123,11 +123,6 @@ class RunLog:
         out._state = (tuple(blocks[:whole]), out._buffer(len(rest), rest), len(rest))
         return out
 
-    def _open_rows(self) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
-        """The packed blocks and the open rows (a view of the open buffer), read together."""
-        blocks, buffer, count = self._state
-        return blocks, buffer[:count]
-
     def __getstate__(self) -> dict:
         """Pickled (a worker's log sent to its parent) without the matrix cached for readers, which
         is as big as the log itself, and with only the open buffer's rows: half the bytes to send."""
@@ -143,7 +138,7 @@ class RunLog:
 
     def matrix(self) -> np.ndarray:
         """Every row as one (N, 1 + 10n) float64 array (cached until the next append)."""
-        blocks, open_rows = self._open_rows()
+        blocks, open_rows = self.pieces()
         count = len(blocks) * CHUNK + len(open_rows)
         if self._cache is None or self._cache[0] != count:
             self._cache = (count, np.concatenate([*blocks, open_rows]).reshape(count, self.width))
@@ -152,7 +147,7 @@ class RunLog:
     def rows(self, start: int, stop: int) -> np.ndarray:
         """Rows start .. stop - 1 as a fresh (m, 1 + 10n) array, from the blocks that hold them only
         (no copy of the whole log is made or kept). Safe while another thread appends."""
-        blocks, open_rows = self._open_rows()
+        blocks, open_rows = self.pieces()
         total = len(blocks) * CHUNK + len(open_rows)
         start, stop = max(0, start), min(stop, total)
         if stop <= start:
@@ -184,10 +179,13 @@ class RunLog:
         """Every row as (packed blocks, the open rows): block i holds rows i CHUNK .. (i+1) CHUNK - 1.
 
         Packed blocks never change (a caller may cache what it derives from one); the open rows
-        are a fresh (m, 1 + 10n) array. Safe while another thread appends.
+        are a read-only view of the open buffer's counted rows, which never change either (no copy
+        of up to CHUNK rows at each read). Safe while another thread appends.
         """
-        blocks, open_rows = self._open_rows()
-        return blocks, open_rows.copy()
+        blocks, buffer, count = self._state
+        rows = buffer[:count]
+        rows.flags.writeable = False  # (a view: the rows are the log's)
+        return blocks, rows
 
     def packed(self) -> tuple[tuple[np.ndarray, ...], int]:
         """The packed blocks (block i holds rows i CHUNK .. (i+1) CHUNK - 1; they never change) and
@@ -199,7 +197,7 @@ class RunLog:
         """The rows at `index` (ascending row numbers below len(self)) as a fresh (m, 1 + 10n) array,
         gathered from the blocks that hold them (a trail of 90 states out of 50 000 rows copies 90).
         Safe while another thread appends."""
-        blocks, open_rows = self._open_rows()
+        blocks, open_rows = self.pieces()
         index = np.asarray(index, dtype=np.int64)
         out = np.empty((len(index), self.width))
         first_open = len(blocks) * CHUNK
@@ -219,7 +217,7 @@ class RunLog:
     def tail_matrix(self, count: int) -> np.ndarray:
         """The last `count` rows as one (m, 1 + 10n) array, m <= count (only the blocks that hold
         them are touched). Safe while another thread appends."""
-        packed, open_rows = self._open_rows()
+        packed, open_rows = self.pieces()
         need = max(0, count - len(open_rows))
         parts = list(packed[max(0, len(packed) - -(-need // CHUNK)) :]) if need else []
         tail = np.concatenate([*parts, open_rows])
