@@ -234,6 +234,18 @@ class Ui:
         self.js("() => document.activeElement && document.activeElement.blur()")
         time.sleep(INPUT_GAP)
 
+    def set_text_until(self, label: str, text: str, done: Callable[[], Any], tries: int = 3) -> Any:
+        """Type text into a labelled text box until `done()` holds, again if a keystroke was lost
+        (a software-rendered page under load drops some); what `done()` returned."""
+        for _ in range(tries):
+            self.set_text(label, text)
+            deadline = time.monotonic() + scaled(5.0)
+            while time.monotonic() < deadline:
+                if got := done():
+                    return got
+                time.sleep(0.05)
+        raise AssertionError(f"{label} = {text!r} never took effect")
+
     def number_value(self, label: str) -> str | None:
         """What a slider row's number box shows."""
         return self.js("(H, t) => H.numberInput(t)?.value ?? null", label)

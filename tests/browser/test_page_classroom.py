@@ -55,8 +55,7 @@ def test_a_watching_page_is_greyed_out_until_it_enters_the_key(ui):
         ui.click_button("Save settings")
     assert loads(Path(info.value.path()).read_bytes()).config == dash.view.controls.applied.config
 
-    ui.set_text("Presenter key", dash.classroom.key)
-    wait_for(lambda: dash.classroom.may_drive(client_id), 10.0, "the key makes the page drive")
+    ui.set_text_until("Presenter key", dash.classroom.key, lambda: dash.classroom.may_drive(client_id))
     ui.wait_js(ENABLED, "β slope")
     assert ui.wait_js("(H) => document.body.innerText.includes('Driving')")
     ui.set_number("β slope", "7")

@@ -58,11 +58,10 @@ def test_a_student_runs_privately_and_the_key_gives_the_presenters_run(ui):
         other.wait_js("(H) => H.label('dt (control period)') && H.status()", timeout=30.0)
         (second,) = wait_for(lambda: sorted(set(dash.sandbox.views) - {student}) or None, 20.0, "a view")
         assert dash.sandbox.views[second].live is not dash.live
-        other.set_text("Presenter key", dash.classroom.key)
-        wait_for(
+        other.set_text_until(  # (typed again if the loaded page dropped a keystroke: CI lost one)
+            "Presenter key",
+            dash.classroom.key,
             lambda: dash.sandbox.views.get(second) and dash.sandbox.views[second].live is dash.live,
-            20.0,
-            "promoted",
         )
         assert dash.sandbox.private == {student}
         other.wait_js(
