@@ -194,6 +194,45 @@ def _profiler(seconds: float, path: str, pid: int | None = None):
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+class SimClock:
+    """How fast one run's simulated time went, from the snapshots the bench reads every 50 ms.
+
+    `rtf`: the simulated time between the first and the last snapshot read, over the wall time
+    between their publications (`LiveSnapshot.published`), so that how late a snapshot reached the
+    server (a worker's, with twenty private runs, up to about 0.1 s) does not count as lost time.
+    A run that starts over at its end (every 20 s) went on from its duration to 0: the step is its
+    duration minus the last instant read, plus the new one.
+
+    `read_sim`: the measure of the benchmarks before December 2026, the instants read at the bench's
+    own clock, where a start-over counted only the new instant (it lost the last instants of each
+    lap). Both blur a window of 10 s by up to about 1 %, and the slowest of twenty runs takes the
+    worst: with twenty private runs it read 0.986-0.989 where `rtf` reads 0.997-0.999.
+    """
+
+    def __init__(self, snap) -> None:
+        self.first = self.last = snap
+        self.sim = 0.0
+        self.read_sim = 0.0
+        self.ages: list[float] = []
+        """How old the newest snapshot was at each read [s] (at most a publication period, 50 ms,
+        for one that reached the server at once)."""
+
+    def read(self, snap) -> None:
+        self.ages.append(time.monotonic() - snap.published)
+        last = self.last
+        if snap.seq == last.seq:
+            return
+        t, t0 = snap.t_end, last.t_end
+        self.read_sim += t - t0 if t >= t0 else t
+        self.sim += t - t0 if t >= t0 else (snap.settings.config.duration - t0) + t
+        self.last = snap
+
+    @property
+    def rtf(self) -> float:
+        span = self.last.published - self.first.published
+        return self.sim / span if span > 0 else 0.0
+
+
 def _cpu_seconds(pids: list[int]) -> float:
     """User and system CPU time of these processes so far [s] (Linux: /proc/PID/stat)."""
     total = 0
@@ -228,14 +267,11 @@ def measure(
     usage0 = resource.getrusage(resource.RUSAGE_SELF)
     workers0 = _cpu_seconds(workers)
     wall0 = time.perf_counter()
-    sim_time = [0.0] * len(runs)
-    last_t = [run.snapshot().t for run in runs]
+    clocks = [SimClock(run.snapshot()) for run in runs]
     while time.perf_counter() - wall0 < seconds:
         time.sleep(0.05)
-        for i, run in enumerate(runs):
-            t = run.snapshot().t
-            sim_time[i] += t - last_t[i] if t >= last_t[i] else t  # the run loops every 20 s
-            last_t[i] = t
+        for clock, run in zip(clocks, runs):
+            clock.read(run.snapshot())
     wall = time.perf_counter() - wall0
     usage1 = resource.getrusage(resource.RUSAGE_SELF)
     worker_cpu = _cpu_seconds(workers) - workers0
@@ -250,7 +286,9 @@ def measure(
         "runs": len(runs),
         "cpu": cpu / wall,
         "worker_cpu": worker_cpu / wall,
-        "rtf": min(sim_time) / wall,
+        "rtf": min(c.rtf for c in clocks),
+        "rtf_read": min(c.read_sim for c in clocks) / wall,
+        "ages": [a for c in clocks for a in c.ages],
         **result,
     }
 
@@ -417,6 +455,8 @@ def main() -> None:
                     "cpus": [t["cpu"] for t in tries],
                     "worker_cpus": [t["worker_cpu"] for t in tries],
                     "rtfs": [t["rtf"] for t in tries],
+                    "rtfs_read": [t["rtf_read"] for t in tries],
+                    "ages": [a for t in tries for a in t["ages"]],
                 }
             )
         what = (
@@ -438,14 +478,22 @@ def main() -> None:
         cpu_head = "server CPU [% of one core]" + median
         rtf_head = "real-time factor (slowest run)" + (f", each of {reps} windows" if reps > 1 else "")
         workers_head = f" workers' CPU [% of one core]{median} |" if pool is not None else ""
-        out(f"| clients | runs | {cpu_head} |{workers_head} {rtf_head} | KiB/s per client |")
-        out("|---|---|---|---|---|" + ("---|" if pool is not None else ""))
+        read_head = "the same, read at the bench's clock (the measure before December 2026)"
+        age_head = "age of a run's newest snapshot when read [ms], median / 95 %"
+        out(
+            f"| clients | runs | {cpu_head} |{workers_head} {rtf_head} | {read_head} | {age_head} "
+            "| KiB/s per client |"
+        )
+        out("|---|---|---|---|---|---|---|" + ("---|" if pool is not None else ""))
         for r in rows:
             per = statistics.mean(r["bytes_per_s"]) / 1024
             cpu = statistics.median(r["cpus"])
             rtf = " / ".join(f"{x:.3f}" for x in r["rtfs"])
+            read = " / ".join(f"{x:.3f}" for x in r["rtfs_read"])
             w = f" {100 * statistics.median(r['worker_cpus']):.1f} |" if pool is not None else ""
-            out(f"| {r['clients']} | {r['runs']} | {100 * cpu:.1f} |{w} {rtf} | {per:.0f} |")
+            ages = sorted(r["ages"])
+            age = f"{1e3 * statistics.median(ages):.0f} / {1e3 * ages[int(0.95 * (len(ages) - 1))]:.0f}"
+            out(f"| {r['clients']} | {r['runs']} | {100 * cpu:.1f} |{w} {rtf} | {read} | {age} | {per:.0f} |")
         lat = rows[0].get("latency_s")
         if lat:
             out(

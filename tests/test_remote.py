@@ -6,6 +6,7 @@ import os
 import pickle
 import shutil
 import signal
+import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -45,6 +46,7 @@ def _stepped(run, k: int):
 def test_a_remote_run_shows_what_the_same_live_run_shows(pool, model):
     """Stepped alike, a run in a worker process and one in this process publish the same states,
     plot windows, metrics and phase trails, and answer the same CSV and zoom detail."""
+    started = time.monotonic()
     local = LiveRun(LiveSettings(config=SHORT), model.copy(), **OPTIONS).start()
     remote = pool.run(LiveSettings(config=SHORT), model.copy(), **OPTIONS).start()
     try:
@@ -67,6 +69,11 @@ def test_a_remote_run_shows_what_the_same_live_run_shows(pool, model):
                 np.testing.assert_array_equal(za[name][key], zb[name][key])
         assert [x.controller for x in remote.export_logs()] == ["smc", "usosmo"]
         assert len(remote.logs()["smc"]) == len(local.logs()["smc"]) == 700  # (a row per step)
+        # Each is stamped when its own run published it, on the clock every process shares: the
+        # worker's snapshot was published before this process read it, and after the run started.
+        assert started < a.published < time.monotonic() and started < b.published < time.monotonic()
+        remote.submit(Step(1))
+        assert _at_step(remote, 701).published > b.published
     finally:
         local.stop()
         remote.stop()

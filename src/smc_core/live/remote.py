@@ -38,6 +38,7 @@ import multiprocessing
 import os
 import pickle
 import threading
+import time
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
@@ -446,12 +447,19 @@ class RemoteRun:
         prev = self._snapshot
         if prev is not None:
             snap = dataclasses.replace(
-                prev, seq=prev.seq + 1, status="error", message=message, playing=False, rtf=0.0
+                prev,
+                seq=prev.seq + 1,
+                status="error",
+                message=message,
+                playing=False,
+                rtf=0.0,
+                published=time.monotonic(),
             )
         else:
             snap = LiveSnapshot(
                 self._seq_base + 1, "error", message, self._settings, False, 0.0, 0.0,
                 (), np.zeros((0, 3)), robot_key(self._model), self._model.joint_names,
+                published=time.monotonic(),
             )  # fmt: skip
         self._snapshot = snap
         self._events.append(LiveEvent("error", message))

@@ -683,6 +683,7 @@ class LiveRun:
             t_end,
             self._shown is not None,
             self._pinned_at if self._pinned is not None else None,
+            time.monotonic(),
         )
 
     def _window(self, sim: Simulation) -> dict[str, np.ndarray]:

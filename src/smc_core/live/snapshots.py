@@ -78,6 +78,10 @@ class LiveSnapshot:
     """Whether a past instant is shown (paused, after a Seek)."""
     pinned_at: float | None = None
     """How long the pinned run had run when pinned [s], or None when none is pinned."""
+    published: float = 0.0
+    """When it was published, on `time.monotonic()`'s clock [s]: one clock for every process of a
+    machine, so that a worker's snapshots compare with the server's (how stale a snapshot is, and a
+    real-time factor that its delivery does not blur)."""
 
 
 def robot_key(model: RobotModel) -> str:
