@@ -94,7 +94,9 @@ def log_axis(decades: tuple[int, int], font: str, size: int) -> tuple[dict, dict
 def log10_clipped(values: np.ndarray, decades: tuple[int, int]) -> np.ndarray:
     """log₁₀ |values|, kept inside the axis's decades (0 and tiny values sit on the bottom edge)."""
     with np.errstate(divide="ignore"):
-        return np.clip(np.log10(np.abs(values)), decades[0], decades[1])
+        out = np.log10(np.abs(values))
+    # (ufuncs in place, not np.clip: its wrapper cost more than the logarithm of a window)
+    return np.minimum(np.maximum(out, decades[0], out=out), decades[1], out=out)
 
 
 def legend_width(series: list[dict], px: int, *, live: bool) -> float:
@@ -144,17 +146,14 @@ def joint_signals(
     """The signal `key` of each joint in `joints`: (mean, lo, hi) over the window's last `m`
     buckets, as log10 on `log10`'s decades if given; zeros where there is no window (a pinned run
     of a controller that is not running)."""
-    out = []
-    for j in joints:
-        if window is None:
-            zero = np.zeros(m)
-            out.append((zero, zero, zero))
-            continue
-        columns = (window[key][-m:, j], window[f"{key}_lo"][-m:, j], window[f"{key}_hi"][-m:, j])
-        if log10:
-            columns = tuple(log10_clipped(c, log10) for c in columns)  # type: ignore[assignment]
-        out.append(columns)
-    return out
+    if window is None:
+        zero = np.zeros(m)
+        return [(zero, zero, zero) for _ in joints]
+    columns = [window[name][-m:] for name in (key, f"{key}_lo", f"{key}_hi")]  # (m, n) each
+    if log10:  # (every joint at once: a logarithm per column cost ten times the arithmetic)
+        columns = [log10_clipped(c, log10) for c in columns]
+    mean, lo, hi = columns
+    return [(mean[:, j], lo[:, j], hi[:, j]) for j in joints]
 
 
 class _Chart:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -263,32 +264,32 @@ class Plots(Part):
         def part(window: dict[str, np.ndarray] | None, key: str, log10=None) -> list[Signal]:
             return joint_signals(window, key, joints, m, log10)
 
-        delta, estimate, tau, err, sliding, external, applied, measured = [], [], [], [], [], [], [], []
+        def each(key: str, log10=None) -> list[Signal]:  # every controller's, in the charts' order
+            windows = [by_name[name].window if name in by_name else None for name in names]
+            return [x for window in windows for x in part(window, key, log10)]
+
+        def pins(key: str, log10=None) -> list[Signal]:  # the pinned runs', drawn after
+            return [x for name in layout.pinned for x in part(by_name[name].pinned, key, log10)]
+
         w = obs.window
-        for a, b in zip(part(w, "delta"), part(w, "delta_hat")):
-            delta += [a, b]
-        estimate = part(w, "estimation_error", ESTIMATE_DECADES)
-        for name in names:
-            r = by_name.get(name)
-            tau += part(r.window if r else None, "tau")
-            err += part(r.window if r else None, "error", ERROR_DECADES)
-            sliding += part(r.window if r else None, "abs_s", S_DECADES)
-            external += part(r.window if r else None, "tau_ext")
-            applied += part(r.window if r else None, "tau_applied")
-            measured += part(r.window if r else None, "velocity_error", S_DECADES)
+        delta = [x for a, b in zip(part(w, "delta"), part(w, "delta_hat")) for x in (a, b)]
+        tau = each("tau")
+        # (The y ranges that Hold keeps, from the linear charts, whether they are shown or not.)
         self._ranges = (_padded([x for s in delta for x in s[1:]]), _padded([x for s in tau for x in s[1:]]))
-        for name in layout.pinned:
-            pin = by_name[name].pinned
-            assert pin is not None
-            tau += part(pin, "tau")
-            err += part(pin, "error", ERROR_DECADES)
-        signals = {"delta": delta, "estimate": estimate, "tau": tau, "error": err, "s": sliding}
-        signals.update(tau_ext=external, tau_applied=applied, velocity_error=measured)
+        signals: dict[str, Callable[[], list[Signal]]] = {  # (only the charts shown are computed)
+            "delta": lambda: delta,
+            "estimate": lambda: part(w, "estimation_error", ESTIMATE_DECADES),
+            "tau": lambda: tau + pins("tau"),
+            "error": lambda: each("error", ERROR_DECADES) + pins("error", ERROR_DECADES),
+            "s": lambda: each("abs_s", S_DECADES),
+            "tau_ext": lambda: each("tau_ext"),
+            "tau_applied": lambda: each("tau_applied"),
+            "velocity_error": lambda: each("velocity_error", S_DECADES),
+        }
         with self._server.atomic():
             for key, handle in self.handles.items():
-                send_data(
-                    handle, _data(t, signals[key], decimated, stairs=key in ("tau", "tau_ext", "tau_applied"))
-                )
+                stairs = key in ("tau", "tau_ext", "tau_applied")
+                send_data(handle, _data(t, signals[key](), decimated, stairs=stairs))
 
     def draw(self, frame: Frame) -> None:
         if frame.snap is not None and frame.plot:
