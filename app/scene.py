@@ -15,7 +15,7 @@ from smc_core import REGISTRY, ModelError, RobotModel
 from smc_core.live import MODES, LiveSnapshot, robot_key
 
 from .part import Frame, Part
-from .urdf_pose import JointPoser, place
+from .urdf_pose import JointPoser, link_frame, place
 
 # Which side each controller's arm stands on (times the arm's spacing), and its colour.
 SIDES = {name: info.side for name, info in REGISTRY.items()}
@@ -74,12 +74,16 @@ def load_urdf(path: Path) -> yourdfpy.URDF:
 
 
 class Drawing:
-    """What the scene needs to draw an arm: its URDF, simulated joints and locked joints."""
+    """What the scene needs to draw an arm: its URDF, simulated joints, locked joints, and the frame
+    of its end effector (a link or a joint of the URDF, as RobotModel names it)."""
 
-    def __init__(self, urdf: yourdfpy.URDF, joint_names: tuple[str, ...], lock: dict[str, float]) -> None:
+    def __init__(
+        self, urdf: yourdfpy.URDF, joint_names: tuple[str, ...], lock: dict[str, float], ee_frame: str
+    ) -> None:
         self.urdf = urdf
         self.joint_names = joint_names
         self.lock = lock
+        self.ee_frame = ee_frame
 
 
 class _Arm:
@@ -123,8 +127,16 @@ class _Arm:
             thickness_units="screen",
         )
         # The handle to push the arm with: Ctrl/Cmd-drag it (viser's drag events), like MuJoCo's viewer.
+        # It rides on the end effector's frame when the URDF has one (no message of its own per frame),
+        # else it is placed at the end effector at each frame.
+        carrier = link_frame(self.urdf, drawing.ee_frame)
+        self.grab_rides = carrier is not None
         self.grab = server.scene.add_icosphere(
-            f"/{name}/grab", radius=0.045, color=(120, 120, 120), opacity=0.35, position=(0.0, 0.0, 0.0)
+            f"{carrier.name}/grab" if carrier is not None else f"/{name}/grab",
+            radius=0.045,
+            color=(120, 120, 120),
+            opacity=0.35,
+            position=(0.0, 0.0, 0.0),
         )
         if on_pull is not None:
 
@@ -241,7 +253,8 @@ class Scene(Part):
                 )
                 arm.last_q = run.state.q
                 place(arm.target, run.ee_des)
-                place(arm.grab, run.ee)
+                if not arm.grab_rides:
+                    place(arm.grab, run.ee)
                 if run.ee_trail is not None:  # scrubbing: the trail up to the shown instant
                     arm.trail_points = deque(map(tuple, run.ee_trail.tolist()))
                 else:
@@ -283,4 +296,4 @@ class Scene(Part):
         """Load the arm's drawing (once; the view does it before the run switches to the arm)."""
         key = robot_key(model)
         if key not in self.drawings:
-            self.drawings[key] = Drawing(load_urdf(model.path), model.joint_names, model.lock)
+            self.drawings[key] = Drawing(load_urdf(model.path), model.joint_names, model.lock, model.ee_frame)

@@ -98,6 +98,17 @@ class JointPoser:
                 place(joint.frame, (px + q * dx, py + q * dy, pz + q * dz))
 
 
+def link_frame(urdf: ViserUrdf, name: str) -> Any | None:
+    """The drawn frame at the origin of the link `name`, or of the joint `name` (at its child
+    link's origin, as pinocchio places a joint's frame): the frame of the joint whose child that link
+    is. None for the root link, or a name the URDF does not hold. A node added under it moves with the
+    arm, with no message of its own."""
+    for joint, frame in zip(urdf._joint_map_values, urdf._joint_frames):
+        if name in (joint.child, joint.name):
+            return frame
+    return None
+
+
 def _orient(frame: Any, wxyz: tuple[float, float, float, float]) -> None:
     """`frame.wxyz = wxyz` without viser's checks (a cast, a tolerance comparison with numpy: twice
     the cost of the message), which `pose` does not need: it sends a rotation only when its joint

@@ -68,3 +68,37 @@ def test_every_joint_frame_matches_yourdfpy(server, name, tmp_path):
             want = tf.SO3.from_matrix(T[:3, :3]).wxyz
             assert np.allclose(frame.wxyz, want, atol=1e-9) or np.allclose(frame.wxyz, -want, atol=1e-9)
             assert np.allclose(frame.position, T[:3, 3], atol=1e-9), joint.name
+
+
+def _world_position(server, name: str) -> np.ndarray:
+    """Where the scene node `name` is drawn: its ancestors' poses composed, from the root down."""
+    nodes = server.scene._handle_from_node_name
+    parts = name.strip("/").split("/")
+    T = tf.SE3.identity()
+    for k in range(1, len(parts) + 1):
+        node = nodes.get("/" + "/".join(parts[:k]))
+        if node is not None:
+            T = T @ tf.SE3.from_rotation_and_translation(
+                tf.SO3(np.asarray(node.wxyz)), np.asarray(node.position)
+            )
+    return T.translation()
+
+
+@pytest.mark.parametrize("name", list(robots.ROBOTS))
+def test_the_grab_handle_rides_on_the_end_effector(server, name):
+    """Every named arm's grab handle hangs from its end effector's drawn frame (the arm moves it, it
+    is sent no pose of its own) and is drawn where pinocchio puts the end effector."""
+    from app.scene import Drawing, _Arm
+
+    model = robots.load_model(robots.get(name))
+    drawing = Drawing(load_urdf(model.path), model.joint_names, model.lock, model.ee_frame)
+    arm = _Arm(server, drawing, "smc", 1.0, 1.0)
+    try:
+        assert arm.grab_rides and arm.grab.name.endswith("/grab") and arm.grab.name != "/smc/grab"
+        rng = np.random.default_rng(1)
+        for q in rng.uniform(-2.0, 2.0, (3, model.n)):
+            arm.poser.pose(np.array([q[i] if i is not None else x for i, x in zip(arm.index, arm.locked)]))
+            drawn = _world_position(server, arm.grab.name) - arm.offset
+            np.testing.assert_allclose(drawn, model.ee_position(q), atol=1e-9, err_msg=name)
+    finally:
+        arm.remove()
