@@ -82,6 +82,7 @@ class LiveRun:
         playing: bool = True,
     ) -> None:
         self._model = model if model is not None else RobotModel()
+        self._robot_key_of: tuple[RobotModel | None, str] = (None, "")
         self._export_model = self._model.copy()
         self._export_lock = threading.Lock()
         self._settings = settings if settings is not None else LiveSettings()
@@ -678,13 +679,20 @@ class LiveRun:
             self._rtf() if self._running() else 0.0,
             runs,
             self._path,
-            robot_key(self._model),
+            self._robot_key(),
             self._model.joint_names,
             t_end,
             self._shown is not None,
             self._pinned_at if self._pinned is not None else None,
             time.monotonic(),
         )
+
+    def _robot_key(self) -> str:
+        """robot_key of the arm, formatted once per arm rather than at each of 20 publications a second."""
+        model, key = self._robot_key_of
+        if model is not self._model:
+            self._robot_key_of = (self._model, key := robot_key(self._model))
+        return key
 
     def _window(self, sim: Simulation) -> dict[str, np.ndarray]:
         name = sim.config.controller
