@@ -171,8 +171,8 @@ def parser() -> argparse.ArgumentParser:
         type=_workers,
         default=None,
         metavar="P",
-        help="with --sandbox: the worker processes the private runs simulate in (default: one per core "
-        "but one, at least one; 0: in the server's own process)",
+        help="with --sandbox: the worker processes the private runs simulate in (default: one per core; "
+        "0: in the server's own process)",
     )
     ap.add_argument(
         "--classroom",

@@ -201,7 +201,10 @@ class SimClock:
     between their publications (`LiveSnapshot.published`), so that how late a snapshot reached the
     server (a worker's, with twenty private runs, up to about 0.1 s) does not count as lost time.
     A run that starts over at its end (every 20 s) went on from its duration to 0: the step is its
-    duration minus the last instant read, plus the new one.
+    duration minus the last instant read, plus the new one (only where a lap fits in the wall time
+    between the two snapshots; a Reset counts the new instant alone). A run whose newest snapshot
+    is older than STALE at the last read (stopped, stalled, or its worker starved) is measured to
+    that read less STALE, so that the time it has not published counts as lost.
 
     `read_sim`: the measure of the benchmarks before December 2026, the instants read at the bench's
     own clock, where a start-over counted only the new instant (it lost the last instants of each
@@ -209,28 +212,44 @@ class SimClock:
     worst: with twenty private runs it read 0.986-0.989 where `rtf` reads 0.997-0.999.
     """
 
+    STALE = 0.25
+    """[s]: five publication periods; the worst snapshot age measured with 24 private runs is less."""
+
     def __init__(self, snap) -> None:
         self.first = self.last = snap
         self.sim = 0.0
         self.read_sim = 0.0
+        self.last_read = time.monotonic()
         self.ages: list[float] = []
         """How old the newest snapshot was at each read [s] (at most a publication period, 50 ms,
         for one that reached the server at once)."""
 
     def read(self, snap) -> None:
-        self.ages.append(time.monotonic() - snap.published)
+        self.last_read = time.monotonic()
+        self.ages.append(self.last_read - snap.published)
         last = self.last
         if snap.seq == last.seq:
             return
         t, t0 = snap.t_end, last.t_end
         self.read_sim += t - t0 if t >= t0 else t
-        self.sim += t - t0 if t >= t0 else (snap.settings.config.duration - t0) + t
+        lap = snap.settings.config.duration - t0
+        if t >= t0:
+            self.sim += t - t0
+        elif lap + t <= snap.settings.speed * (snap.published - last.published) + 0.1:
+            self.sim += lap + t  # (went on through its end)
+        else:
+            self.sim += t  # (started over before its end: a Reset)
         self.last = snap
 
     @property
     def rtf(self) -> float:
-        span = self.last.published - self.first.published
+        end = max(self.last.published, self.last_read - self.STALE)
+        span = end - self.first.published
         return self.sim / span if span > 0 else 0.0
+
+    @property
+    def worst_age(self) -> float:
+        return max(self.ages, default=0.0)
 
 
 def _cpu_seconds(pids: list[int]) -> float:
@@ -289,6 +308,7 @@ def measure(
         "rtf": min(c.rtf for c in clocks),
         "rtf_read": min(c.read_sim for c in clocks) / wall,
         "ages": [a for c in clocks for a in c.ages],
+        "worst_age": max(c.worst_age for c in clocks),
         **result,
     }
 
@@ -457,6 +477,7 @@ def main() -> None:
                     "rtfs": [t["rtf"] for t in tries],
                     "rtfs_read": [t["rtf_read"] for t in tries],
                     "ages": [a for t in tries for a in t["ages"]],
+                    "worst_age": max(t["worst_age"] for t in tries),
                 }
             )
         what = (
@@ -479,7 +500,7 @@ def main() -> None:
         rtf_head = "real-time factor (slowest run)" + (f", each of {reps} windows" if reps > 1 else "")
         workers_head = f" workers' CPU [% of one core]{median} |" if pool is not None else ""
         read_head = "the same, read at the bench's clock (the measure before December 2026)"
-        age_head = "age of a run's newest snapshot when read [ms], median / 95 %"
+        age_head = "age of a run's newest snapshot when read [ms], median / 95 % / worst"
         out(
             f"| clients | runs | {cpu_head} |{workers_head} {rtf_head} | {read_head} | {age_head} "
             "| KiB/s per client |"
@@ -492,7 +513,10 @@ def main() -> None:
             read = " / ".join(f"{x:.3f}" for x in r["rtfs_read"])
             w = f" {100 * statistics.median(r['worker_cpus']):.1f} |" if pool is not None else ""
             ages = sorted(r["ages"])
-            age = f"{1e3 * statistics.median(ages):.0f} / {1e3 * ages[int(0.95 * (len(ages) - 1))]:.0f}"
+            age = (
+                f"{1e3 * statistics.median(ages):.0f} / {1e3 * ages[int(0.95 * (len(ages) - 1))]:.0f} / "
+                f"{1e3 * r['worst_age']:.0f}"
+            )
             out(f"| {r['clients']} | {r['runs']} | {100 * cpu:.1f} |{w} {rtf} | {read} | {age} | {per:.0f} |")
         lat = rows[0].get("latency_s")
         if lat:

@@ -181,6 +181,16 @@ def test_change_robot_swaps_the_arm_and_restarts(model):
         run.stop()
 
 
+def test_an_arm_is_named_by_its_urdf_locks_and_end_effector(model):
+    """Two arms of one URDF with different end-effector frames have different keys: a view redraws
+    the arm (its grab handle hangs from the end effector's frame) when only the frame changes."""
+    from smc_core import RobotModel
+    from smc_core.live import robot_key
+
+    other = RobotModel(model.path, ee_frame="forearm")
+    assert robot_key(other) != robot_key(model) == robot_key(model.copy())
+
+
 def test_references_are_computed_once_per_arm_task_and_grid(model, monkeypatch):
     """Reset, a gain change, a controller change and coming back to a dt reuse the cached reference."""
     import smc_core.live.run as live

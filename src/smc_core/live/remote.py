@@ -389,7 +389,9 @@ class RemoteRun:
         if snap is not None:
             self._settings = snap.settings
             message = "starting the run over in a new worker process"
-            snap = dataclasses.replace(snap, seq=snap.seq + 1, status="preparing", message=message)
+            snap = dataclasses.replace(
+                snap, seq=snap.seq + 1, status="preparing", message=message, published=time.monotonic()
+            )
             self._snapshot, self._seq_base = snap, snap.seq
         self._open()
 

@@ -85,8 +85,9 @@ class LiveSnapshot:
 
 
 def robot_key(model: RobotModel) -> str:
-    """Names an arm (its URDF and locked joints) in snapshots, so that a view sees when it changes."""
-    return f"{model.path}{sorted(model.lock.items())}"
+    """Names an arm (its URDF, locked joints and end-effector frame) in snapshots, so that a view
+    sees when it changes (the drawn grab handle hangs from the end effector's frame)."""
+    return f"{model.path}{sorted(model.lock.items())} {model.ee_frame}"
 
 
 class LiveEvent(NamedTuple):
