@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import math
 import multiprocessing as mp
 import os
 import resource
@@ -34,6 +35,19 @@ from report import Report, markdown_option  # (bench/report.py)
 out = Report()
 
 RECV_TIMEOUT = 10.0
+
+
+def speed_probe(loops: int = 200_000) -> float:
+    """This machine's speed at the moment: ns per iteration of a fixed pure-Python loop, the best
+    of five (lower is quicker). Its speed drifts by up to half over a quarter of an hour, so a
+    table's rows compare only beside it."""
+    best = math.inf
+    for _ in range(5):
+        start, x = time.perf_counter(), 0
+        for i in range(loops):
+            x += i * i % 7
+        best = min(best, time.perf_counter() - start)
+    return 1e9 * best / loops
 
 
 def _client_main(
@@ -135,8 +149,9 @@ def _client_main(
             await asyncio.sleep(max(0.0, start + seconds - time.time()))
             lat = await latency(inbox, ws)
         await asyncio.gather(*tasks)
-        out.send({"bytes_per_s": [c / seconds for c in counts], "latency_s": lat})
+        out.send({"bytes_per_s": [c / seconds for c in counts], "latency_s": lat, "probe_ns": probe})
 
+    probe = speed_probe()  # (in this process, before its pages connect: the server runs meanwhile)
     asyncio.run(main())
 
 
@@ -213,7 +228,9 @@ class SimClock:
     """
 
     STALE = 0.25
-    """[s]: five publication periods; the worst snapshot age measured with 24 private runs is less."""
+    """[s]: five publication periods. Past it, the time since counts as lost, though a snapshot can
+    be late without the run being behind (with 24 private runs the worst age read was 0.4 s): the
+    measure errs low, not high."""
 
     def __init__(self, snap) -> None:
         self.first = self.last = snap
@@ -478,6 +495,7 @@ def main() -> None:
                     "rtfs_read": [t["rtf_read"] for t in tries],
                     "ages": [a for t in tries for a in t["ages"]],
                     "worst_age": max(t["worst_age"] for t in tries),
+                    "probes": [t["probe_ns"] for t in tries],
                 }
             )
         what = (
@@ -501,11 +519,12 @@ def main() -> None:
         workers_head = f" workers' CPU [% of one core]{median} |" if pool is not None else ""
         read_head = "the same, read at the bench's clock (the measure before December 2026)"
         age_head = "age of a run's newest snapshot when read [ms], median / 95 % / worst"
+        probe_head = "machine speed before each window [ns per loop, lower is quicker]"
         out(
             f"| clients | runs | {cpu_head} |{workers_head} {rtf_head} | {read_head} | {age_head} "
-            "| KiB/s per client |"
+            f"| KiB/s per client | {probe_head} |"
         )
-        out("|---|---|---|---|---|---|---|" + ("---|" if pool is not None else ""))
+        out("|---|---|---|---|---|---|---|---|" + ("---|" if pool is not None else ""))
         for r in rows:
             per = statistics.mean(r["bytes_per_s"]) / 1024
             cpu = statistics.median(r["cpus"])
@@ -517,7 +536,11 @@ def main() -> None:
                 f"{1e3 * statistics.median(ages):.0f} / {1e3 * ages[int(0.95 * (len(ages) - 1))]:.0f} / "
                 f"{1e3 * r['worst_age']:.0f}"
             )
-            out(f"| {r['clients']} | {r['runs']} | {100 * cpu:.1f} |{w} {rtf} | {read} | {age} | {per:.0f} |")
+            probes = " / ".join(f"{x:.0f}" for x in r["probes"])
+            out(
+                f"| {r['clients']} | {r['runs']} | {100 * cpu:.1f} |{w} {rtf} | {read} | {age} | {per:.0f} "
+                f"| {probes} |"
+            )
         lat = rows[0].get("latency_s")
         if lat:
             out(
