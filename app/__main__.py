@@ -19,13 +19,13 @@ from smc_core.arguments import OneLineParser
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 DEFAULT_PORT = 8080
-PER_WORKER = 8
+PER_WORKER = 10
 """Private runs per worker process that --sandbox allows by default: on this 2-core machine, with
-a worker per core, 16 keep real time (docs/performance.md)."""
-IN_PROCESS = 8
-"""Private runs --sandbox allows by default with --sandbox-workers 0 (all in the server): 8 keep
-real time on this machine."""
-MOST_BY_DEFAULT = 16
+a worker per core, 24 kept real time, and the default is 20 (docs/performance.md)."""
+IN_PROCESS = 10
+"""Private runs --sandbox allows by default with --sandbox-workers 0 (all in the server): 10 keep
+real time on this machine (12 at its quicker moments)."""
+MOST_BY_DEFAULT = 24
 """The default's bound whatever the cores, the most measured: the pages of every run are served by
 one interpreter (about 3 % of a core per private page, docs/performance.md)."""
 MAX_SANDBOXES = 64
@@ -164,7 +164,7 @@ def parser() -> argparse.ArgumentParser:
         metavar="N",
         help="classroom roles, and every page but the presenter's gets a private run of its own, at most "
         f"N at once (default {PER_WORKER} per worker process, at most {MOST_BY_DEFAULT}: on two cores "
-        "sixteen keep real time; a run that cannot says so on its page)",
+        "24 keep real time; a run that cannot says so on its page)",
     )
     ap.add_argument(
         "--sandbox-workers",
