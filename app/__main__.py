@@ -22,9 +22,9 @@ DEFAULT_PORT = 8080
 PER_WORKER = 10
 """Private runs per worker process that --sandbox allows by default: on this 2-core machine, with
 a worker per core, 24 kept real time, and the default is 20 (docs/performance.md)."""
-IN_PROCESS = 10
-"""Private runs --sandbox allows by default with --sandbox-workers 0 (all in the server): 10 keep
-real time on this machine (12 at its quicker moments)."""
+IN_PROCESS = 8
+"""Private runs --sandbox allows by default with --sandbox-workers 0 (all in the server): 8 kept
+real time in every window measured on this machine, 10 in all but one (docs/performance.md)."""
 MOST_BY_DEFAULT = 24
 """The default's bound whatever the cores, the most measured: the pages of every run are served by
 one interpreter (about 3 % of a core per private page, docs/performance.md)."""

@@ -225,10 +225,10 @@ def test_every_run_of_a_sandbox_simulates_in_a_worker_process(sandbox):
 
 
 def test_the_default_number_of_private_runs_grows_with_the_workers():
-    """--sandbox alone allows 10 private runs per worker process, at most 24, and 10 in the server."""
+    """--sandbox alone allows 10 private runs per worker process, at most 24, and 8 in the server."""
     from app.__main__ import default_sandboxes, parser
 
-    assert [default_sandboxes(w) for w in (0, 1, 2, 3, 8)] == [10, 10, 20, 24, 24]
+    assert [default_sandboxes(w) for w in (0, 1, 2, 3, 8)] == [8, 10, 20, 24, 24]
     assert parser().parse_args(["--sandbox", "5", "--sandbox-workers", "0"]).sandbox_workers == 0
     with pytest.raises(SystemExit):
         parser().parse_args(["--sandbox-workers", "-1"])
