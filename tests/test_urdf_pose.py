@@ -102,3 +102,22 @@ def test_the_grab_handle_rides_on_the_end_effector(server, name):
             np.testing.assert_allclose(drawn, model.ee_position(q), atol=1e-9, err_msg=name)
     finally:
         arm.remove()
+
+
+def test_an_end_effector_the_urdf_draws_no_frame_for_keeps_a_grab_handle_of_its_own(server, tmp_path):
+    """An end effector at the root link (no joint frame to hang from) gets a grab handle placed in
+    the arm's frame, which the scene moves at each frame, as before; a link is found by its name
+    or by its joint's."""
+    from app.scene import Drawing, _Arm
+    from app.urdf_pose import link_frame
+
+    path = tmp_path / "slider.urdf"
+    path.write_text(SLIDER)
+    drawing = Drawing(load_urdf(path), ("slide", "turn"), {}, "base")
+    arm = _Arm(server, drawing, "usosmo", 1.0, 1.0)
+    try:
+        assert not arm.grab_rides and arm.grab.name == "/usosmo/grab"
+        assert link_frame(arm.urdf, "base") is None and link_frame(arm.urdf, "no such link") is None
+        assert link_frame(arm.urdf, "arm") is link_frame(arm.urdf, "turn") is not None
+    finally:
+        arm.remove()
