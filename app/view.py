@@ -57,7 +57,15 @@ from .zoom import Zooms
 log = logging.getLogger(__name__)
 
 SCENE_HZ = 20.0
-"""Passes of the render loop per second (the arms move at each)."""
+"""Passes of the render loop per second while a run plays: it draws each snapshot the run publishes,
+SCENE_HZ a second (the arms move at each)."""
+MIN_GAP = 0.75 / SCENE_HZ
+"""The shortest time from one render pass to the next [s]: a run that publishes more often (at each
+command of a dragged slider) is drawn at most 1 / MIN_GAP times a second."""
+IDLE_GAP = 2.0 / SCENE_HZ
+"""The longest [s]: a run that publishes nothing (paused) is still drawn this often, for a part that
+is stale or a tab a page has just opened (a playing run's next snapshot comes well before: its
+publications are 1 / SCENE_HZ apart, a few ms late at times)."""
 PLOT_HZ = 5.0
 """Plot passes per second (charts, trails, text), and at once after a change of settings."""
 PLOT_TABS = ("Live plots", "Phase plane", "Landscape", "Tune")
@@ -281,7 +289,8 @@ class View:
                 log.exception("%s.%s", type(part).__name__, hook)
 
     def _render(self) -> None:
-        """About SCENE_HZ passes a second over every part: the arms at each new snapshot; the charts,
+        """A pass over every part at each snapshot the run publishes (SCENE_HZ a second; every IDLE_GAP
+        while it is paused): the arms at each new snapshot; the charts,
         trails and text at a plot pass (PLOT_HZ, at once after a change of settings or when a part
         is stale; a snapshot between two slots is drawn at the next, so the last one before a
         pause or a divergence is never skipped)."""
@@ -314,4 +323,10 @@ class View:
                     last_plot, drawn_seq, drawn_config = start, snap.seq, snap.settings.config
             with self.server.atomic():  # (one pass's messages together: the page applies them at once)
                 self._each("draw", frame, skip=hidden)  # (one bad part's frame must not end the dashboard)
-            self._stop.wait(max(0.0, 1.0 / SCENE_HZ - (time.perf_counter() - start)))
+            # The next pass comes with the run's next snapshot, so that each is drawn as it comes
+            # (on a clock of its own, the loop skipped a snapshot in forty, and the arms stood still
+            # for two frames), after MIN_GAP at least and IDLE_GAP at most (paused, a page's newly
+            # opened tab or a stale part is drawn then).
+            self._stop.wait(max(0.0, MIN_GAP - (time.perf_counter() - start)))
+            if not self._stop.is_set():
+                self.live.wait_published(last_seq, max(0.0, IDLE_GAP - (time.perf_counter() - start)))

@@ -377,3 +377,14 @@ def test_each_kind_of_command_has_one_handler_and_the_dispatch_is_a_table():
     assert not [
         n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "isinstance"
     ]
+
+
+def test_a_view_can_wait_for_the_next_snapshot(paused):
+    """wait_published returns once a snapshot newer than the one given is out (a Step publishes
+    one), and returns at its timeout while a paused run publishes nothing, the snapshot unchanged."""
+    seq = wait_for(lambda: (s := paused.snapshot()) is not None and s.status == "paused" and s).seq
+    paused.wait_published(seq, 0.05)  # (paused: nothing new; it returns)
+    assert paused.snapshot().seq == seq
+    paused.submit(Step(1))
+    paused.wait_published(seq, 30.0)
+    assert paused.snapshot().seq > seq

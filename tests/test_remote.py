@@ -73,6 +73,8 @@ def test_a_remote_run_shows_what_the_same_live_run_shows(pool, model):
         # worker's snapshot was published before this process read it, and after the run started.
         assert started < a.published < time.monotonic() and started < b.published < time.monotonic()
         remote.submit(Step(1))
+        remote.wait_published(b.seq, 30.0)  # (the worker's next snapshot wakes a view that waits)
+        assert remote.snapshot().seq > b.seq
         assert _at_step(remote, 701).published > b.published
     finally:
         local.stop()

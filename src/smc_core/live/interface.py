@@ -35,6 +35,10 @@ class Run(Protocol):
         """The latest published state (None until the first)."""
         ...
 
+    def wait_published(self, after: int, timeout: float) -> None:
+        """Return once a snapshot newer than seq `after` is published, or after `timeout` [s]."""
+        ...
+
     def events(self) -> list[LiveEvent]:
         """Events since the last call, oldest first."""
         ...

@@ -53,7 +53,7 @@ from ..model import RobotModel
 from ..simulation import SimConfig
 from .commands import ChangeRobot, Command, LiveSettings
 from .run import LiveRun
-from .snapshots import LiveEvent, LiveSnapshot, drained, robot_key
+from .snapshots import LiveEvent, LiveSnapshot, Publications, drained, robot_key
 
 log = logging.getLogger(__name__)
 
@@ -341,6 +341,7 @@ class RemoteRun:
         self._worker: _Worker | None = None
         self._rid = 0
         self._snapshot: LiveSnapshot | None = None
+        self._publications = Publications()
         self._seq_base = 0
         self._events: deque[LiveEvent] = deque()
         self._stopped = False
@@ -393,11 +394,16 @@ class RemoteRun:
                 snap, seq=snap.seq + 1, status="preparing", message=message, published=time.monotonic()
             )
             self._snapshot, self._seq_base = snap, snap.seq
+            self._publications.announce()
         self._open()
 
     def snapshot(self) -> LiveSnapshot | None:
         """The latest snapshot its worker sent (None until the first)."""
         return self._snapshot
+
+    def wait_published(self, after: int, timeout: float) -> None:
+        """Return once a snapshot newer than seq `after` is here, or after `timeout` [s]."""
+        self._publications.wait_after(self.snapshot, after, timeout)
 
     def events(self) -> list[LiveEvent]:
         """Events since the last call, oldest first."""
@@ -439,6 +445,7 @@ class RemoteRun:
     def _receive(self, kind: str, payload: Any) -> None:
         if kind == "snapshot":
             self._snapshot = thicken(payload, self._snapshot, self._seq_base)
+            self._publications.announce()
         elif kind == "events":
             self._events.extend(payload)
         elif kind == "failed":
@@ -464,4 +471,5 @@ class RemoteRun:
                 published=time.monotonic(),
             )  # fmt: skip
         self._snapshot = snap
+        self._publications.announce()
         self._events.append(LiveEvent("error", message))

@@ -49,7 +49,7 @@ from .commands import (
     Unpin,
 )
 from .pacing import steps_due
-from .snapshots import LiveEvent, LiveSnapshot, RunView, Status, drained, robot_key
+from .snapshots import LiveEvent, LiveSnapshot, Publications, RunView, Status, drained, robot_key
 from .windows import PlotWindows, ReachTracker, aligned, detail_window, phase_trail, window_metrics
 
 SHORTEST_SLEEP = 0.001
@@ -112,6 +112,7 @@ class LiveRun:
         self._seq = 0
         self._published_status: Status | None = None
         self._snapshot: LiveSnapshot | None = None
+        self._publications = Publications()
         self._metrics: dict[str, LiveMetrics] = {}
         self._last_metrics = -math.inf
         self._rtf_samples: deque[tuple[float, float]] = deque(maxlen=64)
@@ -159,6 +160,10 @@ class LiveRun:
     def snapshot(self) -> LiveSnapshot | None:
         """The latest published state (None until the first publication)."""
         return self._snapshot
+
+    def wait_published(self, after: int, timeout: float) -> None:
+        """Return once a snapshot newer than seq `after` is published, or after `timeout` [s]."""
+        self._publications.wait_after(self.snapshot, after, timeout)
 
     def events(self) -> list[LiveEvent]:
         """Events since the last call, oldest first."""
@@ -686,6 +691,7 @@ class LiveRun:
             self._pinned_at if self._pinned is not None else None,
             time.monotonic(),
         )
+        self._publications.announce()
 
     def _robot_key(self) -> str:
         """robot_key of the arm, formatted once per arm rather than at each of 20 publications a second."""

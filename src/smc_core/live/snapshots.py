@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import threading
+import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
@@ -103,3 +106,26 @@ def drained(events: deque[LiveEvent]) -> list[LiveEvent]:
     while events:
         out.append(events.popleft())
     return out
+
+
+class Publications:
+    """Lets threads wait for a run's next snapshot: a view draws each one as it comes, instead of
+    on a clock of its own that beats against the run's (which drew some twice and skipped others)."""
+
+    def __init__(self) -> None:
+        self._new = threading.Condition()
+
+    def announce(self) -> None:
+        """A snapshot was published (call after it is in place)."""
+        with self._new:
+            self._new.notify_all()
+
+    def wait_after(self, latest: Callable[[], LiveSnapshot | None], seq: int, timeout: float) -> None:
+        """Return once `latest()` is newer than seq `seq`, or after `timeout` [s]."""
+        deadline = time.monotonic() + timeout
+        with self._new:  # (a snapshot announced between the check and the wait is not missed)
+            while (snap := latest()) is None or snap.seq <= seq:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return
+                self._new.wait(left)
