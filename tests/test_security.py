@@ -208,7 +208,8 @@ def test_a_stalled_client_cannot_pile_up_downloads(dash, url):
             stalled.send(update(dash.view.downloads.download, True))
             time.sleep(0.2)
         wait_for(
-            lambda: dash.view.downloads.counts["refused"] == before.get("refused", 0) + 9, what="nine refused"
+            lambda: dash.view.downloads.counts["refused"] == before.get("refused", 0) + 9,
+            what=f"nine refused (before: {before}; now: {dash.view.downloads.counts})",
         )
         assert dash.view.downloads.counts["sent"] == before.get("sent", 0) + 1
         assert queued_download_bytes(client) <= one_set

@@ -82,10 +82,18 @@ class WsClient:
         if self.origin is not None:
             headers["Origin"] = self.origin
         url, extra = self.url, {}
+        parts = urlsplit(self.url)
         if self.host is not None:  # connect to the server's address, but name another host (rebinding)
-            parts = urlsplit(self.url)
             extra["sock"] = socket.create_connection((parts.hostname, parts.port))
             url = f"ws://{self.host}/"
+        elif not self.read:
+            # A small receive buffer, set before connecting: Linux grows a socket's buffer up to
+            # net.ipv4.tcp_rmem's maximum (32 MiB here), which took several downloads in at times,
+            # so that the client was not stalled when the test needed it to be.
+            sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 16)
+            sock.connect((parts.hostname, parts.port))
+            extra["sock"] = sock
         try:
             self._ws = await websockets.connect(
                 url,
