@@ -85,6 +85,11 @@ class Drawing:
         self.lock = lock
         self.ee_frame = ee_frame
 
+    @classmethod
+    def of(cls, model: RobotModel, urdf: yourdfpy.URDF) -> Drawing:
+        """The drawing of `model`'s arm, from its URDF as loaded for drawing (`load_urdf`)."""
+        return cls(urdf, model.joint_names, model.lock, model.ee_frame)
+
 
 class _Arm:
     def __init__(
@@ -296,4 +301,4 @@ class Scene(Part):
         """Load the arm's drawing (once; the view does it before the run switches to the arm)."""
         key = robot_key(model)
         if key not in self.drawings:
-            self.drawings[key] = Drawing(load_urdf(model.path), model.joint_names, model.lock, model.ee_frame)
+            self.drawings[key] = Drawing.of(model, load_urdf(model.path))

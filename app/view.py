@@ -164,9 +164,7 @@ class View:
         self._open_inputs = [b._impl.uuid for b in (*self.downloads.buttons, self.settings_files.save)]
         self.guard.open_inputs.update(self._open_inputs)
         self.scene = Scene(server)
-        self.scene.drawings[robot_key(model)] = Drawing(
-            drawing, model.joint_names, model.lock, model.ee_frame
-        )
+        self.scene.drawings[robot_key(model)] = Drawing.of(model, drawing)
         self.instruments = Instruments(server, live, self.controls, self.scene)
         self.lessons = Lessons(self)
         self.last_settings = LastSettings(self)

@@ -442,7 +442,7 @@ class LiveRun:
 
     def _reference_key(self, config: SimConfig) -> tuple:
         """What a reference depends on: the arm, the task and the time grid."""
-        return (robot_key(self._model), config.dt, config.duration, config.task, config.posture)
+        return (self._robot_key(), config.dt, config.duration, config.task, config.posture)
 
     def _collect_reference(self) -> bool:
         """Take a reference the builder thread finished; True if the run was rebuilt on it."""
