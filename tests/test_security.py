@@ -199,17 +199,21 @@ def test_a_stalled_client_cannot_pile_up_downloads(dash, url):
     wait_for(lambda: dash.live.snapshot().t > 15.0, 60.0, "15 s of log")
     dash.live.submit(Pause())
     one_set = sum(len(t.encode()) for t in dash.live.export_csv().values())
+    clients = dash.server.get_clients
+    earlier = set(clients())
     stalled = WsClient(url, read=False)
     try:
-        clients = dash.server.get_clients
-        client = wait_for(lambda: clients().get(max(clients(), default=-1)), what="the stalled client")
+        # Its own handle, not the newest one: an earlier test's client may still be leaving.
+        new = wait_for(lambda: set(clients()) - earlier, what="the stalled client")
+        (client,) = (clients()[i] for i in new)
         before = dict(dash.view.downloads.counts)
         for _ in range(10):
             stalled.send(update(dash.view.downloads.download, True))
             time.sleep(0.2)
         wait_for(
             lambda: dash.view.downloads.counts["refused"] == before.get("refused", 0) + 9,
-            what=f"nine refused (before: {before}; now: {dash.view.downloads.counts})",
+            what=f"nine refused (before: {before}; now: {dash.view.downloads.counts}; "
+            f"still connected: {client.client_id in clients()})",
         )
         assert dash.view.downloads.counts["sent"] == before.get("sent", 0) + 1
         assert queued_download_bytes(client) <= one_set
