@@ -52,7 +52,13 @@ def through_the_guard(dash: Dashboard, client: WsClient) -> None:
     lambda2 = dash.view.controls.sliders["lambda2"]
     target = 101.0 if applied(dash).config.smc.lambda2 != 101.0 else 102.0
     client.send(update(lambda2, target))
-    wait_for(lambda: applied(dash).config.smc.lambda2 == target, what="the honest change after them")
+    wait_for(
+        lambda: applied(dash).config.smc.lambda2 == target,
+        what=lambda: (
+            f"the honest change after them (λ₂ {applied(dash).config.smc.lambda2} in force, "
+            f"{target} sent; the client closed: {client.closed})"
+        ),
+    )
 
 
 def _first(value):
@@ -212,8 +218,10 @@ def test_a_stalled_client_cannot_pile_up_downloads(dash, url):
             time.sleep(0.2)
         wait_for(
             lambda: dash.view.downloads.counts["refused"] == before.get("refused", 0) + 9,
-            what=f"nine refused (before: {before}; now: {dash.view.downloads.counts}; "
-            f"still connected: {client.client_id in clients()})",
+            what=lambda: (
+                f"nine refused (before: {before}; now: {dash.view.downloads.counts}; "
+                f"still connected: {client.client_id in clients()})"
+            ),
         )
         assert dash.view.downloads.counts["sent"] == before.get("sent", 0) + 1
         assert queued_download_bytes(client) <= one_set

@@ -19,8 +19,11 @@ def scaled(timeout: float) -> float:
     return timeout * WAIT_SCALE
 
 
-def wait_for(predicate, timeout: float = 20.0, what: str = ""):
-    """Poll until predicate() is truthy; return its value (fail the test on timeout, scaled)."""
+def wait_for(predicate, timeout: float = 20.0, what=""):
+    """Poll until predicate() is truthy; return its value (fail the test on timeout, scaled).
+
+    `what` names the condition in the failure: a string, or a function that says it at that moment
+    (the state the test saw when it gave up)."""
     timeout = scaled(timeout)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -28,4 +31,5 @@ def wait_for(predicate, timeout: float = 20.0, what: str = ""):
         if value:
             return value
         time.sleep(0.01)
-    pytest.fail(f"{what or 'condition'} not met within {timeout} s")
+    said = what() if callable(what) else what
+    pytest.fail(f"{said or 'condition'} not met within {timeout} s")
