@@ -388,3 +388,31 @@ def test_a_view_can_wait_for_the_next_snapshot(paused):
     paused.submit(Step(1))
     paused.wait_published(seq, 30.0)
     assert paused.snapshot().seq > seq
+
+
+def test_runs_that_share_publications_wake_whoever_waits_on_them(model):
+    """A worker's runs announce to one Publications, which its sender waits on: a Step of either
+    run ends the wait (a run's own wait_published still waits for its own snapshot)."""
+    from smc_core.live.snapshots import Publications
+
+    shared = Publications()
+    runs = [
+        LiveRun(LiveSettings(config=SHORT), model.copy(), playing=False, publications=shared).start()
+        for _ in range(2)
+    ]
+    try:
+        for run in runs:
+            wait_for(lambda r=run: (s := r.snapshot()) is not None and s.status == "paused")
+        seen = shared.count
+        shared.wait_beyond(seen, 0.05)  # (both paused, nothing published: it returns at its timeout)
+        assert shared.count == seen
+        for run in reversed(runs):
+            seen, before = shared.count, run.snapshot().seq
+            run.submit(Step(1))
+            shared.wait_beyond(seen, 30.0)
+            assert shared.count > seen
+            run.wait_published(before, 30.0)
+            assert run.snapshot().seq > before
+    finally:
+        for run in runs:
+            run.stop()

@@ -12,8 +12,9 @@ of a private run's cost, docs/performance.md) leave the interpreter the pages ar
 `RemoteRun` has the interface of `LiveRun` (`Run`): commands in, snapshots and events out, and the
 few calls that answer (the logs, their CSV, a zoom's detail windows), which wait for the worker's
 reply. Each worker process holds several LiveRuns (a run goes to the one with the fewest); it sends
-every snapshot its runs publish, with what did not change since the run's previous one (the plot
-windows, redrawn 5 times a second against 30 snapshots, the path, the settings) left out and taken
+every snapshot its runs publish, as they publish it, with what did not change since the run's
+previous one (the plot windows, redrawn 5 times a second against 20 snapshots, the path, the
+settings) left out and taken
 from that one here, so that the views see the same objects as long as they are the same.
 
 A worker process that ends (killed, out of memory) leaves its runs in the "error" status with a
@@ -59,9 +60,9 @@ log = logging.getLogger(__name__)
 
 _SPAWN = multiprocessing.get_context("spawn")  # (the server's threads are not forked)
 
-POLL = 1 / 60
-"""How often a worker looks for new snapshots and events of its runs [s] (the dashboard's runs
-publish at 20 Hz)."""
+IDLE = 0.1
+"""The longest a worker's sender waits for a publication before it looks for its runs' events
+anyway [s] (it sends each snapshot as its run publishes it; an event nearly always comes with one)."""
 CALL_TIMEOUT = 120.0
 """How long a call (the logs, their CSV) waits for its worker's answer [s]."""
 CALLS = frozenset({"export_logs", "export_csv", "detail_windows", "configs", "pushing"})
@@ -126,6 +127,7 @@ def _serve(conn: Connection) -> None:
     runs: dict[int, LiveRun] = {}
     send_lock = threading.Lock()
     stop = threading.Event()
+    published = Publications()  # (every run here announces to it: the sender wakes at each snapshot)
 
     def send(kind: str, key: int, payload: Any) -> None:
         with send_lock:
@@ -134,6 +136,7 @@ def _serve(conn: Connection) -> None:
     def publish() -> None:
         sent: dict[int, LiveSnapshot] = {}
         while not stop.is_set():
+            seen = published.count
             for rid, run in list(runs.items()):
                 events = run.events()
                 if events:
@@ -144,7 +147,7 @@ def _serve(conn: Connection) -> None:
                     sent[rid] = snap
             for rid in set(sent) - set(runs):
                 del sent[rid]
-            stop.wait(POLL)
+            published.wait_beyond(seen, IDLE)
 
     def answer(rid: int, ticket: int, name: str, args: tuple) -> None:
         try:
@@ -169,7 +172,7 @@ def _serve(conn: Connection) -> None:
                 payload = pickle.loads(data)
                 if kind == "open":
                     settings, model, options = payload
-                    runs[rid] = LiveRun(settings, model, **options).start()
+                    runs[rid] = LiveRun(settings, model, publications=published, **options).start()
                 elif kind == "submit" and rid in runs:
                     runs[rid].submit(payload)
                 elif kind == "call":
@@ -182,6 +185,7 @@ def _serve(conn: Connection) -> None:
                     send("failed", rid, f"{type(exc).__name__}: {exc}")
     finally:
         stop.set()
+        published.announce()  # (the sender stops waiting)
         for run in runs.values():
             run.stop(1.0)
         calls.shutdown(wait=False, cancel_futures=True)

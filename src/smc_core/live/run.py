@@ -80,7 +80,10 @@ class LiveRun:
         metrics_window: float = 3.0,
         metrics_hz: float = 1.0,
         playing: bool = True,
+        publications: Publications | None = None,
     ) -> None:
+        """`publications`: announce each snapshot there (the runs of a worker process share one,
+        which its sender waits on); by default the run's own."""
         self._model = model if model is not None else RobotModel()
         self._robot_key_of: tuple[RobotModel | None, str] = (None, "")
         self._export_model = self._model.copy()
@@ -112,7 +115,7 @@ class LiveRun:
         self._seq = 0
         self._published_status: Status | None = None
         self._snapshot: LiveSnapshot | None = None
-        self._publications = Publications()
+        self._publications = publications if publications is not None else Publications()
         self._metrics: dict[str, LiveMetrics] = {}
         self._last_metrics = -math.inf
         self._rtf_samples: deque[tuple[float, float]] = deque(maxlen=64)

@@ -114,11 +114,24 @@ class Publications:
 
     def __init__(self) -> None:
         self._new = threading.Condition()
+        self._count = 0
 
     def announce(self) -> None:
         """A snapshot was published (call after it is in place)."""
         with self._new:
+            self._count += 1
             self._new.notify_all()
+
+    @property
+    def count(self) -> int:
+        """Publications announced so far (several runs may announce to one `Publications`)."""
+        return self._count
+
+    def wait_beyond(self, count: int, timeout: float) -> None:
+        """Return once more than `count` publications were announced, or after `timeout` [s]: read
+        `count` before looking at the runs, and none announced meanwhile is missed."""
+        with self._new:
+            self._new.wait_for(lambda: self._count != count, timeout)
 
     def wait_after(self, latest: Callable[[], LiveSnapshot | None], seq: int, timeout: float) -> None:
         """Return once `latest()` is newer than seq `seq`, or after `timeout` [s]."""
