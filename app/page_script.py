@@ -66,12 +66,19 @@ _SCRIPT = r"""
   function fix(u) {
       if (!u || !u.series || !u.root) return;
       // Every look, not once: a chart's series or legend rows may be made anew (uplot-react).
+      var formatted = false;
       u.series.forEach(function (s) {
         if (s.smcLog10 && (!s.value || !s.value.smcLab)) {
           s.value = formatter(s);
           s.value.smcLab = true;
+          formatted = true;
         }
       });
+      // uPlot writes the legend's values when the cursor moves to another point: under a cursor
+      // that has not moved since the chart was made, it would go on showing the exponents.
+      if (formatted && u.cursor && u.cursor.idx != null && typeof u.setLegend === "function") {
+        u.setLegend({idx: u.cursor.idx}, false);
+      }
       u.root.querySelectorAll(".u-legend .u-series").forEach(function (row) {
         var label = row.querySelector(".u-label");
         if (label && label.textContent === "band" && row.style.display !== "none") row.style.display = "none";

@@ -579,7 +579,7 @@ def test_the_torque_plot_draws_the_smc_switching_as_a_band_of_each_buckets_extre
 def test_the_log_charts_legends_show_values_in_their_units(restore):
     """Hovering the tracking-error chart of joint 3, its legend reads each controller's |e₃| as
     m.m·10ⁿ rad, the value the chart plots as log₁₀ (never the exponent -3.67 as if it were the
-    error)."""
+    error), also when the chart's series were made anew under a cursor that has not moved since."""
     from smc_core.live import Pause
 
     ui = restore
@@ -622,6 +622,25 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
         assert match, text
         value = float(match[1]) * 10.0 ** int(match[2].translate(superscript))
         assert value == pytest.approx(10.0**plotted, rel=0.06), (text, plotted)
+    # Series made anew (as uplot-react does when a chart is rebuilt) come with uPlot's own number
+    # format, and the legend is written with it at once; the cursor then stays where it is, as a
+    # student's mouse may. The page script's next look formats them and rewrites the legend.
+    ui.js(
+        """(H) => { const u = H.chart("Tracking error").chart;
+             u.series.forEach((s) => {
+               if (s.smcLog10) s.value = (u, v) => v == null ? "--" : v.toFixed(3);
+             });
+             u.setLegend({idx: u.cursor.idx}); }"""
+    )
+    legend = """(H) => Array.from(
+            H.chart("Tracking error").chart.root.querySelectorAll(".u-legend .u-series"))
+          .filter((r) => r.style.display !== "none"
+                         && r.querySelector(".u-label")?.textContent !== "t [s]")
+          .map((r) => r.querySelector(".u-value")?.textContent || "")"""
+    again = ui.wait_js(
+        f"(H) => {{ const v = ({legend})(H); return v.every((x) => x.endsWith(' rad')) && v; }}"
+    )
+    assert again == shown["values"], (again, shown["values"])
 
 
 def test_the_phase_plane_has_ticks_the_first_time_its_tab_opens(restore):
