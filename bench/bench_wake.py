@@ -5,9 +5,11 @@
 A live run at 1x sleeps between batches of steps: each wake takes the steps due since the last.
 This steps the default arm's two controllers (compare mode, dt = 1 ms) in batches of the steps
 due after 5, 10, 20, 33, 50 and 100 ms of sleep, for `--seconds` each, and then in one long batch, and
-reports the simulation thread's CPU time per control step (time.thread_time). The steps after a
-wake are dearer than those of a long batch (the caches and the core are cold after the sleep), so
-the live run wakes once per publication (20 times a second in the dashboard; `smc_core.live.run`).
+reports the simulation thread's CPU time per control step taken in the batches (time.thread_time).
+The steps after a wake are dearer than those of a long batch, so the live run wakes once per
+publication (20 times a second in the dashboard; `smc_core.live.run`). Two more rows spend the 50 ms
+between batches awake instead: in a busy wait, and in work that writes 8 MB of memory (which empties
+the caches): they tell a core that is slow after it slept from caches that are cold.
 """
 
 from __future__ import annotations
@@ -43,17 +45,31 @@ def main() -> None:
         "| share of a core at 1x |"
     )
     out("|---|---|---|---|")
-    for ms in (5, 10, 20, 33, 50, 100):
-        per = max(1, round(ms * 1e-3 / cfg.dt))
-        run, steps = sims(), 0
-        cpu0, wall0 = time.thread_time(), time.perf_counter()
+
+    def batches(per: int, wait) -> float:
+        """CPU per step in batches of `per` steps per controller, `wait()` between batches [s]."""
+        run, steps, cpu = sims(), 0, 0.0
+        wall0 = time.perf_counter()
         while time.perf_counter() - wall0 < args.seconds and run[0].k + per <= cfg.steps:
+            start = time.thread_time()
             for sim in run:
                 sim.advance(per)
+            cpu += time.thread_time() - start
             steps += per * len(run)
-            time.sleep(ms * 1e-3)
-        cost = (time.thread_time() - cpu0) / steps
-        out(f"| {ms} | {per} | {1e6 * cost:.1f} | {100 * cost * len(run) / cfg.dt:.1f} % |")
+            wait()
+        return cpu / steps
+
+    controllers = len(sims())
+
+    def row(label: str, per: int, cost: float) -> None:
+        out(f"| {label} | {per} | {1e6 * cost:.1f} | {100 * cost * controllers / cfg.dt:.1f} % |")
+
+    for ms in (5, 10, 20, 33, 50, 100):
+        per = max(1, round(ms * 1e-3 / cfg.dt))
+        row(str(ms), per, batches(per, lambda ms=ms: time.sleep(ms * 1e-3)))
+    per = round(0.05 / cfg.dt)
+    row("none: 50 ms of busy wait instead", per, batches(per, lambda: _busy(0.05)))
+    row("none: 50 ms of writing 8 MB instead", per, batches(per, lambda: _sweep(0.05)))
     run = sims()
     cpu0 = time.thread_time()
     for sim in run:
@@ -61,6 +77,24 @@ def main() -> None:
     cost = (time.thread_time() - cpu0) / (5000 * len(run))
     out(f"| none (one batch) | 5000 | {1e6 * cost:.1f} | {100 * cost * len(run) / cfg.dt:.1f} % |")
     out.save(args.markdown)
+
+
+def _busy(seconds: float) -> None:
+    """Wait awake: the core does not sleep."""
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        pass
+
+
+_MEMORY = bytearray(8 << 20)
+
+
+def _sweep(seconds: float) -> None:
+    """Work awake that writes 8 MB of memory again and again (more than the caches hold)."""
+    end, k = time.perf_counter() + seconds, 0
+    while time.perf_counter() < end:
+        k = (k + 1) % 251
+        _MEMORY[:] = bytes([k]) * len(_MEMORY)
 
 
 if __name__ == "__main__":
