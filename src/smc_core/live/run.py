@@ -239,9 +239,10 @@ class LiveRun:
                 if self._running() and self._settings.speed != math.inf:
                     # Sleep until the next publication (or the next control step, if later, for a
                     # period at most) or a command: the steps due meanwhile are taken together, just
-                    # before they are published. A wake costs more than a step: a step taken just
-                    # after one costs two to five times one in a long batch (bench/bench_wake.py),
-                    # and the views draw at 20 Hz at most. The sleep also yields the GIL.
+                    # before they are published. A wake costs more than a step: a step in a batch
+                    # after a sleep costs two to four times one in a long batch (bench/bench_wake.py:
+                    # the core is slow after it slept), and the views draw at 20 Hz at most. The
+                    # sleep also yields the GIL.
                     due = anchor_wall + (self._t() + self._dt() - anchor_sim) / self._settings.speed
                     wake = max(due, last_publish + self._publish_period) - time.perf_counter()
                     self._nudged.wait(min(max(wake, SHORTEST_SLEEP), self._publish_period))
