@@ -441,6 +441,13 @@ def main() -> None:
         "default: one per core; 0: in the server's process)",
     )
     ap.add_argument(
+        "--awake",
+        action="store_true",
+        help="keep every core awake meanwhile, with a busy loop per core at the lowest priority (nice "
+        "19): on this virtual machine a core is slow for a while after it sleeps, and the dashboard's "
+        "work comes in bursts 20 times a second (bench_wake.py)",
+    )
+    ap.add_argument(
         "--tab",
         default="Live plots",
         help="the plot panel's tab each client says it shows, as a browser's page script does (default: "
@@ -464,7 +471,13 @@ def main() -> None:
         )
     else:
         dash = Dashboard(port=0, verbose=False, classroom=args.classroom, local_drives=not args.classroom)
+    spinners: list[subprocess.Popen] = []
     try:
+        if args.awake:
+            spinners = [
+                subprocess.Popen([sys.executable, "-c", "import os\nos.nice(19)\nwhile True: pass"])
+                for _ in range(os.cpu_count() or 1)
+            ]
         while dash.live.snapshot() is None or dash.live.snapshot().status != "running":
             time.sleep(0.1)
         time.sleep(2.0)
@@ -507,10 +520,11 @@ def main() -> None:
         )
         pool = dash.workers
         where = f", in {pool.processes} worker process(es)" if pool is not None else ""
+        awake = "; every core kept awake by a busy loop at nice 19" if args.awake else ""
         out(
             f"# Dashboard load (default run, compare mode, 1x, {what}{where}; each client shows "
             f"{'the ' + repr(tab) + ' tab' if tab else 'every tab (it never says which)'}; server = this "
-            "process, all threads)\n"
+            f"process, all threads{awake})\n"
         )
         reps = max(1, args.repeats)
         median = f", median of {reps}" if reps > 1 else ""
@@ -576,6 +590,8 @@ def main() -> None:
         out.save(args.markdown)
     finally:
         dash.close()
+        for spinner in spinners:
+            spinner.kill()
 
 
 if __name__ == "__main__":
