@@ -409,6 +409,17 @@ def browser_latency(dash, values=(1.5, 2.0, 2.5, 3.0, 1.0)) -> list[float]:
     return out
 
 
+_SPIN = """
+import os
+os.nice(19)
+parent = os.getppid()
+while os.getppid() == parent:  # (it ends when the bench does, even killed)
+    for _ in range(1_000_000):
+        pass
+"""
+"""A busy loop at the lowest priority, for --awake."""
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=10.0, help="measurement window per client count")
@@ -474,10 +485,7 @@ def main() -> None:
     spinners: list[subprocess.Popen] = []
     try:
         if args.awake:
-            spinners = [
-                subprocess.Popen([sys.executable, "-c", "import os\nos.nice(19)\nwhile True: pass"])
-                for _ in range(os.cpu_count() or 1)
-            ]
+            spinners = [subprocess.Popen([sys.executable, "-c", _SPIN]) for _ in range(os.cpu_count() or 1)]
         while dash.live.snapshot() is None or dash.live.snapshot().status != "running":
             time.sleep(0.1)
         time.sleep(2.0)
