@@ -76,8 +76,12 @@ def staged(folder: str | Path, remove: Iterable[str] = ()) -> Iterator[Path]:
     either way.
     """
     folder = Path(folder)
-    tmp = Path(tempfile.mkdtemp(dir=folder, prefix=".smc-partial-"))
+    tmp: Path | None = None
     try:
+        # Made with the signals held: one delivered between the folder's making and this `try`
+        # (a SIGTERM the moment the folder appears) would leave it behind.
+        with _signals_held():
+            tmp = Path(tempfile.mkdtemp(dir=folder, prefix=".smc-partial-"))
         yield tmp
         names = sorted(p.name for p in tmp.iterdir())
         for name in names:
@@ -89,4 +93,5 @@ def staged(folder: str | Path, remove: Iterable[str] = ()) -> Iterator[Path]:
                 if name not in names:
                     (folder / name).unlink(missing_ok=True)
     finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
