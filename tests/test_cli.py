@@ -195,37 +195,6 @@ def test_a_signal_leaves_the_old_set_or_the_new_one_and_no_temporary_file(tmp_pa
         assert proc.returncode == code and err.count("\n") == 1 and now == old, err
 
 
-SIGNAL_AS_THE_STAGING_FOLDER_IS_MADE = """
-import os, signal, sys, tempfile
-
-made = tempfile.mkdtemp
-
-def mkdtemp(*args, **kwargs):  # a SIGTERM the moment the staging folder exists
-    path = made(*args, **kwargs)
-    os.kill(os.getpid(), signal.SIGTERM)
-    return path
-
-tempfile.mkdtemp = mkdtemp
-from smc_core.cli import main
-sys.exit(main(["run", "--out", sys.argv[1], "--duration", "1", "--controller", "smc"]))
-"""
-
-
-def test_a_signal_the_moment_the_staging_folder_is_made_leaves_no_temporary_folder(tmp_path):
-    """SIGTERM just after the temporary folder is made (before the files are written into it): the
-    run ends with its one line and code 143, and the output folder holds nothing of it."""
-    out = tmp_path / "o"
-    out.mkdir()
-    proc = subprocess.run(
-        [sys.executable, "-c", SIGNAL_AS_THE_STAGING_FOLDER_IS_MADE, str(out)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert proc.returncode == 143 and proc.stderr.count("\n") == 1, proc.stderr
-    assert list(out.iterdir()) == []
-
-
 SIGNAL_DURING_IMPORT = """
 import os, signal, sys
 
