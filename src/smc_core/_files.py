@@ -40,21 +40,21 @@ def _write(f: IO[bytes], content: Content) -> None:
 def write_atomic(path: str | Path, content: Content) -> None:
     """Write `content` to a temporary file beside `path`, then rename it over `path`."""
     path = Path(path)
-    fd, tmp = -1, None
+    f: IO[bytes] | None = None
+    tmp: str | None = None
     try:
         # Made with the signals held: one delivered between the file's making and this `try`
         # would leave it behind.
         with _signals_held():
             fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-        with os.fdopen(fd, "wb") as f:
-            fd = -1  # (the file object closes it)
+            f = os.fdopen(fd, "wb")
+        with f:
             _write(f, content)
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the file the usual permissions
         os.replace(tmp, path)
     except BaseException:
-        if fd >= 0:
-            with contextlib.suppress(OSError):
-                os.close(fd)
+        if f is not None:
+            f.close()  # (again, if the `with` closed it: harmless)
         if tmp is not None:
             Path(tmp).unlink(missing_ok=True)
         raise

@@ -14,8 +14,8 @@ few calls that answer (the logs, their CSV, a zoom's detail windows), which wait
 reply. Each worker process holds several LiveRuns (a run goes to the one with the fewest); it sends
 every snapshot its runs publish, as they publish it, with what did not change since the run's
 previous one (the plot windows, redrawn 5 times a second against 20 snapshots, the path, the
-settings) left out and taken
-from that one here, so that the views see the same objects as long as they are the same.
+settings) left out and taken from that one here, so that the views see the same objects as long
+as they are the same.
 
 A worker process that ends (killed, out of memory) leaves its runs in the "error" status with a
 sentence that says so; the next command to such a run (Reset) starts it over, with its last
