@@ -24,6 +24,7 @@ from . import exports
 from .classroom import Classroom
 from .guard import GuardLimits, MessageGuard
 from .sandbox import Sandbox
+from .sending import send_at_once
 from .settings_io import live_settings
 from .target import ClientTarget
 from .view import METRICS_WINDOW, PLOT_HZ, SCENE_HZ, Surroundings, View
@@ -80,6 +81,7 @@ class Host:
             if self.workers is not None:
                 self.workers.close()
             raise
+        send_at_once(server)
         self.server, self.live = server, live
         self.classroom = (
             Classroom(server, self.guard, local_drives=local_drives, sandbox=bool(sandbox))

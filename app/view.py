@@ -324,7 +324,8 @@ class View:
             # The next pass comes with the run's next snapshot, so that each is drawn as it comes
             # (on a clock of its own, the loop skipped a snapshot in forty, and the arms stood still
             # for two frames), after MIN_GAP at least and IDLE_GAP at most (paused, a page's newly
-            # opened tab or a stale part is drawn then).
+            # opened tab or a stale part is drawn then). The snapshot is waited for first: a playing
+            # run's comes after MIN_GAP, so the thread sleeps once a pass, not twice (each wake costs:
+            # sending.py).
+            self.live.wait_published(last_seq, max(0.0, IDLE_GAP - (time.perf_counter() - start)))
             self._stop.wait(max(0.0, MIN_GAP - (time.perf_counter() - start)))
-            if not self._stop.is_set():
-                self.live.wait_published(last_seq, max(0.0, IDLE_GAP - (time.perf_counter() - start)))
