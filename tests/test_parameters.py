@@ -61,10 +61,11 @@ def test_each_numeric_setting_is_a_sweep_parameter_and_a_slider(name, controls):
 @pytest.mark.parametrize("name", list(NUMBERS))
 def test_each_numeric_setting_refuses_what_its_bound_forbids(name):
     p = NUMBERS[name]
-    bad = 0.0 if p.spec.bound == "positive" else -1.0
+    bads = {"positive": (0.0,), "non_negative": (-1.0,), "fraction": (0.0, 1.0, 2.0)}[p.spec.bound]
     section = getattr(SimConfig(), p.section)
-    with pytest.raises(ConfigError, match=rf"{type(section).__name__}\.{name}"):
-        dataclasses.replace(section, **{name: bad})
+    for bad in bads:
+        with pytest.raises(ConfigError, match=rf"{type(section).__name__}\.{name}"):
+            dataclasses.replace(section, **{name: bad})
     with pytest.raises(ConfigError, match=name):
         dataclasses.replace(section, **{name: float("nan")})
 

@@ -41,6 +41,13 @@ def positive(owner: str, name: str, value: float) -> None:
         raise ConfigError(f"{owner}.{name} must be > 0, got {value!r}")
 
 
+def fraction(owner: str, name: str, value: float) -> None:
+    """Raise ConfigError unless `value` is finite and strictly between 0 and 1."""
+    finite(owner, name, value)
+    if not 0 < value < 1:
+        raise ConfigError(f"{owner}.{name} must be between 0 and 1 (both excluded), got {value!r}")
+
+
 def non_negative(owner: str, name: str, value: float) -> None:
     """Raise ConfigError unless `value` is finite and >= 0."""
     finite(owner, name, value)

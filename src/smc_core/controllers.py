@@ -115,7 +115,7 @@ class SmcGains:
         default=0.5,
         metadata=param(
             "a", "", "the power rate reaching law's exponent on |s| (0 < a < 1)", 0.05, 0.95, 0.05,
-            word="power rate", bound="positive",
+            word="power rate", bound="fraction",
         ),
     )  # fmt: skip
     switching: str = field(

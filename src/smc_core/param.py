@@ -43,8 +43,8 @@ class Param:
     """A slider's step."""
     word: str = ""
     """A word beside the symbol on a slider ("slope")."""
-    bound: Literal["positive", "non_negative"] = "non_negative"
-    """What values are valid: > 0, or >= 0."""
+    bound: Literal["positive", "non_negative", "fraction"] = "non_negative"
+    """What values are valid: > 0, >= 0, or strictly between 0 and 1 (an exponent such as a)."""
     per_joint: bool = False
     """Whether it may take one value per joint (a tuple)."""
     choices: tuple[tuple[str, str], ...] = ()
@@ -67,7 +67,7 @@ def param(
     step: float = 0.01,
     *,
     word: str = "",
-    bound: Literal["positive", "non_negative"] = "non_negative",
+    bound: Literal["positive", "non_negative", "fraction"] = "non_negative",
     per_joint: bool = False,
     choices: tuple[tuple[str, str], ...] = (),
     integer: bool = False,
@@ -99,6 +99,8 @@ def validate(instance: object) -> None:
             check.gain(owner, name, value, strictly_positive=p.bound == "positive")
         elif p.bound == "positive":
             check.positive(owner, name, value)
+        elif p.bound == "fraction":
+            check.fraction(owner, name, value)
         else:
             check.non_negative(owner, name, value)
         if p.integer and not float(value).is_integer():
