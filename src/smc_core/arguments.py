@@ -193,7 +193,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         "--robot",
         default="arm3",
         choices=tuple(ROBOTS),
-        help="a named arm (default: arm3, the letter's); see README for each one's defaults",
+        help="a named arm (default: arm3, the letter's); docs/arms.md gives each one's gains and task",
     )
     robot.add_argument("--urdf", type=Path, default=None, help="any URDF instead of a named arm")
     robot.add_argument("--ee", default=None, help="end-effector frame of --urdf (default: ee)")
