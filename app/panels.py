@@ -123,6 +123,8 @@ def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:
             label += f" (\\|s\\| < {REACH_THRESHOLD:g} rad/s)"
         rows.append(f"| {label} | " + " | ".join(_cell(r, key) for r in runs) + " |")
     rows += _reach_notes(snap)
+    if any(not REGISTRY[r.name].uses_observer for r in runs):
+        rows += ["", "_–: δ̂ does not feed this law (its observer only runs beside the loop)._"]
     if snap.pinned_at is not None:
         rows += [
             "",
@@ -153,7 +155,11 @@ def _reach_notes(snap: LiveSnapshot) -> list[str]:
 
 
 def _cell(run, key: str) -> str:
-    """The worst joint's value; "not yet" for a joint off the surface; (× ratio) against the pinned run."""
+    """The worst joint's value; "not yet" for a joint off the surface; (× ratio) against the pinned run;
+    "–" for the observer's error under a law that δ̂ does not feed (as the CLI's metrics and the
+    README's table: that observer only runs beside the loop)."""
+    if key == "rms_estimation_error" and not REGISTRY[run.name].uses_observer:
+        return "–"
     values = metric(run.metrics, key)
     if key == "reach_time" and any(math.isnan(v) for v in values):
         return "not yet"

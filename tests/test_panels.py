@@ -52,6 +52,16 @@ def test_the_table_has_one_value_per_cell(compare_snapshot):
         assert all(re.fullmatch(r"[-+0-9.e]+|–|not yet", c) for c in cells), row
 
 
+def test_the_observer_error_is_given_only_for_the_law_that_estimate_feeds(compare_snapshot):
+    """The SMC's observer runs beside its loop without feeding it: its error reads –, with a note
+    saying why (as the README's table and the CLI's metrics), and the USOSMO-SMC's is a number."""
+    text = metrics_markdown(compare_snapshot, 3.0)
+    row = next(r for r in text.splitlines() if r.startswith("| observer RMS"))
+    smc, usosmo = (c.strip() for c in re.split(r"(?<!\\)\|", row.strip("|"))[1:])
+    assert smc == "–" and float(usosmo) > 0, row
+    assert "δ̂ does not feed this law" in text
+
+
 def test_the_equations_break_lines_and_keep_the_gains_digits(compare_snapshot):
     """One law per line (two trailing spaces), no literal ^½, α = 2√30 shown as 10.954 (not 11)."""
     text = equations_markdown(compare_snapshot)
