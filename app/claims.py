@@ -46,6 +46,19 @@ METRICS = {
     "torque_chatter": "torque_chatter_amplitude",
 }
 """A claim's metric name, and the live metric it reads (`smc_core.metrics.LiveMetrics`)."""
+DRAWN_IN = {
+    "rms_error": ("error",),
+    "torque_tv": ("tau", "tau_applied"),
+    "torque_chatter": ("tau", "tau_applied"),
+    "observer_rms": ("estimate",),
+    "switch_rate": ("s",),
+    "max_abs_s": ("s",),
+    "reach_time": ("s",),
+    "chatter": ("s",),
+    "chatter_hz": ("s",),
+}
+"""The live charts (`app.charts.CHARTS`) that draw each metric, any one of which a lesson step that
+quotes the metric in the Live plots shows."""
 _COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge}
 _ARITHMETIC = {
     ast.Add: operator.add,
@@ -108,6 +121,11 @@ class Expression:
     def evaluate(self, values: Mapping[str, float]) -> float:
         """Its value; KeyError naming a name the run does not have."""
         return _evaluate(self._tree, values)
+
+
+def metric_of(name: str) -> str:
+    """The metric a claim's name reads: rms_error for smc.rms_error, pinned.usosmo.rms_error[2]."""
+    return name.rsplit(".", 1)[-1].split("[", 1)[0]
 
 
 class Claim(NamedTuple):

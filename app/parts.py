@@ -76,8 +76,8 @@ class ViewApi(Protocol):
 class LessonsView(ViewApi, Protocol):
     """A view, as its lessons see it: also where the step's card goes and how its view is shown."""
 
-    plots_tab: Any
-    """The plot panel's tab of the live charts (the lesson's card stands above them)."""
+    plot_tabs: dict[str, Any]
+    """The plot panel's tabs, by name (a lesson's card stands at the top of those a step may open)."""
 
     def show_plot_view(self, view: dict[str, Any]) -> None:
         """Show a lesson step's view: `joint` (0: all), `hold`, `charts`, `phase_joint`,

@@ -200,7 +200,7 @@ class PhasePlane(Part):
             axes=axes,
             legend={"show": False},
             cursor={"show": False},
-            aspect=1.15,
+            aspect=1.3,  # (with a lesson's card above it, the e axis stays on a 1280 × 720 page)
             padding=(px // 2 + 2, 16, 0, 0),
         )
         # As in plots.py: the old chart is hidden now and removed a moment later (an update on its

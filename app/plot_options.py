@@ -32,6 +32,8 @@ class PlotOptions(Part):
                 key: gui.add_checkbox(f"Chart: {words}", key in shown, hint="show this chart in the panel")
                 for key, words in CHARTS.items()
             }
+        self._order = tuple(CHARTS)
+        """The panel's order of the charts: a lesson step's own first (`show_charts`), then CHARTS'."""
         self.joint.on_update(lambda _: plots.set_view(joint=self._joint_index()))
         self.hold.on_update(lambda _: plots.set_view(hold=bool(self.hold.value)))
         for box in self.chart_boxes.values():
@@ -46,12 +48,16 @@ class PlotOptions(Part):
 
     def shown_charts(self) -> tuple[str, ...]:
         """The charts ticked, in the panel's order."""
-        return tuple(key for key, box in self.chart_boxes.items() if box.value)
+        return tuple(key for key in self._order if self.chart_boxes[key].value)
 
     def show_charts(self, keys) -> None:
-        """Tick exactly these charts."""
+        """Tick exactly these charts, and draw them in this order (a box ticked later takes its
+        place in CHARTS' order after them)."""
+        keys = [key for key in keys if key in self.chart_boxes]
+        self._order = (*keys, *(key for key in CHARTS if key not in keys))
         for key, box in self.chart_boxes.items():
             box.value = key in keys
+        self._plots.set_view(charts=self.shown_charts())  # (the order, where no box changed)
 
     def show(self, view: dict[str, Any]) -> None:
         """A lesson step's `joint` (0: all; beyond the arm's joints: left as it is), `hold`, `charts`."""

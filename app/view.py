@@ -131,17 +131,15 @@ class View:
         # left): on a projector the arms and the plot under discussion are on screen together.
         gui.main_panel.dock_left()
         self.plot_panel = gui.add_panel()
-        self.plots_tab = self.plot_panel.add_tab(PLOT_TABS[0])
-        phase_tab = self.plot_panel.add_tab(PLOT_TABS[1])
-        landscape_tab = self.plot_panel.add_tab(PLOT_TABS[2])
-        tune_tab = self.plot_panel.add_tab(PLOT_TABS[3])
+        self.plot_tabs = {name: self.plot_panel.add_tab(name) for name in PLOT_TABS}
+        plots_tab, phase_tab, landscape_tab, tune_tab = self.plot_tabs.values()
         self.plot_panel.dock_right()
         self.plot_panel.set_width(PANEL_WIDTH[presenter])
-        with self.plots_tab:
+        with plots_tab:
             options = gui.add_folder("Plot options", expand_by_default=False)
         self.controls = Controls(server, live, base, plot_container=options, follows=follows)
         shown = PRESENTER_CHARTS if presenter else PlotView().charts
-        self.plots = Plots(server, self.plots_tab, PlotView(presenter=presenter, charts=shown))
+        self.plots = Plots(server, plots_tab, PlotView(presenter=presenter, charts=shown))
         self.plots.width = PANEL_WIDTH[presenter]
         self.options = PlotOptions(server, options, self.plots, shown)
         self.zooms = Zooms(server, live, self.guard.open_inputs, lambda: self.plots.view)

@@ -10,7 +10,7 @@ import pytest
 from waiting import wait_for
 
 from app.claims import Claim, ClaimError, fill, measure, placeholders
-from app.lessons import LessonError, read_lesson, read_lessons
+from app.lesson_files import LessonError, read_lesson, read_lessons
 from smc_core.live import Apply, LiveRun, Pause, Play, Reset
 
 

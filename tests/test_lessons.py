@@ -2,18 +2,26 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from waiting import wait_for
 
-from app.lessons import read_lessons
+from app.lesson_files import read_lessons
 from smc_core.live import LiveRun, LiveSettings, Play
 from smc_core.simulation import SimConfig
 
 
-def test_the_seven_shipped_lessons_load():
+def test_the_shipped_lessons_load_and_the_readme_counts_them():
+    """Every lesson file loads (each shows what it quotes, at most three charts: read_lesson checks),
+    and the README and the docs' front page say how many there are."""
     lessons, problems = read_lessons()
     assert problems == []
     assert len(lessons) >= 7 and all(3 <= len(lesson.steps) <= 6 for lesson in lessons)
+    words = ["zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "eleven"]
+    root = Path(__file__).resolve().parents[1]
+    for page in (root / "README.md", root / "docs" / "index.md"):
+        assert f"{words[len(lessons)]} guided lessons" in page.read_text(), page
 
 
 def test_a_bad_lesson_file_is_reported_and_the_others_load(tmp_path):
@@ -26,6 +34,25 @@ def test_a_bad_lesson_file_is_reported_and_the_others_load(tmp_path):
     assert len(problems) == 3
     assert problems[0].startswith("b-broken.toml: not a readable TOML file")
     assert "unknown setting 'bta'" in problems[1] and "mode must be one of" in problems[2]
+
+
+def test_a_step_that_quotes_a_number_must_show_its_chart_beside_the_card(tmp_path):
+    """A quoted metric with none of the charts that draw it among the step's first two (the two a
+    projected page shows beside the card) is refused, saying which; on another tab (the phase plane
+    is the picture there) the live charts are not asked for, and the tab carries on to the next step."""
+    head = 'title = "T"\nshows = "x"\n[[step]]\nrun_until = 2.0\n'
+    quote = 'say = "e = {smc.rms_error:.2g}"\n'
+    (tmp_path / "a-unseen.toml").write_text(head + quote + 'view = { charts = ["tau"] }\n')
+    (tmp_path / "b-third.toml").write_text(head + quote)  # the default four: the error chart is 4th
+    (tmp_path / "c-phase.toml").write_text(
+        head + 'say = "{smc.reach_time:.2f} s"\nview = { tab = "Phase plane", charts = ["tau"] }\n'
+        '[[step]]\nrun_until = 3.0\nsay = "still {smc.reach_time:.2f} s"\n'
+    )
+    (tmp_path / "d-shown.toml").write_text(head + quote + 'view = { charts = ["error", "delta", "tau"] }\n')
+    lessons, problems = read_lessons(tmp_path)
+    assert [lesson.path.name for lesson in lessons] == ["c-phase.toml", "d-shown.toml"]
+    assert "step 1: quotes smc.rms_error, but none of the charts that draw it (error)" in problems[0]
+    assert "(it shows delta, estimate, tau, error" in problems[1]
 
 
 def test_play_until_pauses_at_that_instant(model):
@@ -56,10 +83,9 @@ def test_every_step_of_every_lesson_applies_as_written(dash):
                 assert dash.view.phase.scale.value == view["phase_scale"], (lesson.title, i)
             if "hold" in view:
                 assert dash.view.options.hold.value == view["hold"], (lesson.title, i)
-            if "charts" in view:
-                assert dash.view.options.shown_charts() == tuple(
-                    k for k in dash.view.options.chart_boxes if k in view["charts"]
-                )
+            if "charts" in view:  # in the step's order, the panel's too
+                assert dash.view.options.shown_charts() == tuple(view["charts"]), (lesson.title, i)
+                assert dash.view.plots.view.charts == tuple(view["charts"]), (lesson.title, i)
     dash.view.robot.value = "arm3"
 
 
@@ -75,9 +101,9 @@ def test_a_second_next_while_an_arm_loads_is_ignored_not_a_skipped_step(dash):
         dash.view.lessons.nav._impl.value = "Next ▶"  # what a click on Next ▶ sets
         first = threading.Thread(target=dash.view.lessons._clicked, args=(None,))
         first.start()
-        wait_for(
-            lambda: "loading the Franka Emika Panda" in dash.view.lessons.card.content, 10.0, "loading shown"
-        )
+        cards = dash.view.lessons.cards
+        loading = "loading the Franka Emika Panda"
+        wait_for(lambda: all(loading in c.content for c in cards), 10.0, "loading shown")
         started = time.monotonic()
         dash.view.lessons._clicked(None)  # the impatient second click
         assert time.monotonic() - started < 0.5  # it did not wait for the first

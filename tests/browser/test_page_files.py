@@ -70,6 +70,13 @@ def test_a_lesson_runs_its_steps_as_written(ui):
     ui.click_button("Next ▶")
     ui.wait_js("(H) => document.body.innerText.includes('step 2 of 4')")
     ui.wait_js(active, "Phase plane", timeout=10.0)  # the step opened it on the page
+    # The step's card stands in that tab too, on screen: its text beside the picture it talks of.
+    on_screen = (
+        "(H, t) => Array.from(document.querySelectorAll('p')).some((e) => { const r ="
+        " e.getBoundingClientRect(); return e.textContent.startsWith(t) && e.getClientRects().length > 0"
+        " && r.top >= 0 && r.bottom <= innerHeight; })"
+    )
+    ui.wait_js(on_screen, "Lesson 1 · step 2/4", timeout=10.0)
     ui.click_button("Next ▶")
     ui.wait_snapshot(
         lambda s: (
