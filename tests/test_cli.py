@@ -54,7 +54,9 @@ def test_single_controller_run(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--gamma", "-3"], "smc-sim: error: SmcGains.gamma must be >= 0, got -3.0"),
+        (["--gamma", "-3"], "smc-sim: error: --gamma must be >= 0, got -3.0 (SmcGains.gamma)"),
+        (["--beta", "10,-1,10"], "smc-sim: error: --beta (joint 2) must be > 0, got -1.0 (SmcGains.beta)"),
+        (["--dt", "0"], "smc-sim: error: --dt must be > 0, got 0.0 (SimConfig.dt)"),
         (["--urdf", "missing.urdf"], "smc-sim: error: URDF file not found: missing.urdf"),
         (["--initial-offset", "0.1,0.2"], "smc-sim: error: SimConfig.initial_offset has 2 entries"),
         (["--metrics-from", "-1"], "smc-sim: error: --metrics-from must be >= 0"),

@@ -20,6 +20,7 @@ import contextlib
 import gc
 import json
 import os
+import re
 import signal
 import sys
 import threading
@@ -38,6 +39,7 @@ from .experiment import RunSummary, run_controllers, write_runs
 from .metrics import METRICS, REACH_THRESHOLD
 from .model import RobotModel
 from .recording import SETTINGS
+from .run_settings import RUN_SETTINGS
 from .settings_file import Settings
 from .simulation import ControllerName, SimConfig
 
@@ -236,6 +238,22 @@ def _error(message: str) -> int:
     return 2
 
 
+_FIELD = re.compile(r"^(?P<owner>[A-Z]\w*)\.(?P<name>[a-z_]\w*)(?P<index>\[\d+\])? ")
+
+
+def _as_flag(message: str) -> str:
+    """A refused setting said as the flag that set it: "--rho must be >= 0, got -1.0 (SmcGains.rho)"
+    for "SmcGains.rho must be ...", where a student typed --rho (a message of anything else as it is)."""
+    match = _FIELD.match(message)
+    name = match["name"] if match else ""
+    known = parameters.PARAMETERS
+    flag = known[name].flag if name in known else f"--{name}" if name in RUN_SETTINGS else None
+    if match is None or flag is None:
+        return message
+    index = f" (joint {int(match['index'][1:-1]) + 1})" if match["index"] else ""
+    return f"{flag}{index} {message[match.end() :]} ({match['owner']}.{name})"
+
+
 def _os_error(exc: OSError) -> str:
     """One line for an OSError: what failed, and on which file."""
     what = exc.strerror or str(exc)
@@ -246,6 +264,7 @@ def _os_error(exc: OSError) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the smc-sim console script; returns the exit code (see the module docstring)."""
     previous: dict[int, Any] = {}
+    args: argparse.Namespace | None = None
     _working.set()
     try:
         if threading.current_thread() is threading.main_thread():
@@ -259,7 +278,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         _working.clear()
         return code
     except SmcError as exc:
-        return _error(str(exc))
+        from_file = args is not None and getattr(args, "config", None) is not None  # (not flags)
+        return _error(str(exc) if from_file else _as_flag(str(exc)))
     except OSError as exc:
         return _error(_os_error(exc))
     except MemoryError:
