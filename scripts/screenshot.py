@@ -77,7 +77,9 @@ def main() -> None:
         choices=("landscape", "tune"),
         help="run the Landscape's sweep or the Tune tab's search with its widgets' values, to its end",
     )
-    ap.add_argument("--panel-tab", help="open this tab of the control panel (Controller, ..., Real arm)")
+    ap.add_argument(
+        "--panel-tab", help="open this tab of the control panel (Controller, Observer, Plant, Lessons)"
+    )
     ap.add_argument(
         "--set",
         metavar="NAME=VALUE,...",
