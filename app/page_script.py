@@ -5,7 +5,7 @@ uPlot takes functions for two things the charts need, and viser passes its optio
   value that the chart plots: series that carry `smcLog10` (the unit) and `smcFloor`/`smcCeil`
   (the axis's decades) get a `value` formatter that does so;
 - a band's two edges are series of their own, labelled "band": their legend entries are hidden
-  (the legend names the lines);
+  (the legend names the lines), and a legend that wraps keeps each controller's entries on one line;
 - a chart built in a hidden tab (the Phase plane) computes its axes at size 0 and shows no ticks
   until it is resized: a visible chart whose axes have no ticks is resized by a pixel (and back on
   the next look, if it needs one), which recomputes them (`redraw(false, true)` does not).
@@ -83,6 +83,7 @@ _SCRIPT = r"""
         var label = row.querySelector(".u-label");
         if (label && label.textContent === "band" && row.style.display !== "none") row.style.display = "none";
       });
+      keepGroups(u);
       var shown = u.root.offsetWidth > 0 && u.root.offsetHeight > 0;
       var blank = u.axes.some(function (a) { return a.show !== false && !a._values; });
       if (shown && blank && (u.__smcResized || 0) < 40) {
@@ -90,6 +91,33 @@ _SCRIPT = r"""
         u.__smcResized = (u.__smcResized || 0) + 1;
         u.setSize({width: u.width + (u.__smcResized % 2 ? -1 : 1), height: u.height});
       }
+  }
+  // A legend that wraps keeps each controller's entries on one line: its first entry names the
+  // controller ("STA τ₁", then "τ₂", "τ₃"), and a group that the line would split starts the next
+  // one (a τ₃ at the start of a line read as the next controller's).
+  function keepGroups(u) {
+    var rows = Array.prototype.filter.call(u.root.querySelectorAll(".u-legend .u-series"),
+                                           function (r) { return r.style.display !== "none"; });
+    if (rows.length < 2 || !rows[0].offsetParent) return;
+    // Laid out anew at every look: the breaks of a narrower moment (a chart drawn while its panel
+    // opened) would stay otherwise.
+    var breaks = u.root.querySelectorAll(".u-legend .smc-break");
+    Array.prototype.forEach.call(breaks, function (b) { b.remove(); });
+    var names = rows.map(function (r) {
+      var label = r.querySelector(".u-label");
+      return label ? label.textContent : "";
+    });
+    for (var i = 1; i < rows.length; i++) {
+      if (names[i].indexOf(" ") <= 0) continue;  // not a group's first entry
+      var j = i + 1;
+      while (j < rows.length && names[j].indexOf(" ") <= 0) j++;
+      if (rows[j - 1].offsetTop !== rows[i].offsetTop) {
+        var br = document.createElement("tr");
+        br.className = "smc-break";
+        br.style.cssText = "display:block;width:100%;height:0;margin:0;padding:0;border:0";
+        rows[i].parentNode.insertBefore(br, rows[i]);
+      }
+    }
   }
   var opened = {};
   function commands() {
