@@ -50,6 +50,9 @@ class PlotView(NamedTuple):
     """Larger type and taller charts, for a projector."""
     charts: tuple[str, ...] = ("delta", "estimate", "tau", "error")
     """Which charts the panel shows, of CHARTS, in that order."""
+    card: bool = False
+    """A lesson's card stands above the charts: each is as tall as in the plain view (not taller in
+    presenter view's wider panel), so that the step's first two stand beside it on the page."""
 
 
 CHARTS = {

@@ -76,6 +76,7 @@ class Lessons(Part):
             self.text.content = self._intro()
             for card in self.cards:
                 card.visible = False
+            self._view.show_plot_view({"card": False})
 
     def _clicked(self, event) -> None:
         choice = self.nav.value
@@ -123,7 +124,7 @@ class Lessons(Part):
         if step.run_until is not None:
             dash.live.submit(Reset())
             dash.live.submit(Play(until=step.run_until))
-        dash.show_plot_view(shown_view(lesson, index))
+        dash.show_plot_view({**shown_view(lesson, index), "card": True})
         self._ok = ok
         self._shown = (lesson, index, "started")
         self._set_text(self._markdown(lesson, index, None))

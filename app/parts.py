@@ -81,7 +81,8 @@ class LessonsView(ViewApi, Protocol):
 
     def show_plot_view(self, view: dict[str, Any]) -> None:
         """Show a lesson step's view: `joint` (0: all), `hold`, `charts`, `phase_joint`,
-        `phase_scale`, and `tab` (opened on every page); joints beyond the arm's are left as they are."""
+        `phase_scale`, `tab` (opened on every page), and `card` (whether the step's card stands above
+        the charts); joints beyond the arm's are left as they are."""
         ...
 
 

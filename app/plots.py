@@ -148,9 +148,11 @@ class Plots(Part):
         # Fewer charts, taller ones: four fill the panel at the base aspect, one or two take the height
         # the others would have had (within what keeps a chart readable).
         shown = [key for key in view.charts if key in CHARTS] or list(PlotView().charts)
-        aspect = ASPECTS[min(len(shown), len(ASPECTS)) - 1] * (
-            2.6 / 3.6 if view.presenter and len(shown) > 2 else 1.0
-        )
+        aspect = ASPECTS[min(len(shown), len(ASPECTS)) - 1]
+        if view.card:  # (as tall as the plain view's in a wider panel)
+            aspect *= PANEL_WIDTH[view.presenter] / PANEL_WIDTH[False]
+        elif view.presenter and len(shown) > 2:
+            aspect *= 2.6 / 3.6
         common = {
             "aspect": aspect,
             "cursor": {"sync": {"key": "smc-lab-detail" if self.detail else "smc-lab"}},

@@ -8,6 +8,7 @@ import pytest
 from waiting import wait_for
 
 from app.lesson_files import read_lessons
+from app.plot_options import PRESENTER_CHARTS
 from smc_core.live import LiveRun, LiveSettings, Play
 from smc_core.simulation import SimConfig
 
@@ -87,6 +88,38 @@ def test_every_step_of_every_lesson_applies_as_written(dash):
                 assert dash.view.options.shown_charts() == tuple(view["charts"]), (lesson.title, i)
                 assert dash.view.plots.view.charts == tuple(view["charts"]), (lesson.title, i)
     dash.view.robot.value = "arm3"
+
+
+def test_a_lesson_card_keeps_the_presenter_s_charts_as_tall_as_the_plain_view_s(dash):
+    """In presenter view (a wider panel, taller charts) a step's charts under its card are as tall as
+    in the plain view, so that its first two stand beside the card; leaving the lesson gives the
+    presenter's taller charts back."""
+    view, lessons = dash.view, dash.view.lessons
+    lesson = next(x for x in lessons.lessons if x.path.name.startswith("3-"))
+
+    def heights(charts) -> list[float]:  # [CSS px] of these charts, once built as the view says
+        def built():
+            handles, layout = getattr(view.plots, "handles", {}), view.plots._layout
+            return (
+                layout is not None and layout.view == view.plots.view and tuple(handles) == charts and handles
+            )
+
+        handles = wait_for(built, 10.0, lambda: f"{charts} built ({view.plots.view})")
+        return [view.plots.width / h.aspect for h in handles.values()]
+
+    step = tuple(lesson.steps[0].view["charts"])
+    try:
+        assert lessons.go(lesson, 1)
+        plain = heights(step)
+        view.presenter.value = True  # (it shows its own two charts: the step is gone through again)
+        heights(PRESENTER_CHARTS)
+        assert lessons.go(lesson, 1)
+        assert heights(step) == pytest.approx(plain)
+        lessons.choice.value = lessons.choice.options[1]  # another pick ends the lesson
+        lessons._picked()
+        assert all(a > b * 1.2 for a, b in zip(heights(step), plain))
+    finally:
+        view.presenter.value = False
 
 
 def test_a_second_next_while_an_arm_loads_is_ignored_not_a_skipped_step(dash):
