@@ -326,7 +326,8 @@ def sweep_figure(
                 mec="white",
                 label=mark_label,
             )
-            ax.legend(loc="upper right")
+            # Below the map, not on it: inside, the box hid the cells of a corner.
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
     _save(fig, path)
     plt.close(fig)
 
