@@ -151,11 +151,11 @@ def _check_shown(lesson: Lesson) -> None:
     """LessonError unless every step that quotes its run's numbers in the Live plots shows a chart
     that draws each metric it quotes among its first ON_PAGE: a number on the card has its picture
     beside it, on the page."""
-    tab = TABS[0]
     for index, step in enumerate(lesson.steps):
         view = shown_view(lesson, index)
-        tab = view.get("tab", tab)  # (a step that names no tab leaves the one the lesson opened)
-        if tab != TABS[0]:
+        # A step that names no tab is checked as on the Live plots: it leaves the tab the page shows,
+        # which after a Previous may be the Live plots even where the lesson had opened another.
+        if view.get("tab", TABS[0]) != TABS[0]:
             continue
         charts = view["charts"]
         for expression in placeholders(step.say):

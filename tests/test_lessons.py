@@ -8,13 +8,12 @@ import pytest
 from waiting import wait_for
 
 from app.lesson_files import read_lessons
-from app.plot_options import PRESENTER_CHARTS
 from smc_core.live import LiveRun, LiveSettings, Play
 from smc_core.simulation import SimConfig
 
 
 def test_the_shipped_lessons_load_and_the_readme_counts_them():
-    """Every lesson file loads (each shows what it quotes, at most three charts: read_lesson checks),
+    """Every lesson file loads (each step shows a chart of what it quotes: read_lesson checks),
     and the README and the docs' front page say how many there are."""
     lessons, problems = read_lessons()
     assert problems == []
@@ -39,21 +38,23 @@ def test_a_bad_lesson_file_is_reported_and_the_others_load(tmp_path):
 
 def test_a_step_that_quotes_a_number_must_show_its_chart_beside_the_card(tmp_path):
     """A quoted metric with none of the charts that draw it among the step's first two (the two a
-    projected page shows beside the card) is refused, saying which; on another tab (the phase plane
-    is the picture there) the live charts are not asked for, and the tab carries on to the next step."""
+    projected page shows beside the card) is refused, saying which. On the tab a step opens (the
+    phase plane is the picture there) the live charts are not asked for; a step that names no tab
+    is checked as on the Live plots (after a Previous, the page may show them)."""
     head = 'title = "T"\nshows = "x"\n[[step]]\nrun_until = 2.0\n'
     quote = 'say = "e = {smc.rms_error:.2g}"\n'
+    phase = head + 'say = "{smc.reach_time:.2f} s"\nview = { tab = "Phase plane", charts = ["tau"] }\n'
     (tmp_path / "a-unseen.toml").write_text(head + quote + 'view = { charts = ["tau"] }\n')
     (tmp_path / "b-third.toml").write_text(head + quote)  # the default four: the error chart is 4th
-    (tmp_path / "c-phase.toml").write_text(
-        head + 'say = "{smc.reach_time:.2f} s"\nview = { tab = "Phase plane", charts = ["tau"] }\n'
-        '[[step]]\nrun_until = 3.0\nsay = "still {smc.reach_time:.2f} s"\n'
-    )
+    (tmp_path / "c-phase.toml").write_text(phase)
     (tmp_path / "d-shown.toml").write_text(head + quote + 'view = { charts = ["error", "delta", "tau"] }\n')
+    after = '[[step]]\nrun_until = 3.0\nsay = "{smc.reach_time:.2f} s"\n'
+    (tmp_path / "e-after.toml").write_text(phase + after)
     lessons, problems = read_lessons(tmp_path)
     assert [lesson.path.name for lesson in lessons] == ["c-phase.toml", "d-shown.toml"]
     assert "step 1: quotes smc.rms_error, but none of the charts that draw it (error)" in problems[0]
     assert "(it shows delta, estimate, tau, error" in problems[1]
+    assert problems[2].startswith("e-after.toml, step 2: quotes smc.reach_time")
 
 
 def test_play_until_pauses_at_that_instant(model):
@@ -91,9 +92,9 @@ def test_every_step_of_every_lesson_applies_as_written(dash):
 
 
 def test_a_lesson_card_keeps_the_presenter_s_charts_as_tall_as_the_plain_view_s(dash):
-    """In presenter view (a wider panel, taller charts) a step's charts under its card are as tall as
-    in the plain view, so that its first two stand beside the card; leaving the lesson gives the
-    presenter's taller charts back."""
+    """Presenter view turned on mid-lesson (a wider panel, taller charts) keeps the step's charts, as
+    tall as in the plain view, so that its first two stand beside the card; leaving the lesson gives
+    the presenter's taller charts back."""
     view, lessons = dash.view, dash.view.lessons
     lesson = next(x for x in lessons.lessons if x.path.name.startswith("3-"))
 
@@ -111,9 +112,8 @@ def test_a_lesson_card_keeps_the_presenter_s_charts_as_tall_as_the_plain_view_s(
     try:
         assert lessons.go(lesson, 1)
         plain = heights(step)
-        view.presenter.value = True  # (it shows its own two charts: the step is gone through again)
-        heights(PRESENTER_CHARTS)
-        assert lessons.go(lesson, 1)
+        view.presenter.value = True  # (mid-lesson: the step's charts stay, as tall as they were)
+        wait_for(lambda: view.plots.view.presenter, 10.0, "presenter view")
         assert heights(step) == pytest.approx(plain)
         lessons.choice.value = lessons.choice.options[1]  # another pick ends the lesson
         lessons._picked()
