@@ -73,5 +73,7 @@ class PlotOptions(Part):
         return None if value == "all" else int(value.split()[0]) - 1
 
     def set_presenter(self, on: bool) -> None:
-        """The two charts that carry the comparison, large; Plot options give back the others."""
-        self.show_charts(PRESENTER_CHARTS if on else PlotView().charts)
+        """The two charts that carry the comparison, large; Plot options give back the others. Under a
+        lesson's card the step's charts stay: they are the ones its text quotes."""
+        if not self._plots.view.card:
+            self.show_charts(PRESENTER_CHARTS if on else PlotView().charts)
