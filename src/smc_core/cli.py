@@ -241,14 +241,15 @@ def _error(message: str) -> int:
 _FIELD = re.compile(r"^(?P<owner>[A-Z]\w*)\.(?P<name>[a-z_]\w*)(?P<index>\[\d+\])? ")
 
 
-def _as_flag(message: str) -> str:
+def _as_flag(message: str, argv: Sequence[str]) -> str:
     """A refused setting said as the flag that set it: "--rho must be >= 0, got -1.0 (SmcGains.rho)"
-    for "SmcGains.rho must be ...", where a student typed --rho (a message of anything else as it is)."""
+    for "SmcGains.rho must be ...", where `argv` has --rho (a value from a --config file, a sweep's
+    --vary or a search's --tune keeps the message as it is, as does anything else)."""
     match = _FIELD.match(message)
     name = match["name"] if match else ""
     known = parameters.PARAMETERS
     flag = known[name].flag if name in known else f"--{name}" if name in RUN_SETTINGS else None
-    if match is None or flag is None:
+    if match is None or flag is None or not any(a == flag or a.startswith(flag + "=") for a in argv):
         return message
     index = f" (joint {int(match['index'][1:-1]) + 1})" if match["index"] else ""
     return f"{flag}{index} {message[match.end() :]} ({match['owner']}.{name})"
@@ -264,7 +265,6 @@ def _os_error(exc: OSError) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the smc-sim console script; returns the exit code (see the module docstring)."""
     previous: dict[int, Any] = {}
-    args: argparse.Namespace | None = None
     _working.set()
     try:
         if threading.current_thread() is threading.main_thread():
@@ -278,8 +278,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _working.clear()
         return code
     except SmcError as exc:
-        from_file = args is not None and getattr(args, "config", None) is not None  # (not flags)
-        return _error(str(exc) if from_file else _as_flag(str(exc)))
+        return _error(_as_flag(str(exc), sys.argv[1:] if argv is None else list(argv)))
     except OSError as exc:
         return _error(_os_error(exc))
     except MemoryError:
