@@ -92,11 +92,19 @@ def test_a_new_declared_field_is_validated_and_listed():
         kappa: float = dataclasses.field(
             default=2.0, metadata=param("κ", "1/s", "a new gain", bound="positive")
         )
+        share: float | tuple = dataclasses.field(
+            default=0.5, metadata=param("η", "", "an exponent per joint", bound="fraction", per_joint=True)
+        )
         plain: int = 3
 
         def __post_init__(self):
             validate(self)
 
-    assert [(n, p.symbol, d) for n, p, d in declared(Extra)] == [("kappa", "κ", 2.0)]
+    assert [(n, p.symbol, d) for n, p, d in declared(Extra)] == [("kappa", "κ", 2.0), ("share", "η", 0.5)]
     with pytest.raises(ConfigError, match=r"Extra\.kappa must be > 0"):
         Extra(kappa=-1.0)
+    assert Extra(share=(0.2, 0.9)).share == (0.2, 0.9)
+    with pytest.raises(ConfigError, match=r"Extra\.share\[1\] must be between 0 and 1"):
+        Extra(share=(0.2, 1.5))
+    with pytest.raises(ConfigError, match=r"Extra\.share must be between 0 and 1"):
+        Extra(share=1.0)

@@ -95,6 +95,10 @@ def validate(instance: object) -> None:
             values = [v for v, _ in p.choices]
             if value not in values:
                 raise ConfigError(f"{owner}.{name} must be one of {', '.join(values)}, got {value!r}")
+        elif p.per_joint and p.bound == "fraction":
+            check.gain(owner, name, value, strictly_positive=True)
+            for j, x in enumerate(value if isinstance(value, tuple) else (value,)):
+                check.fraction(owner, f"{name}[{j}]" if isinstance(value, tuple) else name, x)
         elif p.per_joint:
             check.gain(owner, name, value, strictly_positive=p.bound == "positive")
         elif p.bound == "positive":
