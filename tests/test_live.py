@@ -157,6 +157,21 @@ def test_export_is_the_current_run_as_csv(paused):
     assert lines[0].startswith("t,q1,q2,q3,q_des1") and len(lines) == 21
 
 
+def test_exported_logs_end_at_the_same_step_when_one_simulation_is_ahead(paused):
+    """The simulations advance one after the other: a copy taken between the two advances of a
+    batch found the first a batch ahead (a Record zip with 10 240 and 10 244 rows, which Open
+    recording refuses). The copies are cut back to the step both have reached."""
+    paused.submit(Step(20))
+    wait_for(lambda: paused.snapshot().runs[0].state.step == 20)
+    first = paused._sims[0]
+    first.advance(7)  # (as the simulation thread leaves it between two advances; the run is paused)
+    assert len(first.log) == 27
+    logs = paused.export_logs()
+    assert [len(x) for x in logs] == [20, 20]
+    assert (logs[0].matrix() == first.log.matrix()[:20]).all()
+    assert {len(text.strip().split("\n")) for text in paused.export_csv().values()} == {21}
+
+
 def test_change_robot_swaps_the_arm_and_restarts(model):
     """ChangeRobot hands the simulation a 6-joint arm: snapshots then carry its joints and key."""
     from smc_core.live import ChangeRobot, robot_key

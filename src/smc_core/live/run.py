@@ -174,8 +174,7 @@ class LiveRun:
 
     def export_csv(self) -> dict[str, str]:
         """The current run of each controller as CSV text (the columns of `smc-sim run`), by name."""
-        with self._lock:
-            logs = [sim.log.copy() for sim in self._sims]
+        logs = self.export_logs()
         out = {}
         with self._export_lock:  # one pinocchio workspace for exports, shared by the callers' threads
             for run_log in logs:
@@ -185,10 +184,14 @@ class LiveRun:
         return out
 
     def export_logs(self) -> list[RunLog]:
-        """A copy of each running controller's log (cheap: the packed blocks are shared). Safe
-        from any thread."""
+        """A copy of each running controller's log (cheap: the packed blocks are shared), all to the
+        same step: the simulations advance one after the other, so a copy taken while they play can
+        find one a batch ahead, and it is cut back to the step every one has reached (a recording
+        whose CSVs differ in length is refused). Safe from any thread."""
         with self._lock:
-            return [sim.log.copy() for sim in self._sims]
+            logs = [sim.log.copy() for sim in self._sims]
+        common = min((len(x) for x in logs), default=0)
+        return [x if len(x) == common else x.head(common) for x in logs]
 
     def detail_windows(self, t0: float, t1: float, points: int) -> dict[str, dict[str, np.ndarray]]:
         """Each running controller's log between t0 and t1 [s], envelope-decimated to about `points`
