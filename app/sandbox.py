@@ -22,6 +22,7 @@ import threading
 from typing import TYPE_CHECKING
 
 import viser
+from viser import _messages
 
 if TYPE_CHECKING:
     from .parts import SandboxHost
@@ -87,7 +88,7 @@ class Sandbox:
                 self.private.discard(client.client_id)
             return
         if read_only:
-            _grey(client)
+            _grey(client, self._owner.guard.open_inputs)
         with self._lock:
             gone = client.client_id in self._gone
             if not gone:
@@ -150,14 +151,19 @@ class Sandbox:
             view.close()
 
 
-def _grey(client: viser.ClientHandle) -> None:
+def _grey(client: viser.ClientHandle, open_inputs: set[str]) -> None:
     """Grey out a watching page's own controls (they are refused anyway), but for the boxes it may
-    still use (the presenter key, its zoom)."""
+    still use (the presenter key, its zoom) and `open_inputs` (the downloads: a watcher may take the
+    run home, as a classroom's watchers do)."""
     from .page_script import ZOOM_LABEL
 
-    for handle in list(client.gui._gui_input_handle_from_uuid.values()):
+    for uuid, handle in list(client.gui._gui_input_handle_from_uuid.items()):
         label = getattr(handle, "label", "")
-        if label in ("Presenter key", ZOOM_LABEL) or getattr(handle, "disabled", True):
+        if label in ("Presenter key", ZOOM_LABEL) or uuid in open_inputs or getattr(handle, "disabled", True):
             continue
-        with contextlib.suppress(Exception):  # (viser's button groups cannot be disabled)
-            handle.disabled = True
+        if isinstance(handle, viser.GuiButtonGroupHandle):  # (its setter refuses: the page does not)
+            with contextlib.suppress(Exception):  # a page that just left
+                client._websock_connection.queue_message(_messages.GuiUpdateMessage(uuid, {"disabled": True}))
+        else:
+            with contextlib.suppress(Exception):
+                handle.disabled = True

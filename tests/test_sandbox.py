@@ -58,6 +58,16 @@ def test_private_runs_up_to_the_limit_and_their_threads_end_with_their_page(sand
             assert watcher.live is sandbox.live and sandbox.sandbox.private == {page}
             rho = watcher.controls.sliders["rho"]
             assert rho.disabled  # greyed on that page
+            # The Run buttons too (a button group's handle cannot be greyed: the page is told so),
+            # and not the downloads, which a watcher may take home.
+            run = watcher.controls.run.buttons._impl.uuid
+
+            def greyed(m: dict) -> bool:
+                update = m.get("type") == "GuiUpdateMessage" and m.get("uuid") == run
+                return update and bool(m["updates"].get("disabled"))
+
+            wait_for(lambda: any(greyed(m) for m in second.messages()), 10.0, "the Run buttons greyed")
+            assert not any(b.disabled for b in watcher.downloads.buttons)
             refused, before_rho = sandbox.guard.refused, sandbox.live.snapshot().settings.config.smc.rho
             second.send(_messages.GuiUpdateMessage(rho._impl.uuid, {"value": 7.0}))
             wait_for(lambda: sandbox.guard.refused > refused, 10.0, "its own slider refused")
