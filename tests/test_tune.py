@@ -35,6 +35,27 @@ def test_pareto_mask_keeps_exactly_the_points_nothing_beats():
     assert mask.any()
 
 
+def test_a_candidate_proposed_twice_is_one_point_of_its_front():
+    """The search proposes a candidate again at times; scored the same, its repeat is not another
+    front point (the status counted 13 where the menu listed 9)."""
+    from smc_core.tune import Trial, TuneResult
+
+    a, b = SMALL.objectives
+
+    def trial(number: int, values: dict, x: float, y: float) -> Trial:
+        return Trial("smc", number, 0, values, {a: x, b: y}, False)
+
+    trials = [
+        trial(0, {"rho": 1.0, "beta": 2.0}, 1.0, 5.0),
+        trial(1, {"rho": 1.0, "beta": 2.0}, 1.0, 5.0),  # (proposed again)
+        trial(2, {"rho": 2.0, "beta": 9.0}, 1.0, 5.0),  # (another setting that ties: a point of its own)
+        trial(3, {"rho": 0.5, "beta": 4.0}, 2.0, 1.0),
+        trial(4, {"rho": 3.0, "beta": 4.0}, 3.0, 6.0),  # (dominated)
+    ]
+    front = TuneResult(SMALL, trials, {}, True).fronts()["smc"]
+    assert [t.number for t in front] == [0, 2, 3]
+
+
 def test_each_front_holds_only_non_dominated_trials_and_beats_the_rest():
     """Every front point is beaten by no trial of its controller; every other trial by a front point."""
     result = run_tune(BASE, SMALL)

@@ -152,12 +152,20 @@ class TuneResult(NamedTuple):
     complete: bool
 
     def fronts(self) -> dict[str, list[Trial]]:
-        """Each controller's non-dominated trials, by the first objective."""
+        """Each controller's non-dominated trials, by the first objective, each setting once (the
+        search proposes a candidate again at times: its repeat, scored the same, is not another
+        point of the front)."""
         out = {}
         for c in self.spec.controllers:
             mine = [t for t in self.trials if t.controller == c and not t.diverged]
             mask = pareto_mask(np.array([t.objective(self.spec) for t in mine]).reshape(-1, 2))
-            out[c] = sorted((t for t, keep in zip(mine, mask) if keep), key=lambda t: t.objective(self.spec))
+            front, seen = [], set()
+            for t in sorted((t for t, keep in zip(mine, mask) if keep), key=lambda t: t.objective(self.spec)):
+                key = tuple(sorted(t.values.items()))
+                if key not in seen:
+                    seen.add(key)
+                    front.append(t)
+            out[c] = front
         return out
 
 
