@@ -18,6 +18,7 @@ import viser
 from smc_core import REGISTRY, ConfigError, RobotModel, SmcError
 from smc_core.batch import METRIC_LABELS, METRIC_NAMES
 from smc_core.live import MODES as LIVE_MODES
+from smc_core.metrics import METRICS as METRIC_INFO
 from smc_core.sweep import PARAMETERS
 
 from .background import BackgroundJob
@@ -142,11 +143,13 @@ class TuneTab(Part):
         image = (imread(io.BytesIO(front_figure(result, size=FIGURE_SIZE)))[..., :3] * 255).astype(np.uint8)
         labels: dict[str, dict[str, float]] = {}
         spec = result.spec
+        ux, uy = (METRIC_INFO[name].unit for name in spec.objectives)
         for c, front in result.fronts().items():
             for t in front:
                 x, y = t.objective(spec)
                 gains = ", ".join(f"{PARAMETERS[k].spec.symbol} {v:.3g}" for k, v in t.values.items())
-                labels[f"{REGISTRY[c].label}: {x:.3g} / {y:.3g} ← {gains}"] = t.values
+                # (each score in its unit, as the chart's axes: the worst joint's)
+                labels[f"{REGISTRY[c].label}: {x:.3g} {ux}, {y:.3g} {uy} ← {gains}"] = t.values
         self._points = labels
         with self._server.atomic():
             self.image.image = image

@@ -395,6 +395,7 @@ def test_the_tune_tab_shows_the_fronts_and_loads_a_point(restore):
     assert ui.js('(H) => document.body.textContent.includes("front dominates")')
     point = tune._points[tune.point.value]
     assert set(point) == {"beta", "gamma", "rho"}
+    assert " rad, " in tune.point.value and " N m/s ← β " in tune.point.value  # (each score in its unit)
     ui.click_button("Load front point into the live run")
     snap = ui.wait_snapshot(
         lambda s: (
