@@ -42,7 +42,7 @@ class RealArmSettings:
     torque_limit: float = field(
         default=0.0,
         metadata=param("τ_max", "× effort", "the applied torque clipped at this multiple of the URDF's "
-                       "effort limits (0: no limit)", 0.0, 3.0, 0.05, word="torque limit"),
+                       "effort limits (0: no limit)", 0.0, 3.0, 0.05, word="limit × effort"),
     )  # fmt: skip
     delay: float = field(
         default=0.0,
@@ -63,7 +63,7 @@ class RealArmSettings:
         default="exact",
         metadata=param("v_meas", "", "what the controllers take as the velocity", word="measured velocity",
                        choices=(
-            ("exact", "exact"), ("difference", "difference of measured positions"),
+            ("exact", "exact"), ("difference", "position difference"),
             ("filtered", "filtered difference"))),
     )  # fmt: skip
     velocity_cutoff: float = field(

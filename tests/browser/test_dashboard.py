@@ -47,7 +47,7 @@ TABS = {
         "f_v viscous",
         "Friction f_r",
         "τ_a actuator lag",  # (in its folder REAL_ARM, which the test opens)
-        "τ_max torque limit",
+        "τ_max limit × effort",  # (a multiple of the URDF's effort limits, not N m)
         "k_τ delay",
         "b encoder",
         "σ_q position noise",
