@@ -47,7 +47,10 @@ class UploadGate:
         size, parts = message.size_bytes, message.part_count
         cap = self.caps.get(message.source_component_uuid, self._limits.upload_cap)
         if not (isinstance(size, int) and isinstance(parts, int)) or not 0 <= size <= cap:
-            raise Refused(f"uploads here are limited to {cap} bytes (declared {size!r})")
+            sized = isinstance(size, int) and size >= 0
+            what = f"this file is {_size(size)}" if sized else f"it declared {size!r} bytes"
+            label = getattr(handle, "label", "") or "this upload"  # ("Load settings": not a recording)
+            raise Refused(f"{label} takes files of up to {_size(cap)}; {what}")
         if parts < 0 or parts > max(1, size) or (size > 0) != (parts > 0):
             raise Refused(f"{parts} parts cannot carry {size} bytes")
         with self._lock:
@@ -104,3 +107,10 @@ class UploadGate:
         with self._lock:
             for tid in [t for t, u in self._uploads.items() if u.client_id == client_id]:
                 self._drop(tid)
+
+
+def _size(count: int) -> str:
+    """A file's size for reading: "4.7 MB", "10.0 kB", "500 bytes"."""
+    if count >= 1_000_000:
+        return f"{count / 1e6:.1f} MB"
+    return f"{count / 1e3:.1f} kB" if count >= 1000 else f"{count} bytes"

@@ -116,7 +116,7 @@ def test_install_refuses_a_viser_it_was_not_written_for(server, monkeypatch):
         MessageGuard.install(server)
 
 
-def test_uploads_are_capped_timed_out_and_go_only_to_upload_buttons():
+def test_uploads_are_capped_timed_out_and_go_only_to_upload_buttons(caplog):
     """Oversized, overfull, misdirected or unfinished uploads leave nothing behind; a proper one arrives."""
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
@@ -145,5 +145,7 @@ def test_uploads_are_capped_timed_out_and_go_only_to_upload_buttons():
         assert isinstance(slider.value, float)
         assert not server.gui._current_file_upload_states and not guard.uploads_in_flight
         assert guard.refused == 3  # slider target, over the cap, the liar's part
+        # The reason names the button and the sizes (a recording given to Load settings said only bytes).
+        assert "Load takes files of up to 1.0 kB; this file is 10.0 kB" in caplog.text
     finally:
         server.stop()
