@@ -65,6 +65,11 @@ def test_a_run_folder_and_its_zip_read_back_the_logs_it_was_written_from(folder,
             np.testing.assert_array_equal(log.array("x2"), made.array("v"))  # not in the CSV: x̂₂ = v
 
 
+def _cut(lines: list[bytes], line: int) -> list[bytes]:
+    """The CSV's lines with one row cut to its first three cells."""
+    return [*lines[:line], b",".join(lines[line].split(b",")[:3]), *lines[line + 1 :]]
+
+
 def _field(text: bytes, line: int, column: int, value: bytes) -> bytes:
     """The CSV text with one cell replaced (line 0 is the header)."""
     lines = text.split(b"\n")
@@ -85,6 +90,7 @@ def _field(text: bytes, line: int, column: int, value: bytes) -> bytes:
         ("text", "usosmo.csv"),
         ("short", "differ in length"),
         ("not a zip", "not a zip"),
+        ("cut row", "the number of columns changed"),
     ],
 )
 def test_a_malformed_recording_is_refused_in_one_line(folder, edit, message):
@@ -98,10 +104,12 @@ def test_a_malformed_recording_is_refused_in_one_line(folder, edit, message):
         "text": lambda: _zip(folder, edit=("usosmo.csv", _field(csv, 2, 4, b"ten"))),
         "short": lambda: _zip(folder, edit=("usosmo.csv", csv[: csv.rindex(b"\n", 0, -1) + 1])),
         "not a zip": lambda: b"smc-lab" * 10,
+        "cut row": lambda: _zip(folder, edit=("usosmo.csv", b"\n".join(_cut(csv.split(b"\n"), 4)))),
     }[edit]()
     with pytest.raises(ConfigError, match=r"^recording: ") as info:
         read_recording(data)
-    assert message in str(info.value) and "\n" not in str(info.value)
+    said = str(info.value)
+    assert message in said and "\n" not in said and "usecols" not in said  # (not numpy's advice)
 
 
 def test_a_live_run_replays_a_recording_from_its_end(paused, model, original):

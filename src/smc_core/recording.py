@@ -114,8 +114,9 @@ def log_from_csv(
             body = body.replace(b",,", b",0,")
     try:
         table = np.loadtxt(io.BytesIO(body), delimiter=",", dtype=float, ndmin=2)
-    except ValueError as exc:
-        raise ConfigError(f"recording: {where}: {str(exc).splitlines()[0]}") from None
+    except ValueError as exc:  # (numpy's first line, without its advice to its own caller)
+        said = str(exc).splitlines()[0].split("; use `usecols`")[0]
+        raise ConfigError(f"recording: {where}: {said}") from None
     if table.shape[1] != width or not len(table):
         raise ConfigError(f"recording: {where} has no rows, or rows of the wrong width")
     if not np.isfinite(table).all():
