@@ -165,7 +165,7 @@ class Classroom(Part):
             box.visible = False
             # Back to the server's own state of each control (some are disabled for everyone).
             for uuid, handle in self._inputs().items():
-                self._send(client, uuid, {"disabled": _disabled(handle)})
+                send_to_page(client, uuid, {"disabled": _disabled(handle)})
             self._send_commands(client, self._commands(), False)
             for callback in self.on_driver:
                 callback(client)
@@ -231,13 +231,7 @@ class Classroom(Part):
 
     def _send_disabled(self, client: viser.ClientHandle, inputs: dict[str, Any], disabled: bool) -> None:
         for uuid in inputs:
-            self._send(client, uuid, {"disabled": disabled})
-
-    @staticmethod
-    def _send(client: viser.ClientHandle, uuid: str, updates: dict) -> None:
-        """An update of a shared control for this page only (viser 1.1: its own connection)."""
-        with contextlib.suppress(Exception):  # a page that just left
-            client._websock_connection.queue_message(_messages.GuiUpdateMessage(uuid, updates))
+            send_to_page(client, uuid, {"disabled": disabled})
 
     def _left(self, client: viser.ClientHandle) -> None:
         with self._lock:
@@ -254,3 +248,10 @@ class Classroom(Part):
         if frame.now - self._refreshed >= REFRESH_PERIOD:
             self._refreshed = frame.now
             self.refresh()
+
+
+def send_to_page(client: viser.ClientHandle, uuid: str, updates: dict) -> None:
+    """An update of a control for this page only (viser 1.1: its own connection), as a shared
+    control's greying, or a button group's, which viser's setter refuses."""
+    with contextlib.suppress(Exception):  # a page that just left
+        client._websock_connection.queue_message(_messages.GuiUpdateMessage(uuid, updates))

@@ -22,7 +22,8 @@ import threading
 from typing import TYPE_CHECKING
 
 import viser
-from viser import _messages
+
+from .classroom import send_to_page
 
 if TYPE_CHECKING:
     from .parts import SandboxHost
@@ -162,8 +163,7 @@ def _grey(client: viser.ClientHandle, open_inputs: set[str]) -> None:
         if label in ("Presenter key", ZOOM_LABEL) or uuid in open_inputs or getattr(handle, "disabled", True):
             continue
         if isinstance(handle, viser.GuiButtonGroupHandle):  # (its setter refuses: the page does not)
-            with contextlib.suppress(Exception):  # a page that just left
-                client._websock_connection.queue_message(_messages.GuiUpdateMessage(uuid, {"disabled": True}))
+            send_to_page(client, uuid, {"disabled": True})
         else:
             with contextlib.suppress(Exception):
                 handle.disabled = True

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from .errors import ConfigError
 
@@ -55,9 +56,9 @@ def non_negative(owner: str, name: str, value: float) -> None:
         raise ConfigError(f"{owner}.{name} must be >= 0, got {value!r}")
 
 
-def gain(owner: str, name: str, value, *, strictly_positive: bool = False) -> None:
-    """A gain: one number for every joint, or a tuple of numbers, one per joint."""
-    check = positive if strictly_positive else non_negative
+def gain(owner: str, name: str, value, *, check: Callable[[str, str, float], None] = non_negative) -> None:
+    """A gain: one number for every joint, or a tuple of numbers, one per joint, each passing
+    `check` (non_negative, positive or fraction)."""
     if isinstance(value, tuple):
         if not value:
             raise ConfigError(f"{owner}.{name} must be a number or a non-empty tuple, got ()")

@@ -247,9 +247,9 @@ def _as_flag(message: str, argv: Sequence[str]) -> str:
     --vary or a search's --tune keeps the message as it is, as does anything else)."""
     match = _FIELD.match(message)
     name = match["name"] if match else ""
-    known = parameters.PARAMETERS
-    flag = known[name].flag if name in known else f"--{name}" if name in RUN_SETTINGS else None
-    if match is None or flag is None or not any(a == flag or a.startswith(flag + "=") for a in argv):
+    flag = "--" + name.replace("_", "-")  # (as Parameter.flag and the run settings' flags)
+    known = name in parameters.PARAMETERS or name in RUN_SETTINGS
+    if match is None or not known or not any(a == flag or a.startswith(flag + "=") for a in argv):
         return message
     index = f" (joint {int(match['index'][1:-1]) + 1})" if match["index"] else ""
     return f"{flag}{index} {message[match.end() :]} ({match['owner']}.{name})"

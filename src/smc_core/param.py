@@ -86,6 +86,10 @@ def declared(cls: type) -> list[tuple[str, Param, Any]]:
     return out
 
 
+_BOUNDS = {"positive": check.positive, "non_negative": check.non_negative, "fraction": check.fraction}
+"""The check of each `Param.bound`."""
+
+
 def validate(instance: object) -> None:
     """Raise ConfigError unless every declared field of `instance` holds a valid value."""
     owner = type(instance).__name__
@@ -95,17 +99,9 @@ def validate(instance: object) -> None:
             values = [v for v, _ in p.choices]
             if value not in values:
                 raise ConfigError(f"{owner}.{name} must be one of {', '.join(values)}, got {value!r}")
-        elif p.per_joint and p.bound == "fraction":
-            check.gain(owner, name, value, strictly_positive=True)
-            for j, x in enumerate(value if isinstance(value, tuple) else (value,)):
-                check.fraction(owner, f"{name}[{j}]" if isinstance(value, tuple) else name, x)
         elif p.per_joint:
-            check.gain(owner, name, value, strictly_positive=p.bound == "positive")
-        elif p.bound == "positive":
-            check.positive(owner, name, value)
-        elif p.bound == "fraction":
-            check.fraction(owner, name, value)
+            check.gain(owner, name, value, check=_BOUNDS[p.bound])
         else:
-            check.non_negative(owner, name, value)
+            _BOUNDS[p.bound](owner, name, value)
         if p.integer and not float(value).is_integer():
             raise ConfigError(f"{owner}.{name} must be a whole number, got {value!r}")
