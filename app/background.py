@@ -50,10 +50,12 @@ class BackgroundJob:
         with self._lock:
             if self.closed or self.running:
                 return False
+            # Cleared before `prepare`, which enables the Cancel button: a click on it that comes at
+            # once (while the rest of `prepare` runs) must stop this job, not be cleared after.
+            self.cancel.clear()
             args = prepare()
             if args is None:
                 return False
-            self.cancel.clear()
             self._stop = _SPAWN.Event()
             self._thread = threading.Thread(
                 target=work, args=(*args, self._stop), name=self.name, daemon=True
@@ -81,7 +83,9 @@ class BackgroundJob:
         self.wait(timeout)
 
     def wait(self, timeout: float | None = None) -> None:
-        """Block until the current job (if any) ends."""
-        thread = self._thread
+        """Block until the current job (if any) ends (one being started is waited for too: its
+        thread is set under the lock that `start` holds)."""
+        with self._lock:
+            thread = self._thread
         if thread is not None:
             thread.join(timeout)
