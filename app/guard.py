@@ -198,6 +198,8 @@ class MessageGuard:
                     raise Refused("no such form")
             return message
         except Refused as exc:
+            if isinstance(message, _messages.FileTransferStartUpload):
+                self._uploads.close_on_page(client_id, message)
             # A click on a control that was just disabled (Cancel before the page knew) is not an
             # attack: logged, but nobody is told off.
             self._refuse(

@@ -17,6 +17,9 @@ from .checks import GuardLimits, Refused, Upload
 
 log = logging.getLogger("app.guard")
 
+CLOSED_KEPT = 16
+"""Uploads refused at their start whose parts are still expected (dropped without a word)."""
+
 
 class UploadGate:
     """Uploads in flight on `server`. `input(client_id, uuid)` finds the input a message names;
@@ -32,6 +35,7 @@ class UploadGate:
         self._server, self._limits, self._input, self._own_gui = server, limits, input, own_gui
         self._uploads: dict[str, Upload] = {}
         self._lock = threading.Lock()
+        self._closed: dict[str, tuple[int, int]] = {}  # transfer uuid -> (client id, parts still due)
         self.caps: dict[str, int] = {}
         """Upload buttons (uuids) that take more than `limits.upload_cap` (Open recording), in bytes."""
 
@@ -48,9 +52,14 @@ class UploadGate:
         cap = self.caps.get(message.source_component_uuid, self._limits.upload_cap)
         if not (isinstance(size, int) and isinstance(parts, int)) or not 0 <= size <= cap:
             sized = isinstance(size, int) and size >= 0
-            what = f"this file is {_size(size)}" if sized else f"it declared {size!r} bytes"
+            exact = sized and _size(size) == _size(cap)  # (just over: "2.1 MB; this file is 2.1 MB")
+            most = f"{cap:,} bytes" if exact else _size(cap)
+            if not sized:
+                what = f"it declared {size!r} bytes"
+            else:
+                what = f"this file is {size:,} bytes" if exact else f"this file is {_size(size)}"
             label = getattr(handle, "label", "") or "this upload"  # ("Load settings": not a recording)
-            raise Refused(f"{label} takes files of up to {_size(cap)}; {what}")
+            raise Refused(f"{label} takes files of up to {most}; {what}")
         if parts < 0 or parts > max(1, size) or (size > 0) != (parts > 0):
             raise Refused(f"{parts} parts cannot carry {size} bytes")
         with self._lock:
@@ -69,6 +78,14 @@ class UploadGate:
         """One part of an upload in flight; Refused (and the upload dropped) if it does not fit."""
         with self._lock:
             upload = self._uploads.get(message.transfer_uuid)
+            closed = self._closed.get(message.transfer_uuid)
+            if upload is None and closed is not None and closed[0] == client_id:
+                # A part of an upload refused at its start: the page sends them all anyway.
+                if closed[1] <= 1:
+                    del self._closed[message.transfer_uuid]
+                else:
+                    self._closed[message.transfer_uuid] = (client_id, closed[1] - 1)
+                return None
             if upload is None or upload.client_id != client_id:
                 raise Refused("no such upload")
             upload.received += len(message.content)
@@ -78,6 +95,31 @@ class UploadGate:
             if upload.received == upload.size:
                 del self._uploads[message.transfer_uuid]  # viser finishes it with this part
         return message
+
+    def close_on_page(self, client_id: int, message: _messages.FileTransferStartUpload) -> None:
+        """After its start was refused: the page's upload ends there. viser's page shows an
+        "Uploading" toast and keeps the button disabled until the server acknowledges every byte;
+        it is told the upload is over (an acknowledgement of all it declared) and the toast goes
+        (viser names it "upload-" + the transfer's uuid), so the refusal notice stands alone and
+        the button takes another file."""
+        client = self._server.get_clients().get(client_id)
+        if client is None or not isinstance(message.transfer_uuid, str):
+            return
+        if isinstance(message.part_count, int) and message.part_count > 0:
+            with self._lock:  # (its parts are dropped unseen; a few such uploads are remembered)
+                self._closed[message.transfer_uuid] = (client_id, message.part_count)
+                while len(self._closed) > CLOSED_KEPT:
+                    self._closed.pop(next(iter(self._closed)))
+        size = message.size_bytes if isinstance(message.size_bytes, int) and message.size_bytes > 0 else 1
+        over = _messages.FileTransferPartAck(message.source_component_uuid, message.transfer_uuid, size, size)
+        toast = _messages.RemoveNotificationMessage("upload-" + message.transfer_uuid)
+        connection = client._websock_connection
+
+        def send() -> None:  # (in one batch: the toast goes before the page redraws it as done)
+            connection.queue_message(over)
+            connection.queue_message(toast)
+
+        self._server.get_event_loop().call_soon(send)
 
     # Uploads that never finish
     def _drop(self, transfer_uuid: str) -> None:

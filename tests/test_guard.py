@@ -9,6 +9,7 @@ from collections.abc import Iterator
 import pytest
 import viser
 from viser import _messages
+from waiting import wait_for
 from wsclient import WsClient
 
 from app.guard import GuardLimits, MessageGuard, Refused, check_handshake, sanitize
@@ -131,6 +132,8 @@ def test_uploads_are_capped_timed_out_and_go_only_to_upload_buttons(caplog):
         part = _messages.FileTransferPart
         c.send(start(slider._impl.uuid, "t0", "x", "a/b", 0, 0))  # into a slider
         c.send(start(uuid, "t1", "big", "a/b", 1, 10_000))  # over the cap
+        c.send(part(uuid, "t1", 0, b"z" * 10_000))  # (a page sends its parts anyway)
+        c.send(start(uuid, "t5", "just over", "a/b", 1, 1001))
         c.send(start(uuid, "t2", "slow", "a/b", 2, 800))  # never finished
         c.send(part(uuid, "t2", 0, b"x" * 400))
         c.send(start(uuid, "t3", "liar", "a/b", 1, 10))  # more bytes than declared
@@ -140,12 +143,32 @@ def test_uploads_are_capped_timed_out_and_go_only_to_upload_buttons(caplog):
         deadline = time.monotonic() + 5.0
         while (server.gui._current_file_upload_states or not got) and time.monotonic() < deadline:
             time.sleep(0.05)
+        # The page is told that an upload refused at its start is over (viser's page would keep its
+        # "Uploading" toast and a disabled button): every byte acknowledged, and the toast removed.
+        wait_for(lambda: _closed_uploads(c) >= {"t1", "t5"}, 5.0, "the refused uploads closed on the page")
         c.close()
+        assert _closed_uploads(c) == {"t0", "t1", "t5"}  # each refused at its start; t2-t4 began
         assert got == [b"hello"]
         assert isinstance(slider.value, float)
         assert not server.gui._current_file_upload_states and not guard.uploads_in_flight
-        assert guard.refused == 3  # slider target, over the cap, the liar's part
-        # The reason names the button and the sizes (a recording given to Load settings said only bytes).
+        assert guard.refused == 4  # slider target, over the cap twice, the liar's part (not t1's part)
+        # The reason names the button and the sizes (a recording given to Load settings said only
+        # bytes), in bytes where the rounded sizes would read the same.
         assert "Load takes files of up to 1.0 kB; this file is 10.0 kB" in caplog.text
+        assert "Load takes files of up to 1,000 bytes; this file is 1,001 bytes" in caplog.text
     finally:
         server.stop()
+
+
+def _closed_uploads(c: WsClient) -> set[str]:
+    """Transfers the page was told are over: acknowledged in full, and their toast removed."""
+    messages = c.messages()
+    acked = {
+        m["transfer_uuid"]
+        for m in messages
+        if m["type"] == "FileTransferPartAck" and m["transferred_bytes"] == m["total_bytes"] > 0
+    }
+    removed = {
+        m["uuid"].removeprefix("upload-") for m in messages if m["type"] == "RemoveNotificationMessage"
+    }
+    return acked & removed

@@ -21,7 +21,8 @@ def _upload(ui, path: Path) -> None:
 
 def test_saved_settings_load_back_and_a_bad_file_is_refused(ui, tmp_path):
     """Save downloads every setting; after a change, loading that file puts every setting back;
-    a file with a negative gain changes nothing and the page says why."""
+    a file with a negative gain changes nothing and the page says why; a file over the cap is
+    refused at once and the button takes the next one."""
     with ui.page.expect_download(timeout=20_000) as info:
         ui.click_button("Save settings")
     saved_path = Path(info.value.path())
@@ -44,6 +45,20 @@ def test_saved_settings_load_back_and_a_bad_file_is_refused(ui, tmp_path):
     assert "SmcGains.beta must be > 0" in text
     wait_for(lambda: ui.dash.view.controls.applied == before, 2.0, "nothing applied")
     assert ui.dash.guard.refused == 0
+
+    # A file over the button's cap is refused at its start: the page's "Uploading" toast goes with
+    # it (viser's page would wait for the bytes forever, its button disabled), and the button
+    # takes the next file.
+    big = tmp_path / "big.json"
+    big.write_bytes(b" " * (ui.dash.guard.limits.upload_cap + 1))
+    _upload(ui, big)
+    ui.wait_js("(H) => H.notifications().some((n) => n.includes('takes files of up to'))", timeout=20.0)
+    ui.wait_js("(H) => !H.notifications().some((n) => n.includes('Uploading'))", timeout=10.0)
+    assert not any("uploaded successfully" in n for n in ui.js("(H) => H.notifications()"))
+    ui.set_number("ρ switching", "3")
+    ui.wait_snapshot(lambda s: s.settings.config.smc.rho == 3.0, what="ρ = 3 applied again")
+    _upload(ui, saved_path)
+    ui.wait_snapshot(lambda s: s.settings.config == saved.config, timeout=20.0, what="loaded after a refusal")
 
 
 def test_a_lesson_runs_its_steps_as_written(ui):
