@@ -10,6 +10,9 @@ uPlot takes functions for two things the charts need, and viser passes its optio
   until it is resized: a visible chart whose axes have no ticks is resized by a pixel (and back on
   the next look, if it needs one), which recomputes them (`redraw(false, true)` does not).
 
+viser makes a slider's number box 3 rem wide, five characters: the page widens them (`BOX_REM`),
+and one whose value still overflows grows to fit it.
+
 Two things the script tells the server, each through a hidden text box of the page's own: a
 drag-zoom on a time chart, as the chart and the range ("tau 6.78 6.80", `ZOOM_LABEL`, app/zoom.py),
 which the server answers that page alone with the range at every control step; and the dock tabs
@@ -195,8 +198,24 @@ _SCRIPT = r"""
     tabsReported = text;
     report(box, text);
   }
+  // A slider's number box is 3 rem wide in viser, which cuts "10.439" (the timeline past 10 s) and
+  // the letter's α = 2√30 to "10.95": every box is a little wider, and one whose value still
+  // overflows grows to fit it (and stays so: the slider beside it does not jump as values change).
+  var style = document.createElement("style");
+  var BOX = ".mantine-Slider-root + .mantine-NumberInput-root";
+  style.textContent = BOX + " { width: " + BOX_REM + "rem !important; }";
+  document.head.appendChild(style);
+  function boxes() {
+    document.querySelectorAll(BOX).forEach(function (root) {
+      var input = root.querySelector("input");
+      if (!input || !input.clientWidth) return;
+      var over = input.scrollWidth - input.clientWidth;
+      if (over > 0) root.style.setProperty("width", (root.offsetWidth + over + 2) + "px", "important");
+    });
+  }
   look();
-  setInterval(function () { look(); commands(); zoom(); tabs(); }, 250);
+  boxes();
+  setInterval(function () { look(); commands(); zoom(); tabs(); boxes(); }, 250);
 })();
 """
 
@@ -205,11 +224,17 @@ ZOOM_LABEL = "smc-zoom"
 """The label of each page's hidden text box that carries its drag-zoom to the server."""
 TABS_LABEL = "smc-tabs"
 """The label of each page's hidden text box that tells the server which tabs the page shows."""
+BOX_REM = 3.75
+"""Width of a slider's number box [rem] (viser's 3 holds five characters; this, seven: "100.000")."""
 
 
 def page_script_html() -> str:
     """An HTML fragment that runs the page script once (an image that fails to load, invisibly)."""
-    labels = [f"var ZOOM_LABEL = {json.dumps(ZOOM_LABEL)};", f"var TABS_LABEL = {json.dumps(TABS_LABEL)};"]
+    labels = [
+        f"var ZOOM_LABEL = {json.dumps(ZOOM_LABEL)};",
+        f"var TABS_LABEL = {json.dumps(TABS_LABEL)};",
+        f"var BOX_REM = {BOX_REM};",
+    ]
     lines = [*labels, *(x.strip() for x in _SCRIPT.splitlines())]
     code = "\n".join(lines)  # one statement a line: a // comment ends at its line
     return f'<img alt="" src="data:," style="display:none" onerror="{html.escape(code, quote=True)}">'

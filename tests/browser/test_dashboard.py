@@ -499,6 +499,24 @@ def test_a_number_past_the_slider_range_leaves_the_box_showing_the_value_in_forc
     assert settled(), (ui.number_value("β slope"), ui.dash.live.snapshot().settings.config.smc.beta)
 
 
+def test_every_slider_box_shows_its_whole_value(restore):
+    """viser's number box beside a slider holds five characters: the letter's α = 2√30 (10.9544512)
+    and every other box on screen, the timeline's included, show their whole value."""
+    ui = restore
+    ui.select_tab("Observer")
+    cut = ui.wait_js(
+        """(H) => {
+          const boxes = ".mantine-Slider-root + .mantine-NumberInput-root input";
+          const shown = Array.from(document.querySelectorAll(boxes))
+            .filter((i) => i.getClientRects().length > 0 && i.clientWidth > 0);
+          if (H.numberInput("α observer")?.value !== "10.9544512" || shown.length < 4) return null;
+          return JSON.stringify(shown.filter((i) => i.scrollWidth > i.clientWidth).map((i) => i.value));
+        }""",
+        timeout=10.0,
+    )
+    assert cut == "[]", f"boxes that cut their value: {cut}"
+
+
 def test_a_page_from_another_origin_cannot_open_the_websocket(ui, tmp_path):
     """A web page served from elsewhere (here another port of this machine) gets its socket closed
     with 1008 before any message; the dashboard's own page is unaffected."""
