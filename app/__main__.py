@@ -166,7 +166,7 @@ def parser() -> argparse.ArgumentParser:
         metavar="N",
         help="classroom roles, and every page but the presenter's gets a private run of its own, at most "
         f"N at once (default {PER_WORKER} per worker process, at most {MOST_BY_DEFAULT}: on two cores "
-        "24 keep real time; a run that cannot says so on its page)",
+        "20 keep real time; a run that cannot says so on its page)",
     )
     ap.add_argument(
         "--sandbox-workers",

@@ -1,6 +1,7 @@
 """Benchmark: the dashboard under load, and the latency from a slider to the plots.
 
     .venv/bin/python bench/bench_dashboard.py [--seconds 10] [--clients 1,5,20] [--classroom | --sandbox]
+        [--cores N]
 
 Serves the dashboard (default run, compare mode, speed 1x) in this process and connects N websocket
 clients from a second process; they speak viser's protocol, so the server does the same work as for
@@ -51,11 +52,21 @@ def speed_probe(loops: int = 200_000) -> float:
 
 
 def _client_main(
-    url: str, n: int, warmup: float, seconds: float, slider: str | None, tab: str | None, out
+    url: str,
+    n: int,
+    warmup: float,
+    seconds: float,
+    slider: str | None,
+    tab: str | None,
+    out,
+    cores: set[int] | None = None,
 ) -> None:
     """Runs in a separate process: n connections; report bytes per second each, and latencies.
     `tab`: each page reports it shows this tab of the plot panel, as a browser's page script does
-    (app/shown_tabs.py); None: it never reports (the server draws every tab for it)."""
+    (app/shown_tabs.py); None: it never reports (the server draws every tab for it). `cores`: the
+    cores it runs on (--cores: those the server was not given)."""
+    if cores:
+        os.sched_setaffinity(0, cores)
     import msgspec
     import viser
     import websockets
@@ -286,12 +297,13 @@ def measure(
     with_latency: bool,
     tab: str | None = "Live plots",
     profile: str | None = None,
+    client_cores: set[int] | None = None,
 ) -> dict:
     parent, child = mp.Pipe()
     slider = dash.view.controls.sliders["disturbance_scale"]._impl.uuid if with_latency else None
     url = dash.url.replace("http://", "ws://").replace("localhost", "127.0.0.1")
     proc = mp.get_context("spawn").Process(
-        target=_client_main, args=(url, n, warmup, seconds, slider, tab, child)
+        target=_client_main, args=(url, n, warmup, seconds, slider, tab, child, client_cores)
     )
     proc.start()
     time.sleep(warmup)
@@ -464,8 +476,22 @@ def main() -> None:
         help="the plot panel's tab each client says it shows, as a browser's page script does (default: "
         "Live plots, the tab a page opens on); 'none': the clients never say (every tab is drawn)",
     )
+    ap.add_argument(
+        "--cores",
+        type=int,
+        default=None,
+        help="run the server and its worker processes on this many cores (the first ones this process "
+        "may use), and the clients on the others: how the private runs scale with the cores (Linux)",
+    )
     markdown_option(ap)
     args = ap.parse_args()
+    client_cores = None
+    if args.cores is not None:
+        usable = sorted(os.sched_getaffinity(0))
+        if not 1 <= args.cores <= len(usable):
+            ap.error(f"--cores takes 1 to {len(usable)} here")
+        client_cores = set(usable[args.cores :]) or set(usable)
+        os.sched_setaffinity(0, set(usable[: args.cores]))  # (before the workers start: they inherit it)
     tab = None if args.tab.lower() == "none" else args.tab
 
     from smc_lab.dashboard import Dashboard
@@ -504,6 +530,7 @@ def main() -> None:
                     with_latency=latency and r == 0,
                     tab=tab,
                     profile=spy if r == 0 else None,
+                    client_cores=client_cores,
                 )
                 for r in range(max(1, args.repeats))
             ]
@@ -529,6 +556,11 @@ def main() -> None:
         pool = dash.workers
         where = f", in {pool.processes} worker process(es)" if pool is not None else ""
         awake = "; every core kept awake by a busy loop at nice 19" if args.awake else ""
+        if args.cores is not None:
+            awake += (
+                f"; the server and its workers on {args.cores} of the {len(usable)} cores, the clients "
+                f"on {'the others' if client_cores.isdisjoint(os.sched_getaffinity(0)) else 'all'}"
+            )
         out(
             f"# Dashboard load (default run, compare mode, 1x, {what}{where}; each client shows "
             f"{'the ' + repr(tab) + ' tab' if tab else 'every tab (it never says which)'}; server = this "

@@ -51,3 +51,18 @@ def test_a_worker_ends_soon_after_its_parent_is_killed(context, sig, tmp_path):
     finally:
         parent.kill()
         parent.wait()
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="no CPU affinity on this system")
+def test_a_process_pinned_to_one_core_counts_one_core_and_starts_one_worker():
+    """cores() follows the CPU affinity (taskset, a container's cpuset), not the machine's count: a
+    server pinned to one core starts one worker process for its private runs and allows 10."""
+    code = (
+        "import os; os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})\n"
+        "from smc_core.workers import cores\n"
+        "from smc_core.live.remote import default_processes\n"
+        "from app.__main__ import default_sandboxes\n"
+        "print(cores(), default_processes(), default_sandboxes(None))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["1", "1", "10"]

@@ -10,7 +10,6 @@ import argparse
 import dataclasses
 import functools
 import math
-import os
 from importlib.metadata import entry_points
 from pathlib import Path
 from types import ModuleType
@@ -29,6 +28,7 @@ from .run_settings import RUN_SETTINGS
 from .simulation import SimConfig
 from .trajectory import JointTask
 from .user_files import read_bytes
+from .workers import cores
 
 _DEF_SIM = SimConfig()
 
@@ -304,9 +304,7 @@ def parser() -> argparse.ArgumentParser:
 
 def _where_to_run(p: argparse.ArgumentParser, what: str) -> None:
     """--workers and --scheduler: local processes or a Dask cluster."""
-    p.add_argument(
-        "--workers", type=int, default=os.cpu_count() or 1, help="local processes (default: one per core)"
-    )
+    p.add_argument("--workers", type=int, default=cores(), help="local processes (default: one per core)")
     p.add_argument(
         "--scheduler",
         default=None,

@@ -42,6 +42,7 @@ from .recording import SETTINGS
 from .run_settings import RUN_SETTINGS
 from .settings_file import Settings
 from .simulation import ControllerName, SimConfig
+from .workers import cores
 
 
 def _table(results: Sequence[RunSummary]) -> str:
@@ -325,9 +326,7 @@ def _run(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:
     # metrics.json no longer describes another controller's CSV: do not leave it looking current.
     stale = [f"{n}.csv" for n in REGISTRY if n not in names]
     with staged(out, remove=stale) as stage:
-        results = write_runs(
-            config, names, model, stage, metrics_from=args.metrics_from, workers=os.cpu_count() or 1
-        )
+        results = write_runs(config, names, model, stage, metrics_from=args.metrics_from, workers=cores())
         metrics = {r.name: r.metrics for r in results}
         (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         # What reruns the folder (smc-sim run --config) and replays it (the dashboard's --open).

@@ -1,4 +1,5 @@
-"""Worker processes that end with their parent, whatever signal ended it.
+"""Worker processes: how many the machine gives this process (`cores`), and workers that end with
+their parent, whatever signal ended it.
 
 A `ProcessPoolExecutor`'s workers outlive a parent that was killed (SIGKILL, or SIGTERM without a
 handler): they are reparented and sit idle, or finish a long chunk, holding memory. Passed as the
@@ -17,6 +18,16 @@ import time
 from typing import Any
 
 POLL = 0.5  # [s] how often a worker checks that its parent is alive
+
+
+def cores() -> int:
+    """The cores this process may run on, at least 1: its CPU affinity where the system keeps one
+    (`taskset`, a container's cpuset), else every core. `os.cpu_count()` counts the machine's:
+    one worker per core on a server pinned to one of two cores would be two on one."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # (macOS and Windows keep no affinity set)
+        return max(1, os.cpu_count() or 1)
 
 
 def exit_with_parent(stop: Any = None) -> None:

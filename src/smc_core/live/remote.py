@@ -36,7 +36,6 @@ import dataclasses
 import itertools
 import logging
 import multiprocessing
-import os
 import pickle
 import threading
 import time
@@ -52,6 +51,7 @@ from ..errors import WorkersLost
 from ..log import RunLog
 from ..model import RobotModel
 from ..simulation import SimConfig
+from ..workers import cores
 from .commands import ChangeRobot, Command, LiveSettings
 from .run import LiveRun
 from .snapshots import LiveEvent, LiveSnapshot, Publications, drained, robot_key
@@ -73,7 +73,7 @@ LOST = "the worker process that ran this simulation ended ({why}); press Reset t
 def default_processes() -> int:
     """One worker process per core: on 2 cores, 2 workers held 10 private runs at 1x where 1 held 8
     (one interpreter's threads pace their runs worse as they contend for its lock)."""
-    return max(1, os.cpu_count() or 1)
+    return cores()
 
 
 class _Same:
