@@ -22,7 +22,8 @@ DEFAULT_PORT = 8080
 PER_WORKER = 10
 """Private runs per worker process that --sandbox allows by default: on this 2-core machine, with
 a worker per core, 20 kept real time in every window measured and 24 to 28 in most (the cores are
-full from 20 on), 16 to 20 with their pages served as well as one's, and the default is 20
+full from 20 on), 16 to 20 with their pages served as well as one's, and the default is 20; on
+one core (a worker), 18 kept real time and 16 were served as well as one, and the default is 10
 (docs/performance.md)."""
 IN_PROCESS = 8
 """Private runs --sandbox allows by default with --sandbox-workers 0 (all in the server): 8 kept
