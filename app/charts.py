@@ -12,6 +12,7 @@ from viser import _messages
 
 from smc_core import REGISTRY
 
+from .numbers import power
 from .page_script import page_script_html
 
 JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
@@ -19,7 +20,6 @@ NAMES = {name: c.short for name, c in REGISTRY.items()}
 DASH = {name: list(info.dash) if info.dash else None for name, info in REGISTRY.items()}
 """Line style per controller: SMC dashed, USOSMO-SMC solid, super-twisting dotted."""
 SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
-SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 FONT_PX = {False: 14, True: 20}
 """Tick, legend and title size [CSS px], normal and presenter view."""
 PANEL_TEXT_PX = 17
@@ -72,9 +72,7 @@ def decade_label(exponent: int) -> str:
     """10⁻⁶ for -6; 1 for 0; 10 for 1."""
     if exponent == 0:
         return "1"
-    if exponent == 1:
-        return "10"
-    return "10" + str(exponent).translate(SUPERSCRIPTS)
+    return "10" if exponent == 1 else power(exponent)
 
 
 def log_axis(decades: tuple[int, int], font: str, size: int) -> tuple[dict, dict]:

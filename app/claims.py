@@ -34,6 +34,8 @@ from typing import Any, NamedTuple
 from smc_core import REGISTRY
 from smc_core.metrics import metric
 
+from .numbers import readable
+
 METRICS = {
     "rms_error": "rms_error_joint",
     "torque_tv": "torque_tv_per_s",
@@ -165,7 +167,7 @@ def fill(text: str, values: Mapping[str, float] | None) -> str:
             value = Expression(match[1]).evaluate(values)
         except (KeyError, ClaimError, ZeroDivisionError):
             return "–"
-        return "not yet" if math.isinf(value) else format(value, spec)
+        return "not yet" if math.isinf(value) else readable(value, spec)
 
     return PLACEHOLDER.sub(one, text)
 

@@ -30,6 +30,7 @@ from smc_core.sweep import PARAMETERS, Sweep, apply, check_metric, grid, run_swe
 from .background import BackgroundJob
 from .choices import SLIDERS
 from .controls import Controls
+from .numbers import readable
 from .part import Part
 
 log = logging.getLogger(__name__)
@@ -233,7 +234,7 @@ class Landscape(Part):
         labels = {}
         for value, point in scored:
             text = ", ".join(f"{PARAMETERS[k].spec.symbol} = {v:.4g}" for k, v in point.items())
-            labels[f"{text} → {'diverged' if math.isnan(value) else f'{value:.3g}'}"] = point
+            labels[f"{text} → {'diverged' if math.isnan(value) else readable(value)}"] = point
         self._points = labels
         diverged = sum(1 for r in result.rows if r["diverged"])
         with self._server.atomic():

@@ -19,6 +19,7 @@ from smc_core.live import LiveSnapshot, Play, Reset, Unpin
 from .choices import PRESETS
 from .claims import fill, measure
 from .lesson_files import FOLDER, TABS, Lesson, read_lessons, shown_view
+from .numbers import readable
 from .part import Frame, Part
 
 if TYPE_CHECKING:
@@ -157,7 +158,8 @@ class Lessons(Part):
             for claim in step.expect:
                 try:
                     holds, a, _ = claim.check(values)
-                    checks.append(f"{'✓' if holds else '✗'} `{claim.text}` ({claim.left.text} = {a:.3g})")
+                    mark = "✓" if holds else "✗"
+                    checks.append(f"{mark} `{claim.text}` ({claim.left.text} = {readable(a)})")
                     held += holds
                 except (KeyError, ZeroDivisionError):
                     checks.append(f"– `{claim.text}` (not measured in this run)")

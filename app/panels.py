@@ -12,6 +12,8 @@ from smc_core.live import MODES, LiveSnapshot
 from smc_core.metrics import METRICS, REACH_THRESHOLD, metric
 from smc_core.run_settings import mode_words
 
+from .numbers import power, readable
+
 TITLES = {name: c.label for name, c in REGISTRY.items()}
 MODE_TEXT = {
     mode: "both controllers"
@@ -59,10 +61,7 @@ def factor(x: float) -> str:
     if x < 1e4:
         return f"{float(f'{x:.2g}') if x >= 1000 else x:.0f}"
     exponent = math.floor(math.log10(x))
-    return f"{x / 10**exponent:.1f}·10{str(exponent).translate(_SUPERSCRIPTS)}"
-
-
-_SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+    return f"{x / 10**exponent:.1f}·{power(exponent)}"
 
 
 def compared(ratio: float, above: str, below: str) -> str:
@@ -76,7 +75,7 @@ def compared(ratio: float, above: str, below: str) -> str:
 
 
 def _worst(values: list[float]) -> str:
-    return f"{max(values):.3g}" if values else "–"
+    return readable(max(values)) if values else "–"
 
 
 def headline(snap: LiveSnapshot) -> str | None:

@@ -24,7 +24,8 @@ import viser
 from smc_core import REGISTRY, RobotModel
 from smc_core.live import LiveSnapshot
 
-from .charts import FONT_PX, RETIRE_AFTER, SUPERSCRIPTS, rgba, send_data
+from .charts import FONT_PX, RETIRE_AFTER, rgba, send_data
+from .numbers import power
 from .part import Frame, Part
 
 CORE = 1e-6
@@ -83,7 +84,7 @@ def _decade(v: float) -> str:
     sign = "−" if v < 0 else ""
     if exponent == 0:
         return f"{sign}1"
-    return f"{sign}10{str(exponent).translate(SUPERSCRIPTS)}"
+    return f"{sign}{power(exponent)}"
 
 
 def scatter(

@@ -23,6 +23,7 @@ from smc_core.sweep import PARAMETERS
 
 from .background import BackgroundJob
 from .controls import Controls
+from .numbers import readable
 from .part import Part
 
 log = logging.getLogger(__name__)
@@ -149,7 +150,7 @@ class TuneTab(Part):
                 x, y = t.objective(spec)
                 gains = ", ".join(f"{PARAMETERS[k].spec.symbol} {v:.3g}" for k, v in t.values.items())
                 # (each score in its unit, as the chart's axes: the worst joint's)
-                labels[f"{REGISTRY[c].label}: {x:.3g} {ux}, {y:.3g} {uy} ← {gains}"] = t.values
+                labels[f"{REGISTRY[c].label}: {readable(x)} {ux}, {readable(y)} {uy} ← {gains}"] = t.values
         self._points = labels
         with self._server.atomic():
             self.image.image = image

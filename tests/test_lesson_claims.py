@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import pytest
 from waiting import wait_for
@@ -72,6 +73,8 @@ def test_every_claim_of_every_lesson_holds_on_its_own_run(dash):
                 text = fill(step.say, values)
                 if text.count("–") > step.say.count("–"):  # fill() writes – for a name not measured
                     failures.append(f"{lesson.path.name} step {i + 1}: a placeholder has no value: {text}")
+                if re.search(r"\d[eE][+-]?\d", text):  # (a class reads 1.52·10⁵, not 1.52e+05)
+                    failures.append(f"{lesson.path.name} step {i + 1}: a number in e-notation: {text}")
     finally:
         runs.close()
         dash.live.submit(Pause())
@@ -101,7 +104,7 @@ def test_a_false_claim_fails_and_names_its_value():
             Claim.parse(bad)
     with pytest.raises(ClaimError):
         placeholders("error {smc.rms_error:.2q}")
-    assert fill("{usosmo.rms_error:.1e} rad, {usosmo.reach_time}", values) == "2.0e-06 rad, not yet"
+    assert fill("{usosmo.rms_error:.1e} rad, {usosmo.reach_time}", values) == "2.0·10⁻⁶ rad, not yet"
     assert fill("{usosmo.rms_error:.1e} rad", None) == "… rad"
 
 

@@ -41,7 +41,8 @@ def test_the_headline_says_how_much_better_the_observer_fed_controller_is(compar
 
 
 def test_the_table_has_one_value_per_cell(compare_snapshot):
-    """Each cell holds one number (the worst joint's), not three wrapped e-notation values."""
+    """Each cell holds one number (the worst joint's), not three wrapped values, and a power of ten
+    reads as one (1.52·10⁵, not 1.52e+05)."""
     rows = [
         r
         for r in metrics_markdown(compare_snapshot, 3.0).splitlines()
@@ -49,7 +50,7 @@ def test_the_table_has_one_value_per_cell(compare_snapshot):
     ]
     for row in rows[1:]:
         cells = [c.strip() for c in re.split(r"(?<!\\)\|", row.strip("|"))][1:]  # \| is a pipe in a cell
-        assert all(re.fullmatch(r"[-+0-9.e]+|–|not yet", c) for c in cells), row
+        assert all(re.fullmatch(r"-?[0-9.]+(·10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?|–|not yet", c) for c in cells), row
 
 
 def test_the_observer_error_is_given_only_for_the_law_that_estimate_feeds(compare_snapshot):
@@ -116,6 +117,18 @@ def test_ratios_read_as_factors_of_at_least_one():
     assert compared(146.4, "lower", "higher") == "146× lower"
     assert compared(1.2e5, "lower", "higher") == "1.2·10⁵× lower"
     assert compared(1.02, "lower", "higher") == "about the same"
+
+
+def test_a_power_of_ten_reads_as_one():
+    """The page writes 1.52·10⁵ and 4.3·10⁻⁵, as a class reads them, where Python's format writes
+    1.52e+05 and 4.3e-05; numbers without an exponent, inf and nan stay as format writes them."""
+    from app.numbers import readable
+
+    assert readable(152_000.0) == "1.52·10⁵"
+    assert readable(4.3e-5, ".2g") == "4.3·10⁻⁵"
+    assert readable(-2e-6, ".1e") == "-2.0·10⁻⁶"
+    assert readable(0.00043, ".2g") == "0.00043" and readable(152.0) == "152"
+    assert readable(float("inf")) == "inf" and readable(float("nan")) == "nan"
 
 
 def test_the_table_says_why_a_reaching_time_cannot_come(compare_snapshot):
