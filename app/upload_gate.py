@@ -17,8 +17,11 @@ from .checks import GuardLimits, Refused, Upload
 
 log = logging.getLogger("app.guard")
 
-CLOSED_KEPT = 16
-"""Uploads refused at their start whose parts are still expected (dropped without a word)."""
+CLOSED_KEPT = 2
+"""Uploads refused at their start whose parts are still expected, per page (dropped unlogged)."""
+ID_CHARS = 64
+"""The longest transfer or button id answered (viser's are uuid4s, 36 characters): a longer one is
+neither kept nor sent back."""
 
 
 class UploadGate:
@@ -103,13 +106,15 @@ class UploadGate:
         (viser names it "upload-" + the transfer's uuid), so the refusal notice stands alone and
         the button takes another file."""
         client = self._server.get_clients().get(client_id)
-        if client is None or not isinstance(message.transfer_uuid, str):
+        ids = (message.transfer_uuid, message.source_component_uuid)
+        if client is None or not all(isinstance(x, str) and len(x) <= ID_CHARS for x in ids):
             return
         if isinstance(message.part_count, int) and message.part_count > 0:
-            with self._lock:  # (its parts are dropped unseen; a few such uploads are remembered)
+            with self._lock:  # (its parts are dropped unseen; a page's last few are remembered)
                 self._closed[message.transfer_uuid] = (client_id, message.part_count)
-                while len(self._closed) > CLOSED_KEPT:
-                    self._closed.pop(next(iter(self._closed)))
+                own = [t for t, (c, _) in self._closed.items() if c == client_id]
+                for tid in own[:-CLOSED_KEPT]:
+                    del self._closed[tid]
         size = message.size_bytes if isinstance(message.size_bytes, int) and message.size_bytes > 0 else 1
         over = _messages.FileTransferPartAck(message.source_component_uuid, message.transfer_uuid, size, size)
         toast = _messages.RemoveNotificationMessage("upload-" + message.transfer_uuid)
@@ -149,6 +154,8 @@ class UploadGate:
         with self._lock:
             for tid in [t for t, u in self._uploads.items() if u.client_id == client_id]:
                 self._drop(tid)
+            for tid in [t for t, (c, _) in self._closed.items() if c == client_id]:
+                del self._closed[tid]
 
 
 def _size(count: int) -> str:

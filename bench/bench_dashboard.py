@@ -422,8 +422,10 @@ def browser_latency(dash, values=(1.5, 2.0, 2.5, 3.0, 1.0)) -> list[float]:
 
 
 _SPIN = """
-import os
+import os, sys
 os.nice(19)
+if len(sys.argv) > 1:  # (every core the bench was given, not only the server's: --cores)
+    os.sched_setaffinity(0, {int(c) for c in sys.argv[1].split(",")})
 parent = os.getppid()
 while os.getppid() == parent:  # (it ends when the bench does, even killed)
     for _ in range(1_000_000):
@@ -485,7 +487,8 @@ def main() -> None:
     )
     markdown_option(ap)
     args = ap.parse_args()
-    client_cores = None
+    client_cores: set[int] | None = None
+    usable: list[int] = []
     if args.cores is not None:
         usable = sorted(os.sched_getaffinity(0))
         if not 1 <= args.cores <= len(usable):
@@ -511,7 +514,8 @@ def main() -> None:
     spinners: list[subprocess.Popen] = []
     try:
         if args.awake:
-            spinners = [subprocess.Popen([sys.executable, "-c", _SPIN]) for _ in range(os.cpu_count() or 1)]
+            spin = [sys.executable, "-c", _SPIN, *([",".join(map(str, usable))] if usable else [])]
+            spinners = [subprocess.Popen(spin) for _ in range(len(usable) or os.cpu_count() or 1)]
         while dash.live.snapshot() is None or dash.live.snapshot().status != "running":
             time.sleep(0.1)
         time.sleep(2.0)

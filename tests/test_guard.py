@@ -160,6 +160,36 @@ def test_uploads_are_capped_timed_out_and_go_only_to_upload_buttons(caplog):
         server.stop()
 
 
+def test_a_page_cannot_crowd_out_another_pages_refused_upload():
+    """The uploads refused at their start are remembered per page (their parts are dropped unlogged):
+    one page's many refusals do not make another's remaining parts count as refusals, and an id
+    longer than viser's is neither kept nor sent back."""
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        guard = MessageGuard.install(server, GuardLimits(upload_cap=1000))
+        uuid = server.gui.add_upload_button("Load")._impl.uuid
+        start, part = _messages.FileTransferStartUpload, _messages.FileTransferPart
+        a, b = (WsClient(f"ws://127.0.0.1:{server.get_port()}") for _ in range(2))
+        wait_for(lambda: len(server.get_clients()) == 2, 5.0, "two pages")
+        b.send(start(uuid, "b1", "big", "a/b", 3, 3000))
+        b.send(part(uuid, "b1", 0, b"x" * 1000))
+        for i in range(20):  # (more than a page's refused uploads remembered, and the old bound of all)
+            a.send(start(uuid, f"a{i}", "big", "a/b", 2, 2000))
+        a.send(start(uuid, "z" * 100, "long id", "a/b", 2, 2000))
+        wait_for(lambda: guard.refused == 22, 5.0, "22 refused starts")
+        b.send(part(uuid, "b1", 1, b"x" * 1000))
+        b.send(part(uuid, "b1", 2, b"x" * 1000))
+        wait_for(lambda: _closed_uploads(a) >= {f"a{i}" for i in range(20)}, 5.0, "a's uploads closed")
+        time.sleep(0.3)
+        assert guard.refused == 22  # b's parts are dropped unlogged, after a's twenty refusals too
+        assert _closed_uploads(b) == {"b1"}
+        assert all(len(m.get("transfer_uuid", "")) < 100 for m in a.messages())  # (the long id: no answer)
+        a.close()
+        b.close()
+    finally:
+        server.stop()
+
+
 def _closed_uploads(c: WsClient) -> set[str]:
     """Transfers the page was told are over: acknowledged in full, and their toast removed."""
     messages = c.messages()

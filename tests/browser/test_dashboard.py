@@ -504,17 +504,17 @@ def test_every_slider_box_shows_its_whole_value(restore):
     and every other box on screen, the timeline's included, show their whole value."""
     ui = restore
     ui.select_tab("Observer")
-    cut = ui.wait_js(
-        """(H) => {
-          const boxes = ".mantine-Slider-root + .mantine-NumberInput-root input";
-          const shown = Array.from(document.querySelectorAll(boxes))
-            .filter((i) => i.getClientRects().length > 0 && i.clientWidth > 0);
-          if (H.numberInput("α observer")?.value !== "10.9544512" || shown.length < 4) return null;
-          return JSON.stringify(shown.filter((i) => i.scrollWidth > i.clientWidth).map((i) => i.value));
-        }""",
-        timeout=10.0,
-    )
-    assert cut == "[]", f"boxes that cut their value: {cut}"
+    cut = """(H) => {
+      const boxes = ".mantine-Slider-root + .mantine-NumberInput-root input";
+      const shown = Array.from(document.querySelectorAll(boxes))
+        .filter((i) => i.getClientRects().length > 0 && i.clientWidth > 0);
+      if (H.numberInput("α observer")?.value !== "10.9544512" || shown.length < 4) return null;
+      return shown.filter((i) => i.scrollWidth > i.clientWidth).map((i) => i.value);
+    }"""
+    try:  # (the page script widens the boxes 4 times a second: a box may be cut for a moment)
+        ui.wait_js(f"(H) => {{ const c = ({cut})(H); return c !== null && c.length === 0; }}", timeout=10.0)
+    except AssertionError:
+        raise AssertionError(f"boxes that cut their value: {ui.js(cut)}") from None
 
 
 def test_a_page_from_another_origin_cannot_open_the_websocket(ui, tmp_path):
