@@ -201,9 +201,11 @@ def test_landscape_sizes_are_bounded_on_the_server(dash, attacker):
 def test_a_stalled_client_cannot_pile_up_downloads(dash, url):
     """Ten clicks of Download CSV from a client that never reads send one set of files, not ten."""
     dash.view.controls.speed.value = "as fast as possible"
-    dash.live.submit(Play())
-    wait_for(lambda: dash.live.snapshot().t > 15.0, 60.0, "15 s of log")
-    dash.live.submit(Pause())
+    # Paused by the run itself at 16 s: a Pause sent once t > 15 s came after the 20 s run had
+    # looped back to its start at times, and a short log's files fit in the sockets' buffers, which
+    # let every download arrive.
+    dash.live.submit(Play(until=16.0))
+    wait_for(lambda: (s := dash.live.snapshot()).status == "paused" and abs(s.t - 16.0) < 1e-6, 60.0, "16 s")
     one_set = sum(len(t.encode()) for t in dash.live.export_csv().values())
     clients = dash.server.get_clients
     earlier = set(clients())
