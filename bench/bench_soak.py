@@ -4,12 +4,13 @@
 
 Starts `python -m app` in a process of its own (its RSS is what is measured, nothing of this
 script's) and drives it over viser's protocol as pages would. One page reads all along; every
-`--period` seconds it clicks Record and waits for the zip, clicks Export PNG, clicks Save
-settings, uploads the zip back through Open recording and the settings through Load settings,
-switches the arm (the five arms in turn) and plays, and a second page joins while the last one leaves. The
-server's RSS, threads and open files are sampled every 5 s; at the end it prints them each minute,
-the floor and peak after the warm-up (`--warmup` s: every arm loaded once), and a verdict: FLAT if
-the median of the last two minutes is within 10 % of the median of the two after the warm-up.
+`--period` seconds it clicks Record and waits for the zip, clicks Export PNG, clicks Save settings,
+uploads the zip back through Open recording and the settings through Load settings, sends Load
+settings a file over its cap (refused at its start, its parts dropped), switches the arm (the five
+arms in turn) and plays, and a second page joins while the last one leaves. The server's RSS,
+threads and open files are sampled every 5 s; at the end it prints them each minute, the floor and
+peak after the warm-up (`--warmup` s: every arm loaded once), and a verdict: FLAT if the median of
+the last two minutes is within 10 % of the median of the two after the warm-up.
 `--markdown FILE` also writes the table and the verdict there (the docs include
 docs/bench/soak.md).
 """
@@ -173,6 +174,7 @@ def main() -> None:
                     time.sleep(2.0)
                     page.upload("Load settings", "settings.json", "application/json", settings)
                     time.sleep(2.0)
+                    page.upload("Load settings", "big.json", "application/json", b" " * (3 << 20))
                     page.pump()
                     page.choose("Robot", arms[cycles % len(arms)])
                     time.sleep(3.0)  # (the arm loads; the opened recording left the run paused)
