@@ -1,14 +1,15 @@
 # smc-lab: `make run` serves the dashboard, `make test` checks lint, format and types, then runs
 # every test. Both bootstrap .venv first, with nothing but python3 and pip. `make run ARGS="..."`
 # passes flags to the dashboard (say ARGS="--open out" to replay a run folder). `make test-fast`
-# runs the tests that start no browser; `make docs` builds the documentation site into site/.
+# runs the tests that start no browser; `make test-rounding` the docs' numbers with another CPU's
+# rounding; `make docs` builds the documentation site into site/.
 
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test test-fast lint docs bench figures clean
+.PHONY: run test test-fast test-rounding lint docs bench figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +31,12 @@ test: lint
 
 test-fast: lint
 	$(BIN)/python -m pytest $(FAST)
+
+# The tests that recompute the docs' numbers, again with another CPU's rounding: OpenBLAS's kernels
+# for an old Intel core, whose last bits differ from this machine's (a number that holds only to
+# the last bit fails here, not on a reader's machine).
+test-rounding: $(STAMP)
+	OPENBLAS_CORETYPE=Prescott $(BIN)/python -m pytest -m docs_numbers -n 2 --dist loadfile
 
 DOCS_STAMP := $(VENV)/.docs-installed
 

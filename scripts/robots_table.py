@@ -3,8 +3,8 @@
     .venv/bin/python scripts/robots_table.py          # writes docs/figures/arms.md
 
 Nothing in it is timing (bench/bench_joints.py measures the cost per step), so the same code gives
-the same table; tests/test_robots.py recomputes each arm's row from its own runs and fails when
-the committed table differs.
+the same table on one machine; tests/test_robots.py recomputes each arm's row from its own runs and
+fails when the committed table differs by more than its TOLERANCE.
 """
 
 from __future__ import annotations
@@ -23,6 +23,12 @@ HEADER = (
 )
 DURATION = 10.0
 """Each arm's run [s]."""
+TOLERANCE = {"arm3": 0.02, "ur5": 0.02, "ur10": 0.02, "panda": 0.3, "z1": 0.02, "so100": 0.02}
+"""How far each arm's row may be from the committed table in tests/test_robots.py (relative): the
+runs' last bits differ between CPUs and the chattering amplifies them. Measured on five CPUs'
+roundings (this machine's OpenBLAS kernels and others chosen with OPENBLAS_CORETYPE): every row
+within 0.8 %, but for the Panda's, whose USOSMO-SMC error varies by 15 % (1.48·10⁻⁴ to
+1.75·10⁻⁴ rad, and the ratio with it), which docs/arms.md says."""
 
 
 def row(spec: RobotSpec, n: int, metrics: dict[str, dict]) -> str:

@@ -4,7 +4,10 @@
 
 The search is the command's defaults: the letter's run of 5 s on the arm3, the SMC and the
 USOSMO-SMC, beta 1-40, Gamma 1-60, rho 0-5, 2000 candidates, seed 0. tests/test_docs_numbers.py
-runs the same search and fails when the committed sentences differ.
+runs the same search and fails when the committed sentences differ in a word, or in a number by more
+than the search's spread between CPUs. A search's counts (how many points a front has, how many of
+them beat the letter's) change with the last bits of its runs, which steer the candidates it draws
+next: these sentences state what holds on every machine, the dominance and its direction.
 """
 
 from __future__ import annotations
@@ -32,13 +35,12 @@ def findings(result: TuneResult) -> str:
     """The snippet: what the fronts show, in sentences, every number from `summary`."""
     s = summary(result)
     per = s["controllers"]
-    smc, obs = per["smc"], per["usosmo"]
+    smc = per["smc"]
     lines = [
         f"At the defaults ({', '.join(DEFAULT_RANGES)}; {s['budget']} candidates of {BASE.duration:g} s "
-        f"runs, {smc['trials']} per controller; the nominal plant), the SMC's front has {smc['front']} "
-        f"points and the USOSMO-SMC's {obs['front']}.",
-        f"The USOSMO-SMC's front dominates {s['dominates']['usosmo>smc']:.0%} of the SMC's front, and the "
-        f"SMC's dominates {s['dominates']['smc>usosmo']:.0%} of the USOSMO-SMC's"
+        f"runs, {smc['trials']} per controller; the letter's plant alone, no robust family), the "
+        f"USOSMO-SMC's front dominates {s['dominates']['usosmo>smc']:.0%} of the SMC's front, and the "
+        f"conventional SMC's dominates {s['dominates']['smc>usosmo']:.0%} of the USOSMO-SMC's"
         + (
             ": over this range, for every trade-off the conventional SMC reaches, the observer-fed law "
             "has one as good on both metrics and better on at least one."
@@ -52,8 +54,7 @@ def findings(result: TuneResult) -> str:
         where = (
             "lies on its front"
             if info["letter_on_front"]
-            else f"is dominated by {info['letter_beaten_by']} of its front's points (each as good on both "
-            "metrics and better on one)"
+            else "is dominated by points of its front (each as good on both metrics and better on one)"
         )
         lines.append(
             f"The letter's Table 1 under the {label} (RMS error {letter['rms_error_joint']:.2g} rad, torque "

@@ -104,7 +104,8 @@ def test_a_short_run_writes_its_files_and_says_the_metrics_are_empty(tmp_path):
 
 
 def test_the_same_flags_give_the_same_files(tmp_path):
-    """No timing in the result files: two runs with the same flags write byte-identical files."""
+    """No timing in the result files: two runs with the same flags on one machine write byte-identical
+    files (another CPU may round their last bits otherwise: tests/docs_match.py)."""
     for name in ("a", "b"):
         assert main(["run", "--out", str(tmp_path / name), "--duration", "2.5"]) == 0
     for f in ("smc.csv", "usosmo.csv", "metrics.json", "settings.json"):

@@ -7,17 +7,42 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from docs_match import assert_matches, mismatches
 from script_module import load
 
 ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.docs_numbers
+
+
+SLIDING_RUN = 0.01
+"""Relative tolerance of a mean over a sliding run of the letter's arm (an RMS, a ratio, a reaching
+time): the same on five CPUs' roundings to every digit printed (0.5 % apart at most on other tables'
+such numbers); 1 % leaves room for a CPU not seen."""
+CHATTERING_RUN = 0.03
+"""Relative tolerance of a number of a run whose switching chatters at every step (the real arm's
+SMC, its encoder rows): the third digit differs between CPUs (0.000279 against 0.000282, 9.42·10⁴
+against 9.46·10⁴), 1.1 % apart at most."""
+
+
+def test_a_number_further_from_the_docs_than_its_tolerance_fails_and_a_word_always_does():
+    """The comparison the tests below make: numbers within the relative tolerance pass, a number
+    beyond it or a changed word fails."""
+    assert mismatches("RMS 0.000279 rad, 9.42e+04 N m/s", "RMS 0.000282 rad, 9.46e+04 N m/s", 0.02) == []
+    assert mismatches("RMS 0.000279 rad", "RMS 0.000282 rad", 0.005)
+    assert mismatches("is dominated by points", "lies on its front", 0.5)
+    assert mismatches("one line", "one line\nand another", 0.5)
 
 
 def test_the_docs_numbers_are_what_the_runs_measure_now():
+    """docs/figures/{reaching,estimation,three}.md are what scripts/docs_numbers.py computes now,
+    within SLIDING_RUN, and a page includes each."""
     snippets = load("docs_numbers").snippets()
     pages = "\n".join(p.read_text() for p in (ROOT / "docs").glob("*.md"))
     for name, text in snippets.items():
         committed = (ROOT / "docs" / "figures" / name).read_text()
-        assert committed == text, f"docs/figures/{name} is stale: run scripts/docs_numbers.py"
+        assert_matches(
+            committed, text, SLIDING_RUN, f"docs/figures/{name} is stale: run scripts/docs_numbers.py"
+        )
         assert f'--8<-- "figures/{name}"' in pages, name
 
 
@@ -31,15 +56,26 @@ def test_the_real_arm_table_and_its_findings_are_what_the_runs_give_now():
     table = load("real_arm_table")
     results = [(label, table.runs(arm, effects)) for label, arm, effects in table.CONDITIONS]
     committed = (ROOT / "docs" / "figures" / "real-arm.md").read_text()
-    assert committed == table.table(results) + "\n" + table.findings(results), "run scripts/real_arm_table.py"
+    fresh = table.table(results) + "\n" + table.findings(results)
+    assert_matches(committed, fresh, CHATTERING_RUN, "run scripts/real_arm_table.py")
 
 
 def test_the_tune_findings_are_what_the_default_search_finds_now():
     """docs/figures/tune.md: scripts/tune_findings.py's sentences from the default search (2000
-    candidates of 5 s runs: about 15 s here), every number and every claim recomputed."""
+    candidates of 5 s runs: about 15 s here), every claim recomputed, and every number within
+    SEARCH_BEST: the letter's own runs are single runs, but a front's ends are the best candidates
+    that the search happened to draw, and which it draws follows the last bits of the runs before
+    (5.8·10⁻⁷ to 6.2·10⁻⁷ rad on three CPUs; the counts of points, 22 against 35, are not stated)."""
     findings = load("tune_findings")
     committed = (ROOT / "docs" / "figures" / "tune.md").read_text()
-    assert committed == findings.findings(findings.search()), "run scripts/tune_findings.py"
+    assert_matches(
+        committed, findings.findings(findings.search()), SEARCH_BEST, "run scripts/tune_findings.py"
+    )
+
+
+SEARCH_BEST = 0.15
+"""Relative tolerance of a search's best point: twice the largest spread seen between CPUs' roundings
+(7 %)."""
 
 
 def test_the_dashboard_page_states_the_plot_windows_bucket_count():

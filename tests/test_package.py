@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import smc_core
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -159,10 +161,13 @@ def test_readme_images_exist():
 HEADLINE = "joint error is 50–200× smaller and its torque varies 125–150× less"
 
 
+@pytest.mark.docs_numbers
 def test_the_readme_is_a_front_door_whose_result_the_code_measures():
     """README.md stays short (the manual is docs/); its result table is docs/figures/metrics.md,
     which is what `smc-sim figures` computes at the defaults now; the headline's ratios hold for
     every joint, and the docs' home page says the same."""
+    from docs_match import assert_matches
+
     from smc_core import SimConfig, run_controllers
     from smc_core.figures import metrics_table
 
@@ -170,7 +175,9 @@ def test_the_readme_is_a_front_door_whose_result_the_code_measures():
     assert len(readme.splitlines()) <= 200
     table = (ROOT / "docs" / "figures" / "metrics.md").read_text()
     smc, usosmo = run_controllers(SimConfig())
-    assert metrics_table([smc, usosmo]) == table
+    # Means and maxima over 18 s of sliding runs: the same on five CPUs' roundings to every digit
+    # printed; 1 % leaves room for a CPU not seen (tests/docs_match.py says why not exactly).
+    assert_matches(table, metrics_table([smc, usosmo]), 0.01, "run smc-sim figures --out docs/figures")
     assert table.strip() in readme and HEADLINE in readme
     index = (ROOT / "docs" / "index.md").read_text()
     assert HEADLINE in index and '--8<-- "figures/metrics.md"' in index

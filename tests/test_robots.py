@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from docs_match import assert_matches
 from script_module import load
 
 from smc_core import ModelError, RobotModel, SimConfig, make_reference, run_controllers
@@ -50,6 +51,7 @@ def test_reference_velocity_is_the_derivative_of_the_positions(arm):
     assert np.abs(integrated - ref.q).max() < 1e-6
 
 
+@pytest.mark.docs_numbers
 def test_observer_smc_beats_smc_on_error_and_chattering_as_the_docs_table_says(arm):
     """Both run 10 s without diverging; USOSMO-SMC's RMS error and torque variation are 10x lower;
     and the arm's row of the docs' table (docs/figures/arms.md) is what these runs measure."""
@@ -61,7 +63,15 @@ def test_observer_smc_beats_smc_on_error_and_chattering_as_the_docs_table_says(a
     table = load("robots_table")
     assert config.duration == table.DURATION
     row = table.row(spec, model.n, {name: r.metrics for name, r in runs.items()})
-    assert row in (ROOT / "docs" / "figures" / "arms.md").read_text(), "run scripts/robots_table.py"
+    committed = [
+        line
+        for line in (ROOT / "docs" / "figures" / "arms.md").read_text().splitlines()
+        if line.startswith(f"| {spec.name}: ")
+    ]
+    assert len(committed) == 1, (
+        f"docs/figures/arms.md has no row for {spec.name}: run scripts/robots_table.py"
+    )
+    assert_matches(committed[0], row.rstrip("\n"), table.TOLERANCE[spec.name], "run scripts/robots_table.py")
 
 
 def test_a_ur5_locked_to_three_joints_is_the_letters_topology():
