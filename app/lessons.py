@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -27,6 +28,11 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
+NAV_GAP = 0.6
+"""Least time between two step changes by Next or Previous [s]: a double click, or a presenter's
+remote that repeats, moves one step (a second Next 150 ms after the first skipped lesson 1's phase
+plane)."""
+
 
 class Lessons(Part):
     """The lessons in the Lessons tab: pick one, Start, then Next and Previous through its steps."""
@@ -38,6 +44,8 @@ class Lessons(Part):
         self.lesson: Lesson | None = None
         self.index = 0
         self._ok = True
+        self._moved = -float("inf")
+        """When Next, Previous or Start last changed the step (time.monotonic) [s]."""
         self._shown: tuple | None = None
         """What the text shows: (lesson, step index, state), state "started" until the run has been
         seen before the step's pause (after its Reset), then "running", then the seq it was filled
@@ -61,6 +69,10 @@ class Lessons(Part):
                 )
         self.nav.on_click(self._clicked)
         self.choice.on_update(lambda _: self._picked())
+        # A preset, or the defaults, replaces the lesson's settings: the card would speak of a run
+        # that is no longer there (it kept "✓ its claim holds" over the letter's run).
+        view.controls.apply_preset.on_click(lambda _: self.leave())
+        view.controls.defaults.on_click(lambda _: self.leave())
 
     def _intro(self) -> str:
         lesson = (
@@ -71,6 +83,10 @@ class Lessons(Part):
         return f"**{lesson.title}**  \n{lesson.shows}  \n_{len(lesson.steps)} steps: press Start._"
 
     def _picked(self) -> None:
+        self.leave()
+
+    def leave(self) -> None:
+        """End the lesson: its card goes, and the Lessons tab shows the picked lesson's intro."""
         with self._lock:
             self.lesson = None
             self._shown = None
@@ -86,6 +102,8 @@ class Lessons(Part):
         if not self._lock.acquire(blocking=False):
             return
         try:
+            if choice != "Start" and time.monotonic() - self._moved < NAV_GAP:
+                return  # the same hand's second press: one step per press
             if choice == "Start" or self.lesson is None:
                 lesson = next((x for x in self.lessons if x.title == self.choice.value), None)
                 if lesson is None:
@@ -97,6 +115,7 @@ class Lessons(Part):
             else:
                 self.index = max(self.index - 1, 0)
             self.go(self.lesson, self.index)
+            self._moved = time.monotonic()
         finally:
             self._lock.release()
 
@@ -185,7 +204,7 @@ class Lessons(Part):
             return
         lesson, index, state = shown
         step = lesson.steps[index]
-        if not step.checked() or step.run_until is None or snap.scrubbing or not snap.runs:
+        if step.run_until is None or snap.scrubbing or not snap.runs:
             return
         at_pause = abs(snap.t_end - step.run_until) <= 1.5 * snap.settings.config.dt
         with self._lock:

@@ -79,18 +79,21 @@ def _worst(values: list[float]) -> str:
 
 
 def headline(snap: LiveSnapshot) -> str | None:
-    """ "USOSMO-SMC: joint error 146× lower, torque variation 1.3× higher" when the pair the letter
-    compares runs (the "compare" mode's: the second against the first), else None."""
+    """ "USOSMO-SMC: joint error 146× lower, torque variation 1.3× higher (worst joints)" when the
+    pair the letter compares runs (the "compare" mode's: the second against the first) and both
+    have measured each, else None. Each ratio is of the worst joints' values, the table's below it
+    and a lesson's `smc.rms_error / usosmo.rms_error`, so that the three read alike."""
     by = {r.name: r.metrics for r in snap.runs if r.metrics}
     base, proposed = MODES["compare"]
     if not {base, proposed} <= set(by):
         return None
     words = []
     for what, key in (("joint error", "rms_error_joint"), ("torque variation", "torque_tv_per_s")):
-        a, b = (float(np.linalg.norm(metric(by[name], key))) for name in (base, proposed))
-        ratio = a / b if b > 0 else math.inf
-        words.append(f"{what} {compared(ratio, 'lower', 'higher')}")
-    return f"### {REGISTRY[proposed].label}: " + ", ".join(words)
+        a, b = (max(metric(by[name], key), default=math.nan) for name in (base, proposed))
+        if not (math.isfinite(a) and math.isfinite(b) and a > 0 and b > 0):
+            return None  # not measured yet (a preset's run that has just started): no "∞× lower"
+        words.append(f"{what} {compared(a / b, 'lower', 'higher')}")
+    return f"### {REGISTRY[proposed].label}: " + ", ".join(words) + " (worst joints)"
 
 
 def metrics_markdown(snap: LiveSnapshot | None, window: float) -> str:

@@ -146,6 +146,66 @@ def test_a_second_next_while_an_arm_loads_is_ignored_not_a_skipped_step(dash):
         dash.view.robot.value = "arm3"
 
 
+def _press(button, value: str | None = None) -> None:
+    """What a click on a button (of a group: `value`) does: its callbacks, in order."""
+    if value is not None:
+        button._impl.value = value
+    for callback in list(button._impl.update_cb):
+        callback(None)
+
+
+def test_a_double_click_on_next_moves_one_step(dash):
+    """Two presses of Next 150 ms apart (a nervous hand, a remote that repeats) move one step; the
+    next press after NAV_GAP moves the next (V4: the double click skipped lesson 1's phase plane)."""
+    import time
+
+    from app.lessons import NAV_GAP
+
+    lessons = dash.view.lessons
+    lessons.choice.value = lessons.choice.options[0]
+    _press(lessons.nav, "Start")
+    assert lessons.index == 0
+    time.sleep(NAV_GAP)
+    _press(lessons.nav, "Next ▶")
+    time.sleep(0.15)
+    _press(lessons.nav, "Next ▶")
+    assert lessons.index == 1
+    time.sleep(NAV_GAP)
+    _press(lessons.nav, "Next ▶")
+    assert lessons.index == 2
+    lessons.leave()
+
+
+def test_a_step_without_claims_drops_running_to_at_its_pause(dash):
+    """A step that runs to a pause but quotes and claims nothing (lesson 7's first) loses its
+    "running to t = …" once the run has paused there (V3: it stayed for 90 s)."""
+    lessons = dash.view.lessons
+    lesson, index = next(
+        (x, i)
+        for x in lessons.lessons
+        for i, step in enumerate(x.steps)
+        if step.run_until is not None and not step.checked() and step.robot is None and i == 0
+    )
+    assert lessons.go(lesson, index)
+    assert all("running to" in c.content for c in lessons.cards)
+    wait_for(lambda: not any("running to" in c.content for c in lessons.cards), 60.0, "the card at the pause")
+    snap = dash.view.live.snapshot()
+    assert snap.status == "paused" and abs(snap.t_end - lesson.steps[index].run_until) < 0.01
+    lessons.leave()
+
+
+def test_a_preset_ends_the_lesson_and_its_card(dash):
+    """Apply preset, or Reset to defaults, during a lesson leaves it: no card stays over a run that
+    is no longer the step's (V11: "✓ its claim holds" over the letter's run)."""
+    lessons, controls = dash.view.lessons, dash.view.controls
+    for button in (controls.apply_preset, controls.defaults):
+        assert lessons.go(lessons.lessons[0], 2)
+        assert all(c.visible for c in lessons.cards)
+        _press(button)
+        assert lessons.lesson is None and not any(c.visible for c in lessons.cards), button.label
+        assert "press Start" in lessons.text.content
+
+
 def test_a_hostile_lesson_file_is_listed_and_the_others_load(tmp_path):
     """Nested 60 000 deep (RecursionError stopped the dashboard's start), a FIFO (it hung the start),
     a link to /dev/zero (MemoryError), a 20 MB title (sent to every page): each is one line in the

@@ -40,6 +40,33 @@ def test_the_headline_says_how_much_better_the_observer_fed_controller_is(compar
     assert m and int(m.group(1)) >= 10 and int(m.group(2)) >= 10, text
 
 
+def test_the_headline_is_the_ratio_a_lesson_quotes_and_the_table_divides(compare_snapshot):
+    """The headline's factors are the worst joints' ratios, the ones a lesson's card quotes
+    (smc.rms_error / usosmo.rms_error) and the table's cells give (V2: the card said 187× where
+    the headline, a norm over joints, said 155×)."""
+    from app.claims import measure
+    from app.panels import compared, headline
+
+    v = measure(compare_snapshot)
+    text = headline(compare_snapshot) or ""
+    for what, name in (("joint error", "rms_error"), ("torque variation", "torque_tv")):
+        ratio = v[f"smc.{name}"] / v[f"usosmo.{name}"]
+        assert f"{what} {compared(ratio, 'lower', 'higher')}" in text, (text, ratio)
+
+
+def test_no_headline_until_both_runs_have_measured(compare_snapshot):
+    """A run whose metrics are still zero (a preset's run just started) gives no headline, never
+    "∞× lower" (V11)."""
+    from app.panels import headline
+
+    runs = [
+        r._replace(metrics={**r.metrics, "rms_error_joint": [0.0] * 3}) if r.name == "usosmo" else r
+        for r in compare_snapshot.runs
+    ]
+    assert headline(dataclasses.replace(compare_snapshot, runs=tuple(runs))) is None
+    assert "∞" not in metrics_markdown(dataclasses.replace(compare_snapshot, runs=tuple(runs)), 3.0)
+
+
 def test_the_table_has_one_value_per_cell(compare_snapshot):
     """Each cell holds one number (the worst joint's), not three wrapped values, and a power of ten
     reads as one (1.52·10⁵, not 1.52e+05)."""
