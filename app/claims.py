@@ -18,7 +18,12 @@ The metrics:
 A claim is one comparison (<, <=, >, >=) between two expressions of names and numbers joined by
 + − × ÷ and parentheses; a placeholder in `say` is such an expression in braces with an optional
 format (`{smc.reach_time:.2f}`; by default three significant digits). Nothing else is evaluated:
-the expressions are parsed, never run as Python.
+the expressions are parsed, never run as Python, and a format is read, never run to check it.
+
+Whatever a lesson file holds, reading it is quick and small: a claim or a placeholder's expression
+has at most MAX_EXPRESSION characters and MAX_DEPTH nested operators, its numbers are finite floats,
+a format's width and precision are at most MAX_WIDTH and MAX_PRECISION, and a text has at most
+MAX_PLACEHOLDERS placeholders, each filled with at most MAX_FILLED characters.
 """
 
 from __future__ import annotations
@@ -70,6 +75,33 @@ _ARITHMETIC = {
 }
 PLACEHOLDER = re.compile(r"\{([^{}:]+)(?::([^{}]*))?\}")
 """{expression} or {expression:format} in a step's text."""
+FORMAT = re.compile(
+    r"(?:[^\x00-\x1f]?[<>=^])?[-+ ]?z?#?0?(?P<width>\d*)[,_]?(?:\.(?P<precision>\d+))?[eEfFgG%]?"
+)
+"""A number's format in Python's format mini-language: [[fill]align][sign][z][#][0][width][grouping]
+[.precision][type], the type one of a float's e E f F g G % (`format` itself is run only on a format
+this matched, with its width and precision within their bounds)."""
+MAX_EXPRESSION = 200
+"""Longest claim, and longest expression of a placeholder [characters] (the shipped lessons' longest
+claim has 37): Python's parser recurses into a long text (3000 minus signs stopped the start)."""
+MAX_DEPTH = 20
+"""Most operators (+ − × ÷, unary −) nested in one expression: checking and evaluating it recurse
+once per level (a sum of n terms nests n − 1)."""
+MAX_WIDTH = 30
+"""Widest width of a placeholder's format [characters]: the card has room for a number, and a width
+of 10¹³ stopped the start (a 20 MB card was sent to every page at 2·10⁷)."""
+MAX_PRECISION = 20
+"""Largest precision of a placeholder's format [digits]: a float holds 17 significant digits, and a
+precision of 10⁹ took 2 GB at every start."""
+MAX_PLACEHOLDERS = 20
+"""Most placeholders in one text (the shipped lessons quote at most four numbers in a step)."""
+MAX_FILLED = 40
+"""Longest text one placeholder fills in [characters]: within MAX_WIDTH and MAX_PRECISION, `.20f` still
+writes 10³⁰⁰ in 321; a longer text reads in the default format instead (so that a filled text is at
+most its own length + MAX_PLACEHOLDERS × MAX_FILLED)."""
+QUOTED = 40
+"""Longest piece of a lesson's text that a refusal quotes whole [characters] (a longer one: its first
+25 and …), so that the refusal stays one short line."""
 
 
 class ClaimError(ValueError):
@@ -103,9 +135,18 @@ thread each. A page whose view failed so got none."""
 
 
 def _parse(text: str) -> ast.expr:
-    """The expression `text` as a tree (SyntaxError if it is none)."""
-    with _PARSING:
-        return ast.parse(text, mode="eval").body
+    """The expression `text` as a tree (SyntaxError if it is none; ClaimError if the parser runs out
+    of stack or memory, which a text within MAX_EXPRESSION does not make it do)."""
+    try:
+        with _PARSING:
+            return ast.parse(text, mode="eval").body
+    except (RecursionError, MemoryError):
+        raise ClaimError(f"{_quoted(text)} is nested too deep to read") from None
+
+
+def _quoted(text: str) -> str:
+    """`text` as a refusal quotes it: whole up to QUOTED characters, else its first 25 and …."""
+    return repr(text if len(text) <= QUOTED else text[:25] + "…")
 
 
 class Expression:
@@ -113,16 +154,28 @@ class Expression:
 
     def __init__(self, text: str) -> None:
         self.text = text.strip()
+        if len(self.text) > MAX_EXPRESSION:
+            raise ClaimError(
+                f"{_quoted(self.text)} has {len(self.text):,} characters; an expression has at most "
+                f"{MAX_EXPRESSION} characters"
+            )
         try:
             tree = _parse(self.text)
         except SyntaxError:
-            raise ClaimError(f"{text!r} is not an expression") from None
+            raise ClaimError(f"{_quoted(self.text)} is not an expression") from None
         self._tree = tree
-        self.names = sorted(set(_names(tree, text)))
+        self.names = sorted(set(_checked(tree, self.text)))
 
     def evaluate(self, values: Mapping[str, float]) -> float:
-        """Its value; KeyError naming a name the run does not have."""
-        return _evaluate(self._tree, values)
+        """Its value: KeyError naming a name the run does not have, ZeroDivisionError for a division
+        by zero; nan where the arithmetic fails otherwise (a value no float holds), which no claim
+        holds for."""
+        try:
+            return _evaluate(self._tree, values)
+        except ZeroDivisionError:
+            raise
+        except ArithmeticError:
+            return math.nan
 
 
 def metric_of(name: str) -> str:
@@ -140,20 +193,79 @@ class Claim(NamedTuple):
 
     @classmethod
     def parse(cls, text: str) -> Claim:
+        """The claim `text` (ClaimError saying what is wrong with it, and the bound it breaks)."""
+        text = text.strip()
+        if len(text) > MAX_EXPRESSION:
+            raise ClaimError(
+                f"claim {_quoted(text)} has {len(text):,} characters; a claim has at most "
+                f"{MAX_EXPRESSION} characters"
+            )
         try:
-            tree = _parse(text.strip())
+            tree = _parse(text)
         except SyntaxError:
-            raise ClaimError(f"claim {text!r} is not a comparison") from None
+            raise ClaimError(f"claim {_quoted(text)} is not a comparison") from None
         if not isinstance(tree, ast.Compare) or len(tree.ops) != 1 or type(tree.ops[0]) not in _COMPARE:
-            raise ClaimError(f"claim {text!r} must be one comparison: a < b, a <= b, a > b or a >= b")
-        left = Expression(ast.get_source_segment(text.strip(), tree.left) or "")
-        right = Expression(ast.get_source_segment(text.strip(), tree.comparators[0]) or "")
-        return cls(text.strip(), left, _COMPARE[type(tree.ops[0])], right)
+            raise ClaimError(f"claim {_quoted(text)} must be one comparison: a < b, a <= b, a > b or a >= b")
+        left = Expression(ast.get_source_segment(text, tree.left) or "")
+        right = Expression(ast.get_source_segment(text, tree.comparators[0]) or "")
+        return cls(text, left, _COMPARE[type(tree.ops[0])], right)
 
     def check(self, values: Mapping[str, float]) -> tuple[bool, float, float]:
         """Whether it holds, and the two sides' values (KeyError for a name the run lacks)."""
         a, b = self.left.evaluate(values), self.right.evaluate(values)
         return bool(self.op(a, b)), a, b
+
+
+_WORDS = {
+    "rms_error": "RMS joint error",
+    "torque_tv": "torque variation",
+    "observer_rms": "observer RMS error",
+    "switch_rate": "sign changes of s",
+    "max_abs_s": "max |s|",
+    "reach_time": "reaching time",
+    "chatter": "chattering of s (RMS)",
+    "chatter_hz": "chattering frequency of s",
+    "torque_chatter": "chattering of the applied τ (RMS)",
+}
+"""Each claim metric in a sentence's words (its unit is the Live metrics table's)."""
+_OP_WORDS = {operator.lt: "below", operator.le: "at most", operator.gt: "above", operator.ge: "at least"}
+_NAME = re.compile(r"^(pinned\.)?(\w+)\.(\w+)(?:\[(\d+)\])?$")
+
+
+def _name_words(name: str) -> tuple[str, str]:
+    """ "the SMC's reaching time" and its unit "s" for smc.reach_time; joint j's for [j]."""
+    pinned, law, key, joint = _NAME.match(name).groups()  # type: ignore[union-attr]
+    from smc_core.metrics import METRICS as INFO
+
+    who = (REGISTRY[law].label if law in REGISTRY else law) + "'s"
+    where = f" of joint {joint}" if joint else ""
+    return f"{'the pinned ' if pinned else ''}{who} {_WORDS[key]}{where}", INFO[METRICS[key]].unit
+
+
+def in_words(claim: Claim, value: float) -> str:
+    """The claim as a sentence's words, with its left side's value in them: "the SMC's reaching
+    time above 4 s: not reached yet" for smc.reach_time > 4 (inf), "the SMC's torque variation ÷
+    the USOSMO-SMC's torque variation above 50: 138" for a ratio (a unit only for one name)."""
+    left = claim.left.text
+    unit = _name_words(left)[1] if _NAME.match(left) else ""
+    suffix = f" {unit}" if unit else ""
+    if math.isinf(value) and unit == "s":
+        measured = "not reached yet"
+    elif math.isnan(value):
+        measured = "not a number"
+    else:
+        measured = readable(value) + suffix
+    try:
+        bound = readable(float(claim.right.text)) + suffix
+    except ValueError:  # an expression of names
+        bound = _expression_words(claim.right.text)
+    return f"{_expression_words(left)} {_OP_WORDS[claim.op]} {bound}: {measured}"
+
+
+def _expression_words(text: str) -> str:
+    """An expression with each name in words, ÷ and × for / and *."""
+    words = re.sub(r"(pinned\.)?[A-Za-z_]\w*\.\w+(?:\[\d+\])?", lambda m: _name_words(m[0])[0], text)
+    return words.replace("/", "÷").replace("*", "×")
 
 
 def fill(text: str, values: Mapping[str, float] | None) -> str:
@@ -162,51 +274,114 @@ def fill(text: str, values: Mapping[str, float] | None) -> str:
     def one(match: re.Match) -> str:
         if values is None:
             return "…"
-        spec = match[2] or ".3g"
         try:
+            spec = _spec(match)
             value = Expression(match[1]).evaluate(values)
-        except (KeyError, ClaimError, ZeroDivisionError):
+        except (KeyError, ClaimError, ArithmeticError):
             return "–"
-        return "not yet" if math.isinf(value) else readable(value, spec)
+        if math.isnan(value):
+            return "–"
+        if math.isinf(value):
+            return "not yet"
+        filled = readable(value, spec)
+        return filled if len(filled) <= MAX_FILLED else readable(value)
 
     return PLACEHOLDER.sub(one, text)
 
 
 def placeholders(text: str) -> list[Expression]:
-    """The expressions of a text's placeholders (ClaimError for a malformed one or a bad format)."""
+    """The expressions of a text's placeholders (ClaimError for a malformed one, a bad format, or
+    more than MAX_PLACEHOLDERS)."""
+    matches = list(PLACEHOLDER.finditer(text))
+    if len(matches) > MAX_PLACEHOLDERS:
+        raise ClaimError(f"at most {MAX_PLACEHOLDERS} placeholders in a text, got {len(matches):,}")
     out = []
-    for match in PLACEHOLDER.finditer(text):
+    for match in matches:
         out.append(Expression(match[1]))
-        try:
-            format(1.0, match[2] or ".3g")
-        except ValueError:
-            raise ClaimError(f"{match[0]!r}: {match[2]!r} is not a number format") from None
+        _spec(match)
     return out
 
 
-def _names(node: ast.AST, text: str) -> list[str]:
-    """The names an expression reads (ClaimError for anything but names, numbers and + − × ÷)."""
-    if (
-        isinstance(node, ast.Constant)
-        and isinstance(node.value, (int, float))
-        and not isinstance(node.value, bool)
-    ):
-        return []
-    if isinstance(node, ast.BinOp) and type(node.op) in _ARITHMETIC:
-        return _names(node.left, text) + _names(node.right, text)
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-        return _names(node.operand, text)
+def _spec(match: re.Match) -> str:
+    """A placeholder's format (".3g" if it names none), read against FORMAT and its bounds and only
+    then tried; ClaimError if it is no number format or too wide or too precise."""
+    spec = match[2] or ".3g"
+    form = FORMAT.fullmatch(spec)
+    if form is None:
+        raise ClaimError(f"{_quoted(match[0])}: {_quoted(spec)} is not a number format")
+    if not _at_most(form["width"], MAX_WIDTH) or not _at_most(form["precision"] or "", MAX_PRECISION):
+        raise ClaimError(
+            f"{_quoted(match[0])}: a format's width is at most {MAX_WIDTH} and its precision at most "
+            f"{MAX_PRECISION}"
+        )
+    try:
+        format(1.0, spec)  # (within the bounds: at most MAX_WIDTH + MAX_PRECISION characters or so)
+    except ValueError:  # e.g. z before Python 3.11
+        raise ClaimError(f"{_quoted(match[0])}: {_quoted(spec)} is not a number format") from None
+    return spec
+
+
+def _at_most(digits: str, bound: int) -> bool:
+    """Whether the number `digits` writes (none: 0) is at most `bound`, without converting a long one."""
+    digits = digits.lstrip("0")
+    return len(digits) <= len(str(bound)) and int(digits or 0) <= bound
+
+
+def _checked(tree: ast.expr, text: str) -> list[str]:
+    """The names an expression reads, its numbers made floats (ClaimError for anything but names,
+    finite numbers and + − × ÷, or for operators nested deeper than MAX_DEPTH). A loop, not a
+    recursion: a tree of any depth is refused, never a RecursionError."""
+    names: list[str] = []
+    stack: list[tuple[ast.AST, int]] = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, (int, float))
+            and not isinstance(node.value, bool)
+        ):
+            node.value = _finite(node.value, ast.get_source_segment(text, node) or str(node.value))
+            continue
+        if isinstance(node, ast.BinOp) and type(node.op) in _ARITHMETIC:
+            operands = [node.left, node.right]
+        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            operands = [node.operand]
+        else:
+            names.append(_checked_name(node, text))
+            continue
+        if depth == MAX_DEPTH:
+            raise ClaimError(f"{_quoted(text)} nests more than {MAX_DEPTH} operators")
+        stack += [(operand, depth + 1) for operand in operands]
+    return names
+
+
+def _finite(value: float, source: str) -> float:
+    """A number of an expression, written `source`, as a float (ClaimError if no float holds it: a
+    400-digit integer, 1e999)."""
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise ClaimError(f"{_quoted(source)} is not a finite number (a float holds at most about 1.8·10³⁰⁸)")
+    return number
+
+
+def _checked_name(node: ast.AST, text: str) -> str:
+    """The name `node` reads (ClaimError if it is no name of a controller's metric)."""
     name = _name(node)
     if name is None:
-        raise ClaimError(f"{text!r}: only names such as usosmo.rms_error, numbers and + - * / are allowed")
+        raise ClaimError(
+            f"{_quoted(text)}: only names such as usosmo.rms_error, numbers and + - * / are allowed"
+        )
     parts = name.split("[")[0].split(".")
     controllers = parts[1:-1] if parts[0] == "pinned" else parts[:-1]
     if len(controllers) != 1 or controllers[0] not in REGISTRY or parts[-1] not in METRICS:
         raise ClaimError(
-            f"{text!r}: {name} is not <controller>.<metric> (controllers {', '.join(REGISTRY)}; "
+            f"{_quoted(text)}: {name} is not <controller>.<metric> (controllers {', '.join(REGISTRY)}; "
             f"metrics {', '.join(METRICS)})"
         )
-    return [name]
+    return name
 
 
 def _name(node: ast.AST) -> str | None:
@@ -229,7 +404,7 @@ def _name(node: ast.AST) -> str | None:
 
 def _evaluate(node: ast.AST, values: Mapping[str, float]) -> float:
     if isinstance(node, ast.Constant):
-        return float(node.value)  # type: ignore[arg-type]  # a number: checked when parsed
+        return float(node.value)  # type: ignore[arg-type]  # a float: made one when parsed
     if isinstance(node, ast.BinOp):
         return _ARITHMETIC[type(node.op)](_evaluate(node.left, values), _evaluate(node.right, values))
     if isinstance(node, ast.UnaryOp):

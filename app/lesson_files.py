@@ -33,7 +33,10 @@ and the run's own settings, declared in `smc_core.run_settings` with the values 
 "mode" ("compare", "smc", ...), "dt" [s] (0.001), "task" ("cartesian" or "joint"), "speed",
 "window" [s], "loop" and "friction" (true or false). Starting a lesson puts the letter's settings back first;
 each step then changes only what it names. A file that does not parse, or names an unknown key, is
-listed in the tab with the reason; the other lessons load. So is one with a step that quotes a
+listed in the tab with the reason; the other lessons load. So is any file that cannot be used,
+whatever it holds: a claim or a placeholder over the bounds of app/claims.py (length, nesting,
+numbers, formats), more than MAX_CLAIMS claims in a step, or a failure no check foresaw (listed as
+"cannot be read", in one line of at most MAX_PROBLEM characters). So is one with a step that quotes a
 run's number on the Live plots without a chart that draws it among the first two it names, the two
 that stand beside the step's card on a projected page (`ON_PAGE`; `claims.DRAWN_IN` says which
 charts draw which metric).
@@ -70,6 +73,10 @@ MAX_TEXT = 4000
 """Longest text of a step or of `shows` [characters]."""
 FOLDER = Path(__file__).parent / "lessons"
 """Where the lessons ship (one file per lesson, read in name order)."""
+MAX_CLAIMS = 10
+"""Most claims of one step (the shipped lessons make at most three): the card lists those that fail."""
+MAX_PROBLEM = 300
+"""Longest line that lists a lesson not loaded [characters]: the lines are sent to every page."""
 STEP_KEYS = {"say", "equation", "settings", "run_until", "robot", "expect", "view"}
 ON_PAGE = 2
 """The charts that stand beside a step's card on a 1280 × 720 page (`charts.ASPECTS`): its first two,
@@ -110,7 +117,20 @@ class Lesson:
 
 
 def read_lesson(path: Path) -> Lesson:
-    """One lesson file; LessonError naming the file and the problem."""
+    """One lesson file; LessonError naming the file and the problem, whatever the file holds (a
+    failure no check foresaw too: the file "cannot be read", and the log has its traceback)."""
+    try:
+        return _read_lesson(path)
+    except LessonError:
+        raise
+    except (RecursionError, MemoryError):
+        raise LessonError(f"{path.name}: cannot be read (nested too deep or too large to read)") from None
+    except Exception as exc:  # (a bug or an unforeseen input: this lesson is not loaded, the others are)
+        log.exception("lesson %s: unforeseen failure", path.name)
+        raise LessonError(f"{path.name}: cannot be read ({type(exc).__name__}: {exc})") from None
+
+
+def _read_lesson(path: Path) -> Lesson:
     try:
         text = read_text(path, MAX_LESSON_BYTES, "lesson")
     except ConfigError as exc:  # a FIFO, a link to a device, a file too large
@@ -209,6 +229,8 @@ def _step(path: Path, i: int, data: Any) -> Step:
     expect = data.get("expect", [])
     if not isinstance(expect, list) or not all(isinstance(x, str) for x in expect):
         raise LessonError(f'{where}: expect must be a list of claims, such as ["smc.rms_error > 1e-3"]')
+    if len(expect) > MAX_CLAIMS:
+        raise LessonError(f"{where}: at most {MAX_CLAIMS} claims, got {len(expect):,}")
     try:
         claims = tuple(Claim.parse(x) for x in expect)
         placeholders(say)
@@ -254,6 +276,9 @@ def read_lessons(folder: Path = FOLDER) -> tuple[list[Lesson], list[str]]:
         try:
             lessons.append(read_lesson(path))
         except LessonError as exc:
-            log.warning("lesson skipped: %s", exc)
-            problems.append(str(exc))
+            problem = " ".join(str(exc).split())  # (one line, whatever the file's text held)
+            if len(problem) > MAX_PROBLEM:
+                problem = problem[: MAX_PROBLEM - 1] + "…"
+            log.warning("lesson skipped: %s", problem)
+            problems.append(problem)
     return lessons, problems

@@ -18,9 +18,8 @@ from smc_core import SmcError, robots
 from smc_core.live import LiveSnapshot, Play, Reset, Unpin
 
 from .choices import PRESETS
-from .claims import fill, measure
+from .claims import fill, in_words, measure
 from .lesson_files import FOLDER, TABS, Lesson, read_lessons, shown_view
-from .numbers import readable
 from .part import Frame, Part
 
 if TYPE_CHECKING:
@@ -178,9 +177,9 @@ class Lessons(Part):
                 try:
                     holds, a, _ = claim.check(values)
                     mark = "✓" if holds else "✗"
-                    checks.append(f"{mark} `{claim.text}` ({claim.left.text} = {readable(a)})")
+                    checks.append(f"{mark} {in_words(claim, a)} (`{claim.text}`)")
                     held += holds
-                except (KeyError, ZeroDivisionError):
+                except (KeyError, ArithmeticError):
                     checks.append(f"– `{claim.text}` (not measured in this run)")
             lines += ["", "Checked on this run:", *(c + "  " for c in checks)]
             # The card names only what does not hold, so that the charts keep the page: the Lessons

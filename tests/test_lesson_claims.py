@@ -48,6 +48,7 @@ class Runs:
             run.stop()
 
 
+@pytest.mark.docs_numbers
 def test_every_claim_of_every_lesson_holds_on_its_own_run(dash):
     """Each step's settings, as Start/Next apply them, run to the step's pause; every `expect` claim
     holds on those readouts and every placeholder of its text has a value. A failure names the
@@ -167,3 +168,96 @@ def test_every_parse_of_a_claim_holds_the_lock_that_keeps_threads_apart(monkeypa
     monkeypatch.setattr(claims.ast, "parse", spy)
     claims.Claim.parse("smc.torque_tv / usosmo.torque_tv > 50")
     assert len(held) == 3 and all(held)
+
+
+def test_a_claim_or_placeholder_is_bounded_in_length_and_depth():
+    """A claim or a placeholder's expression of up to 200 characters and 20 nested operators parses;
+    a longer or deeper one is a ClaimError naming the bound, never a RecursionError."""
+    Claim.parse("smc.rms_error < 1." + "0" * 182)  # 200 characters
+    Claim.parse("-" * 20 + "smc.rms_error < 1")
+    Claim.parse(" + ".join(["smc.rms_error"] * 10) + " < 1")
+    placeholders("{" + "-" * 20 + "smc.rms_error}")
+    with pytest.raises(ClaimError, match="has 201 characters; a claim has at most 200 characters"):
+        Claim.parse("smc.rms_error < 1." + "0" * 183)
+    with pytest.raises(ClaimError, match="nests more than 20 operators"):
+        Claim.parse("-" * 21 + "smc.rms_error < 1")
+    with pytest.raises(ClaimError, match="nests more than 20 operators"):
+        placeholders("{" + "+".join(["1"] * 22) + "}")
+    for deep in ("-" * 3000 + "smc.rms_error < 1", "+".join(["1"] * 2000) + " < smc.rms_error"):
+        with pytest.raises(ClaimError, match="a claim has at most 200 characters"):
+            Claim.parse(deep)
+    with pytest.raises(ClaimError, match="an expression has at most 200 characters"):
+        placeholders("{" + "+".join(["1"] * 1991) + "}")
+
+
+def test_a_number_no_float_holds_is_refused_when_read():
+    """A literal that is not a finite float (1e999; a 401-digit integer, too long for a claim anyway)
+    is refused when the lesson is read, not at the step's pause."""
+    with pytest.raises(ClaimError, match="has 417 characters"):
+        Claim.parse("smc.rms_error < 1" + "0" * 400)
+    with pytest.raises(ClaimError, match=r"^'1e999' is not a finite number"):
+        Claim.parse("smc.rms_error < 1e999")
+    with pytest.raises(ClaimError, match=r"^'1e999' is not a finite number"):
+        placeholders("{-1e999 + smc.rms_error}")
+    assert Claim.parse("smc.rms_error < 1" + "0" * 180).check({"smc.rms_error": 1.0})[0]
+    assert Claim.parse("smc.rms_error < 1e308").check({"smc.rms_error": 1.0})[0]
+
+
+def test_a_format_is_read_against_the_mini_language_and_bounded():
+    """A placeholder's format is checked by reading it as Python's format mini-language, never by
+    running it: a width up to 30 and a precision up to 20 pass, a larger one or anything else is
+    refused."""
+    for spec in (".2f", ".3g", "+.2e", "*^30.20g", ",.1f", "_.0f", ">30", "010.3f", "#.3g", ".1%", " .2E"):
+        placeholders(f"{{smc.rms_error:{spec}}}")
+    for spec in (">31", ".21f", ">9999999999999", ".999999999f", "0" + "9" * 3000):
+        with pytest.raises(ClaimError, match="a format's width is at most 30 and its precision at most 20"):
+            placeholders(f"{{smc.rms_error:{spec}}}")
+    for spec in (".2d", "s", ".2q", "\n>5", ">>>5", ".f"):
+        with pytest.raises(ClaimError, match="is not a number format"):
+            placeholders(f"{{smc.rms_error:{spec}}}")
+    with pytest.raises(ClaimError, match="at most 20 placeholders in a text, got 21"):
+        placeholders(" ".join(["{smc.rms_error}"] * 21))
+
+
+def test_a_filled_number_is_at_most_max_filled_characters():
+    """A format within the bounds can still write 10³⁰⁰ with 20 decimals (321 characters): such a
+    placeholder reads in the default format instead, so that each fills at most MAX_FILLED."""
+    from app import claims
+
+    assert fill("{smc.rms_error:.20f}", {"smc.rms_error": 0.5}) == "0.50000000000000000000"
+    assert fill("{smc.rms_error:.20f}", {"smc.rms_error": 1e300}) == "1·10³⁰⁰"
+    assert len(fill("{-smc.rms_error:>30.20f}", {"smc.rms_error": 1e20})) <= claims.MAX_FILLED
+
+
+def test_an_arithmetic_failure_at_the_pause_is_a_failed_claim():
+    """At the step's pause, a side whose arithmetic fails other than by a division by zero (a value no
+    float holds) makes its claim fail, with nan as its value, and its placeholder reads –, instead of
+    raising (the card stayed at "…")."""
+    values = {"smc.rms_error": 10**400, "usosmo.rms_error": 2.0}
+    holds, a, b = Claim.parse("smc.rms_error / usosmo.rms_error > 1").check(values)
+    assert not holds and math.isnan(a) and b == 1.0
+    assert fill("error {smc.rms_error / 2:.2g} rad", values) == "error – rad"
+    with pytest.raises(ZeroDivisionError):  # (the page shows it as not measured, as before)
+        Claim.parse("usosmo.rms_error / 0 > 1").check(values)
+
+
+def test_every_shipped_claim_reads_in_words_beside_its_syntax():
+    """Each claim of every lesson reads as words with its value in its unit ("the SMC's reaching
+    time above 4 s: not reached yet"), no metric's code name left in them (V19: the list read
+    "smc.reach_time > 4 (smc.reach_time = inf)")."""
+    import re
+
+    from app.claims import in_words
+    from app.lesson_files import read_lessons
+
+    lessons, _ = read_lessons()
+    claims = [c for lesson in lessons for step in lesson.steps for c in step.expect]
+    assert claims
+    for claim in claims:
+        words = in_words(claim, 2.5e-6)
+        assert not re.search(r"[a-z_]+\.[a-z_]+", words), words
+        assert words.endswith(("rad", "N m/s", "Hz", "rad/s", "N m", "rad/s²", "1/s", " s", ": 2.5·10⁻⁶")), (
+            words
+        )
+    reach = Claim.parse("smc.reach_time > 4")
+    assert in_words(reach, float("inf")) == "SMC's reaching time above 4 s: not reached yet"
