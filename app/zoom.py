@@ -9,6 +9,18 @@ steps it is held for, as a scope draws them), else bands of the power of two of 
 It follows the run while it plays (the zoomed range moves with the window) and closes when the
 page zooms out (double-click) or leaves. Zooming changes nothing for anyone else, so a watching
 page may zoom too.
+
+A page's zooms are coalesced and paced, so that no page can slow the run for the others (a page
+sending 50 zooms a second, each on another chart, held the shared run at 0.0-0.5x real time while
+each was drawn in viser's callback threads; bench/bench_zoom_flood.py): the box's callback only
+marks the page as asked, and the render loop (`draw`) answers it, reading the box then, so that
+the newest ask is the one drawn and the ones between are never computed. A page's draws (an
+answer, or following the run) come at most every PAGE_GAP, and after a draw that cost d seconds
+of CPU no sooner than d / PAGE_SHARE (a page's zooms take at most that share of a core: a chart
+switch, which rebuilds the chart, waits longer); a pass of the render loop draws the pages
+waiting longest first, until PASS_BUDGET is spent. One thread draws them all, so a page has at
+most one zoom in work at a time, and each reads at most LONGEST of the log and sends at most
+DETAIL_POINTS rows per controller.
 """
 
 from __future__ import annotations
@@ -18,6 +30,7 @@ import dataclasses
 import logging
 import math
 import threading
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -37,6 +50,16 @@ DETAIL_POINTS = 2000
 steps (2 s at 1 ms, 0.2 s at 0.1 ms) is every step; a longer one is bands that fit."""
 LONGEST = 25.0
 """The longest range a page may ask for [s] (more than the longest plot window)."""
+PAGE_GAP = 0.2
+"""The shortest time from one of a page's zoom draws to its next [s] (the plots' period, PLOT_HZ):
+a page that asks more often gets its newest ask drawn then, and the ones between never."""
+PAGE_SHARE = 0.1
+"""At most this share of a core goes to one page's zooms: after a draw that cost d seconds of the
+render thread's CPU, the page's next comes no sooner than d / PAGE_SHARE (10 ms: PAGE_GAP; a chart
+rebuilt in 40 ms: 0.4 s)."""
+PASS_BUDGET = 0.02
+"""[s] A pass of the render loop draws the waiting pages' zooms, the longest-waiting first, until
+their draws have taken this long (one at least); the others wait for the next pass."""
 
 
 @dataclasses.dataclass
@@ -45,6 +68,19 @@ class _Detail:
     plots: Plots
     request: tuple[str, float, float]
     drawn: tuple | None = None
+    """(snapshot seq, request) of its last draw."""
+    drawn_at: float = 0.0
+    """When it was last drawn [s, time.perf_counter()]."""
+
+
+@dataclasses.dataclass
+class _Page:
+    client: viser.ClientHandle
+    box: viser.GuiInputHandle
+    asked: float | None = None
+    """When the box changed first since the render loop last read it [s, perf_counter]; None: read."""
+    next_at: float = 0.0
+    """The earliest its next zoom draw may come [s, perf_counter] (PAGE_GAP, PAGE_SHARE)."""
 
 
 class Zooms(Part):
@@ -62,36 +98,37 @@ class Zooms(Part):
         self._open_inputs = open_inputs
         self._view = view
         self._lock = threading.Lock()
-        self._boxes: dict[int, viser.GuiInputHandle] = {}
+        self._pages: dict[int, _Page] = {}
         self._details: dict[int, _Detail] = {}
 
     def connected(self, client: viser.ClientHandle) -> None:
         """Give the page its (hidden) zoom box."""
         box = client.gui.add_text(ZOOM_LABEL, "", order=1e9, hint="the page script's drag-zoom")
+        page = _Page(client, box)
         with self._lock:
-            self._boxes[client.client_id] = box
+            self._pages[client.client_id] = page
         self._open_inputs.add(box._impl.uuid)  # a zoom is the page's own: watchers may zoom
 
         def moved(_event: viser.GuiEvent) -> None:
-            try:
-                self._asked(client, str(box.value))
-            except Exception:  # a zoom must never take the page down
-                log.exception("zoom detail")
+            # (viser's callback threads: only mark the page; the render loop reads its box, `draw`)
+            with self._lock:
+                if page.asked is None:
+                    page.asked = time.perf_counter()
 
         box.on_update(moved)
 
     def left(self, client_id: int) -> None:
         with self._lock:
-            box = self._boxes.pop(client_id, None)
+            page = self._pages.pop(client_id, None)
             detail = self._details.pop(client_id, None)
-        if box is not None:
-            self._open_inputs.discard(box._impl.uuid)
+        if page is not None:
+            self._open_inputs.discard(page.box._impl.uuid)
         if detail is not None:
             with contextlib.suppress(Exception):  # (the page has gone: its handles may be too)
                 detail.panel.remove()
 
     def close(self) -> None:
-        for client_id in list(self._boxes):
+        for client_id in list(self._pages):
             self.left(client_id)
 
     def detail(self, client_id: int) -> Plots | None:
@@ -99,6 +136,57 @@ class Zooms(Part):
         with self._lock:
             found = self._details.get(client_id)
         return found.plots if found is not None else None
+
+    def draw(self, frame: Frame) -> None:
+        """Answer the pages whose zoom box changed, and redraw the zoomed pages' details from a newer
+        snapshot, each page when its pace allows (PAGE_GAP, PAGE_SHARE), the longest-waiting first,
+        within PASS_BUDGET (the render loop calls this at every pass)."""
+        snap = frame.snap
+        now = time.perf_counter()
+        due: list[tuple[float, int]] = []  # (waiting since, page)
+        with self._lock:
+            for client_id, page in self._pages.items():
+                detail = self._details.get(client_id)
+                if page.next_at > now:
+                    continue
+                if page.asked is not None:
+                    due.append((page.asked, client_id))
+                elif (
+                    detail is not None
+                    and snap is not None
+                    and (detail.drawn is None or detail.drawn[0] != snap.seq)
+                ):
+                    due.append((detail.drawn_at, client_id))  # (it follows the run)
+        spent = 0.0
+        for _, client_id in sorted(due):
+            if spent >= PASS_BUDGET:
+                break
+            start, cpu = time.perf_counter(), time.thread_time()
+            try:
+                self._serve(client_id, snap)
+            except Exception:  # a zoom must never take the page (or the render loop) down
+                log.exception("zoom detail")
+            took = time.thread_time() - cpu  # (what it cost: not the time it waited for the GIL)
+            spent += time.perf_counter() - start
+            with self._lock:
+                served = self._pages.get(client_id)
+                if served is not None:
+                    served.next_at = start + max(PAGE_GAP, took / PAGE_SHARE)
+
+    def _serve(self, client_id: int, snap: LiveSnapshot | None) -> None:
+        """One draw of a page's zoom: its box's newest value if it changed, else the newer snapshot."""
+        with self._lock:
+            page = self._pages.get(client_id)
+            asked = page is not None and page.asked is not None
+            if page is not None:
+                page.asked = None  # (before the box is read: a change after this marks it again)
+            detail = self._details.get(client_id)
+        if page is None:
+            return
+        if asked:
+            self._asked(page.client, str(page.box.value))
+        elif detail is not None:
+            self._draw(detail, snap)
 
     def _asked(self, client: viser.ClientHandle, text: str) -> None:
         request = parse(text)
@@ -129,7 +217,7 @@ class Zooms(Part):
         plots.width = 360  # (the controls column it is docked in)
         detail = _Detail(panel, plots, request)
         with self._lock:
-            if client.client_id in self._boxes:
+            if client.client_id in self._pages:
                 self._details[client.client_id] = detail
             else:  # it left meanwhile
                 panel.remove()
@@ -139,16 +227,6 @@ class Zooms(Part):
         shared = self._view()
         return PlotView(joint=shared.joint, presenter=shared.presenter, charts=(key,))
 
-    def update(self, snap: LiveSnapshot | None) -> None:
-        """Redraw every zoomed page's detail from a new snapshot (the render loop calls this)."""
-        with self._lock:
-            details = list(self._details.values())
-        for detail in details:
-            try:
-                self._draw(detail, snap)
-            except Exception:
-                log.exception("zoom detail")
-
     def _draw(self, detail: _Detail, snap: LiveSnapshot | None, force: bool = False) -> None:
         if snap is None or not snap.runs:
             return
@@ -156,7 +234,7 @@ class Zooms(Part):
         drawn = (snap.seq, detail.request)
         if drawn == detail.drawn and not force:
             return
-        detail.drawn = drawn
+        detail.drawn, detail.drawn_at = drawn, time.perf_counter()
         view = self._view_for(key)
         if detail.plots.view != view:
             detail.plots.set_view(**view._asdict())
@@ -168,10 +246,6 @@ class Zooms(Part):
                 return
             runs.append(run._replace(window=window, pinned=None))
         detail.plots.update(dataclasses.replace(snap, runs=tuple(runs)))
-
-    def draw(self, frame: Frame) -> None:
-        if frame.plot:
-            self.update(frame.snap)
 
     def client_connected(self, client: viser.ClientHandle) -> None:
         self.connected(client)

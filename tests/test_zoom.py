@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
-import numpy as np
+import time
 
+import numpy as np
+from viser._messages import GuiUpdateMessage
+from waiting import wait_for
+from wsclient import WsClient
+
+from app.page_script import ZOOM_LABEL
 from app.zoom import DETAIL_POINTS, parse
 from smc_core import SimConfig
+from smc_core.live import Pause, Step
 from smc_core.live.windows import detail_window
 from smc_core.simulation import Simulation
 
@@ -33,3 +40,53 @@ def test_the_detail_is_every_control_step_of_the_range_up_to_its_bound(model):
     wide = detail_window(log, 0.5, 5.5, 1e-3, DETAIL_POINTS)
     assert int(wide["stride"]) == 4 and len(wide["t"]) <= DETAIL_POINTS
     assert wide["tau_hi"].max() == log.array("tau")[(t >= 0.5 - 1e-9) & (t <= 5.5 + 1e-9)].max()
+
+
+FLOOD_CHARTS = ("tau", "s", "error", "delta", "estimate", "tau_ext")
+"""The charts a flood of zooms cycles through (each ask a chart switch, the costliest zoom)."""
+
+
+def test_a_burst_of_zooms_from_one_page_is_drawn_a_few_times_ending_on_the_newest(dash, monkeypatch):
+    """50 zooms sent at once by one page, each on another chart, cost at most a few zoom
+    computations, and the page's detail ends on the newest zoom (its chart and its range)."""
+    live, zooms = dash.live, dash.view.zooms
+    live.submit(Pause())
+    wait_for(lambda: (s := live.snapshot()) is not None and s.status == "paused", 30.0, "paused")
+    live.submit(Step(3000 - live.snapshot().runs[0].state.step))
+    wait_for(lambda: live.snapshot().runs[0].state.step == 3000, 30.0, "stepped to 3 s")
+    calls: list[tuple[float, float]] = []
+    detail_windows = live.detail_windows
+
+    def counted(t0: float, t1: float, points: int):
+        calls.append((t0, t1))
+        return detail_windows(t0, t1, points)
+
+    monkeypatch.setattr(live, "detail_windows", counted)
+    page = WsClient(f"ws://127.0.0.1:{dash.server.get_port()}")
+    try:
+
+        def zoom_box() -> str | None:
+            for m in page.messages():
+                if m.get("type") == "GuiTextMessage" and m.get("props", {}).get("label") == ZOOM_LABEL:
+                    return str(m["uuid"])
+            return None
+
+        box = wait_for(zoom_box, 20.0, "the page's zoom box")
+        (client_id,) = dash.server.get_clients()
+        asks = [f"{FLOOD_CHARTS[i % 6]} {0.5 + 0.01 * i:.6f} {2.5 + 0.01 * i:.6f}" for i in range(50)]
+        for text in asks:
+            page.send(GuiUpdateMessage(box, {"value": text}))
+        newest = parse(asks[-1])
+
+        def shown():
+            detail = zooms._details.get(client_id)
+            return detail is not None and detail.drawn is not None and detail.drawn[1] == newest
+
+        wait_for(shown, 20.0, lambda: f"the newest zoom drawn ({len(calls)} computed)")
+        time.sleep(1.0)  # (nothing more is computed once it is drawn: the run is paused)
+        assert shown() and zooms.detail(client_id).view.charts == (newest[0],)
+        assert calls[-1] == newest[1:]
+        assert len(calls) <= 5, f"{len(calls)} zoom computations for {len(asks)} asks"
+    finally:
+        page.close()
+        wait_for(lambda: not dash.server.get_clients(), 20.0, "the page left")
