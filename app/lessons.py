@@ -18,7 +18,8 @@ from smc_core import SmcError, robots
 from smc_core.live import LiveSnapshot, Play, Reset, Unpin
 
 from .choices import PRESETS
-from .claims import fill, in_words, measure
+from .claim_words import in_words
+from .claims import fill, measure
 from .lesson_files import FOLDER, TABS, Lesson, read_lessons, shown_view
 from .part import Frame, Part
 

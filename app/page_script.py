@@ -19,6 +19,9 @@ which the server answers that page alone with the range at every control step; a
 the page shows ('["Live plots"]', `TABS_LABEL`, app/shown_tabs.py), so that the server draws only
 those.
 
+A lesson step's card stands sticky at the top of its tab, and a new step scrolls the tab back to
+its top.
+
 It also carries what the server asks of every page that viser has no call for: `PageCommands`
 writes a hidden element (`data-smc-tab`, with a sequence number), and the script opens that tab of
 the plot panel once per number (a lesson step that shows the phase plane opens it).
@@ -213,9 +216,32 @@ _SCRIPT = r"""
       if (over > 0) root.style.setProperty("width", (root.offsetWidth + over + 2) + "px", "important");
     });
   }
+  // A lesson step's card ("Lesson 1 · step 3/4 · ...") stays at the top of its tab while the charts
+  // below it scroll (a step that names its third chart is read with the card in view), and a new
+  // step starts with its tab scrolled back to the top (the last step's scroll hid the next card).
+  var CARD = /^Lesson \d+ · step \d+\/\d+/;
+  function cards() {
+    document.querySelectorAll("p").forEach(function (p) {
+      var head = CARD.exec(p.textContent);
+      if (!head || !p.getClientRects().length) return;
+      var row = p;  // the card's own row in the tab: its first ancestor with siblings
+      while (row.parentElement && row.parentElement.children.length === 1) row = row.parentElement;
+      if (!row.parentElement || row.__smcCard === head[0]) return;
+      row.__smcCard = head[0];
+      row.style.position = "sticky";
+      row.style.top = "0";
+      row.style.zIndex = "3";
+      row.style.background = "var(--mantine-color-body, #fff)";
+      row.style.boxShadow = "0 2px 4px rgba(0, 0, 0, 0.12)";
+      var box = row.parentElement;
+      while (box && !(box.scrollHeight > box.clientHeight &&
+                      /(auto|scroll)/.test(getComputedStyle(box).overflowY))) box = box.parentElement;
+      if (box) box.scrollTop = 0;
+    });
+  }
   look();
   boxes();
-  setInterval(function () { look(); commands(); zoom(); tabs(); boxes(); }, 250);
+  setInterval(function () { look(); commands(); zoom(); tabs(); boxes(); cards(); }, 250);
 })();
 """
 

@@ -247,7 +247,7 @@ def test_every_shipped_claim_reads_in_words_beside_its_syntax():
     "smc.reach_time > 4 (smc.reach_time = inf)")."""
     import re
 
-    from app.claims import in_words
+    from app.claim_words import in_words
     from app.lesson_files import read_lessons
 
     lessons, _ = read_lessons()

@@ -108,7 +108,9 @@ def test_a_lesson_card_keeps_the_presenter_s_charts_as_tall_as_the_plain_view_s(
         handles = wait_for(built, 10.0, lambda: f"{charts} built ({view.plots.view})")
         return [view.plots.width / h.aspect for h in handles.values()]
 
-    step = tuple(lesson.steps[0].view["charts"])
+    from app.lesson_files import shown_view
+
+    step = tuple(shown_view(lesson, 1)["charts"])
     try:
         assert lessons.go(lesson, 1)
         plain = heights(step)
