@@ -17,7 +17,7 @@ from typing import Any
 import viser
 
 from smc_core import ConfigError, SimConfig, set_parameters
-from smc_core.live import Apply, LiveSettings, Mode, Run, Step
+from smc_core.live import Apply, LiveSettings, Mode, Pin, Play, Reset, Run, Step
 from smc_core.run_settings import RUN_SETTINGS, SHOWN, run_values, with_run_values
 
 from .choices import MENUS, PRESETS, SLIDERS
@@ -27,6 +27,8 @@ from .run_buttons import RunButtons
 
 FOLLOW_GRACE = 1.0
 """A view's own submission is this long on its way before it follows another view's [s]."""
+COMPARE_FROM = 0.5
+"""A run shorter than this [s] is not pinned before a loaded point replaces it: too little to compare."""
 LETTER = "Letter, Table 1"
 """The preset of the letter's settings (what "Reset to defaults" gives)."""
 
@@ -259,6 +261,23 @@ class Controls(Part):
             spec = specs[name]
             values[name] = float(min(max(value, spec.lo), spec.hi))
         return self.load(values)
+
+    def load_point_compared(self, point: dict[str, float]) -> str:
+        """A one-click before and after: pin the run as it is, load `point` (as `load_point`), and
+        run again from t = 0 to the instant it had reached, so that the charts draw the old gains
+        pale beside the new ones over the same seconds. What it did, in words ("" if refused)."""
+        snap = self._live.snapshot()
+        t = snap.t_end if snap is not None and snap.runs else 0.0
+        if t >= COMPARE_FROM:
+            self._live.submit(Pin())
+        if not self.load_point(point):
+            return ""
+        self._live.submit(Reset())
+        if t < COMPARE_FROM:
+            self._live.submit(Play())
+            return "loaded; the run starts again from t = 0"
+        self._live.submit(Play(until=t))
+        return f"loaded: the run so far is pinned (pale), and the new gains run again from 0 to t = {t:.3g} s"
 
     @contextlib.contextmanager
     def _held(self):

@@ -76,12 +76,16 @@ class Landscape(Part):
         self.run = gui.add_button("Run landscape", icon=viser.Icon.PLAYER_PLAY)
         self.cancel = gui.add_button("Cancel landscape", icon=viser.Icon.PLAYER_STOP, disabled=True)
         self.progress = gui.add_progress_bar(0.0, animated=False)
+        self._report = ""
+        """What the last finished landscape showed (a loaded point's line stands above it)."""
         self.status = gui.add_markdown(
             "_gains, plant and dt are the live run's; the map shows the worst joint_"
         )
-        self.image = gui.add_image(np.full((8, 8, 3), 255, dtype=np.uint8), visible=False)
-        self.point = gui.add_dropdown("Point (best first)", ("–",), disabled=True)
-        self.load = gui.add_button("Load point into the live run", disabled=True)
+        # The map, its points and their button stand above the form once drawn (at 1280 x 720 the
+        # map was below the fold, and scrolling to it hid the lesson's card).
+        self.image = gui.add_image(np.full((8, 8, 3), 255, dtype=np.uint8), visible=False, order=-50.0)
+        self.point = gui.add_dropdown("Point (best first)", ("–",), disabled=True, order=-49.0)
+        self.load = gui.add_button("Load point into the live run", disabled=True, order=-48.0)
         self.x.on_update(lambda _: self._default_range(self.x, self.x_lo, self.x_hi))
         self.y.on_update(lambda _: self._y_changed())
         self.run.on_click(self._run_clicked)
@@ -245,9 +249,10 @@ class Landscape(Part):
             self.point.disabled = False
             self.load.disabled = False
             if final:
-                self.status.content = (
+                self.status.content = self._report = (
                     f"{self._controller} runs: {len(result.rows)} variants, {diverged} diverged; the star is "
-                    "the live run's point. Pick a point and load it."
+                    "the live run's point. Pick a point and load it: the run so far is pinned and the "
+                    "point's gains run again to the same instant, for a before and after."
                 )
             else:
                 self.status.content = (
@@ -258,7 +263,9 @@ class Landscape(Part):
         point = self._points.get(self.point.value)
         if point is None:
             return
-        self._controls.load_point(point)  # one submission of both gains, as a preset's
+        done = self._controls.load_point_compared(point)  # pin, load, run again to the same instant
+        if done:
+            self.status.content = f"**{self.point.value}**: {done}.  \n" + self._report
 
     def robot_changed(self, model: RobotModel) -> None:
         self.model = model.copy()

@@ -65,6 +65,8 @@ class TuneTab(Part):
         self.progress = gui.add_progress_bar(0.0, animated=False)
         self.image = gui.add_image(np.full((8, 8, 3), 255, dtype=np.uint8), visible=False)
         self.status = gui.add_markdown("_the star is each controller's point at the letter's gains_")
+        self._report = ""
+        """What the last finished search found (a loaded point's line stands above it)."""
         self.point = gui.add_dropdown("Front point", ("–",), disabled=True)
         self.load = gui.add_button("Load front point into the live run", disabled=True)
         self.run.on_click(lambda _: self._run_clicked())
@@ -166,7 +168,8 @@ class TuneTab(Part):
                     f"cancelled after {done} of {budget} candidates; the fronts found so far"
                 )
             elif final:
-                self.status.content = "\n\n".join(describe(result))
+                self._report = "\n\n".join(describe(result))
+                self.status.content = self._report
             else:
                 self.status.content = f"{done} of {budget} candidates scored; the fronts so far"
 
@@ -174,7 +177,9 @@ class TuneTab(Part):
         point = self._points.get(self.point.value)
         if point is None:
             return
-        self._controls.load_point(point)  # one submission of all three gains
+        done = self._controls.load_point_compared(point)  # pin, load, run again to the same instant
+        if done:
+            self.status.content = f"**{self.point.value}**: {done}.\n\n" + self._report
 
     def robot_changed(self, model: RobotModel) -> None:
         self.model = model.copy()

@@ -225,3 +225,34 @@ def test_a_hostile_lesson_file_is_listed_and_the_others_load(tmp_path):
     assert "nested too deep" in problems[0]
     assert "not a regular file" in problems[1] and "not a regular file" in problems[2]
     assert "the title is at most 120 characters" in problems[3]
+
+
+def test_a_loaded_point_is_a_before_and_after_over_the_same_seconds(dash):
+    """Load point (a landscape's or a front's) pins the run as it was, takes the point's gains and
+    runs again from 0 to the instant the run had reached, where it pauses: the pinned run and the
+    new one cover the same seconds (V1, V13: the run went on from 8 s to 16 s beside a pin of 0-8 s)."""
+    from smc_core.live import Play, Reset
+
+    live, controls = dash.view.live, dash.view.controls
+    live.submit(Reset())
+    live.submit(Play(until=1.5))
+    wait_for(
+        lambda: (s := live.snapshot()).status == "paused" and abs(s.t_end - 1.5) < 1e-6, 30.0, "t = 1.5 s"
+    )
+    done = controls.load_point_compared({"pi2": 20.0})
+    assert "pinned" in done and "1.5 s" in done, done
+    snap = wait_for(
+        lambda: (
+            (s := live.snapshot()).status == "paused"
+            and abs(s.t_end - 1.5) < 1e-6
+            and s.settings.config.observer.pi2 == 20.0
+            and s
+        ),
+        30.0,
+        "the point's run, paused at 1.5 s",
+    )
+    assert all(r.pinned is not None for r in snap.runs)
+    dash.view.controls.load(dash.view.controls.values() | {"pi2": 60.0})
+    from smc_core.live import Unpin
+
+    live.submit(Unpin())
