@@ -206,7 +206,10 @@ _SCRIPT = r"""
   // overflows grows to fit it (and stays so: the slider beside it does not jump as values change).
   var style = document.createElement("style");
   var BOX = ".mantine-Slider-root + .mantine-NumberInput-root";
-  style.textContent = BOX + " { width: " + BOX_REM + "rem !important; }";
+  // A menu's list is as wide as its longest entry, not as its box ("2. The boundary layer:
+  // chattering agains" was cut at 1280 x 720); the box keeps its width in the panel.
+  style.textContent = BOX + " { width: " + BOX_REM + "rem !important; }" +
+    " .mantine-Select-dropdown { min-width: max-content !important; max-width: 90vw; }";
   document.head.appendChild(style);
   function boxes() {
     document.querySelectorAll(BOX).forEach(function (root) {

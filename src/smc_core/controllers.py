@@ -74,7 +74,7 @@ class SmcGains:
     lambda1: Gain = field(
         default=15.0,
         metadata=param(
-            "λ₁", "(rad/s)^½/s", "super-twisting SMC only: the gain of its |s|^½ ψ(s) term",
+            "λ₁", "√(rad/s)/s", "super-twisting SMC only: the gain of its √|s| ψ(s) term",
             0.0, 100.0, 0.5, word="super-twisting", per_joint=True,
         ),
     )  # fmt: skip

@@ -31,7 +31,7 @@ class ObserverGains:
     pi1: float | tuple[float, ...] = field(
         default=10.0,
         metadata=param(
-            "π₁", "(rad/s)^½/s", "observer gain on Ψ₁(ε), the velocity-error injection", 0.5, 100.0, 0.5,
+            "π₁", "√(rad/s)/s", "observer gain on Ψ₁(ε), the velocity-error injection", 0.5, 100.0, 0.5,
             word="observer", bound="positive", per_joint=True,
         ),
     )  # fmt: skip

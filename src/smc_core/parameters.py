@@ -45,8 +45,10 @@ class Parameter(NamedTuple):
 
     @property
     def title(self) -> str:
-        """The symbol and a word, for a slider: "β slope"."""
-        return f"{self.spec.symbol} {self.spec.word}".strip()
+        """The symbol and a word, for a slider: "β slope"; a count with its unit too, which the
+        number alone does not say: "k_τ delay [control periods]", "b encoder [bits]"."""
+        title = f"{self.spec.symbol} {self.spec.word}".strip()
+        return f"{title} [{self.spec.unit}]" if self.spec.integer and self.spec.unit else title
 
     @property
     def hint(self) -> str:

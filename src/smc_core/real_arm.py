@@ -46,8 +46,8 @@ class RealArmSettings:
     )  # fmt: skip
     delay: float = field(
         default=0.0,
-        metadata=param("k_τ", "periods", "the torque reaches the plant this many control periods late "
-                       "(a whole number)", 0.0, MAX_DELAY, 1.0, word="delay", integer=True),
+        metadata=param("k_τ", "control periods", "the torque reaches the plant this many control periods "
+                       "late (a whole number)", 0.0, MAX_DELAY, 1.0, word="delay", integer=True),
     )  # fmt: skip
     encoder_bits: float = field(
         default=0.0,

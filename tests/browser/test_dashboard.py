@@ -48,8 +48,8 @@ TABS = {
         "Friction f_r",
         "τ_a actuator lag",  # (in its folder REAL_ARM, which the test opens)
         "τ_max limit × effort",  # (a multiple of the URDF's effort limits, not N m)
-        "k_τ delay",
-        "b encoder",
+        "k_τ delay [control periods]",
+        "b encoder [bits]",
         "σ_q position noise",
         "Measured velocity v_meas",
         "f_cut velocity filter",
