@@ -6,6 +6,7 @@ matplotlib is imported here only, with the non-interactive Agg backend: the core
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -141,10 +142,33 @@ DASHES = {name: (0, info.dash) if info.dash else "-" for name, info in REGISTRY.
 """As the dashboard draws them: one colour per joint, SMC dashed, USOSMO-SMC solid, STA dotted."""
 
 
+def _over_bands(controller: str) -> dict[str, Any]:
+    """How a law's τ and error lines are drawn over another's chattering: the SMC's own lines
+    translucent (its switching fills a band), a smoother law's outlined in white, so that its
+    τ₂ and τ₃ stay visible inside the SMC's band of the same colour (they vanished in it)."""
+    if REGISTRY[controller].below:
+        return {"alpha": 0.55}
+    from matplotlib import patheffects
+
+    return {"lw": 1.1, "path_effects": [patheffects.withStroke(linewidth=2.8, foreground="white")]}
+
+
 def window_figure(logs: list[RunLog], t0: float, t1: float, dt: float, *, title: str = "") -> bytes:
-    """The dashboard's four charts over t0 <= t <= t1 as one PNG for a slide, at every logged
-    step (no decimation): delta_hat against delta, |delta - delta_hat| (log), tau, |e| (log).
-    Only the rows of that span are read (`RunLog.rows`); `dt` is the logs' control period [s]."""
+    """The dashboard's four charts over t0 <= t <= t1 as one PNG for a slide (`window_axes`)."""
+    plt = _pyplot()
+    fig = window_axes(logs, t0, t1, dt, title=title)
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=130)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def window_axes(logs: list[RunLog], t0: float, t1: float, dt: float, *, title: str = "") -> Any:
+    """The figure of `window_figure`, at every logged step (no decimation): delta_hat against
+    delta, |delta - delta_hat| (log), tau, |e| (log). Only the rows of that span are read
+    (`RunLog.rows`); `dt` is the logs' control period [s]."""
     plt = _pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(12, 6.6), sharex=True)
     observer = next((x for x in logs if REGISTRY[x.controller].uses_observer), logs[0])
@@ -163,9 +187,10 @@ def window_figure(logs: list[RunLog], t0: float, t1: float, dt: float, *, title:
                 a_est.semilogy(t, np.maximum(error, 1e-12), color=color, lw=0.8)
             label = f"{REGISTRY[log.controller].short} joint {j + 1}"
             z = _z(log.controller)
-            a_tau.plot(t, rows[keep, c("tau")][:, j], color=color, lw=0.8, ls=style, label=label, zorder=z)
+            over = {"lw": 0.8, **_over_bands(log.controller)}
+            a_tau.plot(t, rows[keep, c("tau")][:, j], color=color, ls=style, label=label, zorder=z, **over)
             e = np.abs(rows[keep, c("q")][:, j] - rows[keep, c("q_des")][:, j])
-            a_err.semilogy(t, np.maximum(e, 1e-12), color=color, lw=0.8, ls=style, zorder=z)
+            a_err.semilogy(t, np.maximum(e, 1e-12), color=color, ls=style, zorder=z, **over)
     passive = "" if REGISTRY[observer.controller].uses_observer else " (observer beside the SMC, unused)"
     a_delta.set_title(f"δ̂ (dashed) against true δ [rad/s²]{passive}")
     a_est.set_title("observer error |δ − δ̂| [rad/s²]")
@@ -181,12 +206,7 @@ def window_figure(logs: list[RunLog], t0: float, t1: float, dt: float, *, title:
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=130)
-    plt.close(fig)
-    return buf.getvalue()
+    return fig
 
 
 TABLE_METRICS = (
