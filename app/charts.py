@@ -100,10 +100,14 @@ def log10_clipped(values: np.ndarray, decades: tuple[int, int]) -> np.ndarray:
     return np.minimum(np.maximum(out, decades[0], out=out), decades[1], out=out)
 
 
-def legend_width(series: list[dict], px: int, *, live: bool) -> float:
+ENDS_CHARS = 24
+"""A live value with its band's ends, "−0.648 (−82.5…81.3) N m" [characters]."""
+
+
+def legend_width(series: list[dict], px: int, *, live: bool, value_chars: int = 7) -> float:
     """About how wide a one-row legend of these series is [CSS px]: marker, label, and with live
-    values room for "−123.4" (a glyph is ~0.6 em)."""
-    per = 1.6 * px + (7 * 0.6 * px if live else 0.0)
+    values room for `value_chars` characters each, "−123.4" by default (a glyph is ~0.6 em)."""
+    per = 1.6 * px + (value_chars * 0.6 * px if live else 0.0)
     return sum(per + 0.6 * px * len(s["label"]) for s in series)
 
 
@@ -177,6 +181,7 @@ class _Chart:
         alpha: float = 1.0,
         band_alpha: float = 0.28,
         log10: tuple[str, tuple[int, int]] | None = None,
+        unit: str = "",
         **style,
     ) -> None:
         line = {"label": label, "stroke": color, "width": width, **style}
@@ -184,6 +189,8 @@ class _Chart:
             line["alpha"] = alpha
         if log10:  # the page script shows 10^value in this unit at the cursor (app/page_script.py)
             line.update(smcLog10=log10[0], smcFloor=log10[1][0], smcCeil=log10[1][1])
+        elif unit:  # and a linear value in its unit, three digits, with a true minus sign
+            line["smcUnit"] = unit
         self.lines.append(line)
         self._fills.append(rgba(color, band_alpha))
 

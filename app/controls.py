@@ -104,6 +104,8 @@ class Controls(Part):
         """The Plant tab (the instruments add their Kick and push folder to it)."""
         return self.gains.tabs["plant"]
 
+    live = property(lambda self: self._live, doc="The run these controls drive.")
+
     @property
     def applied(self) -> LiveSettings:
         """The settings last accepted by the core (what the run uses)."""
@@ -262,23 +264,6 @@ class Controls(Part):
             values[name] = float(min(max(value, spec.lo), spec.hi))
         return self.load(values)
 
-    def load_point_compared(self, point: dict[str, float]) -> str:
-        """A one-click before and after: pin the run as it is, load `point` (as `load_point`), and
-        run again from t = 0 to the instant it had reached, so that the charts draw the old gains
-        pale beside the new ones over the same seconds. What it did, in words ("" if refused)."""
-        snap = self._live.snapshot()
-        t = snap.t_end if snap is not None and snap.runs else 0.0
-        if t >= COMPARE_FROM:
-            self._live.submit(Pin())
-        if not self.load_point(point):
-            return ""
-        self._live.submit(Reset())
-        if t < COMPARE_FROM:
-            self._live.submit(Play())
-            return "loaded; the run starts again from t = 0"
-        self._live.submit(Play(until=t))
-        return f"loaded: the run so far is pinned (pale), and the new gains run again from 0 to t = {t:.3g} s"
-
     @contextlib.contextmanager
     def _held(self):
         """Hold the controls' callbacks back while values are set (one submission, afterwards)."""
@@ -315,3 +300,22 @@ def _read(name: str, handle: viser.GuiInputHandle[Any]) -> object:
 def _write(name: str, handle: viser.GuiInputHandle[Any], value: object) -> None:
     s = RUN_SETTINGS[name]
     handle.value = s.words(s.check(value)) if s.choices else s.check(value)
+
+
+def load_point_compared(controls: Controls, point: dict[str, float]) -> str:
+    """A one-click before and after: pin the run as it is, load `point` (`Controls.load_point`),
+    and run again from t = 0 to the instant it had reached, so that the charts draw the old gains
+    pale beside the new ones over the same seconds. What it did, in words ("" if refused)."""
+    live = controls.live
+    snap = live.snapshot()
+    t = snap.t_end if snap is not None and snap.runs else 0.0
+    if t >= COMPARE_FROM:
+        live.submit(Pin())
+    if not controls.load_point(point):
+        return ""
+    live.submit(Reset())
+    if t < COMPARE_FROM:
+        live.submit(Play())
+        return "loaded; the run starts again from t = 0"
+    live.submit(Play(until=t))
+    return f"loaded: the run so far is pinned (pale), and the new gains run again from 0 to t = {t:.3g} s"

@@ -29,7 +29,7 @@ from smc_core.sweep import PARAMETERS, Sweep, apply, check_metric, grid, run_swe
 
 from .background import BackgroundJob
 from .choices import SLIDERS
-from .controls import Controls
+from .controls import Controls, load_point_compared
 from .numbers import readable
 from .part import Part
 
@@ -263,7 +263,7 @@ class Landscape(Part):
         point = self._points.get(self.point.value)
         if point is None:
             return
-        done = self._controls.load_point_compared(point)  # pin, load, run again to the same instant
+        done = load_point_compared(self._controls, point)  # pin, load, run again to the same instant
         if done:
             self.status.content = f"**{self.point.value}**: {done}.  \n" + self._report
 

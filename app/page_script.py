@@ -3,7 +3,9 @@
 uPlot takes functions for two things the charts need, and viser passes its options as data only:
 - the cursor legend of a log chart must show 10^value in its unit (2.1·10⁻⁴ rad), not the log₁₀
   value that the chart plots: series that carry `smcLog10` (the unit) and `smcFloor`/`smcCeil`
-  (the axis's decades) get a `value` formatter that does so;
+  (the axis's decades) get a `value` formatter that does so, and a linear chart's series with
+  `smcUnit` one that writes three digits, a true minus sign and the unit (−97.2 N m); where the
+  line's bucket spans a band, its ends follow ("4.83 (−150…80) N m");
 - a band's two edges are series of their own, labelled "band": their legend entries are hidden
   (the legend names the lines), and a legend that wraps keeps each controller's entries on one line;
 - a chart built in a hidden tab (the Phase plane) computes its axes at size 0 and shows no ticks
@@ -52,15 +54,42 @@ _SCRIPT = r"""
     if (e === 1) return "10";
     return "10" + String(e).split("").map(function (c) { return SUP[c] || c; }).join("");
   }
+  function decade(v, floor, ceil, digits) {  // 10^v as 6.2·10⁻³
+    if (floor != null && v <= floor) return "≤ " + power(floor);
+    if (ceil != null && v >= ceil) return "≥ " + power(ceil);
+    var e = Math.floor(v), m = Math.pow(10, v - e);
+    if (Number(m.toFixed(digits)) >= 10) { m = 1; e += 1; }
+    return m.toFixed(digits) + "·" + power(e);
+  }
+  function linear(v) {  // three significant digits, a true minus sign: −97.2, 1.52·10⁵
+    if (v === 0) return "0";
+    var a = Math.abs(v), e = Math.floor(Math.log10(a)), text;
+    if (e >= 5 || e <= -3) {
+      var m = a / Math.pow(10, e);
+      if (Number(m.toFixed(2)) >= 10) { m = 1; e += 1; }
+      text = Number(m.toFixed(2)) + "·" + power(e);
+    } else text = String(Number(a.toPrecision(3)));
+    return (v < 0 ? "−" : "") + text;
+  }
+  // The band's ends at the cursor, beside the mean: the line's bucket's lowest and highest value
+  // (series 2k+1 and 2k+2 hold line k's band, app/charts.py); none where the band has no width,
+  // nor where the chart's legend has no room for them in one row (`smcEnds`: it would wrap).
+  function ends(u, si, idx) {
+    if (idx == null || !u.data || !u.series[0].smcEnds) return null;  // (no room in its legend)
+    var bands = u.series.filter(function (x) { return x.smcBand; }).length, k = si - 1 - bands;
+    if (k < 0 || 2 * k + 2 > bands) return null;
+    var hi = (u.data[2 * k + 1] || [])[idx], lo = (u.data[2 * k + 2] || [])[idx];
+    if (hi == null || lo == null) return null;
+    return hi - lo > 1e-6 * Math.max(Math.abs(hi), Math.abs(lo), 1e-12) ? [lo, hi] : null;
+  }
   function formatter(s) {
-    var unit = s.smcLog10, floor = s.smcFloor, ceil = s.smcCeil;
-    return function (u, v) {
+    var log = s.smcLog10, unit = log || s.smcUnit, floor = s.smcFloor, ceil = s.smcCeil;
+    return function (u, v, si, idx) {
       if (v == null || !isFinite(v)) return "–";
-      if (floor != null && v <= floor) return "≤ " + power(floor) + " " + unit;
-      if (ceil != null && v >= ceil) return "≥ " + power(ceil) + " " + unit;
-      var e = Math.floor(v), m = Math.pow(10, v - e);
-      if (m >= 9.95) { m = 1; e += 1; }
-      return m.toFixed(1) + "·" + power(e) + " " + unit;
+      var show = log ? function (x, d) { return decade(x, floor, ceil, d); } : linear;
+      var text = show(v, 1), range = ends(u, si, idx);
+      if (range) text += " (" + show(range[0], 0) + "…" + show(range[1], 0) + ")";
+      return text + " " + unit;
     };
   }
   function look() {
@@ -74,7 +103,7 @@ _SCRIPT = r"""
       // Every look, not once: a chart's series or legend rows may be made anew (uplot-react).
       var formatted = false;
       u.series.forEach(function (s) {
-        if (s.smcLog10 && (!s.value || !s.value.smcLab)) {
+        if ((s.smcLog10 || s.smcUnit) && (!s.value || !s.value.smcLab)) {
           s.value = formatter(s);
           s.value.smcLab = true;
           formatted = true;
@@ -90,6 +119,19 @@ _SCRIPT = r"""
         if (label && label.textContent === "band" && row.style.display !== "none") row.style.display = "none";
       });
       keepGroups(u);
+      // The cursor's crosshair goes when the pointer leaves the chart, on every chart it syncs
+      // (not during a drag: a drag-zoom's start is the cursor's).
+      if (u.over && !u.over.__smcLeave) {
+        u.over.__smcLeave = true;
+        u.over.addEventListener("mouseleave", function (ev) {
+          if (ev.buttons) return;  // (a drag-zoom that runs past the edge goes on)
+          var charts = ((window.__viserTestpoints || {}).uplots) || {};
+          Object.keys(charts).forEach(function (key) {
+            var c = charts[key] && charts[key].chart;
+            if (c && typeof c.setCursor === "function") c.setCursor({left: -10, top: -10});
+          });
+        });
+      }
       var shown = u.root.offsetWidth > 0 && u.root.offsetHeight > 0;
       var blank = u.axes.some(function (a) { return a.show !== false && !a._values; });
       if (shown && blank && (u.__smcResized || 0) < 40) {

@@ -25,6 +25,7 @@ from .charts import (
     ASPECTS,
     CHARTS,
     DASH,
+    ENDS_CHARS,
     ERROR_DECADES,
     ESTIMATE_DECADES,
     FONT_PX,
@@ -133,8 +134,8 @@ class Plots(Part):
         delta, estimate = _Chart(), _Chart()
         for j in joints:
             c = JOINT_COLORS[j % 7]
-            delta.signal(f"δ{_sub(j)}", c, width=4, alpha=0.35)
-            delta.signal(f"δ̂{_sub(j)}", c, dash=[6, 3])
+            delta.signal(f"δ{_sub(j)}", c, width=4, alpha=0.35, unit="rad/s²")
+            delta.signal(f"δ̂{_sub(j)}", c, dash=[6, 3], unit="rad/s²")
             estimate.signal(f"joint {j + 1}", c, log10=("rad/s²", ESTIMATE_DECADES))
         tau, error, sliding, external, applied, measured = _controller_charts(names, joints, layout.pinned)
         # One cursor for all the charts (uPlot's cursor sync): the values at one instant, everywhere.
@@ -206,7 +207,10 @@ class Plots(Part):
             chart, title, yscale, axis = specs[key]
             series = chart.series()
             # The page script reads which chart a drag-zoom was in (app/page_script.py, app/zoom.py).
-            series = ({**series[0], "smcChart": key, "smcDetail": self.detail}, *series[1:])
+            # ... and whether its legend has room for each band's ends at the cursor in one row (a
+            # legend that wrapped as the cursor moved shifted the chart under a drag-zoom).
+            ends = legend_width(chart.lines, px, live=True, value_chars=ENDS_CHARS) <= width
+            series = ({**series[0], "smcChart": key, "smcDetail": self.detail, "smcEnds": ends}, *series[1:])
             charts[key] = dict(
                 data=(np.zeros(2),) * len(series),
                 series=series,
@@ -315,16 +319,16 @@ def _controller_charts(names, joints, pinned) -> tuple[_Chart, ...]:
             # The controller is named once, at the first of its series: "SMC τ₁ τ₂ τ₃ USOSMO τ₁ …".
             who, color = (f"{NAMES[name]} " if i == 0 else ""), JOINT_COLORS[j % 7]
             style: dict[str, Any] = {"dash": DASH[name]} if DASH[name] else {}
-            tau.signal(f"{who}τ{_sub(j)}", color, **style)
+            tau.signal(f"{who}τ{_sub(j)}", color, unit="N m", **style)
             error.signal(f"{who}e{_sub(j)}", color, log10=("rad", ERROR_DECADES), **style)
             sliding.signal(f"{who}s{_sub(j)}", color, log10=("rad/s", S_DECADES), **style)
-            external.signal(f"{who}τ_ext{_sub(j)}", color, **style)
-            applied.signal(f"{who}τ{_sub(j)}", color, **style)
+            external.signal(f"{who}τ_ext{_sub(j)}", color, unit="N m", **style)
+            applied.signal(f"{who}τ{_sub(j)}", color, unit="N m", **style)
             measured.signal(f"{who}φ̇{_sub(j)}", color, log10=("rad/s", S_DECADES), **style)
     for name in pinned:
         for i, j in enumerate(joints):
             who, color = (f"pinned {NAMES[name]} " if i == 0 else ""), JOINT_COLORS[j % 7]
             pale: dict[str, Any] = {"width": 5, "alpha": 0.25, "band_alpha": 0.1}
-            tau.signal(f"{who}τ{_sub(j)}", color, **pale)
+            tau.signal(f"{who}τ{_sub(j)}", color, unit="N m", **pale)
             error.signal(f"{who}e{_sub(j)}", color, log10=("rad", ERROR_DECADES), **pale)
     return tau, error, sliding, external, applied, measured

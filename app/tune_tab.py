@@ -22,7 +22,7 @@ from smc_core.metrics import METRICS as METRIC_INFO
 from smc_core.sweep import PARAMETERS
 
 from .background import BackgroundJob
-from .controls import Controls
+from .controls import Controls, load_point_compared
 from .numbers import readable
 from .part import Part
 
@@ -177,7 +177,7 @@ class TuneTab(Part):
         point = self._points.get(self.point.value)
         if point is None:
             return
-        done = self._controls.load_point_compared(point)  # pin, load, run again to the same instant
+        done = load_point_compared(self._controls, point)  # pin, load, run again to the same instant
         if done:
             self.status.content = f"**{self.point.value}**: {done}.\n\n" + self._report
 

@@ -56,6 +56,12 @@ from .zoom import Zooms
 
 log = logging.getLogger(__name__)
 
+SCOPE_KEY = (
+    "_Shaded: each bucket's lowest to highest value over its control steps; the line: their mean. "
+    "Drag across a chart to see every control step below the charts (double-click to close)._"
+)
+"""The key to the charts, above them."""
+
 SCENE_HZ = 20.0
 """Passes of the render loop per second while a run plays: it draws each snapshot the run publishes,
 SCENE_HZ a second (the arms move at each)."""
@@ -137,6 +143,8 @@ class View:
         self.plot_panel.set_width(PANEL_WIDTH[presenter])
         with plots_tab:
             options = gui.add_folder("Plot options", expand_by_default=False)
+            # What the band is, and that a drag shows every step (neither was said on the page).
+            gui.add_markdown(SCOPE_KEY)
         self.controls = Controls(server, live, base, plot_container=options, follows=follows)
         shown = PRESENTER_CHARTS if presenter else PlotView().charts
         self.plots = Plots(server, plots_tab, PlotView(presenter=presenter, charts=shown))

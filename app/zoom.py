@@ -2,8 +2,8 @@
 
 The shared charts hold at most 128 buckets per window (app/host.py PLOT_POINTS), so drag-zooming
 one only enlarges its buckets. The page script (app/page_script.py) reports a page's zoom, as
-"chart t0 t1", in that page's own hidden text box; the page then gets a panel of its own, docked
-under its controls (it hides neither the arms nor the plots), with that chart over that range:
+"chart t0 t1", in that page's own hidden text box; the page then gets a panel of its own, floating
+beside the plot panel (where the eye is), with that chart over that range:
 every control step when the range holds at most DETAIL_POINTS of them (the torque drawn as the
 steps it is held for, as a scope draws them), else bands of the power of two of steps that fits.
 It follows the run while it plays (the zoomed range moves with the window) and closes when the
@@ -48,6 +48,9 @@ log = logging.getLogger(__name__)
 DETAIL_POINTS = 2000
 """At most this many rows per controller in a page's zoom detail: a range of up to 2000 control
 steps (2 s at 1 ms, 0.2 s at 0.1 ms) is every step; a longer one is bands that fit."""
+ZOOM_SIZE = (380.0, 290.0)
+"""A page's zoom panel, floating beside the plot panel [CSS px]: it fits the 3-D view's width
+beside the controls and the plots at 1280 × 720 (410 px), so the arms stay in view above it."""
 LONGEST = 25.0
 """The longest range a page may ask for [s] (more than the longest plot window)."""
 PAGE_GAP = 0.2
@@ -209,12 +212,14 @@ class Zooms(Part):
         gui = client.gui
         panel = gui.add_panel()
         tab = panel.add_tab("Zoom")
-        # Under the controls (docked left): it hides neither the arms nor the plots.
-        panel.dock_below(self._server.gui.main_panel)
+        # Beside the charts it zooms, where the eye is: floating at the 3-D view's bottom right
+        # corner, next to the plot panel (docked under the controls, across the screen, it pushed
+        # the lesson's text out of view; a page's own panel may dock only beside the controls).
+        panel.float(x=-8.0, y=-8.0, width=ZOOM_SIZE[0], height=ZOOM_SIZE[1])
         key = request[0]
         target: Any = ClientTarget(self._server, client)  # viser's server interface, over this page
         plots = Plots(target, tab, self._view_for(key), detail=True)
-        plots.width = 360  # (the controls column it is docked in)
+        plots.width = int(ZOOM_SIZE[0]) - 16  # (the floating panel's width, less its margins)
         detail = _Detail(panel, plots, request)
         with self._lock:
             if client.client_id in self._pages:

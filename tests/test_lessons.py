@@ -239,7 +239,9 @@ def test_a_loaded_point_is_a_before_and_after_over_the_same_seconds(dash):
     wait_for(
         lambda: (s := live.snapshot()).status == "paused" and abs(s.t_end - 1.5) < 1e-6, 30.0, "t = 1.5 s"
     )
-    done = controls.load_point_compared({"pi2": 20.0})
+    from app.controls import load_point_compared
+
+    done = load_point_compared(controls, {"pi2": 20.0})
     assert "pinned" in done and "1.5 s" in done, done
     snap = wait_for(
         lambda: (

@@ -598,7 +598,9 @@ def test_the_torque_plot_draws_the_smc_switching_as_a_band_of_each_buckets_extre
 def test_the_log_charts_legends_show_values_in_their_units(restore):
     """Hovering the tracking-error chart of joint 3, its legend reads each controller's |e₃| as
     m.m·10ⁿ rad, the value the chart plots as log₁₀ (never the exponent -3.67 as if it were the
-    error), also when the chart's series were made anew under a cursor that has not moved since."""
+    error), with its bucket's band ends where it has one, also when the chart's series were made
+    anew under a cursor that has not moved since; the torque chart's legend reads in N m with a
+    true minus sign (V10: "-97.176")."""
     from smc_core.live import Pause
 
     ui = restore
@@ -637,7 +639,7 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
     assert shown["values"] and len(shown["values"]) == len(shown["plotted"])
     superscript = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
     for text, plotted in zip(shown["values"], shown["plotted"]):
-        match = re.fullmatch(r"(\d\.\d)·10([⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+) rad", text)
+        match = re.fullmatch(r"(\d\.\d)·10([⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)(?: \([^…]+…[^…]+\))? rad", text)
         assert match, text
         value = float(match[1]) * 10.0 ** int(match[2].translate(superscript))
         assert value == pytest.approx(10.0**plotted, rel=0.06), (text, plotted)
@@ -660,6 +662,18 @@ def test_the_log_charts_legends_show_values_in_their_units(restore):
         f"(H) => {{ const v = ({legend})(H); return v.every((x) => x.endsWith(' rad')) && v; }}"
     )
     assert again == shown["values"], (again, shown["values"])
+    torques = ui.wait_js(
+        """(H) => { const c = H.chart("Torques"); if (!c) return null; const u = c.chart;
+             u.setCursor({left: u.valToPos(u.data[0][Math.floor(u.data[0].length / 2)], "x"), top: 10});
+             const v = Array.from(u.root.querySelectorAll(".u-legend .u-series"))
+               .filter((r) => r.style.display !== "none"
+                              && r.querySelector(".u-label")?.textContent !== "t [s]")
+               .map((r) => r.querySelector(".u-value")?.textContent || "");
+             return v.length && v.every((x) => x.endsWith(" N m")) && v; }"""
+    )
+    number = r"−?[\d.]+(?:·10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?"
+    for text in torques:
+        assert re.fullmatch(rf"{number}(?: \({number}…{number}\))? N m", text) and "-" not in text, text
 
 
 def test_the_phase_plane_has_ticks_the_first_time_its_tab_opens(restore):
