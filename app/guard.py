@@ -198,13 +198,13 @@ class MessageGuard:
                     raise Refused("no such form")
             return message
         except Refused as exc:
-            if isinstance(message, _messages.FileTransferStartUpload):
+            upload = isinstance(message, _messages.FileTransferStartUpload)
+            if upload:  # (the gate tells the page itself, naming the file)
                 self._uploads.close_on_page(client_id, message)
             # A click on a control that was just disabled (Cancel before the page knew) is not an
             # attack: logged, but nobody is told off.
-            self._refuse(
-                client_id, message, str(exc), tell=not any(w in str(exc) for w in ("disabled", "watching"))
-            )
+            quiet = upload or any(w in str(exc) for w in ("disabled", "watching"))
+            self._refuse(client_id, message, str(exc), tell=not quiet)
             return None
         except Exception as exc:  # a message shaped unlike any control's (wrong field types)
             self._refuse(client_id, message, f"malformed ({type(exc).__name__})")

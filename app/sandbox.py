@@ -11,7 +11,10 @@ page beyond that is told so and watches the presenter's run (a view whose contro
 refused, `MessageGuard.read_only`) until it enters the key, or reloads once a place is free.
 
 Each page's view is built, traded for the presenter's and closed under that page's own lock, so
-that a key entered while the view is being built, or a page leaving meanwhile, waits its turn.
+that a key entered while the view is being built, or a page leaving meanwhile, waits its turn. A
+page's view is built, and closed when it leaves, on a thread of its own that ends with the job (at
+most BUILDS views are built at once), not on viser's callback pool: that pool keeps every thread it
+ever started, and a class arriving at once left it as many threads as views were built together.
 """
 
 from __future__ import annotations
@@ -31,6 +34,9 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
+BUILDS = 2
+"""Views built at once (each holds the interpreter for a fraction of a second: more at once would
+only share it); a page beyond waits its turn."""
 FULL = (
     "**No private run is free** (this server runs {limit} at most): this page watches the "
     "presenter's run. Reload it once a student has left, or enter the presenter key to drive."
@@ -52,6 +58,8 @@ class Sandbox:
         """The pages whose view is a private run."""
         self._gone: set[int] = set()
         """The pages that have left (a view still being built for one is closed once built)."""
+        self._closed = False
+        self._builds = threading.BoundedSemaphore(BUILDS)
         owner.classroom.on_driver.append(self._promoted)
         owner.server.on_client_connect(self._connected)
         owner.server.on_client_disconnect(self._left)
@@ -61,9 +69,24 @@ class Sandbox:
             return self._page_locks.setdefault(client_id, threading.Lock())
 
     def _connected(self, client: viser.ClientHandle) -> None:
+        """(viser's pool) Take the page's lock at once, so that a key entered meanwhile waits for
+        the view, and build the view on a thread of its own, which releases the lock (a Lock may
+        be released by another thread than the one that took it)."""
+        lock = self._page_lock(client.client_id)
+        lock.acquire()
+        try:
+            threading.Thread(
+                target=self._build, args=(client, lock), name="smc-sandbox-build", daemon=True
+            ).start()
+        except BaseException:
+            lock.release()
+            raise
+
+    def _build(self, client: viser.ClientHandle, lock: threading.Lock) -> None:
+        """The page's view, a private run's or the presenter's (its page lock held, released here)."""
         classroom = self._owner.classroom
         assert classroom is not None
-        with self._page_lock(client.client_id):
+        try:
             presenter = classroom.may_drive(client.client_id)
             with self._lock:
                 full = not presenter and len(self.private) >= self.limit
@@ -73,6 +96,8 @@ class Sandbox:
             if full:  # it watches the presenter's run: its view's own controls change nothing
                 self._owner.guard.read_only.add(client.client_id)
             self._open(client, private=not presenter and not full, read_only=full)
+        finally:
+            lock.release()
 
     def _open(self, client: viser.ClientHandle, *, private: bool, read_only: bool = False) -> None:
         """Build the page's view (its page lock held); `read_only`: its controls greyed before it is
@@ -82,7 +107,8 @@ class Sandbox:
                 self.private.discard(client.client_id)
                 return
         try:
-            view = self._owner.view_for(client, private=private)
+            with self._builds:
+                view = self._owner.view_for(client, private=private)
         except Exception:  # a page that left while its view was built, say
             log.warning("could not build the view of client %d", client.client_id, exc_info=True)
             with self._lock:
@@ -91,7 +117,7 @@ class Sandbox:
         if read_only:
             _grey(client, self._owner.guard.open_inputs)
         with self._lock:
-            gone = client.client_id in self._gone
+            gone = client.client_id in self._gone or self._closed
             if not gone:
                 self.views[client.client_id] = view
             if not private or gone:
@@ -133,8 +159,15 @@ class Sandbox:
         threading.Thread(target=rebuild, name="smc-sandbox-rebuild", daemon=True).start()
 
     def _left(self, client: viser.ClientHandle) -> None:
+        """(viser's pool) The page left: its view is closed on a thread of its own (once a build
+        under way is done)."""
         with self._lock:
             self._gone.add(client.client_id)
+        threading.Thread(
+            target=self._close_page, args=(client,), name="smc-sandbox-close", daemon=True
+        ).start()
+
+    def _close_page(self, client: viser.ClientHandle) -> None:
         with self._page_lock(client.client_id):
             with self._lock:
                 view = self.views.pop(client.client_id, None)
@@ -147,6 +180,7 @@ class Sandbox:
 
     def close(self) -> None:
         with self._lock:
+            self._closed = True  # (a view being built now is closed once built)
             views, self.views = list(self.views.values()), {}
         for view in views:
             view.close()

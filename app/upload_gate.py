@@ -1,6 +1,9 @@
 """The guard's check of uploads: only to an upload button, at most its cap in bytes, at most two at a
 time per page, parts consistent with the declared size, finished within the timeout; anything
-else is dropped with its buffers (viser would keep assembling them)."""
+else is dropped with its buffers (viser would keep assembling them). An upload refused at its
+start ends on its page with a notice of its own, whatever the page was told of other refusals
+(the guard tells a page of its refusals once per `refusals.LOG_PERIOD`: a file refused within it
+would seem to upload and then do nothing)."""
 
 from __future__ import annotations
 
@@ -22,6 +25,13 @@ CLOSED_KEPT = 2
 ID_CHARS = 64
 """The longest transfer or button id answered (viser's are uuid4s, 36 characters): a longer one is
 neither kept nor sent back."""
+NAME_CHARS = 80
+"""The most of a refused file's name its notice repeats (the page chose the name)."""
+NOTICE_SECONDS = 6.0
+"""How long a refused upload's notice stays on its page [s]."""
+NOTICES_KEPT = 3
+"""A page's refused uploads' notices the server keeps (viser keeps each until it is removed): an
+older one, or one past NOTICE_SECONDS (closed on the page), is removed as the next comes."""
 
 
 class UploadGate:
@@ -41,9 +51,19 @@ class UploadGate:
         self._closed: dict[str, tuple[int, int]] = {}  # transfer uuid -> (client id, parts still due)
         self.caps: dict[str, int] = {}
         """Upload buttons (uuids) that take more than `limits.upload_cap` (Open recording), in bytes."""
+        self._notices: dict[int, list[tuple[float, viser.NotificationHandle]]] = {}
+        """Each page's refused uploads' notices, oldest first, with when each was shown [time.monotonic()]."""
+        self._refusal = threading.local()  # (the start this thread refused last, and why)
 
     def start(self, client_id: int, message: _messages.FileTransferStartUpload):
         """The start of an upload, if it may begin; Refused otherwise."""
+        try:
+            return self._start(client_id, message)
+        except Refused as exc:
+            self._refusal.last = (message, str(exc))  # (for its notice: `close_on_page`)
+            raise
+
+    def _start(self, client_id: int, message: _messages.FileTransferStartUpload):
         uuid = message.source_component_uuid
         handle = self._input(client_id, uuid)
         if not isinstance(handle, viser.GuiUploadButtonHandle) or handle._impl.removed:
@@ -103,28 +123,64 @@ class UploadGate:
         """After its start was refused: the page's upload ends there. viser's page shows an
         "Uploading" toast and keeps the button disabled until the server acknowledges every byte;
         it is told the upload is over (an acknowledgement of all it declared) and the toast goes
-        (viser names it "upload-" + the transfer's uuid), so the refusal notice stands alone and
-        the button takes another file."""
+        (viser names it "upload-" + the transfer's uuid), so the button takes another file; a
+        notice says the file was not loaded, and why (`start`'s refusal; the guard's own, a
+        watching page's, is not known here). An id longer than ID_CHARS gets the notice alone."""
+        last = getattr(self._refusal, "last", None)
+        self._refusal.last = None
+        why = last[1] if last is not None and last[0] is message else None
         client = self._server.get_clients().get(client_id)
-        ids = (message.transfer_uuid, message.source_component_uuid)
-        if client is None or not all(isinstance(x, str) and len(x) <= ID_CHARS for x in ids):
+        if client is None:
             return
-        if isinstance(message.part_count, int) and message.part_count > 0:
-            with self._lock:  # (its parts are dropped unseen; a page's last few are remembered)
-                self._closed[message.transfer_uuid] = (client_id, message.part_count)
-                own = [t for t, (c, _) in self._closed.items() if c == client_id]
-                for tid in own[:-CLOSED_KEPT]:
-                    del self._closed[tid]
-        size = message.size_bytes if isinstance(message.size_bytes, int) and message.size_bytes > 0 else 1
-        over = _messages.FileTransferPartAck(message.source_component_uuid, message.transfer_uuid, size, size)
-        toast = _messages.RemoveNotificationMessage("upload-" + message.transfer_uuid)
+        name = message.filename if isinstance(message.filename, str) and message.filename else "the file"
+        if len(name) > NAME_CHARS:
+            name = name[: NAME_CHARS - 1] + "…"
+        text = f"{name} was not loaded" + (f": {why[:200]}" if why else ".")
+        ids = (message.transfer_uuid, message.source_component_uuid)
+        ending: list[_messages.Message] = []
+        if all(isinstance(x, str) and len(x) <= ID_CHARS for x in ids):  # (else: not answered)
+            if isinstance(message.part_count, int) and message.part_count > 0:
+                with self._lock:  # (its parts are dropped unseen; a page's last few are remembered)
+                    self._closed[message.transfer_uuid] = (client_id, message.part_count)
+                    own = [t for t, (c, _) in self._closed.items() if c == client_id]
+                    for tid in own[:-CLOSED_KEPT]:
+                        del self._closed[tid]
+            size = message.size_bytes if isinstance(message.size_bytes, int) and message.size_bytes > 0 else 1
+            ending = [
+                _messages.FileTransferPartAck(
+                    message.source_component_uuid, message.transfer_uuid, size, size
+                ),
+                _messages.RemoveNotificationMessage("upload-" + message.transfer_uuid),
+            ]
         connection = client._websock_connection
 
         def send() -> None:  # (in one batch: the toast goes before the page redraws it as done)
-            connection.queue_message(over)
-            connection.queue_message(toast)
+            for ended in ending:
+                connection.queue_message(ended)
+            self._tell(client, text)
 
         self._server.get_event_loop().call_soon(send)
+
+    def _tell(self, client: viser.ClientHandle, text: str) -> None:
+        """(The event loop) The page's notice of its refused upload; the notices it keeps are at most
+        NOTICES_KEPT, none past NOTICE_SECONDS (a page that sends many refused starts holds a few
+        on the server, not one each)."""
+        if client.client_id not in self._server.get_clients():
+            return  # (it left meanwhile)
+        notice = client.add_notification(
+            "Upload refused", text, color="red", auto_close_seconds=NOTICE_SECONDS
+        )
+        now = time.monotonic()
+        with self._lock:
+            kept = self._notices.setdefault(client.client_id, [])
+            kept.append((now, notice))
+            # (oldest first: the ones shown too long ago, and those beyond the few kept, lead)
+            past = sum(1 for shown, _ in kept[:-1] if now - shown > NOTICE_SECONDS)
+            drop = max(past, len(kept) - NOTICES_KEPT)
+            done, kept[:] = kept[:drop], kept[drop:]
+        for _, old in done:
+            if not old._impl.removed:
+                old.remove()
 
     # Uploads that never finish
     def _drop(self, transfer_uuid: str) -> None:
@@ -156,6 +212,7 @@ class UploadGate:
                 self._drop(tid)
             for tid in [t for t, (c, _) in self._closed.items() if c == client_id]:
                 del self._closed[tid]
+            self._notices.pop(client_id, None)
 
 
 def _size(count: int) -> str:

@@ -36,6 +36,7 @@ from typing import Any
 
 import viser
 
+from smc_core import SmcError
 from smc_core.live import LiveSnapshot, Run
 
 from .page_script import ZOOM_LABEL
@@ -167,6 +168,8 @@ class Zooms(Part):
             start, cpu = time.perf_counter(), time.thread_time()
             try:
                 self._serve(client_id, snap)
+            except SmcError as exc:  # its run's worker was lost (the page is told by the run)
+                log.warning("zoom detail: %s", exc)
             except Exception:  # a zoom must never take the page (or the render loop) down
                 log.exception("zoom detail")
             took = time.thread_time() - cpu  # (what it cost: not the time it waited for the GIL)

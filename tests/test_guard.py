@@ -202,3 +202,39 @@ def _closed_uploads(c: WsClient) -> set[str]:
         m["uuid"].removeprefix("upload-") for m in messages if m["type"] == "RemoveNotificationMessage"
     }
     return acked & removed
+
+
+def test_every_upload_refused_at_its_start_is_told_on_its_page():
+    """Each upload refused at its start gets a notice on its page naming the file and why, also the
+    third at once refused while an earlier refusal's notice period runs (the guard tells a page of
+    its refusals once per period)."""
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        MessageGuard.install(server, GuardLimits(upload_cap=1000, upload_timeout=30.0))
+        uuid = server.gui.add_upload_button("Load")._impl.uuid
+        start, part = _messages.FileTransferStartUpload, _messages.FileTransferPart
+        c = WsClient(f"ws://127.0.0.1:{server.get_port()}")
+        for tid in ("h1", "h2"):  # two uploads left halfway
+            c.send(start(uuid, tid, f"{tid}.json", "a/b", 2, 800))
+            c.send(part(uuid, tid, 0, b"x" * 400))
+        c.send(start(uuid, "big", "big.json", "a/b", 10, 10_000))  # told: the period starts
+        c.send(start(uuid, "third", "third.json", "a/b", 1, 10))  # refused within it
+        wait_for(lambda: _closed_uploads(c) >= {"big", "third"}, 5.0, "both refused uploads ended")
+
+        def told(name: str, why: str) -> bool:
+            return any(name in body and why in body for body in _notices(c))
+
+        wait_for(lambda: told("third.json", "at most two"), 5.0, lambda: f"the third's notice: {_notices(c)}")
+        wait_for(lambda: told("big.json", "up to 1.0 kB"), 5.0, lambda: f"big.json's notice: {_notices(c)}")
+        c.close()
+    finally:
+        server.stop()
+
+
+def _notices(c: WsClient) -> list[str]:
+    """The title and body of each notice the page was shown."""
+    return [
+        f"{m['props']['title']}: {m['props']['body']}"
+        for m in c.messages()
+        if m["type"] == "NotificationShowMessage"
+    ]

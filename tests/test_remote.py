@@ -2,20 +2,22 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import shutil
 import signal
+import threading
 import time
 from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from waiting import wait_for
+from waiting import scaled, wait_for
 
-from smc_core import DEFAULT_URDF, RobotModel, SimConfig
-from smc_core.live import LiveRun, LiveSettings, Play, Reset, RunWorkers, Step
-from smc_core.live.remote import thicken, thin
+from smc_core import DEFAULT_URDF, RobotModel, SimConfig, WorkersLost
+from smc_core.live import Apply, LiveRun, LiveSettings, Play, Reset, RunWorkers, Step
+from smc_core.live.remote import HEARTBEAT, thicken, thin
 
 SHORT = SimConfig(duration=3.0)
 OPTIONS = {"plot_points": 128, "plot_hz": 5.0, "playing": False}
@@ -131,6 +133,55 @@ def test_a_run_whose_worker_dies_says_so_and_reset_starts_it_over(model):
         assert workers.pids != [pid]
         assert again.settings.config == before.settings.config
     finally:
+        workers.close()
+
+
+def test_a_worker_that_stops_answering_is_declared_lost_and_nobody_waits_on_it(model):
+    """A worker process that stops answering (SIGSTOP) is declared lost within HEARTBEAT: a call to
+    its run raises instead of hanging, commands to it do not block, its run says so, and a run on
+    the other worker advances meanwhile."""
+    workers = RunWorkers(2)
+    stopped = None
+    try:
+        settings = LiveSettings(config=SimConfig(duration=60.0))
+        hung, other = (workers.run(settings, model.copy(), **{**OPTIONS, "playing": True}) for _ in "ab")
+        hung.start(), other.start()
+        assert hung._worker is not other._worker  # (one run per worker)
+        for run in (hung, other):
+            wait_for(lambda r=run: (s := r.snapshot()) is not None and s.status == "running", 60.0, "running")
+        stopped = hung._worker.process.pid
+        os.kill(stopped, signal.SIGSTOP)
+        outcome: list = []
+
+        def call() -> None:
+            try:
+                outcome.append(hung.export_csv())
+            except Exception as exc:
+                outcome.append(exc)
+
+        def commands() -> None:  # (some 1.6 MB: more than its pipe holds while it reads nothing)
+            for _ in range(1000):
+                hung.submit(Apply(settings))
+
+        caller = threading.Thread(target=call, daemon=True)
+        sender = threading.Thread(target=commands, daemon=True)
+        caller.start(), sender.start()
+        t0 = other.snapshot().t
+        wait_for(lambda: other.snapshot().t > t0 + 1.0, 30.0, "the other worker's run advancing")
+        sender.join(scaled(5.0))
+        assert not sender.is_alive(), "commands to a silent worker blocked their sender"
+        caller.join(scaled(HEARTBEAT + 5.0))
+        assert not caller.is_alive(), "a call to a silent worker hung"
+        (error,) = outcome
+        assert isinstance(error, WorkersLost) and "did not answer for" in str(error)
+        lost = wait_for(lambda: (s := hung.snapshot()).status == "error" and s, 10.0, "its run told")
+        assert "did not answer for" in lost.message
+        t1 = other.snapshot().t
+        wait_for(lambda: other.snapshot().t > t1, 10.0, "the other run still advancing")
+    finally:
+        if stopped is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(stopped, signal.SIGCONT)
         workers.close()
 
 

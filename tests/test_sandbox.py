@@ -242,3 +242,32 @@ def test_the_default_number_of_private_runs_grows_with_the_workers():
     assert parser().parse_args(["--sandbox", "5", "--sandbox-workers", "0"]).sandbox_workers == 0
     with pytest.raises(SystemExit):
         parser().parse_args(["--sandbox-workers", "-1"])
+
+
+def test_pages_that_come_and_go_leave_the_servers_threads_as_they_were(sandbox):
+    """A class arriving and leaving at once (rounds of eight pages, each gone after its view is built
+    or before) leaves the server as many threads as before, give or take three: views are built on
+    threads that end with the build, not on viser's callback pool, which keeps every thread it
+    started."""
+    url = f"ws://127.0.0.1:{sandbox.server.get_port()}"
+    one = WsClient(url)  # (a server's first page starts viser's pool: two threads, once)
+    wait_for(lambda: sandbox.sandbox.views, 30.0, "the first page's view")
+    one.close()
+    wait_for(lambda: not sandbox.sandbox.views, 30.0, "no page left from before")
+    baseline = threading.active_count()
+    for n in range(3):
+        clients = [WsClient(url) for _ in range(8)]
+        if n:  # (the first round leaves while its views are built; the others once they are)
+            wait_for(lambda: len(sandbox.sandbox.views) == 8, 60.0, "eight views")
+        for c in clients:
+            c.close()
+        wait_for(lambda: not sandbox.sandbox.views and not sandbox.server.get_clients(), 60.0, "gone")
+    wait_for(
+        lambda: threading.active_count() <= baseline + 3,
+        10.0,
+        lambda: f"{threading.active_count()} threads, {baseline} before: {_names()}",
+    )
+
+
+def _names() -> list[str]:
+    return sorted(t.name for t in threading.enumerate())

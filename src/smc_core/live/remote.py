@@ -19,7 +19,13 @@ as they are the same.
 
 A worker process that ends (killed, out of memory) leaves its runs in the "error" status with a
 sentence that says so; the next command to such a run (Reset) starts it over, with its last
-settings, on a worker that lives. Nothing here imports a GUI toolkit.
+settings, on a worker that lives. One that stops answering without ending (SIGSTOP, a stopped
+container, a debugger, a swap storm) is declared lost after HEARTBEAT seconds of silence: killed,
+and its runs told as for a crash. Nothing the server does waits on a worker longer than that:
+commands are queued for a thread per worker that writes them (a worker that does not read cannot
+block the caller), and a call's reply is awaited at most HEARTBEAT + BEAT once its worker falls
+silent.
+Nothing here imports a GUI toolkit.
 
 The messages are tuples over one duplex pipe per worker, each payload pickled on its own, so that
 one the worker cannot read (a model whose URDF went away) fails only its own run:
@@ -27,7 +33,7 @@ one the worker cannot read (a model whose URDF went away) fails only its own run
     to the worker     ("open", id, (settings, model, options)), ("submit", id, command),
                       ("call", id, (ticket, name, args)), ("close", id, None)
     from the worker   ("snapshot", id, thinned), ("events", id, [LiveEvent]),
-                      ("reply", ticket, (ok, value)), ("failed", id, message)
+                      ("reply", ticket, (ok, value)), ("failed", id, message), ("beat", 0, None)
 """
 
 from __future__ import annotations
@@ -64,10 +70,23 @@ IDLE = 0.1
 """The longest a worker's sender waits for a publication before it looks for its runs' events
 anyway [s] (it sends each snapshot as its run publishes it; an event nearly always comes with one)."""
 CALL_TIMEOUT = 120.0
-"""How long a call (the logs, their CSV) waits for its worker's answer [s]."""
+"""How long a call (the logs, their CSV) waits for the answer of a worker that is alive [s] (one
+that falls silent fails its calls after HEARTBEAT)."""
+HEARTBEAT = 5.0
+"""The longest a started worker process may stay silent [s]: it sends a snapshot at each of its
+runs' publications and a beat every BEAT when it has nothing else to send, so one silent this long
+is stopped or starved, not busy. It is declared lost: killed, its runs told (status "error", as for
+a crash), the calls waiting on it answered with WorkersLost."""
+BEAT = HEARTBEAT / 5
+"""How often a worker process with nothing else to send says it is alive, and how often the server
+looks for a silent one [s]."""
+STARTUP = 60.0
+"""How long a new worker process may take to say its first word [s] (a spawned interpreter imports
+numpy, pinocchio and this package first: seconds, more on a loaded machine)."""
 CALLS = frozenset({"export_logs", "export_csv", "detail_windows", "configs", "pushing"})
 """What a RemoteRun may ask its worker's LiveRun."""
 LOST = "the worker process that ran this simulation ended ({why}); press Reset to start the run over"
+SILENT = "it did not answer for {seconds:.0f} s"
 
 
 def default_processes() -> int:
@@ -121,33 +140,38 @@ def thicken(thinned: LiveSnapshot, previous: LiveSnapshot | None, seq_base: int 
 
 def _serve(conn: Connection) -> None:
     """A worker process: its LiveRuns, by id, until the pipe closes."""
-    from .. import laws
-
-    laws.warm_up()  # before the first run, not in its first steps
     runs: dict[int, LiveRun] = {}
     send_lock = threading.Lock()
     stop = threading.Event()
     published = Publications()  # (every run here announces to it: the sender wakes at each snapshot)
+    last_sent = time.monotonic()
 
     def send(kind: str, key: int, payload: Any) -> None:
+        nonlocal last_sent
         with send_lock:
             conn.send((kind, key, payload))
+            last_sent = time.monotonic()
 
     def publish() -> None:
         sent: dict[int, LiveSnapshot] = {}
-        while not stop.is_set():
-            seen = published.count
-            for rid, run in list(runs.items()):
-                events = run.events()
-                if events:
-                    send("events", rid, events)
-                snap = run.snapshot()
-                if snap is not None and sent.get(rid) is not snap:
-                    send("snapshot", rid, thin(snap, sent.get(rid)))
-                    sent[rid] = snap
-            for rid in set(sent) - set(runs):
-                del sent[rid]
-            published.wait_beyond(seen, IDLE)
+        try:
+            while not stop.is_set():
+                seen = published.count
+                for rid, run in list(runs.items()):
+                    events = run.events()
+                    if events:
+                        send("events", rid, events)
+                    snap = run.snapshot()
+                    if snap is not None and sent.get(rid) is not snap:
+                        send("snapshot", rid, thin(snap, sent.get(rid)))
+                        sent[rid] = snap
+                for rid in set(sent) - set(runs):
+                    del sent[rid]
+                if time.monotonic() - last_sent >= BEAT:
+                    send("beat", 0, None)  # (nothing else went: the server hears it is alive)
+                published.wait_beyond(seen, IDLE)
+        except (OSError, ValueError):  # the server closed the pipe (the main loop ends too)
+            stop.set()
 
     def answer(rid: int, ticket: int, name: str, args: tuple) -> None:
         try:
@@ -159,8 +183,12 @@ def _serve(conn: Connection) -> None:
         except Exception as exc:  # the caller gets the error, the worker goes on
             send("reply", ticket, (False, f"{type(exc).__name__}: {exc}"))
 
+    send("beat", 0, None)  # its first word: started (the server gave it STARTUP, now HEARTBEAT)
     publisher = threading.Thread(target=publish, name="smc-worker-publish", daemon=True)
-    publisher.start()
+    publisher.start()  # (it beats while numba loads)
+    from .. import laws
+
+    laws.warm_up()  # before the first run, not in its first steps
     calls = ThreadPoolExecutor(max_workers=2, thread_name_prefix="smc-worker-call")
     try:
         while True:
@@ -195,7 +223,7 @@ def _serve(conn: Connection) -> None:
 
 
 class _Worker:
-    """One worker process and the thread that reads what it sends."""
+    """One worker process, the thread that reads what it sends and the one that writes to it."""
 
     def __init__(self) -> None:
         self._conn, child = _SPAWN.Pipe()
@@ -205,23 +233,60 @@ class _Worker:
         self.runs: dict[int, RemoteRun] = {}
         self.alive = True
         self._closing = False
-        self._send_lock = threading.Lock()
+        self._started = time.monotonic()
+        self._heard: float | None = None  # when it last sent anything [time.monotonic()]
+        self._silent: str | None = None  # why it was declared lost (it stopped answering)
+        self._outbox: deque[tuple[str, int, bytes]] = deque()
+        self._wake = threading.Condition()  # guards alive and the outbox
         self._lock = threading.Lock()  # guards runs and the tickets
         self._tickets: dict[int, Future] = {}
         self._next_ticket = itertools.count(1)
         threading.Thread(target=self._read, name="smc-worker-read", daemon=True).start()
+        self._writer = threading.Thread(target=self._write, name="smc-worker-write", daemon=True)
+        self._writer.start()
 
     def send(self, kind: str, rid: int, payload: Any) -> bool:
-        """Send one message; False if the worker is gone."""
+        """Queue one message for the writing thread (this never waits on the worker); False if the
+        worker is gone."""
         data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
-        with self._send_lock:
+        with self._wake:
             if not self.alive:
                 return False
-            try:
-                self._conn.send((kind, rid, data))
-            except (OSError, ValueError):  # a broken pipe: the reader finds the end
-                return False
+            self._outbox.append((kind, rid, data))
+            self._wake.notify()
         return True
+
+    def _write(self) -> None:
+        """Send the queued messages in order (a worker that stops reading blocks this thread alone,
+        until it is declared lost)."""
+        while True:
+            with self._wake:
+                self._wake.wait_for(lambda: self._outbox or not self.alive)
+                if not self.alive:
+                    return
+                message = self._outbox.popleft()
+            try:
+                self._conn.send(message)
+            except Exception:  # a broken pipe, or closed under the writing: the reader finds the end
+                return
+
+    def check(self, now: float) -> None:
+        """Declare the worker lost if it has been silent past HEARTBEAT (STARTUP before its first
+        word): kill it, and the reader tells its runs and fails its calls, as for a crash."""
+        if not self.alive or self._silent is not None:
+            return
+        heard = self._heard
+        silent = now - (self._started if heard is None else heard)
+        if silent <= (STARTUP if heard is None else HEARTBEAT):
+            return
+        try:
+            if self._conn.poll(0):
+                return  # it spoke and this process has not read it yet (its reader was held up)
+        except (OSError, ValueError):
+            return  # (closed: it is ending anyway)
+        self._silent = SILENT.format(seconds=silent)
+        log.warning("worker process %s %s: declared lost", self.process.pid, self._silent)
+        self.process.kill()  # (a stopped process dies too; its pipe ends, and the reader finds it)
 
     def call(self, rid: int, name: str, args: tuple) -> Any:
         """What the worker's run answers to `name(*args)`; WorkersLost if it cannot."""
@@ -231,7 +296,7 @@ class _Worker:
             self._tickets[ticket] = future
         try:
             if not self.send("call", rid, (ticket, name, args)):
-                raise WorkersLost(LOST.format(why="it no longer answers"))
+                raise WorkersLost(LOST.format(why=self._silent or "it no longer answers"))
             try:
                 ok, value = future.result(CALL_TIMEOUT)
             except FutureTimeout:
@@ -256,6 +321,9 @@ class _Worker:
                     break  # (closed under the reading)
                 log.exception("from a worker process")
                 continue
+            self._heard = time.monotonic()
+            if kind == "beat":
+                continue
             with self._lock:
                 run = self.runs.get(key)
                 future = self._tickets.get(key) if kind == "reply" else None
@@ -263,13 +331,15 @@ class _Worker:
                 future.set_result(payload)
             elif run is not None:
                 run._receive(kind, payload)
-        with self._send_lock:
+        with self._wake:
             self.alive = False
+            self._outbox.clear()
+            self._wake.notify_all()
         if self._closing:
             return
         self.process.join(2.0)
         code = self.process.exitcode
-        why = "it was stopped" if code is None else f"exit code {code}"
+        why = self._silent or ("it was stopped" if code is None else f"exit code {code}")
         with self._lock:
             runs, tickets = list(self.runs.values()), list(self._tickets.values())
         for future in tickets:
@@ -279,10 +349,16 @@ class _Worker:
             run._lost(LOST.format(why=why))
 
     def close(self) -> None:
-        with self._send_lock:
+        with self._wake:
             self._closing = True
             self.alive = False
-            self._conn.close()
+            self._outbox.clear()
+            self._wake.notify_all()
+        self._writer.join(1.0)
+        if self._writer.is_alive():  # blocked writing to a worker that does not read
+            self.process.kill()
+            self._writer.join(1.0)
+        self._conn.close()  # (the worker reads its end and stops its runs)
         self.process.join(3.0)
         if self.process.is_alive():
             self.process.kill()
@@ -300,6 +376,9 @@ class RunWorkers:
         self._ids = itertools.count(1)
         self._workers = [_Worker() for _ in range(self.processes)]
         self._closed = False
+        self._closing = threading.Event()
+        self._watcher = threading.Thread(target=self._watch, name="smc-worker-watch", daemon=True)
+        self._watcher.start()
 
     def run(
         self, settings: LiveSettings | None = None, model: RobotModel | None = None, **options: Any
@@ -326,13 +405,23 @@ class RunWorkers:
                 worker.runs[rid] = run
             return worker, rid
 
+    def _watch(self) -> None:
+        """Every BEAT, declare lost the workers silent past HEARTBEAT (`_Worker.check`)."""
+        while not self._closing.wait(BEAT):
+            with self._lock:
+                workers = list(self._workers)
+            for worker in workers:
+                worker.check(time.monotonic())
+
     def close(self) -> None:
         """End every worker process (their runs with them)."""
         with self._lock:
             self._closed = True
             workers, self._workers = self._workers, []
+        self._closing.set()
         for worker in workers:
             worker.close()
+        self._watcher.join(BEAT + 1.0)
 
 
 class RemoteRun:
