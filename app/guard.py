@@ -199,7 +199,7 @@ class MessageGuard:
             return message
         except Refused as exc:
             upload = isinstance(message, _messages.FileTransferStartUpload)
-            if upload:  # (the gate tells the page itself, naming the file)
+            if isinstance(message, _messages.FileTransferStartUpload):  # (the gate tells the page)
                 self._uploads.close_on_page(client_id, message)
             # A click on a control that was just disabled (Cancel before the page knew) is not an
             # attack: logged, but nobody is told off.
