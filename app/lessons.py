@@ -68,6 +68,15 @@ class Lessons(Part):
                     "**Lessons not loaded**  \n" + "  \n".join(f"⚠ {p}" for p in self.problems), order=-1.7
                 )
         self.nav.on_click(self._clicked)
+        # A presenter's remote sends PageDown and PageUp (debounced as the buttons are: NAV_GAP).
+        # They are commands of the panel, so a watching page's are greyed and refused as Space's
+        # are (app/classroom.py, app/guard.py). Not the arrows: they move viser's camera.
+        self.keys = {
+            "Next ▶": gui.add_command("Next lesson step", hotkey="pagedown", description="Next ▶"),
+            "◀ Previous": gui.add_command("Previous lesson step", hotkey="pageup", description="◀ Previous"),
+        }
+        for choice, key in self.keys.items():
+            key.on_trigger(lambda _, choice=choice: self.lesson is not None and self.navigate(choice))
         self.choice.on_update(lambda _: self._picked())
         # A preset, or the defaults, replaces the lesson's settings: the card would speak of a run
         # that is no longer there (it kept "✓ its claim holds" over the letter's run).
@@ -96,7 +105,10 @@ class Lessons(Part):
             self._view.show_plot_view({"card": False})
 
     def _clicked(self, event) -> None:
-        choice = self.nav.value
+        self.navigate(self.nav.value)
+
+    def navigate(self, choice: str) -> None:
+        """Start, "Next ▶" or "◀ Previous", as the buttons and the remote's keys give it."""
         # A click while a step is still being set up (an arm takes seconds to load) is ignored: it
         # waited for the lock and then skipped the step being loaded.
         if not self._lock.acquire(blocking=False):

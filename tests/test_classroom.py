@@ -85,6 +85,27 @@ def test_a_watchers_hotkeys_are_greyed_and_refused(classroom):
         c.close()
 
 
+def test_a_watchers_page_down_does_not_step_the_lesson(classroom):
+    """The presenter's remote keys (PageDown, PageUp) step the lesson on a driving page only: a
+    watcher's PageDown is refused and the lesson stays on its step."""
+    dash = classroom
+    lessons = dash.view.lessons
+    assert lessons.go(lessons.lessons[0], 0)
+    lessons._moved = 0.0  # (long ago: no press is held back as a repeat)
+    down = lessons.keys["Next ▶"]._impl.uuid
+    before = set(dash.server.get_clients())
+    c = WsClient(f"ws://127.0.0.1:{dash.server.get_port()}")
+    try:
+        wait_for(lambda: set(dash.server.get_clients()) - before, 10.0, "joined")
+        refused = dash.guard.refused
+        c.send(_messages.CommandTriggerMessage(down))
+        wait_for(lambda: dash.guard.refused > refused, 10.0, "the watcher's PageDown refused")
+        assert lessons.index == 0
+    finally:
+        c.close()
+        lessons.leave()
+
+
 def test_wrong_keys_are_limited_per_page(classroom):
     """Six hex digits are 16.7 million keys: after five wrong ones a minute, a page's key is not
     even checked, the right key included, until the minute is over."""

@@ -258,3 +258,30 @@ def test_a_loaded_point_is_a_before_and_after_over_the_same_seconds(dash):
     from smc_core.live import Unpin
 
     live.submit(Unpin())
+
+
+def test_a_presenters_remote_steps_the_lesson_once_per_press(dash):
+    """PageDown and PageUp (a presenter's remote) are Next and Previous: a press moves one step, a
+    repeat within NAV_GAP moves none, and they do nothing outside a lesson."""
+    import time
+
+    from app.lessons import NAV_GAP
+
+    lessons = dash.view.lessons
+
+    def press(choice: str) -> None:
+        for callback in list(lessons.keys[choice]._impl.trigger_cb):
+            callback(None)
+
+    lessons.leave()
+    press("Next ▶")
+    assert lessons.lesson is None
+    assert lessons.go(lessons.lessons[0], 0)
+    lessons._moved = time.monotonic() - NAV_GAP
+    press("Next ▶")
+    press("Next ▶")  # the remote's key repeat
+    assert lessons.index == 1
+    time.sleep(NAV_GAP)
+    press("◀ Previous")
+    assert lessons.index == 0
+    lessons.leave()
