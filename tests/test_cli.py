@@ -237,9 +237,10 @@ def test_a_signal_while_the_modules_import_gives_the_contract(tmp_path, module, 
     ("args", "message"),
     [
         (["sweep", "--samples", "3", "--range", "pi1=1:2", "--seed", "-1"], "--seed must be >= 0"),
+        (["sweep", "--samples", "3", "--range", "pi1=1:2", "--seed", str(2**70)], "below 2**32"),
         (["sweep", "--vary", "pi1=1:2:3", "--scheduler", "not a url"], "cannot use the Dask scheduler"),
         (["sweep", "--vary", "pi1=1:2:1000000000"], "at most 100000 are allowed"),
-        (["sweep", "--samples", "1000000000", "--range", "pi1=1:2"], "at most 100000 variants"),
+        (["sweep", "--samples", "1000000000", "--range", "pi1=1:2"], "variants; at most 100000 are allowed"),
         (["sweep", "--vary", "pi1=1:2:3", "--range", "pi2=1:2"], "--range is for a Monte Carlo"),
         (["sweep", "--samples", "3", "--range", "pi1=4:2"], "LO must not be above HI"),
         (  # (a value no flag gave keeps the setting's own name: there is no --reaching-power to blame)
@@ -327,3 +328,30 @@ def test_export_html_of_a_damaged_folder_is_one_line_and_writes_nothing(tmp_path
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("smc-sim: error:"), err
     assert not (folder / "smc-lab.html").exists()
+
+
+@pytest.mark.parametrize(
+    "task",
+    [
+        {"radius": 1e308},  # (the tester's: four numpy RuntimeWarnings, then the line)
+        {"omega": 1e200},  # (an OverflowError's traceback, exit 1)
+        {"center": (0.85, 0.2, 1e308), "radius": 1e308},
+    ],
+)
+def test_a_task_far_beyond_the_arms_reach_is_one_line_in_a_real_process(tmp_path, task):
+    """`smc-sim run --config` of a Cartesian task of absurd size: exit 2 and exactly one stderr line."""
+    import dataclasses
+
+    from smc_core import CartesianTask, SimConfig
+    from smc_core.settings_file import RobotChoice, Settings, dumps
+
+    config = dataclasses.replace(SimConfig(duration=0.5), task=CartesianTask(**task))
+    far = tmp_path / "far.json"
+    far.write_text(dumps(Settings(RobotChoice("arm3"), ("smc",), config)))
+    proc = subprocess.run(
+        [sys.executable, "-m", "smc_core.cli", "run", "--config", str(far), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr.startswith("smc-sim: error: task point ") and "out of reach" in proc.stderr

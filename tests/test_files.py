@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -54,3 +55,48 @@ def test_a_signal_the_moment_the_staging_folder_is_made_leaves_no_temporary_fold
     )
     assert proc.returncode == 143 and proc.stderr.count("\n") == 1, proc.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_staged_folder_replaces_its_namesake_whole(tmp_path):
+    """A folder written into the stage (a search's points/) replaces the old one: none of the old
+    folder's files is left, and the new one has the usual permissions."""
+    from smc_core._files import staged
+
+    (tmp_path / "points").mkdir()
+    (tmp_path / "points" / "smc-07.json").write_text("old")
+    with staged(tmp_path) as stage:
+        (stage / "points").mkdir()
+        (stage / "points" / "smc-00.json").write_text("new")
+        (stage / "front.csv").write_text("point\npoints/smc-00.json\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["front.csv", "points"]
+    assert [p.name for p in (tmp_path / "points").iterdir()] == ["smc-00.json"]
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (tmp_path / "points").stat().st_mode & 0o777 == 0o777 & ~mask
+
+
+def test_the_folder_is_locked_while_a_staged_set_is_renamed_in(tmp_path, monkeypatch):
+    """While one writer renames its set into the folder, another cannot take the folder's lock
+    (so two writers at once cannot interleave their files' renames)."""
+    import fcntl
+
+    from smc_core._files import staged
+
+    replace, seen = os.replace, []
+
+    def replace_and_try_the_lock(src, dst):
+        fd = os.open(tmp_path, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            seen.append("free")
+        except BlockingIOError:
+            seen.append("locked")
+        finally:
+            os.close(fd)
+        replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace_and_try_the_lock)
+    with staged(tmp_path) as stage:
+        (stage / "a.csv").write_text("a")
+        (stage / "b.csv").write_text("b")
+    assert seen == ["locked", "locked"]

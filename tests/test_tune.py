@@ -6,15 +6,17 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import re
 import threading
 
 import numpy as np
 import pytest
 
 from smc_core import ConfigError, SimConfig
+from smc_core.batch import METRIC_NAMES
 from smc_core.cli import main
 from smc_core.sweep import run_sweep, scalar
-from smc_core.tune import TuneSpec, pareto_mask, plants, ranges_from, run_tune, score
+from smc_core.tune import Trial, TuneResult, TuneSpec, pareto_mask, plants, ranges_from, run_tune, score
 
 BASE = SimConfig(duration=2.4, dt=2e-3)
 SMALL = TuneSpec(ranges=(("rho", 0.0, 3.0), ("beta", 2.0, 30.0)), budget=24, population=6, seed=1)
@@ -38,8 +40,6 @@ def test_pareto_mask_keeps_exactly_the_points_nothing_beats():
 def test_a_candidate_proposed_twice_is_one_point_of_its_front():
     """The search proposes a candidate again at times; scored the same, its repeat is not another
     front point (the status counted 13 where the menu listed 9)."""
-    from smc_core.tune import Trial, TuneResult
-
     a, b = SMALL.objectives
 
     def trial(number: int, values: dict, x: float, y: float) -> Trial:
@@ -184,3 +184,139 @@ def test_the_trials_do_not_depend_on_where_the_batches_run():
     ):
         dask = run_tune(BASE, spec, executor=client.get_executor())
     assert inline.trials == local.trials == dask.trials and len(inline.trials) == 12
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"seed": -1}, "--seed must be >= 0 and below 2**32"),
+        ({"seed": 2**70}, "--seed must be >= 0 and below 2**32"),
+        ({"budget": 10**18}, "is 1000000000000000000 runs; at most 100000 are allowed"),
+        (
+            {"family": (("uncertainty", 0.1, 0.5),), "family_size": 10_000, "budget": 2000},
+            "--budget 2000 on 10000 plants is 20000000 runs; at most 100000 are allowed",
+        ),
+    ],
+)
+def test_a_search_too_big_or_with_a_bad_seed_is_refused_before_it_runs(change, message):
+    """The sweep's seed bounds and size cap hold for a search: budget x plants at most MAX_VARIANTS."""
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        dataclasses.replace(SMALL, **change)
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ["--seed", "-1"],
+        ["--seed", str(2**70)],
+        ["--budget", str(10**18)],
+        ["--budget", str(2**70)],
+        ["--robust", "10000"],
+    ],
+)
+def test_a_bad_seed_or_size_is_one_line_and_exit_2_before_anything_runs(tmp_path, capsys, flags):
+    """smc-sim tune refuses these as sweep does: one `smc-sim: error:` line, exit 2, no folder made."""
+    out = tmp_path / "o"
+    assert main(["tune", "--duration", "2.5", *flags, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("smc-sim: error: ") and err.count("\n") == 1, err
+    assert not out.exists()
+
+
+def _front_result(spec: TuneSpec, rhos: dict[str, list[float]]) -> TuneResult:
+    """A finished search whose front per controller is its trials at these rho (beta 5, scores along
+    a line: none dominates another)."""
+    a, b = spec.objectives
+    trials = [
+        Trial(
+            c, i, 0, {"rho": rho, "beta": 5.0}, {m: 1.0 for m in METRIC_NAMES} | {a: 1 + i, b: 9 - i}, False
+        )
+        for c, values in rhos.items()
+        for i, rho in enumerate(values)
+    ]
+    return TuneResult(spec, trials, {}, True)
+
+
+def test_two_searches_written_into_one_folder_at_once_leave_one_whole_set(tmp_path, monkeypatch):
+    """A search writing its files while another writes into the same folder: the folder holds one
+    search's set whole (front.csv names exactly the files of points/, each with its row's settings)."""
+    from smc_core import settings_file, tune_files
+
+    first = _front_result(SMALL, {"smc": [0.1, 0.2], "usosmo": [0.3]})
+    second = _front_result(SMALL, {"smc": [1.1, 1.2, 1.3, 1.4], "usosmo": [1.5, 1.6, 1.7]})
+    paused, second_done = threading.Event(), threading.Event()
+    dumps = settings_file.dumps
+
+    def dumps_pausing_the_first(settings):  # (the first search stops at its first point's file ...)
+        if threading.current_thread() is writer and not paused.is_set():
+            paused.set()
+            second_done.wait(60)  # (... until the second has written its whole set)
+        return dumps(settings)
+
+    monkeypatch.setattr(settings_file, "dumps", dumps_pausing_the_first)
+    robot = settings_file.RobotChoice("arm3")
+    writer = threading.Thread(target=tune_files.write_search, args=(first, tmp_path, BASE, robot))
+    writer.start()
+    assert paused.wait(60)
+    tune_files.write_search(second, tmp_path, BASE, robot)
+    second_done.set()
+    writer.join()
+    with open(tmp_path / "front.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert sorted(r["point"] for r in rows) == sorted(
+        f"points/{p.name}" for p in (tmp_path / "points").iterdir()
+    )
+    for r in rows:
+        point = settings_file.loads((tmp_path / r["point"]).read_text())
+        assert point.config.smc.rho == pytest.approx(float(r["rho"]))
+    assert {float(r["rho"]) for r in rows} == {0.1, 0.2, 0.3}  # (the first search's, written last)
+    assert not list(tmp_path.glob(".smc-partial-*"))
+
+
+def test_a_scheduler_lost_mid_search_is_one_line_whatever_distributed_logs(tmp_path, capsys, monkeypatch):
+    """A Dask scheduler that dies mid-search (its futures cancelled, distributed's client logging its
+    tracebacks on its own stderr handler): stderr is the one `smc-sim: error:` line."""
+    import concurrent.futures
+    import logging
+    import sys
+    import types
+
+    parent, client_log = logging.getLogger("distributed"), logging.getLogger("distributed.client")
+    saved = [(log, log.level, log.propagate, list(log.handlers)) for log in (parent, client_log)]
+    handler = logging.StreamHandler(sys.stderr)  # (as distributed's config does on import)
+    parent.addHandler(handler)
+    parent.setLevel(logging.INFO)
+    parent.propagate = False
+    client_log.setLevel(logging.WARNING)
+
+    class LostExecutor(concurrent.futures.Executor):
+        def submit(self, fn, /, *args, **kwargs):
+            try:
+                raise concurrent.futures.CancelledError
+            except concurrent.futures.CancelledError:
+                client_log.exception("Failed to reconnect to scheduler after 10.00 seconds")
+            future: concurrent.futures.Future = concurrent.futures.Future()
+            future.cancel()
+            future.set_running_or_notify_cancel()  # (as an executor's own: as_completed sees it)
+            return future
+
+    class Client:
+        def __init__(self, address, timeout):
+            logging.getLogger("distributed.core").info("connecting to %s", address)
+
+        def get_executor(self):
+            return LostExecutor()
+
+        def close(self):
+            client_log.error("closing client")
+
+    monkeypatch.setitem(sys.modules, "distributed", types.SimpleNamespace(Client=Client))
+    try:
+        code = main(["tune", "--duration", "2.5", "--scheduler", "tcp://lost:8786", "--out", str(tmp_path)])
+    finally:
+        for log, level, propagate, handlers in saved:
+            log.setLevel(level)
+            log.propagate = propagate
+            log.handlers[:] = handlers
+    err = capsys.readouterr().err
+    assert code == 2 and err == "smc-sim: error: the workers stopped answering (CancelledError)\n", err

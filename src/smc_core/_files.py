@@ -7,11 +7,15 @@ import io
 import os
 import shutil
 import signal
+import sys
 import tempfile
 import threading
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
+
+if sys.platform != "win32":
+    import fcntl
 
 
 def _umask() -> int:
@@ -87,14 +91,34 @@ def _signals_held() -> Iterator[None]:
 
 
 @contextlib.contextmanager
+def _locked(folder: Path) -> Iterator[None]:
+    """An exclusive lock on `folder` for the block: another writer's block waits for this one's end.
+
+    The lock is taken on the folder itself (flock on its descriptor; closing it lets go), so it
+    leaves no lock file behind. Windows has no flock: there the block is not locked.
+    """
+    if sys.platform == "win32":
+        yield
+        return
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
 def staged(folder: str | Path, remove: Iterable[str] = ()) -> Iterator[Path]:
     """A temporary folder inside `folder` whose files replace their namesakes in `folder` together.
 
-    Write the new set of files into the folder this yields. When the block ends normally, with
-    SIGINT and SIGTERM held, each file is renamed into `folder` and the files named in `remove`
-    are deleted: `folder` holds the old set or the new one, never a mix. When the block raises (a
-    full disk, a signal, an error), nothing in `folder` changes. The temporary folder is removed
-    either way.
+    Write the new set of files into the folder this yields; a folder written there (a search's
+    points/) replaces its namesake whole. When the block ends normally, with SIGINT and SIGTERM
+    held and `folder` locked against another writer doing the same (`_locked`), each file is
+    renamed into `folder` and the files named in `remove` are deleted: `folder` holds the old set
+    or the new one, never a mix, even when two writers end at once (the later one's set is left).
+    When the block raises (a full disk, a signal, an error), nothing in `folder` changes. The
+    temporary folder is removed either way, and with it any folder that was replaced.
     """
     folder = Path(folder)
     tmp: Path | None = None
@@ -106,9 +130,13 @@ def staged(folder: str | Path, remove: Iterable[str] = ()) -> Iterator[Path]:
         yield tmp
         names = sorted(p.name for p in tmp.iterdir())
         for name in names:
-            os.chmod(tmp / name, 0o666 & ~_UMASK)
-        with _signals_held():
+            mode = 0o777 if (tmp / name).is_dir() else 0o666
+            os.chmod(tmp / name, mode & ~_UMASK)
+        replaced = Path(tempfile.mkdtemp(dir=tmp, prefix=".replaced-"))  # (the old folders, until the end)
+        with _signals_held(), _locked(folder):
             for name in names:
+                if (tmp / name).is_dir() and os.path.lexists(folder / name):
+                    os.rename(folder / name, replaced / name)  # (a folder cannot be renamed over another)
                 os.replace(tmp / name, folder / name)
             for name in remove:
                 if name not in names:

@@ -148,14 +148,36 @@ def _executor(scheduler: str | None) -> Iterator[Executor | None]:
         from distributed import Client
     except ImportError:
         raise ConfigError("--scheduler needs Dask: pip install 'smc-lab[dask]'") from None
+    # A scheduler that dies mid-run: distributed's client logs each cancelled future and failed
+    # reconnection, tracebacks and all (66 lines), where the one line of WorkersLost says it.
+    with _silenced("distributed"):
+        try:
+            client = Client(scheduler, timeout=10)
+        except Exception as exc:  # Dask raises ValueError, OSError, TimeoutError... for a bad address
+            raise ConfigError(f"cannot use the Dask scheduler {scheduler!r}: {exc}") from None
+        try:
+            yield client.get_executor()
+        finally:
+            client.close()
+
+
+@contextlib.contextmanager
+def _silenced(package: str) -> Iterator[None]:
+    """The loggers of `package` (say "distributed") and of its modules log nothing in the block;
+    their levels are restored after it. A module's logger made in the block has no level of its
+    own and takes the package's."""
+    import logging
+
+    names = [n for n, log in logging.root.manager.loggerDict.items() if isinstance(log, logging.Logger)]
+    mine = [logging.getLogger(n) for n in {package, *(n for n in names if n.startswith(package + "."))}]
+    levels = [(log, log.level) for log in mine]
+    for log in mine:
+        log.setLevel(logging.CRITICAL + 1)
     try:
-        client = Client(scheduler, timeout=10)
-    except Exception as exc:  # Dask raises ValueError, OSError, TimeoutError... for a bad address
-        raise ConfigError(f"cannot use the Dask scheduler {scheduler!r}: {exc}") from None
-    try:
-        yield client.get_executor()
+        yield
     finally:
-        client.close()
+        for log, level in levels:
+            log.setLevel(level)
 
 
 def _tune(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int:
@@ -200,9 +222,8 @@ def _tune(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int
             f"smc-sim: terminated: the generations scored are in {args.out / 'trials.csv'}", file=sys.stderr
         )
         return 143
-    tune_files.write_trials(result, args.out)
-    tune_files.write_front(result, args.out, config, args.robot_choice)
-    figures.front_figure(result, args.out / "front.png")
+    png = figures.front_figure(result)
+    tune_files.write_search(result, args.out, config, args.robot_choice, png=png)  # (the set whole)
     for line in tune_files.describe(result):
         print(line)
     if not result.complete:

@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import ConfigError, TaskUnreachable
+from .errors import ConfigError, ModelError, TaskUnreachable
 from .model import RobotModel
 from .reference import Reference
 from .trajectory import CartesianTask
@@ -130,11 +130,47 @@ COARSE_STEP = 0.01
 
 
 def _unreachable(t: float, p: np.ndarray, why: str) -> TaskUnreachable:
+    shown = [round(float(x), 4) for x in p]  # (Python's round: numpy's overflows on 1e308)
     return TaskUnreachable(
-        f"task point {np.round(p, 4).tolist()} m at t = {t:.3f} s {why}",
+        f"task point {shown} m at t = {t:.3f} s {why}",
         t=float(t),
         point=(float(p[0]), float(p[1]), float(p[2])),
     )
+
+
+def reach(model: RobotModel) -> float:
+    """An upper bound of the end effector's distance from the world origin, at any q [m]: the
+    lengths of every joint's placement and of the end effector's offset, plus each prismatic
+    joint's travel (rotations keep lengths). inf for an arm whose joints are not all revolute or
+    prismatic."""
+    try:
+        ints, floats, ee = model.fk_tables()
+    except ModelError:
+        return math.inf
+    total = float(np.linalg.norm(floats[:, 9:12], axis=1).sum() + np.linalg.norm(ee[1:]))
+    lower, upper = model.model.lowerPositionLimit, model.model.upperPositionLimit
+    for _, kind, iq in ints:
+        if kind == 1:  # (prismatic)
+            total += max(abs(float(lower[iq])), abs(float(upper[iq])))
+    return total
+
+
+def _check_path(model: RobotModel, t: np.ndarray, P: np.ndarray, Pd: np.ndarray, Pdd: np.ndarray) -> None:
+    """TaskUnreachable for the first sample whose point, speed or acceleration is not finite, or
+    whose point lies beyond the arm's `reach`, before any IK: Newton's steps on such a point only
+    overflow (numpy's warnings, then a NaN distance)."""
+    finite = np.isfinite(P).all(axis=1) & np.isfinite(Pd).all(axis=1) & np.isfinite(Pdd).all(axis=1)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite)[0])
+        why = "is out of reach: its position, speed or acceleration is beyond any number (too large a task)"
+        raise _unreachable(t[i], P[i], why)
+    limit = reach(model)
+    with np.errstate(over="ignore"):  # (a norm over 1e154 m is inf: beyond the reach all the same)
+        far = np.linalg.norm(P, axis=1) > limit
+    if far.any():
+        i = int(np.flatnonzero(far)[0])
+        why = f"is out of reach (the arm reaches at most {limit:.3g} m from the world origin)"
+        raise _unreachable(t[i], P[i], why)
 
 
 def _kinematics(model: RobotModel, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -164,7 +200,8 @@ def joint_reference(
     t = np.asarray(t, dtype=float)
     N = len(t)
     n = model.n
-    P_des, Pd, Pdd = task.position(t), task.velocity(t), task.acceleration(t)
+    with np.errstate(over="ignore", invalid="ignore"):  # (a path too large: _check_path says so)
+        P_des, Pd, Pdd = task.position(t), task.velocity(t), task.acceleration(t)
     guess = np.array(q_seed, dtype=float)
     if guess.shape != (n,):
         raise _unreachable(
@@ -175,6 +212,7 @@ def joint_reference(
             f"the Cartesian task moves the end effector in 3-D: it needs at least 3 joints, the arm has "
             f"{n} (use the joint task: --task joint)"
         )
+    _check_path(model, t, P_des, Pd, Pdd)
     if n > 3:
         return _redundant_reference(model, task, t, guess, tol)
 

@@ -101,7 +101,25 @@ def chunk_for(variants: int, workers: int) -> int:
 
 
 MAX_VARIANTS = 100_000
-"""Most variants in one sweep (each keeps a row of metrics; a million would not fit in memory)."""
+"""Most runs in one command: a sweep's variants, a search's candidates times its plants (each keeps
+a row of metrics; a million would not fit in memory, and would run for days)."""
+
+
+def check_size(runs: int, what: str) -> None:
+    """ConfigError if `what` (its words for the message: "the grid has 9 variants") is more than
+    MAX_VARIANTS runs."""
+    if runs > MAX_VARIANTS:
+        raise ConfigError(f"{what}; at most {MAX_VARIANTS} are allowed")
+
+
+SEEDS = 2**32
+"""Seeds are 0 to 2**32 - 1: numpy's MT19937, which optuna's samplers seed, takes no other."""
+
+
+def check_seed(seed: int) -> None:
+    """ConfigError unless 0 <= seed < SEEDS (a sweep's Monte Carlo and a search take the same)."""
+    if not 0 <= seed < SEEDS:
+        raise ConfigError(f"--seed must be >= 0 and below 2**32 ({SEEDS}), got {seed}")
 
 
 def grid(ranges: Sequence[tuple[str, float, float, int]]) -> list[dict[str, float]]:
@@ -113,8 +131,7 @@ def grid(ranges: Sequence[tuple[str, float, float, int]]) -> list[dict[str, floa
         if n < 1:
             raise ConfigError(f"{name}: a grid needs N >= 1 points, got {n}")
     total = math.prod(n for *_, n in ranges)
-    if total > MAX_VARIANTS:
-        raise ConfigError(f"the grid has {total} variants; at most {MAX_VARIANTS} are allowed")
+    check_size(total, f"the grid has {total} variants")
     axes = [np.linspace(lo, hi, n) if n > 1 else np.array([lo]) for _, lo, hi, n in ranges]
     names = [r[0] for r in ranges]
     if len(axes) == 1:
@@ -128,10 +145,8 @@ def monte_carlo(
     """`samples` variants drawn uniformly in the ranges, reproducibly from `seed`."""
     if samples < 1:
         raise ConfigError(f"--samples must be >= 1, got {samples}")
-    if samples > MAX_VARIANTS:
-        raise ConfigError(f"--samples {samples}: at most {MAX_VARIANTS} variants are allowed")
-    if seed < 0:
-        raise ConfigError(f"--seed must be >= 0, got {seed}")
+    check_size(samples, f"--samples {samples} variants")
+    check_seed(seed)
     _distinct([r[0] for r in ranges])
     rng = np.random.default_rng(seed)
     draws = {name: rng.uniform(lo, hi, samples) for name, lo, hi in ranges}

@@ -52,7 +52,7 @@ class CartesianTask:
         """Its second time derivative [m/s^2]."""
         t = np.asarray(t, dtype=float)
         w = self.omega * t
-        rw2 = self.radius * self.omega**2
+        rw2 = self.radius * (self.omega * self.omega)  # (not omega**2: a float's ** raises on overflow)
         return np.stack([np.zeros_like(t), -rw2 * np.sin(w), -rw2 * np.cos(w)], axis=-1)
 
 

@@ -40,7 +40,18 @@ from .experiment import reference_while_warming
 from .metrics import STEADY_STATE_FROM
 from .model import RobotModel
 from .simulation import SimConfig, make_reference
-from .sweep import PARAMETERS, apply, chunk_for, chunk_results, monte_carlo, parse_range, scalar
+from .sweep import (
+    PARAMETERS,
+    SEEDS,
+    apply,
+    check_seed,
+    check_size,
+    chunk_for,
+    chunk_results,
+    monte_carlo,
+    parse_range,
+    scalar,
+)
 from .workers import exit_with_parent
 
 OBJECTIVES = ("rms_error_joint", "torque_tv_per_s")
@@ -65,11 +76,12 @@ class TuneSpec:
     objectives: tuple[str, str] = OBJECTIVES
     """The two metrics minimised (`batch.METRIC_NAMES`)."""
     budget: int = 2000
-    """Candidates scored in all, shared evenly by the controllers."""
+    """Candidates scored in all, shared evenly by the controllers; each runs on every plant, and
+    budget x plants is at most `sweep.MAX_VARIANTS` runs."""
     population: int = 50
     """Candidates per generation and controller (NSGA-II's population)."""
     seed: int = 0
-    """Seeds the sampler and the robust mode's plants."""
+    """Seeds the sampler and the robust mode's plants: 0 to 2**32 - 1 (`sweep.check_seed`)."""
     family: tuple[tuple[str, float, float], ...] = ()
     """The robust mode's plant settings, drawn uniformly in (setting, low, high)."""
     family_size: int = 0
@@ -107,6 +119,10 @@ class TuneSpec:
             raise ConfigError(f"--population must be >= 2, got {self.population}")
         if self.family_size < 0 or (self.family_size and not self.family):
             raise ConfigError("--robust N needs N >= 0 and at least one --family NAME=LO:HI")
+        on = f" on {self.family_size} plants" if self.family_size else ""
+        runs = self.budget * max(1, self.family_size)
+        check_size(runs, f"--budget {self.budget}{on} is {runs} runs")
+        check_seed(self.seed)
         if self.score not in SCORES:
             raise ConfigError(f"--score is one of {', '.join(SCORES)}, got {self.score!r}")
 
@@ -249,7 +265,9 @@ def run_tune(
     for i, c in enumerate(spec.controllers):
         with warnings.catch_warnings():  # (optuna flags its multi-objective sampler as experimental)
             warnings.simplefilter("ignore")
-            sampler = optuna.samplers.NSGAIISampler(population_size=spec.population, seed=spec.seed + i)
+            # (seed + i for the i-th controller, wrapped into numpy's seeds: the same below 2**32 - i)
+            seed = (spec.seed + i) % SEEDS
+            sampler = optuna.samplers.NSGAIISampler(population_size=spec.population, seed=seed)
         studies[c] = optuna.create_study(directions=["minimize", "minimize"], sampler=sampler)
     share = {c: spec.budget // len(spec.controllers) for c in spec.controllers}
     for c in spec.controllers[: spec.budget % len(spec.controllers)]:

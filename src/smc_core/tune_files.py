@@ -9,6 +9,11 @@ front.csv     each controller's non-dominated trials, the same columns and `poin
 points/       those settings files: the base run with the trial's settings, on the base plant.
 summary.json  per controller its front's size and ends, whether the letter's point is on it, and
               for each pair of controllers the share of one's front that the other's dominates.
+front.png     the fronts drawn (`figures.front_figure`), when the caller gives its bytes.
+
+A search's last files are written as one set (`write_search`): staged in a temporary folder
+inside the output folder and renamed in together, so that the folder holds one search's set
+whole, even when two searches into the same folder end at once.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from . import settings_file
-from ._files import write_atomic
+from ._files import staged, write_atomic
 from .batch import METRIC_NAMES
 from .controllers import REGISTRY
 from .simulation import SimConfig
@@ -65,13 +70,29 @@ def point_name(t: Trial, rank: int) -> str:
     return f"{t.controller}-{rank:02d}.json"
 
 
-def write_front(result: TuneResult, out: Path, base: SimConfig, robot: settings_file.RobotChoice) -> None:
-    """front.csv, points/ and summary.json."""
+def write_search(
+    result: TuneResult,
+    out: Path,
+    base: SimConfig,
+    robot: settings_file.RobotChoice,
+    *,
+    png: bytes | None = None,
+) -> None:
+    """The search's set: trials.csv, front.csv, points/, summary.json and front.png (`png`, if
+    given), staged inside `out` and renamed in together (`_files.staged`; points/ is replaced
+    whole), so that `out` holds this set or, if another search into `out` ended later, that one's."""
+    with staged(out) as stage:
+        write_trials(result, stage)
+        _write_front(result, stage, base, robot)
+        if png is not None:
+            (stage / "front.png").write_bytes(png)
+
+
+def _write_front(result: TuneResult, out: Path, base: SimConfig, robot: settings_file.RobotChoice) -> None:
+    """front.csv, points/ and summary.json, into the staging folder `out`."""
     fronts = result.fronts()
     points = out / "points"
-    points.mkdir(exist_ok=True)
-    for old in points.glob("*.json"):  # (a front of an earlier search in the same folder)
-        old.unlink()
+    points.mkdir()
     rows = []
     for c, front in fronts.items():
         for rank, t in enumerate(front):
