@@ -67,6 +67,10 @@ class TuneTab(Part):
         self.status = gui.add_markdown("_the star is each controller's point at the letter's gains_")
         self._report = ""
         """What the last finished search found (a loaded point's line stands above it)."""
+        self._left_out: tuple[str, ...] = ()
+        """The running laws a search leaves out (they use none of its gains)."""
+        self._effects = ""
+        """The real arm's effects in the searched plant, in words (the picture's title says them)."""
         self.point = gui.add_dropdown("Front point", ("–",), disabled=True)
         self.load = gui.add_button("Load front point into the live run", disabled=True)
         self.run.on_click(lambda _: self._run_clicked())
@@ -93,7 +97,14 @@ class TuneTab(Part):
                 raise ConfigError(f"a search from the page scores {BUDGET[0]} to {BUDGET[1]} candidates")
             objectives = (METRICS[self.x.value], METRICS[self.y.value])
             settings = self._controls.settings()
-            controllers = tuple(LIVE_MODES[settings.mode])
+            # The computed-torque PD uses none of the searched gains (its own are ω_n and ζ): its
+            # trials would all be one point, and its menu that point a hundred times.
+            running = tuple(LIVE_MODES[settings.mode])
+            controllers = tuple(c for c in running if not REGISTRY[c].law.computed_torque)
+            if not controllers:
+                raise ConfigError("the computed-torque PD uses none of β, Γ and ρ: pick a sliding-mode law")
+            self._left_out = tuple(c for c in running if c not in controllers)
+            self._effects = settings.config.arm.in_words()
             spec = tune.TuneSpec(
                 controllers=controllers, ranges=self._ranges, objectives=objectives, budget=budget
             )
@@ -143,7 +154,8 @@ class TuneTab(Part):
 
         if self._jobs.closed:
             return
-        image = (imread(io.BytesIO(front_figure(result, size=FIGURE_SIZE)))[..., :3] * 255).astype(np.uint8)
+        png = front_figure(result, size=FIGURE_SIZE, effects=self._effects)
+        image = (imread(io.BytesIO(png))[..., :3] * 255).astype(np.uint8)
         labels: dict[str, dict[str, float]] = {}
         spec = result.spec
         ux, uy = (METRIC_INFO[name].unit for name in spec.objectives)
@@ -168,7 +180,7 @@ class TuneTab(Part):
                     f"cancelled after {done} of {budget} candidates; the fronts found so far"
                 )
             elif final:
-                self._report = "\n\n".join(describe(result))
+                self._report = "\n\n".join(_lead(describe(result)) + self._left_out_words())
                 self.status.content = self._report
             else:
                 self.status.content = f"{done} of {budget} candidates scored; the fronts so far"
@@ -181,6 +193,9 @@ class TuneTab(Part):
         if done:
             self.status.content = f"**{self.point.value}**: {done}.\n\n" + self._report
 
+    def _left_out_words(self) -> list[str]:
+        return [f"{REGISTRY[c].label}: not searched (it uses none of β, Γ and ρ)" for c in self._left_out]
+
     def robot_changed(self, model: RobotModel) -> None:
         self.model = model.copy()
 
@@ -191,3 +206,11 @@ class TuneTab(Part):
     def wait(self, timeout: float | None = None) -> None:
         """Block until the current search (if any) ends."""
         self._jobs.wait(timeout)
+
+
+def _lead(lines: list[str]) -> list[str]:
+    """The search's sentences with the one that matters first: how much of the SMC's front the
+    USOSMO-SMC's dominates, then the other dominance shares, then each front."""
+    first = [x for x in lines if x.startswith(f"{REGISTRY['usosmo'].label}'s front dominates")]
+    shares = [x for x in lines if "front dominates" in x and x not in first]
+    return first + shares + [x for x in lines if "front dominates" not in x]

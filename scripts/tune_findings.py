@@ -70,7 +70,7 @@ def main() -> None:
 
     result = search(workers=os.cpu_count() or 1)
     (ROOT / "docs" / "figures" / "tune.md").write_text(findings(result))
-    front_figure(result, ROOT / "docs" / "front.png")
+    front_figure(result, ROOT / "docs" / "front.png", effects=BASE.arm.in_words())
     print(findings(result), file=sys.stdout)
 
 

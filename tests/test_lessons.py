@@ -285,3 +285,28 @@ def test_a_presenters_remote_steps_the_lesson_once_per_press(dash):
     press("◀ Previous")
     assert lessons.index == 0
     lessons.leave()
+
+
+def test_a_search_from_the_page_tunes_only_the_laws_its_gains_belong_to(dash):
+    """With all four laws running, the Tune tab searches β, Γ and ρ for the three sliding-mode laws
+    and leaves the computed-torque PD out, saying why (V12: its 95 identical front points), and its
+    picture names the real arm's effects the plant had (V14: 'nominal plant' under a 3-period
+    delay)."""
+    from app.tune_tab import _lead
+
+    view, controls = dash.view, dash.view.controls
+    try:
+        assert controls.load(controls.values() | {"mode": "all", "actuator_lag": 0.002, "delay": 3})
+        base, spec = view.tune._prepare()
+        assert "ctc" not in spec.controllers and {"smc", "usosmo"} <= set(spec.controllers)
+        assert view.tune._left_out_words() == ["CTC-PD: not searched (it uses none of β, Γ and ρ)"]
+        assert view.tune._effects == "τ_a = 0.002 s, k_τ = 3 control periods"
+        view.tune.run.disabled, view.tune.cancel.disabled = False, True  # (as if it had ended)
+    finally:
+        controls.load(controls.values() | {"mode": "compare", "actuator_lag": 0.0, "delay": 0})
+    lines = [
+        "SMC: 9 points",
+        "SMC's front dominates 0% of USOSMO-SMC's front",
+        "USOSMO-SMC's front dominates 100% of SMC's front",
+    ]
+    assert _lead(lines)[0].startswith("USOSMO-SMC's front dominates")

@@ -222,7 +222,7 @@ def _tune(args: argparse.Namespace, config: SimConfig, model: RobotModel) -> int
             f"smc-sim: terminated: the generations scored are in {args.out / 'trials.csv'}", file=sys.stderr
         )
         return 143
-    png = figures.front_figure(result)
+    png = figures.front_figure(result, effects=config.arm.in_words())
     tune_files.write_search(result, args.out, config, args.robot_choice, png=png)  # (the set whole)
     for line in tune_files.describe(result):
         print(line)

@@ -362,10 +362,13 @@ def _edges(centers: list[float]) -> np.ndarray:
     return np.concatenate([[c[0]], mid, [c[-1]]])
 
 
-def front_figure(result, path: Path | None = None, *, size: tuple[float, float] = (7, 5.2)) -> bytes:
+def front_figure(
+    result, path: Path | None = None, *, size: tuple[float, float] = (7, 5.2), effects: str = ""
+) -> bytes:
     """front.png: each controller's trials (faint) and front (a line, in its colour), the letter's
-    settings starred in the same colour; both objectives on log axes. Returns the PNG, and writes it
-    to `path` if given."""
+    settings starred in the same colour; both objectives on log axes; the title says over which
+    plants, and `effects`, the real arm's effects that were on (`RealArmSettings.in_words`).
+    Returns the PNG, and writes it to `path` if given."""
     import io
 
     from .batch import METRIC_LABELS
@@ -394,11 +397,13 @@ def front_figure(result, path: Path | None = None, *, size: tuple[float, float] 
         ax.set_yscale("log")
     ax.set_xlabel(f"{METRIC_LABELS[spec.objectives[0]]}, worst joint")
     ax.set_ylabel(f"{METRIC_LABELS[spec.objectives[1]]}, worst joint")
-    how = f"{spec.score} over {spec.family_size} plants" if spec.family_size else "nominal plant"
+    how = f"{spec.score} over {spec.family_size} plants" if spec.family_size else "one plant"
+    arm = f"real arm: {effects}" if effects else "the ideal loop"
     done = len(result.trials)
     ax.set_title(
-        f"Trade-off fronts: {done} of {spec.budget} candidates, {how}"
-        + ("" if result.complete else " (interrupted)")
+        f"Trade-off fronts: {done} of {spec.budget} candidates, {how}, {arm}"
+        + ("" if result.complete else " (interrupted)"),
+        wrap=True,
     )
     ax.grid(True, which="both", alpha=0.25)
     if ax.get_legend_handles_labels()[0]:  # (below the axes: a front may run anywhere inside)

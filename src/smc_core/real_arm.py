@@ -95,6 +95,24 @@ class RealArmSettings:
         """Whether the controllers read the exact state."""
         return self.encoder_bits == 0 and self.position_noise == 0 and self.velocity == "exact"
 
+    def in_words(self) -> str:
+        """The effects that are on, as a title names them ("τ_a = 0.002 s, k_τ = 3 control
+        periods"); "" for the ideal loop."""
+        from .param import declared
+
+        words = []
+        for name, par, default in declared(type(self)):
+            value = getattr(self, name)
+            if value == default or (name == "velocity_cutoff" and self.velocity != "filtered"):
+                continue
+            if name == "noise_seed" and not self.position_noise:
+                continue
+            if name == "velocity":
+                words.append(f"{par.word} {dict(par.choices)[value]}")
+            else:
+                words.append(f"{par.symbol} = {value:g}" + (f" {par.unit}" if par.unit else ""))
+        return ", ".join(words)
+
     def encoder_step(self) -> float:
         """One encoder count [rad] (0: exact positions)."""
         return 2.0 * math.pi / 2.0**self.encoder_bits if self.encoder_bits else 0.0
