@@ -87,6 +87,19 @@ def _decade(v: float) -> str:
     return f"{sign}{power(exponent)}"
 
 
+def band_line(scale: Scale, offset: float) -> tuple[np.ndarray, np.ndarray]:
+    """The line ė = −β e + offset (a side of the boundary layer, s = ±φ_b) as (x, y) on the chart,
+    only where it is inside the frame: clipped there, not clamped to run along its edge. Along e
+    it enters the frame where ė = β·half and leaves it where ė = −β·half (ė falls as e grows)."""
+    half, beta = scale.half, scale.beta
+    lo, hi = max(-half, -half + offset / beta), min(half, half + offset / beta)
+    if not lo < hi:  # (wider than the frame: nothing of it is in view)
+        return np.zeros(0), np.zeros(0)
+    u = np.linspace(*scale.x(np.array([lo, hi])), BAND_POINTS)  # evenly along the chart's x
+    e = CORE * np.sinh(u * math.asinh(half / CORE)) if scale.kind == "symlog" else u * half
+    return scale.x(e), scale.y(-beta * e + offset)
+
+
 def scatter(
     trails: list[tuple[np.ndarray, np.ndarray]], lines: list[tuple[np.ndarray, np.ndarray]]
 ) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -250,9 +263,7 @@ class PhasePlane(Part):
         edge = np.array([-half, half])
         lines = [(scale.x(edge), scale.y(-beta * edge))]
         if width > 0:
-            u = np.linspace(-1.0, 1.0, BAND_POINTS)  # evenly along the chart's x
-            e = CORE * np.sinh(u * math.asinh(half / CORE)) if kind == "symlog" else u * half
-            lines += [(scale.x(e), scale.y(-beta * e + width)), (scale.x(e), scale.y(-beta * e - width))]
+            lines += [band_line(scale, width), band_line(scale, -width)]
         x, series = scatter(trails, lines)
         assert self.handle is not None
         # (x stays float64: its ties are 1e-9 apart; the values are sent as float32, half the bytes)

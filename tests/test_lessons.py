@@ -297,7 +297,7 @@ def test_a_search_from_the_page_tunes_only_the_laws_its_gains_belong_to(dash):
     view, controls = dash.view, dash.view.controls
     try:
         assert controls.load(controls.values() | {"mode": "all", "actuator_lag": 0.002, "delay": 3})
-        base, spec = view.tune._prepare()
+        _, spec = view.tune._prepare()
         assert "ctc" not in spec.controllers and {"smc", "usosmo"} <= set(spec.controllers)
         assert view.tune._left_out_words() == ["CTC-PD: not searched (it uses none of β, Γ and ρ)"]
         assert view.tune._effects == "τ_a = 0.002 s, k_τ = 3 control periods"

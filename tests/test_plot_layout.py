@@ -56,3 +56,20 @@ def test_the_camera_frames_both_arms_in_any_canvas(aspect):
     for p in points:
         x, y = project(p, position, look_at, aspect, fov)
         assert abs(x) < 1.0 and abs(y) < 1.0, (p, x, y)
+
+
+def test_the_phase_planes_band_lines_are_clipped_at_the_frame_not_drawn_along_it():
+    """s = ±φ_b at lesson 2's width on its linear ±0.03 rad scale: each side of the band is drawn
+    only inside the frame (|x|, |y| <= 1), ending on it, never along its top or bottom edge (V18)."""
+    import numpy as np
+
+    from app.phase import SCALES, Scale, band_line
+
+    kind, half = SCALES["linear ±0.03 rad"]
+    scale = Scale(kind, half, 10.0)
+    for offset in (0.05, -0.05):
+        x, y = band_line(scale, offset)
+        assert len(x) > 2 and np.all(np.abs(x) <= 1 + 1e-9) and np.all(np.abs(y) <= 1 + 1e-9)
+        assert np.sum(np.isclose(np.abs(y), 1.0)) <= 1  # (one end on the frame, no run along it)
+        assert np.isclose(max(np.abs(x).max(), np.abs(y).max()), 1.0)  # it reaches the frame
+    assert len(band_line(scale, 10.0)[0]) == 0  # a band wider than the frame: nothing drawn
