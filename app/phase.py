@@ -95,7 +95,8 @@ def band_line(scale: Scale, offset: float) -> tuple[np.ndarray, np.ndarray]:
     lo, hi = max(-half, -half + offset / beta), min(half, half + offset / beta)
     if not lo < hi:  # (wider than the frame: nothing of it is in view)
         return np.zeros(0), np.zeros(0)
-    u = np.linspace(*scale.x(np.array([lo, hi])), BAND_POINTS)  # evenly along the chart's x
+    ends = scale.x(np.array([lo, hi]))
+    u = np.linspace(float(ends[0]), float(ends[1]), BAND_POINTS)  # evenly along the chart's x
     e = CORE * np.sinh(u * math.asinh(half / CORE)) if scale.kind == "symlog" else u * half
     return scale.x(e), scale.y(-beta * e + offset)
 
