@@ -125,8 +125,9 @@ class Plots(Part):
         x_axis = {"font": font, "size": round(2.0 * px), "ticks": ticks}
         y_size = round(4.4 * px)  # room for "−20,000"
         # Linear y axes: a tick label every 15 px at least (uPlot's 30 px left a short chart with
-        # two labels, "0, −200"), so that each carries three or more.
-        y_axis = {"font": font, "size": y_size, "ticks": ticks, "space": 15}
+        # two labels, "0, −200"), so that each carries three or more; in presenter view's larger
+        # type a label's height and a little more (seven labels in 90 px touched).
+        y_axis = {"font": font, "size": y_size, "ticks": ticks, "space": max(15, round(1.3 * px))}
         observer_run = next((n for n in names if REGISTRY[n].uses_observer), names[0])
         run = REGISTRY[observer_run]
         passive = "" if run.uses_observer else f": the observer runs passively, not used by the {run.label}"
@@ -206,9 +207,8 @@ class Plots(Part):
         for key in shown:
             chart, title, yscale, axis = specs[key]
             series = chart.series()
-            # The page script reads which chart a drag-zoom was in (app/page_script.py, app/zoom.py).
-            # ... and whether its legend has room for each band's ends at the cursor in one row (a
-            # legend that wrapped as the cursor moved shifted the chart under a drag-zoom).
+            # The page script reads which chart a drag-zoom was in (app/page_script.py, app/zoom.py),
+            # and whether its legend holds the bands' ends at the cursor in one row (else it wraps).
             ends = legend_width(chart.lines, px, live=True, value_chars=ENDS_CHARS) <= width
             series = ({**series[0], "smcChart": key, "smcDetail": self.detail, "smcEnds": ends}, *series[1:])
             charts[key] = dict(
