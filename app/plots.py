@@ -125,9 +125,9 @@ class Plots(Part):
         x_axis = {"font": font, "size": round(2.0 * px), "ticks": ticks}
         y_size = round(4.4 * px)  # room for "−20,000"
         # Linear y axes: a tick label every 15 px at least (uPlot's 30 px left a short chart with
-        # two labels, "0, −200"), so that each carries three or more; in presenter view's larger
-        # type a label's height and a little more (seven labels in 90 px touched).
-        y_axis = {"font": font, "size": y_size, "ticks": ticks, "space": max(15, round(1.3 * px))}
+        # two labels, "0, −200"); in presenter view's type, a label's height and more (they touched).
+        space = round(1.3 * px) if view.presenter else 15
+        y_axis = {"font": font, "size": y_size, "ticks": ticks, "space": space}
         observer_run = next((n for n in names if REGISTRY[n].uses_observer), names[0])
         run = REGISTRY[observer_run]
         passive = "" if run.uses_observer else f": the observer runs passively, not used by the {run.label}"

@@ -56,11 +56,14 @@ from .zoom import Zooms
 
 log = logging.getLogger(__name__)
 
+OPTIONS_TITLE = "Plot options · drag across a chart to zoom"
+"""The plot options' folder, above the charts."""
 SCOPE_KEY = (
     "_Shaded: each bucket's lowest to highest value over its control steps; the line: their mean. "
-    "Drag across a chart to see every control step below the charts (double-click to close)._"
+    "A drag across a chart opens the Zoom panel beside the plots with every control step of that "
+    "range (a double-click closes it)._"
 )
-"""The key to the charts, above them."""
+"""The key to the charts, at the top of the plot options."""
 
 SCENE_HZ = 20.0
 """Passes of the render loop per second while a run plays: it draws each snapshot the run publishes,
@@ -142,9 +145,11 @@ class View:
         self.plot_panel.dock_right()
         self.plot_panel.set_width(PANEL_WIDTH[presenter])
         with plots_tab:
-            options = gui.add_folder("Plot options", expand_by_default=False)
-            # What the band is, and that a drag shows every step (neither was said on the page).
-            gui.add_markdown(SCOPE_KEY)
+            # The folder's title says that a drag zooms, and its first line what the band is (the
+            # page said neither); a line of its own above the charts pushed the third below the fold.
+            options = gui.add_folder(OPTIONS_TITLE, expand_by_default=False)
+            with options:
+                gui.add_markdown(SCOPE_KEY)
         self.controls = Controls(server, live, base, plot_container=options, follows=follows)
         shown = PRESENTER_CHARTS if presenter else PlotView().charts
         self.plots = Plots(server, plots_tab, PlotView(presenter=presenter, charts=shown))

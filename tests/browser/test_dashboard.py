@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 from waiting import scaled, wait_for
 
+from app.view import OPTIONS_TITLE
+
 if not Path("/usr/bin/chromium").exists():
     pytest.skip("needs Debian's chromium at /usr/bin/chromium", allow_module_level=True)
 pytest.importorskip("playwright.sync_api")
@@ -104,7 +106,7 @@ DROPDOWNS = {
 BUTTONS = ("Play", "Pause", "Step", "Reset", "Download CSV")
 REAL_ARM = "Real arm: motor, delay, sensors"
 """The Plant tab's folder of the real arm's effects (collapsed at first)."""
-FOLDERS = ("Plot options", "Live metrics", "Equations being simulated", "Export")
+FOLDERS = (OPTIONS_TITLE, "Live metrics", "Equations being simulated", "Export")
 # Max |δ| over the δ chart's true-δ series, on the points at or after simulated time `since`
 # (all points if `since` is null, or if the run looped back to t = 0 after `since`).
 DELTA_STATS = """(H, since) => {
@@ -230,7 +232,7 @@ def test_every_control_is_present(ui):
     ui.select_tab("Landscape")
     ui.wait_js("(H, want) => want.every((l) => H.visibleLabels().includes(l))", PLOT_TABS["Landscape"])
     ui.select_tab("Live plots")
-    ui.open_folder("Plot options")
+    ui.open_folder(OPTIONS_TITLE)
     ui.wait_js("(H, want) => want.every((l) => H.visibleLabels().includes(l))", PLOT_TABS["Live plots"])
     assert ui.dropdown_options("Plot window") == ["0.1 s (every step at dt ≥ 1 ms)", "1 s", "5 s", "20 s"]
     assert ui.dropdown_options("Joints") == ["all", "1 joint1", "2 joint2", "3 joint3"]
