@@ -212,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.sandbox == _AUTO:
         args.sandbox = default_sandboxes(args.sandbox_workers)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    from .memory import limit_malloc_arenas
+    from .server.memory import limit_malloc_arenas
 
     limit_malloc_arenas()  # before the server's threads: its memory stays flat over a long session
     try:
@@ -232,8 +232,8 @@ def main(argv: list[str] | None = None) -> int:
         except SmcError as exc:
             print(f"smc-lab: error: --open: {exc}", file=sys.stderr)
             return 2
+    from .access.guard import GuardLimits
     from .dashboard import Dashboard  # after the checks: importing viser takes a moment
-    from .guard import GuardLimits
 
     limits = GuardLimits(allowed_hosts=tuple(args.allow_host), allowed_origins=tuple(args.allow_origin))
     try:

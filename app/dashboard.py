@@ -8,7 +8,7 @@ and the views it serves (`app.view.View`: one audience's panel, scene and plots)
 
 from __future__ import annotations
 
-from .downloads import MAX_BUILDS, MAX_DOWNLOADS, queued_download_bytes
+from .files.downloads import MAX_BUILDS, MAX_DOWNLOADS, queued_download_bytes
 from .host import Host as Dashboard
 from .view import PRESENTER_CHARTS, View
 

@@ -20,13 +20,13 @@ from smc_core.live import Apply, ChangeRobot, LiveRun, LiveSettings, Open, Run, 
 from smc_core.recording import Recording
 from smc_core.robots import RobotSpec
 
-from . import exports
-from .classroom import Classroom
-from .guard import GuardLimits, MessageGuard
+from .access.classroom import Classroom
+from .access.guard import GuardLimits, MessageGuard
+from .files import worker as exports
+from .files.settings import live_settings
 from .sandbox import Sandbox
-from .sending import send_at_once
-from .settings_io import live_settings
-from .target import ClientTarget
+from .server.sending import send_at_once
+from .server.target import ClientTarget
 from .view import METRICS_WINDOW, PLOT_HZ, SCENE_HZ, Surroundings, View
 
 PLOT_POINTS = 128

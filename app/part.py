@@ -5,7 +5,7 @@ A view (`app.view.View`) is one audience's panel, scene and plots over one LiveR
 persistence, ...). Every part is a `Part`: the view drives them all through the same hooks, so
 that the render loop, a robot switch, presenter view, a page joining or leaving and the teardown
 are each one loop over the view's parts. A part overrides the hooks it needs. What a part may use
-of the view is in `app.parts`.
+of the view is in `app.view_api`.
 """
 
 from __future__ import annotations

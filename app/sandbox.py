@@ -26,11 +26,11 @@ from typing import TYPE_CHECKING
 
 import viser
 
-from .classroom import send_to_page
+from .access.classroom import send_to_page
 
 if TYPE_CHECKING:
-    from .parts import SandboxHost
     from .view import View
+    from .view_api import SandboxHost
 
 log = logging.getLogger(__name__)
 
@@ -190,7 +190,7 @@ def _grey(client: viser.ClientHandle, open_inputs: set[str]) -> None:
     """Grey out a watching page's own controls (they are refused anyway), but for the boxes it may
     still use (the presenter key, its zoom) and `open_inputs` (the downloads: a watcher may take the
     run home, as a classroom's watchers do)."""
-    from .page_script import ZOOM_LABEL
+    from .server.page_script import ZOOM_LABEL
 
     for uuid, handle in list(client.gui._gui_input_handle_from_uuid.items()):
         label = getattr(handle, "label", "")

@@ -9,7 +9,7 @@ changes the arm of the presenter's run.
 Threads: viser's (callbacks only enqueue commands), the run's (a LiveRun's thread, or the reader of
 a RemoteRun's worker process: it simulates and publishes snapshots) and one render thread per view,
 which reads the latest snapshot and draws it: the arms at ~20 Hz; the plots, trails and text at
-~5 Hz (the charts of a tab of the plot panel only while a page shows that tab: app/shown_tabs.py).
+~5 Hz (the charts of a tab of the plot panel only while a page shows that tab: app/charts/shown_tabs.py).
 Nothing a control can do stops the server: a divergence or an error in the simulation is shown on
 every page, and Reset recovers.
 """
@@ -30,29 +30,29 @@ from smc_core import RobotModel, SmcError, robots
 from smc_core.live import ChangeRobot, Run, robot_key
 from smc_core.robots import RobotSpec
 
-from .classroom import Classroom
-from .controls import Controls
-from .downloads import Downloads
-from .framing import CameraFraming
-from .guard import MessageGuard
-from .instruments import Instruments
-from .landscape import Landscape
-from .lessons import Lessons
-from .notices import Notices
-from .panels import metrics_markdown, status_markdown
+from .access.classroom import Classroom
+from .access.guard import MessageGuard
+from .charts.options import PRESENTER_CHARTS, PlotOptions
+from .charts.phase import PhasePlane
+from .charts.plots import PANEL_WIDTH, Plots, PlotView
+from .charts.shown_tabs import ShownTabs
+from .charts.zoom import Zooms
+from .controls.panel import Controls
+from .files.downloads import Downloads
+from .files.last_settings import LastSettings
+from .files.recordings import Recordings
+from .files.settings import SettingsFiles
+from .lessons.tab import Lessons
 from .part import Frame, Part
-from .persist import LastSettings
-from .phase import PhasePlane
-from .plot_options import PRESENTER_CHARTS, PlotOptions
-from .plots import PANEL_WIDTH, Plots, PlotView
-from .recordings import Recordings
-from .scene import Drawing, Scene, load_urdf
-from .settings_io import SettingsFiles
-from .shown_tabs import ShownTabs
-from .target import ClientTarget
-from .text_panels import METRICS_WINDOW, TextPanels
-from .tune_tab import TuneTab
-from .zoom import Zooms
+from .scene.arms import Drawing, Scene, load_urdf
+from .scene.framing import CameraFraming
+from .scene.instruments import Instruments
+from .search.landscape import Landscape
+from .search.tune import TuneTab
+from .server.target import ClientTarget
+from .text.markdown import metrics_markdown, status_markdown
+from .text.notices import Notices
+from .text.panels import METRICS_WINDOW, TextPanels
 
 log = logging.getLogger(__name__)
 

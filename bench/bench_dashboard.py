@@ -51,6 +51,20 @@ def speed_probe(loops: int = 200_000) -> float:
     return 1e9 * best / loops
 
 
+def text_box(raw: bytes, dctx, label: str) -> str | None:
+    """The uuid of the text box labelled `label` if this frame of viser's socket creates it."""
+    import msgspec
+
+    size = int.from_bytes(raw[8:16], "little")
+    body = dctx.decompress(raw[16 : 16 + size], max_output_size=1 << 28)
+    if label.encode() not in body:
+        return None
+    for m in msgspec.msgpack.decode(body)["messages"]:
+        if m.get("type") == "GuiTextMessage" and m.get("props", {}).get("label") == label:
+            return str(m["uuid"])
+    return None
+
+
 def _client_main(
     url: str,
     n: int,
@@ -63,7 +77,7 @@ def _client_main(
 ) -> None:
     """Runs in a separate process: n connections; report bytes per second each, and latencies.
     `tab`: each page reports it shows this tab of the plot panel, as a browser's page script does
-    (app/shown_tabs.py); None: it never reports (the server draws every tab for it). `cores`: the
+    (app/charts/shown_tabs.py); None: it never reports (the server draws every tab for it). `cores`: the
     cores it runs on (--cores: those the server was not given)."""
     if cores:
         os.sched_setaffinity(0, cores)
@@ -71,7 +85,7 @@ def _client_main(
     import viser
     import websockets
     import zstandard
-    from smc_lab.page_script import TABS_LABEL
+    from smc_lab.server.page_script import TABS_LABEL
     from viser import _messages
 
     async def connection(i: int, counts: list[int], start: float, stop: float, inbox: asyncio.Queue | None):
@@ -113,14 +127,7 @@ def _client_main(
                     await inbox.put((now, raw))
 
     def _tabs_box(raw: bytes, dctx) -> str | None:
-        size = int.from_bytes(raw[8:16], "little")
-        body = dctx.decompress(raw[16 : 16 + size], max_output_size=1 << 28)
-        if TABS_LABEL.encode() not in body:
-            return None
-        for m in msgspec.msgpack.decode(body)["messages"]:
-            if m.get("type") == "GuiTextMessage" and m.get("props", {}).get("label") == TABS_LABEL:
-                return m["uuid"]
-        return None
+        return text_box(raw, dctx, TABS_LABEL)
 
     async def latency(inbox: asyncio.Queue, ws) -> list[float]:
         dctx = zstandard.ZstdDecompressor()
@@ -171,10 +178,11 @@ CATEGORIES = (
                                           "smc_core/external.py", "smc_core/ik.py", "numba/")),
     ("log packing, snapshots, the run's loop", ("smc_core/log.py", "smc_core/live/")),
     ("plot windows and decimation", ("smc_core/decimate.py",)),
-    ("charts: building their data", ("app/plots.py", "app/charts.py", "app/zoom.py", "app/phase.py")),
-    ("scene transforms", ("app/scene.py", "app/framing.py", "app/instruments.py")),
-    ("texts (markdown)", ("app/text_panels.py", "app/panels.py", "app/notices.py")),
-    ("the guard", ("app/guard.py", "app/checks.py", "app/upload_gate.py", "app/refusals.py")),
+    ("charts: building their data", ("app/charts/",)),
+    ("scene transforms", ("app/scene/arms.py", "app/scene/framing.py", "app/scene/instruments.py")),
+    ("texts (markdown)", ("app/text/panels.py", "app/text/markdown.py", "app/text/notices.py")),
+    ("the guard", ("app/access/guard.py", "app/access/checks.py", "app/access/uploads.py",
+                   "app/access/refusals.py")),
     ("messages: building, serialising, sending", ("viser/", "msgspec", "websockets/", "zstandard")),
     ("event loop, threads, other", ("",)),
 )  # fmt: skip
@@ -369,7 +377,7 @@ PROBE_JS = """(needle) => {
 
 def browser_latency(dash, values=(1.5, 2.0, 2.5, 3.0, 1.0)) -> list[float]:
     """Enter-to-redraw times [s] in headless Chromium; [] if it is not installed."""
-    from smc_lab.headless import CHROMIUM, CHROMIUM_ARGS
+    from smc_lab.server.headless import CHROMIUM, CHROMIUM_ARGS
 
     try:
         from playwright.sync_api import sync_playwright

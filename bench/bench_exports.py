@@ -4,7 +4,7 @@ PNG and Record back to back (the tester's watchers stalled the run to 0.02-0.37x
     .venv/bin/python bench/bench_exports.py [SECONDS] [png,record,both,open] [--markdown FILE]
 
 Serves the default dashboard in this process, lets it run 3 s, then two threads call what Export
-PNG (`Dashboard.plot_png`) and Record (`app.bundle.bundle`) call, one after the other for SECONDS
+PNG (`Dashboard.plot_png`) and Record (`app.files.record.bundle`) call, one after the other for SECONDS
 (30 by default; `both`, the default, alternates them) while the run's measured real-time factor is
 sampled each second; prints how many files were built, the lowest, 10th-percentile and median
 real-time factor, and the server's RSS before and after, one row per mode (`--markdown FILE` writes
@@ -23,9 +23,9 @@ import traceback
 from pathlib import Path
 
 from report import print_and_write
-from smc_lab.bundle import bundle
 from smc_lab.dashboard import Dashboard
-from smc_lab.recordings import Recordings
+from smc_lab.files.record import bundle
+from smc_lab.files.recordings import Recordings
 
 
 def largest_recording() -> bytes:

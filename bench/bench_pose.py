@@ -1,4 +1,4 @@
-"""Benchmark: posing a drawn arm, per scene frame (app/urdf_pose.py against viser's update_cfg).
+"""Benchmark: posing a drawn arm, per scene frame (app/scene/urdf_pose.py against viser's update_cfg).
 
     .venv/bin/python bench/bench_pose.py [--poses 3000] [--markdown docs/bench/pose.md]
 
@@ -17,7 +17,7 @@ import numpy as np
 import viser
 import yourdfpy
 from report import Report, markdown_option  # (bench/report.py)
-from smc_lab.urdf_pose import JointPoser
+from smc_lab.scene.urdf_pose import JointPoser
 from viser.extras import ViserUrdf
 
 from smc_core import robots

@@ -18,7 +18,7 @@ import time
 
 from default_run import default_run, simulations  # (bench/default_run.py)
 from report import Report, markdown_option  # (bench/report.py)
-from smc_lab.text_panels import METRICS_WINDOW
+from smc_lab.text.panels import METRICS_WINDOW
 
 from smc_core.live.run import PHASE_POINTS
 from smc_core.live.windows import PlotWindows, phase_trail, window_metrics

@@ -1,4 +1,4 @@
-"""Benchmark: what a page's drag-zoom detail costs the server (app/zoom.py).
+"""Benchmark: what a page's drag-zoom detail costs the server (app/charts/zoom.py).
 
     .venv/bin/python bench/bench_zoom.py [--repeat 50]
 
@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 from report import Report, markdown_option  # (bench/report.py)
-from smc_lab.charts import _data
-from smc_lab.zoom import DETAIL_POINTS
+from smc_lab.charts.styles import _data
+from smc_lab.charts.zoom import DETAIL_POINTS
 
 from smc_core import RobotModel, SimConfig
 from smc_core.live.windows import detail_window

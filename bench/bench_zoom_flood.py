@@ -1,4 +1,4 @@
-"""Benchmark: what one page's flood of drag-zooms costs another page's run (app/zoom.py).
+"""Benchmark: what one page's flood of drag-zooms costs another page's run (app/charts/zoom.py).
 
     .venv/bin/python bench/bench_zoom_flood.py [--seconds 20] [--rate 50] [--classroom]
 
@@ -22,7 +22,7 @@ import resource
 import statistics
 import time
 
-from bench_dashboard import SimClock  # (bench/bench_dashboard.py)
+from bench_dashboard import SimClock, text_box  # (bench/bench_dashboard.py)
 from report import Report, markdown_option  # (bench/report.py)
 
 out = Report()
@@ -42,7 +42,7 @@ def _pages_main(url: str, begin: float, seconds: float, rate: float, result) -> 
     import viser
     import websockets
     import zstandard
-    from smc_lab.page_script import ZOOM_LABEL
+    from smc_lab.server.page_script import ZOOM_LABEL
     from viser import _messages
 
     camera = _messages.ViewerCameraMessage(
@@ -50,14 +50,7 @@ def _pages_main(url: str, begin: float, seconds: float, rate: float, result) -> 
     )
 
     def zoom_box(raw: bytes, dctx) -> str | None:
-        size = int.from_bytes(raw[8:16], "little")
-        body = dctx.decompress(raw[16 : 16 + size], max_output_size=1 << 28)
-        if ZOOM_LABEL.encode() not in body:
-            return None
-        for m in msgspec.msgpack.decode(body)["messages"]:
-            if m.get("type") == "GuiTextMessage" and m.get("props", {}).get("label") == ZOOM_LABEL:
-                return str(m["uuid"])
-        return None
+        return text_box(raw, dctx, ZOOM_LABEL)
 
     async def page(stop: float, flood: tuple[float, float] | None, sent: list[int]) -> None:
         async with websockets.connect(

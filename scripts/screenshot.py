@@ -27,9 +27,9 @@ import time
 from pathlib import Path
 
 from playwright.sync_api import sync_playwright
-from smc_lab.choices import MENU_WORDS, PRESETS
+from smc_lab.controls.choices import MENU_WORDS, PRESETS
 from smc_lab.dashboard import Dashboard
-from smc_lab.headless import CHROMIUM, CHROMIUM_ARGS
+from smc_lab.server.headless import CHROMIUM, CHROMIUM_ARGS
 
 from smc_core.live import Pause, Pin, Play, Pull, Reset
 

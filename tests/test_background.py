@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import threading
 
-from app.background import BackgroundJob
+from app.search.background import BackgroundJob
 
 
 def test_a_cancel_while_the_job_is_being_prepared_reaches_it():

@@ -7,7 +7,7 @@ import numpy as np
 from waiting import wait_for
 from wsclient import WsClient
 
-from app.charts import ERROR_DECADES, ESTIMATE_DECADES, S_DECADES, PlotView, send_data
+from app.charts.styles import ERROR_DECADES, ESTIMATE_DECADES, S_DECADES, PlotView, send_data
 from smc_core.live import Pause, Pin, Play, Step, Unpin
 
 

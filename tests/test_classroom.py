@@ -9,7 +9,7 @@ from viser import _messages
 from waiting import wait_for
 from wsclient import WsClient
 
-from app.classroom import is_loopback
+from app.access.classroom import is_loopback
 from app.dashboard import Dashboard
 
 
@@ -109,7 +109,7 @@ def test_a_watchers_page_down_does_not_step_the_lesson(classroom):
 def test_wrong_keys_are_limited_per_page(classroom):
     """Six hex digits are 16.7 million keys: after five wrong ones a minute, a page's key is not
     even checked, the right key included, until the minute is over."""
-    from app.classroom import MAX_TRIES
+    from app.access.classroom import MAX_TRIES
 
     dash = classroom
     before = set(dash.server.get_clients())

@@ -85,9 +85,9 @@ def test_the_registry_names_and_draws_every_controller_once():
     names; the figures, the scene, the plots and the dashboard's menu take theirs from it."""
     import re
 
-    from app.charts import NAMES
-    from app.choices import MODES
-    from app.scene import TITLES, TRAIL_COLORS
+    from app.charts.styles import NAMES
+    from app.controls.choices import MODES
+    from app.scene.arms import TITLES, TRAIL_COLORS
     from smc_core import REGISTRY, SimConfig
     from smc_core.figures import COLORS, LABELS
 
@@ -181,7 +181,13 @@ def test_each_controller_is_drawn_from_its_registry_entry_alone():
     assert len({i.dash for i in infos}) == len(infos) and len({i.side for i in infos}) == len(infos)
     assert len({i.key for i in infos}) == len(infos) and [i.below for i in infos].count(True) == 1
     root = Path(__file__).resolve().parents[1]
-    drawing = ["app/charts.py", "app/plots.py", "app/scene.py", "app/export_html.py", "app/landscape.py"]
+    drawing = [
+        "app/charts/styles.py",
+        "app/charts/plots.py",
+        "app/scene/arms.py",
+        "app/files/export_html.py",
+        "app/search/landscape.py",
+    ]
     for name in [*drawing, "src/smc_core/figures.py"]:
         tree = ast.parse((root / name).read_text())
         named = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and n.value in REGISTRY]
@@ -223,9 +229,9 @@ sweep = ["sweep", "--controller", "dummy", "--vary", "rho=0.1:1:2", "--duration"
 assert main([*sweep, "--out", str(out / "sweep")]) == 0 and (out / "sweep" / "sweep.csv").is_file()
 
 from smc_core.live import MODES, LiveSettings
-from app.charts import DASH
-from app.choices import MODES as MENU
-from app.scene import SIDES
+from app.charts.styles import DASH
+from app.controls.choices import MODES as MENU
+from app.scene.arms import SIDES
 
 assert MODES["all"] == (*REGISTRY_BEFORE, "dummy") and LiveSettings(mode="usosmo_dummy")
 assert "Dummy SMC" in MENU and "SMC and Dummy-SMC" in MENU

@@ -12,7 +12,7 @@ from viser import _messages
 from waiting import wait_for
 from wsclient import WsClient
 
-from app.guard import GuardLimits, MessageGuard, Refused, check_handshake, sanitize
+from app.access.guard import GuardLimits, MessageGuard, Refused, check_handshake, sanitize
 
 
 @pytest.fixture(scope="module")

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-import app.lesson_files as lesson_files
-from app.lesson_files import FOLDER, read_lessons
+import app.lessons.files as lesson_files
+from app.lessons.files import FOLDER, read_lessons
 
 HOSTILE = Path(__file__).parent / "data" / "hostile_lessons"
 HEAD = 'title = "{name}"\n[[step]]\nsay = "Watch."\nrun_until = 1.0\nview = {{ charts = ["error", "s"] }}\n'

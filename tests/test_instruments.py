@@ -133,7 +133,7 @@ def test_a_pinned_run_repeated_with_the_same_settings_draws_on_itself(paused):
         assert same.sum() > 0.9 * len(same)
         assert np.array_equal(run.pinned["tau"][same], run.window["tau"][same])
         assert run.pinned_metrics["rms_error_joint"] == run.metrics["rms_error_joint"]
-    from app.panels import metrics_markdown
+    from app.text.markdown import metrics_markdown
 
     table = metrics_markdown(snap, 3.0)
     assert table.count("(about the same)") >= 4 and "pinned at t = 1.5 s" in table, table

@@ -10,8 +10,8 @@ import re
 import pytest
 from waiting import wait_for
 
-from app.claims import Claim, ClaimError, fill, measure, placeholders
-from app.lesson_files import LessonError, read_lesson, read_lessons
+from app.lessons.claims import Claim, ClaimError, fill, measure, placeholders
+from app.lessons.files import LessonError, read_lesson, read_lessons
 from smc_core.live import Apply, LiveRun, Pause, Play, Reset
 
 
@@ -153,10 +153,10 @@ def test_every_parse_of_a_claim_holds_the_lock_that_keeps_threads_apart(monkeypa
     """In CPython 3.11 two threads in ast.parse at once can fail with SystemError "AST constructor
     recursion depth mismatch" (python/cpython#106905): the sandbox's benchmark lost a page's view to
     it, as twenty pages built their views (and read the lessons) at once. Each parse of a claim and
-    of its two sides holds app.claims' lock."""
+    of its two sides holds app.lessons.claims' lock."""
     import ast
 
-    import app.claims as claims
+    import app.lessons.claims as claims
 
     held: list[bool] = []
     parse = ast.parse
@@ -222,7 +222,7 @@ def test_a_format_is_read_against_the_mini_language_and_bounded():
 def test_a_filled_number_is_at_most_max_filled_characters():
     """A format within the bounds can still write 10³⁰⁰ with 20 decimals (321 characters): such a
     placeholder reads in the default format instead, so that each fills at most MAX_FILLED."""
-    from app import claims
+    from app.lessons import claims
 
     assert fill("{smc.rms_error:.20f}", {"smc.rms_error": 0.5}) == "0.50000000000000000000"
     assert fill("{smc.rms_error:.20f}", {"smc.rms_error": 1e300}) == "1·10³⁰⁰"
@@ -247,8 +247,8 @@ def test_every_shipped_claim_reads_in_words_beside_its_syntax():
     "smc.reach_time > 4 (smc.reach_time = inf)")."""
     import re
 
-    from app.claim_words import in_words
-    from app.lesson_files import read_lessons
+    from app.lessons.claim_words import in_words
+    from app.lessons.files import read_lessons
 
     lessons, _ = read_lessons()
     claims = [c for lesson in lessons for step in lesson.steps for c in step.expect]

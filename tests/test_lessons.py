@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from waiting import wait_for
 
-from app.lesson_files import read_lessons
+from app.lessons.files import read_lessons
 from smc_core.live import LiveRun, LiveSettings, Play
 from smc_core.simulation import SimConfig
 
@@ -108,7 +108,7 @@ def test_a_lesson_card_keeps_the_presenter_s_charts_as_tall_as_the_plain_view_s(
         handles = wait_for(built, 10.0, lambda: f"{charts} built ({view.plots.view})")
         return [view.plots.width / h.aspect for h in handles.values()]
 
-    from app.lesson_files import shown_view
+    from app.lessons.files import shown_view
 
     step = tuple(shown_view(lesson, 1)["charts"])
     try:
@@ -161,7 +161,7 @@ def test_a_double_click_on_next_moves_one_step(dash):
     next press after NAV_GAP moves the next (V4: the double click skipped lesson 1's phase plane)."""
     import time
 
-    from app.lessons import NAV_GAP
+    from app.lessons.tab import NAV_GAP
 
     lessons = dash.view.lessons
     lessons.choice.value = lessons.choice.options[0]
@@ -239,7 +239,7 @@ def test_a_loaded_point_is_a_before_and_after_over_the_same_seconds(dash):
     wait_for(
         lambda: (s := live.snapshot()).status == "paused" and abs(s.t_end - 1.5) < 1e-6, 30.0, "t = 1.5 s"
     )
-    from app.controls import load_point_compared
+    from app.controls.panel import load_point_compared
 
     done = load_point_compared(controls, {"pi2": 20.0})
     assert "pinned" in done and "1.5 s" in done, done
@@ -265,7 +265,7 @@ def test_a_presenters_remote_steps_the_lesson_once_per_press(dash):
     repeat within NAV_GAP moves none, and they do nothing outside a lesson."""
     import time
 
-    from app.lessons import NAV_GAP
+    from app.lessons.tab import NAV_GAP
 
     lessons = dash.view.lessons
 
@@ -292,7 +292,7 @@ def test_a_search_from_the_page_tunes_only_the_laws_its_gains_belong_to(dash):
     and leaves the computed-torque PD out, saying why (V12: its 95 identical front points), and its
     picture names the real arm's effects the plant had (V14: 'nominal plant' under a 3-period
     delay)."""
-    from app.tune_tab import _lead
+    from app.search.tune import _lead
 
     view, controls = dash.view, dash.view.controls
     try:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from app.notices import BEHIND_SECONDS, Notices
+from app.text.notices import BEHIND_SECONDS, Notices
 
 
 class _Note:

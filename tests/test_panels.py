@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from app.panels import equations_markdown, metrics_markdown, status_markdown
+from app.text.markdown import equations_markdown, metrics_markdown, status_markdown
 from smc_core import SimConfig
 from smc_core.live import LiveRun, LiveSettings, Pause, Step
 
@@ -44,8 +44,8 @@ def test_the_headline_is_the_ratio_a_lesson_quotes_and_the_table_divides(compare
     """The headline's factors are the worst joints' ratios, the ones a lesson's card quotes
     (smc.rms_error / usosmo.rms_error) and the table's cells give (V2: the card said 187× where
     the headline, a norm over joints, said 155×)."""
-    from app.claims import measure
-    from app.panels import compared, headline
+    from app.lessons.claims import measure
+    from app.text.markdown import compared, headline
 
     v = measure(compare_snapshot)
     text = headline(compare_snapshot) or ""
@@ -57,7 +57,7 @@ def test_the_headline_is_the_ratio_a_lesson_quotes_and_the_table_divides(compare
 def test_no_headline_until_both_runs_have_measured(compare_snapshot):
     """A run whose metrics are still zero (a preset's run just started) gives no headline, never
     "∞× lower" (V11)."""
-    from app.panels import headline
+    from app.text.markdown import headline
 
     runs = [
         r._replace(metrics={**r.metrics, "rms_error_joint": [0.0] * 3}) if r.name == "usosmo" else r
@@ -136,7 +136,7 @@ def test_every_controller_choice_has_a_status_line(compare_snapshot):
 def test_ratios_read_as_factors_of_at_least_one():
     """1.3 is "1.3× higher" (not "×1 higher"), 1/3000 is "3000× lower" (not "×0.00033"), 2100 is
     "2100×" (not "×2.1e+03"), and a ratio within 5 % of one is "about the same"."""
-    from app.panels import compared
+    from app.text.markdown import compared
 
     assert compared(1.3, "higher", "lower") == "1.3× higher"
     assert compared(1 / 3000, "higher", "lower") == "3000× lower"
@@ -149,7 +149,7 @@ def test_ratios_read_as_factors_of_at_least_one():
 def test_a_power_of_ten_reads_as_one():
     """The page writes 1.52·10⁵ and 4.3·10⁻⁵, as a class reads them, where Python's format writes
     1.52e+05 and 4.3e-05; numbers without an exponent, inf and nan stay as format writes them."""
-    from app.numbers import readable
+    from app.text.numbers import readable
 
     assert readable(152_000.0) == "1.52·10⁵"
     assert readable(4.3e-5, ".2g") == "4.3·10⁻⁵"

@@ -4,7 +4,7 @@ import dataclasses
 
 import pytest
 
-from app.choices import PRESETS, SWITCHINGS
+from app.controls.choices import PRESETS, SWITCHINGS
 from smc_core import NUMBERS, PARAMETERS, ConfigError, SimConfig, laws, set_parameters
 from smc_core.arguments import config_from_args, parser
 from smc_core.param import declared, param, validate
@@ -33,7 +33,7 @@ def controls():
     """The dashboard's control panel on a server of its own (no page, no simulation thread)."""
     import viser
 
-    from app.controls import Controls
+    from app.controls.panel import Controls
     from smc_core.live import LiveRun, LiveSettings
 
     server = viser.ViserServer(port=0, verbose=False)

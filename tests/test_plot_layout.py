@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from geometry import project
 
-from app.charts import ERROR_DECADES, FONT_PX, decade_label, log10_clipped, log_axis, style_html
-from app.scene import TITLE_STAGGER, arm_layout, camera_pose
+from app.charts.styles import ERROR_DECADES, FONT_PX, decade_label, log10_clipped, log_axis, style_html
+from app.scene.arms import TITLE_STAGGER, arm_layout, camera_pose
 from smc_core import SimConfig
 
 
@@ -63,7 +63,7 @@ def test_the_phase_planes_band_lines_are_clipped_at_the_frame_not_drawn_along_it
     only inside the frame (|x|, |y| <= 1), ending on it, never along its top or bottom edge (V18)."""
     import numpy as np
 
-    from app.phase import SCALES, Scale, band_line
+    from app.charts.phase import SCALES, Scale, band_line
 
     kind, half = SCALES["linear ±0.03 rad"]
     scale = Scale(kind, half, 10.0)

@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from app.choices import PRESETS
-from app.lesson_files import read_lessons
+from app.controls.choices import PRESETS
+from app.lessons.files import read_lessons
 from smc_core import ConfigError, JointTask, SimConfig
 from smc_core.arguments import parser
 from smc_core.live import LiveSettings

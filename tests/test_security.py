@@ -18,7 +18,7 @@ from waiting import wait_for
 from wsclient import WsClient
 
 from app.dashboard import Dashboard, queued_download_bytes
-from app.landscape import DURATION, MAX_POINTS
+from app.search.landscape import DURATION, MAX_POINTS
 from smc_core import PARAMETERS
 from smc_core.live import Pause, Play, Reset
 
@@ -382,7 +382,9 @@ def test_two_browsers_moving_gains_at_once_leave_the_run_on_what_the_panel_shows
     finally:
         a.close()
         b.close()
-        dash.view.controls.load(__import__("app.controls", fromlist=["PRESETS"]).PRESETS["Letter, Table 1"]())
+        dash.view.controls.load(
+            __import__("app.controls.panel", fromlist=["PRESETS"]).PRESETS["Letter, Table 1"]()
+        )
 
 
 def test_with_y_none_the_y_inputs_are_disabled_and_refuse_changes(dash, attacker):

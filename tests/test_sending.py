@@ -7,7 +7,7 @@ import viser
 from waiting import wait_for
 from wsclient import WsClient
 
-from app.sending import send_at_once
+from app.server.sending import send_at_once
 
 
 def _texts(client: WsClient) -> list[str]:

@@ -92,7 +92,7 @@ def test_a_file_the_dashboard_cannot_show_changes_nothing(dash):
 def test_smc_sim_run_config_logs_what_the_dashboards_run_logs(dash, tmp_path):
     """Save the dashboard's settings, step its run 1.2 s, and run the file headless: the CSVs'
     first 1200 rows are the same text."""
-    from app.choices import PRESETS
+    from app.controls.choices import PRESETS
 
     dash.view.controls.load(PRESETS["Boundary layer (φ_b = 0.05)"]())
     dash.live.submit(Pause())
@@ -149,7 +149,7 @@ def test_record_bundles_settings_logs_metrics_and_the_arms_recording(dash):
     import io
     import zipfile
 
-    from app.bundle import bundle
+    from app.files.record import bundle
     from smc_core.live import Reset
 
     dash.live.submit(Reset())

@@ -10,7 +10,7 @@ from viser import _messages
 from waiting import wait_for
 from wsclient import WsClient
 
-from app.shown_tabs import LONGEST_REPORT, parse
+from app.charts.shown_tabs import LONGEST_REPORT, parse
 from app.view import PLOT_TABS
 from smc_core.live import Play
 

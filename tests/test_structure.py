@@ -6,29 +6,12 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+from script_module import load
+
 APP = Path(__file__).resolve().parents[1] / "app"
 
 MAX_MODULE_LINES = 400
 MAX_CLASS_LINES = 250
-
-
-def _imports() -> dict[str, set[str]]:
-    """Each module of app/ and the modules of app/ it imports, at run time or for types only."""
-    graph: dict[str, set[str]] = {}
-    names = {p.stem for p in APP.glob("*.py")}
-    for path in APP.glob("*.py"):
-        found = set()
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom):
-                module = node.module or ""
-                if node.level == 1 and module:
-                    found.add(module.split(".")[0])
-                elif node.level == 1:  # from . import a, b
-                    found |= {a.name for a in node.names}
-                elif module.startswith("app."):
-                    found.add(module.split(".")[1])
-        graph[path.stem] = (found & names) - {path.stem}
-    return graph
 
 
 def _circle(graph: dict[str, set[str]]) -> list[str] | None:
@@ -55,19 +38,38 @@ def _circle(graph: dict[str, set[str]]) -> list[str] | None:
 
 
 def test_no_module_of_the_dashboard_imports_itself_back():
-    """No import circle in app/, type-only imports included: a part depends on the narrow
-    interfaces in app/parts.py, never on the view or the host that builds it."""
-    graph = _imports()
-    assert "parts" in graph["lessons"] and "view" not in graph["lessons"]
+    """No import circle in app/, its folders included, type-only imports too: a part depends on
+    the narrow interfaces in app/view_api.py, never on the view or the host that builds it."""
+    graph = load("rooms").imports("app")
+    assert "view_api" in graph["lessons.tab"] and "view" not in graph["lessons.tab"]
     assert _circle(graph) is None, " -> ".join(_circle(graph) or [])
 
 
+def test_no_room_imports_a_room_above_it_and_the_docs_draw_them_as_they_are():
+    """The rooms of app/ (its folders, and the spine's modules) stand on floors, each importing only
+    rooms below it, no room holds more than 15 modules, and docs/figures/rooms.md, which the
+    architecture page includes, is the house the code builds now (every module listed)."""
+    rooms = load("rooms")
+    for package in rooms.TREES:
+        rooms.floors(rooms.room_graph(package))  # (ValueError on a circle of rooms)
+    counts: dict[str, int] = {}
+    for name in rooms.modules("app"):
+        counts[rooms.room(name)] = counts.get(rooms.room(name), 0) + 1
+    assert max(counts.values()) <= 15 and len(counts) <= 16, counts
+    committed = (APP.parent / "docs" / "figures" / "rooms.md").read_text()
+    assert committed == rooms.page(), "run scripts/rooms.py"
+    for name in rooms.modules("app"):
+        assert f"`{name.split('.')[-1]}`" in committed, name
+    assert '--8<-- "figures/rooms.md"' in (APP.parent / "docs" / "architecture.md").read_text()
+
+
 def test_the_dashboards_modules_and_classes_stay_small():
-    """No module of app/ over 400 lines, no class over 250."""
-    lines = {p.name: len(p.read_text().splitlines()) for p in APP.glob("*.py")}
+    """No module of app/ (its folders included) over 400 lines, no class over 250."""
+    paths = sorted(APP.rglob("*.py"))
+    lines = {str(p.relative_to(APP)): len(p.read_text().splitlines()) for p in paths}
     assert {name: n for name, n in lines.items() if n > MAX_MODULE_LINES} == {}
     long_classes = {}
-    for path in APP.glob("*.py"):
+    for path in paths:
         for node in ast.walk(ast.parse(path.read_text())):
             if (
                 isinstance(node, ast.ClassDef)
@@ -80,10 +82,10 @@ def test_the_dashboards_modules_and_classes_stay_small():
 def test_no_view_is_built_by_hand_and_no_part_writes_the_robot_menu():
     """Views are made by their constructor (no `__new__`), and the arm changes through
     `View.change_robot` only: no module but the view writes the Robot menu's value."""
-    for path in APP.glob("*.py"):
+    for path in APP.rglob("*.py"):
         text = path.read_text()
         assert "__new__(" not in text, path.name
-        if path.name != "view.py":
+        if path != APP / "view.py":
             assert "robot.value =" not in text, path.name
 
 

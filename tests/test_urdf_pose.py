@@ -9,8 +9,8 @@ import yourdfpy
 from viser import transforms as tf
 from viser.extras import ViserUrdf
 
-from app.scene import load_urdf
-from app.urdf_pose import JointPoser
+from app.scene.arms import load_urdf
+from app.scene.urdf_pose import JointPoser
 from smc_core import robots
 
 
@@ -88,7 +88,7 @@ def _world_position(server, name: str) -> np.ndarray:
 def test_the_grab_handle_rides_on_the_end_effector(server, name):
     """Every named arm's grab handle hangs from its end effector's drawn frame (the arm moves it, it
     is sent no pose of its own) and is drawn where pinocchio puts the end effector."""
-    from app.scene import Drawing, _Arm
+    from app.scene.arms import Drawing, _Arm
 
     model = robots.load_model(robots.get(name))
     drawing = Drawing(load_urdf(model.path), model.joint_names, model.lock, model.ee_frame)
@@ -108,8 +108,8 @@ def test_an_end_effector_the_urdf_draws_no_frame_for_keeps_a_grab_handle_of_its_
     """An end effector at the root link (no joint frame to hang from) gets a grab handle placed in
     the arm's frame, which the scene moves at each frame, as before; a link is found by its name
     or by its joint's."""
-    from app.scene import Drawing, _Arm
-    from app.urdf_pose import link_frame
+    from app.scene.arms import Drawing, _Arm
+    from app.scene.urdf_pose import link_frame
 
     path = tmp_path / "slider.urdf"
     path.write_text(SLIDER)

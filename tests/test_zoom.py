@@ -9,8 +9,8 @@ from viser._messages import GuiUpdateMessage
 from waiting import wait_for
 from wsclient import WsClient
 
-from app.page_script import ZOOM_LABEL
-from app.zoom import DETAIL_POINTS, parse
+from app.charts.zoom import DETAIL_POINTS, parse
+from app.server.page_script import ZOOM_LABEL
 from smc_core import SimConfig
 from smc_core.live import Pause, Step
 from smc_core.live.windows import detail_window

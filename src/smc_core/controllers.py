@@ -1,6 +1,7 @@
-"""The two controllers the letter compares, as computed-torque sliding-mode laws on the nominal model.
+"""The controllers: the letter's two sliding-mode laws, the super-twisting SMC and a computed-torque
+PD, each through the nominal model, and the registry that names and draws them.
 
-Both are tau = rnea(q, v, a_cmd) = H0 a_cmd + V0 v + G0 with
+The letter's two are tau = rnea(q, v, a_cmd) = H0 a_cmd + V0 v + G0 with
 
     conventional SMC (eq. 12):  a_cmd = a_des - beta e_dot - Gamma s - (delta + rho) sign(s)
     USOSMO-SMC (eq. 9):         a_cmd = a_des - beta e_dot - Gamma s - rho sign(s) - delta_hat

@@ -17,7 +17,7 @@ from typing import Any
 import pytest
 from waiting import scaled
 
-from app.headless import CHROMIUM, CHROMIUM_ARGS
+from app.server.headless import CHROMIUM, CHROMIUM_ARGS
 
 HERE = Path(__file__).resolve().parent
 
@@ -356,7 +356,7 @@ def ui(dash) -> Iterator[Ui]:
 def restore(ui) -> Iterator[Ui]:
     """After the test: the default settings, playing (set server-side, the page follows)."""
     yield ui
-    from app.choices import PRESETS
+    from app.controls.choices import PRESETS
     from smc_core.live import Play, Reset
 
     controls = ui.dash.view.controls

@@ -194,7 +194,7 @@ def test_every_control_is_present(ui):
     for prefix in CHART_TITLES:
         assert sum(t.startswith(prefix) for t in titles) == 1, (prefix, titles)
 
-    from app.choices import PRESETS, SLIDERS
+    from app.controls.choices import PRESETS, SLIDERS
 
     specs = {p.title: p for p in SLIDERS}
     for tab, tab_labels in TABS.items():
@@ -843,7 +843,7 @@ def test_the_plots_and_the_arms_share_the_screen(ui, width, height, plots):
     (tests/test_plot_layout.py shows that such a camera sees both arms whole)."""
     from geometry import project
 
-    from app.scene import arm_layout
+    from app.scene.arms import arm_layout
 
     page = ui.page.context.new_page()
     try:

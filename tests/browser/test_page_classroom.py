@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 from waiting import wait_for
 
-from app.headless import CHROMIUM
+from app.server.headless import CHROMIUM
 from smc_core.settings_file import loads
 
 

@@ -172,7 +172,7 @@ def test_a_recorded_bundle_reopens_into_the_timeline(restore):
 def test_the_last_settings_wait_in_the_browser_to_be_restored(restore):
     """A change is kept in the page's localStorage; when the page comes back to a run gone back to
     the defaults meanwhile, it offers "Restore my last settings", which puts the change back."""
-    from app.choices import PRESETS
+    from app.controls.choices import PRESETS
 
     ui = restore
     ui.set_number("ρ switching", "3")

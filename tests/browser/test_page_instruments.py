@@ -10,7 +10,7 @@ import pytest
 from geometry import project
 from waiting import scaled, wait_for
 
-from app.phase import AGES, CORE, SCALES
+from app.charts.phase import AGES, CORE, SCALES
 from smc_core.live import Pause, Play, Reset, Step
 
 

@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 from waiting import wait_for
 
-from app.headless import CHROMIUM
+from app.server.headless import CHROMIUM
 
 
 @pytest.fixture(scope="module")

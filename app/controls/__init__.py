@@ -1,0 +1,1 @@
+"""The control panel: the run's settings, the gains' sliders, the Run buttons and the presets."""
