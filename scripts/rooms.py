@@ -90,7 +90,7 @@ def summary(path: Path) -> str:
     """The first line of a module's docstring."""
     doc = ast.get_docstring(ast.parse(path.read_text())) or ""
     first = re.split(r"\.\s+(?=[A-Z`])", doc.split("\n\n")[0].replace("\n", " "))[0]
-    return first.rstrip(".").replace("|", "\\|")
+    return first.rstrip(".").replace("|", "\\|").replace("[", "\\[")  # (a table's cell, no link)
 
 
 def page() -> str:
