@@ -29,9 +29,9 @@ import json, sys, time
 t = time.perf_counter()
 import smc_core.cli
 out = {"import smc_core.cli": time.perf_counter() - t}
-from smc_core import laws
+from smc_core import jit, laws
 if sys.argv[1] == "skip":
-    laws.skip_blas_check()
+    jit.skip_blas_check()
 t = time.perf_counter()
 laws.warm_up()
 out["numba start-up" + (" (BLAS check skipped)" if sys.argv[1] == "skip" else "")] = time.perf_counter() - t
@@ -55,7 +55,7 @@ print(json.dumps(out))
 EXIT = r"""
 import gc, sys
 from smc_core import cli, laws
-laws.skip_blas_check()
+jit.skip_blas_check()
 how, sys.argv = sys.argv[1], ["smc-sim", "run", "--out", sys.argv[2]]
 code = cli.main()
 if how == "freeze":

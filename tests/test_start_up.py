@@ -44,8 +44,8 @@ def test_skip_blas_check_keeps_scipy_out_of_numbas_start_up_and_numba_code_still
         import sys
         import numba
         import numpy as np
-        from smc_core import laws
-        laws.skip_blas_check()
+        from smc_core import jit, laws
+        jit.skip_blas_check()
         laws.warm_up()
         print("scipy.linalg" in sys.modules, "scipy.linalg.cython_blas" in sys.modules)
         dot = numba.njit(lambda a, b: np.dot(a, b))
@@ -61,7 +61,7 @@ def test_warm_up_alone_leaves_numbas_blas_check_as_numba_makes_it():
     out = _python(
         """
         import importlib.util
-        from smc_core import laws
+        from smc_core import jit, laws
         laws.warm_up()
         import numba.np.arraymath
         print(numba.np.arraymath._HAVE_BLAS == (importlib.util.find_spec("scipy") is not None))

@@ -2,7 +2,7 @@
 
 `BatchSimulation` accumulates its steady-state metrics every step; in numpy that was most of a
 run-step beside the dynamics (a forward kinematics of some 30 small array calls, then a dozen masked
-sums). Here it is one call per step, compiled by numba as the laws are (`laws._law`: on first
+sums). Here it is one call per step, compiled by numba as the laws are (`jit.law`: on first
 lookup, cached on disk), over the (n, B) columns of the laws' arrays.
 
     acc    (5, n, B)  E2 (sum of e^2), EMAX (max |e|), TV (sum of |tau - tau_prev|), D2 (sum of
@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import laws
-from .laws import _law, hide_laws, looked_up
+from .jit import hide_laws, looked_up
+from .jit import law as _law
 
 E2, EMAX, TV, D2, TP = range(5)
 ACC_ROWS = 5

@@ -30,7 +30,7 @@ from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any, NoReturn
 
-from . import arguments, laws, parameters, settings_file, sweep
+from . import arguments, jit, parameters, settings_file, sweep
 from ._files import staged
 from .arguments import config_from_args, parser, robot_from_args, settings_from_args
 from .controllers import REGISTRY
@@ -403,7 +403,7 @@ def script() -> NoReturn:
     """The console script: main() in a process that is smc-sim's alone, which it sets up for a
     quick start and end (tests call main(), which changes neither):
 
-    - numba's start-up skips its BLAS check (`laws.skip_blas_check`);
+    - numba's start-up skips its BLAS check (`jit.skip_blas_check`);
     - the interpreter exits without its last garbage collection, which walks every object numba
       and pinocchio made (a tenth of a whole run: bench/bench_startup.py) only to free memory the
       exit frees anyway: gc.freeze() takes them out of its sight. The files are written and closed by
@@ -414,7 +414,7 @@ def script() -> NoReturn:
     """
     global _script
     _script = True
-    laws.skip_blas_check()
+    jit.skip_blas_check()
     code = main()
     gc.freeze()
     sys.exit(code)

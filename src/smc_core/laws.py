@@ -25,60 +25,22 @@ Measured with bench/bench_core.py (README "Speed"). The compiled code is cached 
 (`cache=True`): the first run on a machine compiles for a few seconds, later ones load it.
 
 The laws are compiled when one is first looked up (`laws.control`, say), not when this module is
-imported: importing smc_core does not import numba (0.17 s), so that `smc-sim run` can start the
-IK reference in a worker meanwhile, and commands that simulate nothing start quicker.
+imported (`jit.py` holds how, and numba's start-up): importing smc_core does not import numba.
 
 Notation (docs/letter.md): s = e_dot + beta e with e = q - q_des; [x]^p = |x|^p sign(x).
 """
 
 from __future__ import annotations
 
-import contextlib
-import gc
 import math
-import sys
-import threading
-from collections.abc import Callable, Iterator
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-_F = TypeVar("_F", bound=Callable[..., Any])
-_LAWS: dict[str, Callable[..., Any]] = {}
-"""The laws' Python source functions, by name. `_compile` replaces each name in this module by its
-numba.njit(cache=True) dispatcher."""
-
-
-def _law(fn: _F) -> _F:
-    """A compiled law: numba.njit(cache=True), applied when a law is first looked up. A law may live
-    in another module of smc_core (`batch_laws`), which then hides its laws with `hide_laws` and
-    finds them with `looked_up`; names are unique across modules."""
-    if fn.__name__ in _LAWS:
-        raise ValueError(f"a law named {fn.__name__!r} exists already")
-    _LAWS[fn.__name__] = fn
-    return fn
-
-
-def hide_laws(module: dict[str, Any]) -> None:
-    """Take the Python functions of a module's laws out of its namespace (the module's `globals()`),
-    so that a lookup reaches the module's __getattr__ (`looked_up`), which compiles them."""
-    for name, fn in _LAWS.items():
-        if module.get(name) is fn:
-            del module[name]
-
-
-def looked_up(module_name: str) -> Callable[[str], Any]:
-    """A module __getattr__ that compiles the laws on their first lookup (PEP 562)."""
-
-    def __getattr__(name: str) -> Any:  # noqa: N807  (a module __getattr__)  # noqa: N807  (the module's __getattr__)
-        fn = _LAWS.get(name)
-        if fn is not None and fn.__module__ == module_name:
-            _compile()
-            return vars(sys.modules[module_name])[name]
-        raise AttributeError(f"module {module_name!r} has no attribute {name!r}")
-
-    return __getattr__
-
+from . import jit
+from .jit import LAWS as _LAWS
+from .jit import hide_laws, looked_up
+from .jit import law as _law
 
 OBSERVER_BOUND = 1e100
 """An estimate beyond this [rad/s^2] means the observer diverged (its gains are far too high)."""
@@ -340,29 +302,12 @@ def observe(state, params, work, dt, t, row) -> bool:
 
 hide_laws(globals())  # looked up, they are compiled (module __getattr__ below)
 
-_compiling = threading.Lock()
-_blas_check = True  # see skip_blas_check
-
 if not TYPE_CHECKING:  # mypy checks the laws against their definitions above
     __getattr__ = looked_up(__name__)
 
 
 def __dir__() -> list[str]:
     return sorted({*globals(), *(name for name, fn in _LAWS.items() if fn.__module__ == __name__)})
-
-
-def _compile() -> None:
-    """Put every law's dispatcher in its module (once; numba compiles each on its first call)."""
-    with _compiling:
-        if all(name in vars(sys.modules[fn.__module__]) for name, fn in _LAWS.items()):
-            return
-        from numba import njit
-
-        # All at once: a law's callees are looked up in its module when it is first compiled.
-        for name, fn in _LAWS.items():
-            namespace = vars(sys.modules[fn.__module__])
-            if name not in namespace:  # (a module imported after the first compilation adds its own)
-                namespace[name] = njit(cache=True)(fn)
 
 
 def pack_params(columns: dict[str, np.ndarray], n: int, B: int) -> np.ndarray:
@@ -390,64 +335,13 @@ def columns(x, n: int) -> np.ndarray:
 
 
 def warm_up() -> None:
-    """Import numba and load (or compile) every law now: a process that forks workers does it
-    once, before; a single run, before it starts.
-
-    Most of it is numba's import and the set-up of its CPU target on the first call. The cyclic
-    garbage collector is paused meanwhile: numba makes some hundred thousand objects and no cycles
-    worth collecting (0.08 s of collections in a whole `smc-sim run`).
-    """
-    collecting = gc.isenabled()
-    gc.disable()
-    try:
-        _compile()
-        if not _blas_check:
-            with _blas_check_skipped():
-                import numba.np.arraymath  # noqa: F401  # where numba checks for BLAS, once
-        _call_every_law()
-    finally:
-        if collecting:
-            gc.enable()
-
-
-def skip_blas_check() -> None:
-    """Keep scipy.linalg out of numba's start-up in this process (0.1 s of a 0.9 s `smc-sim run`).
-
-    numba imports scipy.linalg when its CPU target is set up only to decide whether np.correlate
-    and np.convolve take their inner products from BLAS (`numba.np.arraymath._HAVE_BLAS`). The laws
-    use neither. After this call, `warm_up` makes that check fail quickly, and in this process
-    those two then use numba's own loop (the same sums, in another order, so the last bits may
-    differ); np.dot and np.linalg in numba code still find BLAS, as they import it when compiled.
-    For a process that runs nothing else, like the smc-sim console script (`cli.script`); call it
-    before the first law runs. Where scipy.linalg or numba's target is loaded already, it changes
-    nothing.
-    """
-    global _blas_check
-    _blas_check = False
-
-
-_BLAS_MODULE = "scipy.linalg.cython_blas"
-
-
-@contextlib.contextmanager
-def _blas_check_skipped() -> Iterator[None]:
-    """Make numba's start-up check for BLAS (an import of scipy.linalg.cython_blas) fail quickly."""
-    if any(name in sys.modules for name in ("numba.np.arraymath", "scipy.linalg", _BLAS_MODULE)):
-        yield
-        return
-    sys.modules[_BLAS_MODULE] = None  # type: ignore[assignment]  # import raises ModuleNotFoundError
-    try:
-        yield
-    finally:
-        if sys.modules.get(_BLAS_MODULE, 0) is None:
-            del sys.modules[_BLAS_MODULE]
-
-
-def _call_every_law() -> None:
-    state, params, work = np.zeros((STATE_ROWS, 1, 1)), params_for(1), np.zeros((WORK_ROWS, 1, 1))
-    measure(np.zeros(1), state, params, work)
-    control(0, np.zeros((3, 1, 1)), state, params, work)
-    plant_input(np.zeros(1), np.zeros(1), np.zeros(1), state, params, work)
-    integrate(state, np.zeros(1), 1e-3, 1.0)
-    observe(state, params, work, 1e-3, 0.0, np.zeros(11))
-    observe(state, params, work, 1e-3, 0.0, np.zeros(14))
+    """Import numba and load (or compile) every law now (`jit.starting`): a process that forks
+    workers does it once, before; a single run, before it starts."""
+    with jit.starting():
+        state, params, work = np.zeros((STATE_ROWS, 1, 1)), params_for(1), np.zeros((WORK_ROWS, 1, 1))
+        measure(np.zeros(1), state, params, work)
+        control(0, np.zeros((3, 1, 1)), state, params, work)
+        plant_input(np.zeros(1), np.zeros(1), np.zeros(1), state, params, work)
+        integrate(state, np.zeros(1), 1e-3, 1.0)
+        observe(state, params, work, 1e-3, 0.0, np.zeros(11))
+        observe(state, params, work, 1e-3, 0.0, np.zeros(14))
