@@ -19,6 +19,7 @@ import numpy as np
 import viser
 
 from smc_core import REGISTRY
+from smc_core.figures import JOINT_COLORS
 from smc_core.live import LiveSnapshot
 
 from ..part import Frame, Part
@@ -31,7 +32,6 @@ from .styles import (
     ERROR_DECADES,
     ESTIMATE_DECADES,
     FONT_PX,
-    JOINT_COLORS,
     NAMES,
     RETIRE_AFTER,
     S_DECADES,

@@ -15,7 +15,6 @@ from smc_core import REGISTRY
 from ..server.page_script import page_script_html
 from ..text.numbers import power
 
-JOINT_COLORS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#d62728", "#17becf")
 NAMES = {name: c.short for name, c in REGISTRY.items()}
 DASH = {name: list(info.dash) if info.dash else None for name, info in REGISTRY.items()}
 """Line style per controller: SMC dashed, USOSMO-SMC solid, super-twisting dotted."""

@@ -17,7 +17,7 @@ from typing import Any
 
 from . import parameters, robots, settings_file, sweep
 from .batch import METRIC_NAMES
-from .controllers import REGISTRY
+from .controllers import LETTERS_PAIR, REGISTRY
 from .errors import ConfigError
 from .external import Kick, parse_kick
 from .metrics import STEADY_STATE_FROM
@@ -82,7 +82,7 @@ def _locks(text: str) -> dict[str, float]:
 
 def _controllers(text: str) -> tuple[str, ...]:
     """--controller: names from the registry, comma-separated; "both" and "all" as shorthands."""
-    shorthands = {"both": ("smc", "usosmo"), "all": tuple(REGISTRY)}
+    shorthands = {"both": LETTERS_PAIR, "all": tuple(REGISTRY)}
     names = shorthands.get(text) or tuple(x.strip() for x in text.split(","))
     unknown = [x for x in names if x not in REGISTRY]
     if unknown or len(set(names)) != len(names):
@@ -112,7 +112,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     sim.add_argument(
         "--controller",
         type=_controllers,
-        default=("smc", "usosmo"),
+        default=LETTERS_PAIR,
         metavar="NAME[,NAME...]",
         help=f"which controllers to run, side by side from the same start: {', '.join(REGISTRY)}, "
         "comma-separated, or both (smc,usosmo) or all (default: both)",

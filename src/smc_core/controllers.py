@@ -370,6 +370,9 @@ REGISTRY: dict[str, ControllerInfo] = {
     ),
 }
 """Every controller by its short name (the one in files and flags): the one place to register a law."""
+LETTERS_PAIR: tuple[str, str] = ("smc", "usosmo")
+"""The letter's comparison, the pair a run, a search and a settings file take by default: the
+conventional SMC (eq. 12) against the USOSMO-SMC (eq. 9)."""
 
 
 class _Laws(Mapping[str, "type[SlidingModeLaw]"]):

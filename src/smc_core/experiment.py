@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import laws
+from .controllers import LETTERS_PAIR
 from .errors import SimulationDiverged
 from .log import RunLog
 from .metrics import STEADY_STATE_FROM, RunMetrics, sliding_metrics, summarize
@@ -129,7 +130,7 @@ def _json_float(x: float) -> float | str:
 
 def run_controllers(
     config: SimConfig,
-    controllers: Sequence[ControllerName] = ("smc", "usosmo"),
+    controllers: Sequence[ControllerName] = LETTERS_PAIR,
     model: RobotModel | None = None,
     *,
     metrics_from: float = STEADY_STATE_FROM,

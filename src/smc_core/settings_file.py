@@ -18,7 +18,7 @@ import types
 import typing
 from typing import Any, NamedTuple
 
-from .controllers import REGISTRY
+from .controllers import LETTERS_PAIR, REGISTRY
 from .errors import ConfigError
 from .simulation import SimConfig
 from .trajectory import CartesianTask, JointTask
@@ -87,7 +87,7 @@ def loads(text: str | bytes) -> Settings:
     if unknown:
         raise ConfigError(f"settings file: unknown key {sorted(unknown)[0]!r}")
     robot = _robot(data.get("robot", {"name": "arm3"}))
-    controllers = data.get("controllers", ["smc", "usosmo"])
+    controllers = data.get("controllers", list(LETTERS_PAIR))
     if (
         not isinstance(controllers, list)
         or not controllers

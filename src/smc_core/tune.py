@@ -34,7 +34,7 @@ import numpy as np
 
 from . import batch_laws
 from .batch import METRIC_NAMES
-from .controllers import REGISTRY
+from .controllers import LETTERS_PAIR, REGISTRY
 from .errors import ConfigError
 from .experiment import reference_while_warming
 from .metrics import STEADY_STATE_FROM
@@ -69,7 +69,7 @@ SCORES = ("mean", "worst")
 class TuneSpec:
     """What a search varies, minimises and spends."""
 
-    controllers: tuple[str, ...] = ("smc", "usosmo")
+    controllers: tuple[str, ...] = LETTERS_PAIR
     """Registered controllers, each searched on its own."""
     ranges: tuple[tuple[str, float, float], ...] = ()
     """(setting, low, high) for each setting varied (sweep parameter names; SI units, as the flags)."""
