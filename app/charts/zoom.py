@@ -49,9 +49,10 @@ log = logging.getLogger(__name__)
 DETAIL_POINTS = 2000
 """At most this many rows per controller in a page's zoom detail: a range of up to 2000 control
 steps (2 s at 1 ms, 0.2 s at 0.1 ms) is every step; a longer one is bands that fit."""
-ZOOM_SIZE = (380.0, 290.0)
+ZOOM_SIZE = (380.0, 318.0)
 """A page's zoom panel, floating beside the plot panel [CSS px]: it fits the 3-D view's width
-beside the controls and the plots at 1280 × 720 (410 px), so the arms stay in view above it."""
+beside the controls and the plots at 1280 × 720 (410 px) with its chart's legend; at that size it
+covers the arms' bases (a floating panel can be moved or folded)."""
 LONGEST = 25.0
 """The longest range a page may ask for [s] (more than the longest plot window)."""
 PAGE_GAP = 0.2
