@@ -23,12 +23,16 @@ HEADER = (
 )
 DURATION = 10.0
 """Each arm's run [s]."""
-TOLERANCE = {"arm3": 0.02, "ur5": 0.02, "ur10": 0.02, "panda": 0.3, "z1": 0.02, "so100": 0.02}
-"""How far each arm's row may be from the committed table in tests/test_robots.py (relative): the
-runs' last bits differ between CPUs and the chattering amplifies them. Measured on five CPUs'
-roundings (this machine's OpenBLAS kernels and others chosen with OPENBLAS_CORETYPE): every row
-within 0.8 %, but for the Panda's, whose USOSMO-SMC error varies by 15 % (1.48·10⁻⁴ to
-1.75·10⁻⁴ rad, and the ratio with it), which docs/arms.md says."""
+TOLERANCE = 0.02
+"""How far an arm's measured numbers may be from the committed table in tests/test_robots.py
+(relative; its label, joints and κ exactly): the runs' last bits differ between CPUs and the
+chattering amplifies them. Measured on five CPUs' roundings (this machine's OpenBLAS kernels and
+others chosen with OPENBLAS_CORETYPE): every number within 0.8 %, but for the Panda's USOSMO-SMC
+error, which varies by 15 % (1.48·10⁻⁴ to 1.75·10⁻⁴ rad, and the ratio with it), which
+docs/arms.md says."""
+WIDER = {"panda": {4: 0.3, 5: 0.3}}
+"""An arm's numbers that vary more, by their place in its row (the title's 7 is the first): the
+Panda's USOSMO-SMC error and the error ratio."""
 
 
 def row(spec: RobotSpec, n: int, metrics: dict[str, dict]) -> str:

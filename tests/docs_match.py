@@ -15,11 +15,29 @@ NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e[+-]?\d+)?")
 """A number as the generators print it: 12, 0.00282, 9.42e+04 (a sign is part of the words)."""
 
 
-def mismatches(committed: str, fresh: str, tolerance: float | Callable[[str], float]) -> list[str]:
+Tolerance = float | Callable[[str, int], float]
+"""Relative, for every number; or a function of the committed line and the number's place in it
+(0 for its first number) for one that depends on the row or the column."""
+
+
+def beyond_labels(rel: float, wider: dict[int, float] | None = None) -> Callable[[str, int], float]:
+    """A table's tolerance: exact for the numbers of a row's first cell (its label: "17-bit",
+    "7-DOF", a count of joints is not a measurement), `rel` for the others, and `wider`'s for the
+    numbers at those places of the row."""
+
+    def tolerance(line: str, k: int) -> float:
+        label = line.split("|")[1] if line.startswith("|") else ""
+        if k < len(NUMBER.findall(label)):
+            return 0.0
+        return (wider or {}).get(k, rel)
+
+    return tolerance
+
+
+def mismatches(committed: str, fresh: str, tolerance: Tolerance) -> list[str]:
     """What differs between two texts: a line whose words differ, or a number further from its
-    committed value than `tolerance` (relative; a function of the committed line for one that
-    depends on the row). Empty when they agree."""
-    rel = tolerance if callable(tolerance) else (lambda _line, t=tolerance: t)
+    committed value than `tolerance` allows. Empty when they agree."""
+    rel = tolerance if callable(tolerance) else (lambda _line, _k, t=tolerance: t)
     old, new = committed.splitlines(), fresh.splitlines()
     if len(old) != len(new):
         return [f"{len(old)} lines committed, {len(new)} now"]
@@ -28,15 +46,14 @@ def mismatches(committed: str, fresh: str, tolerance: float | Callable[[str], fl
         if NUMBER.sub("#", a) != NUMBER.sub("#", b):
             found.append(f"words differ:\n  committed: {a}\n  now:       {b}")
             continue
-        bound = rel(a)
-        for x, y in zip(NUMBER.findall(a), NUMBER.findall(b), strict=True):
-            u, v = float(x), float(y)
+        for k, (x, y) in enumerate(zip(NUMBER.findall(a), NUMBER.findall(b), strict=True)):
+            u, v, bound = float(x), float(y), rel(a, k)
             if abs(u - v) > bound * max(abs(u), abs(v)):
                 found.append(f"{x} is now {y} (more than {bound:.0%} apart) in: {a}")
     return found
 
 
-def assert_matches(committed: str, fresh: str, tolerance: float | Callable[[str], float], fix: str) -> None:
+def assert_matches(committed: str, fresh: str, tolerance: Tolerance, fix: str) -> None:
     """Fail with every mismatch listed and the command that writes the page again."""
     found = mismatches(committed, fresh, tolerance)
     assert not found, f"{fix}; or widen the tolerance if the quantity varies so:\n" + "\n".join(found)

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from docs_match import assert_matches, mismatches
+from docs_match import assert_matches, beyond_labels, mismatches
 from script_module import load
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,6 +31,10 @@ def test_a_number_further_from_the_docs_than_its_tolerance_fails_and_a_word_alwa
     assert mismatches("RMS 0.000279 rad", "RMS 0.000282 rad", 0.005)
     assert mismatches("is dominated by points", "lies on its front", 0.5)
     assert mismatches("one line", "one line\nand another", 0.5)
+    row = beyond_labels(0.02, {4: 0.3})
+    assert mismatches("| 7-DOF | 7 | 1.0 | 2.0 | 3.0 |", "| 7-DOF | 6 | 1.0 | 2.0 | 3.0 |", row)  # a count
+    assert mismatches("| 7-DOF | 7 | 1.0 | 2.0 | 3.0 |", "| 6-DOF | 7 | 1.0 | 2.0 | 3.0 |", row)  # a label
+    assert not mismatches("| 7-DOF | 7 | 1.0 | 2.0 | 3.0 |", "| 7-DOF | 7 | 1.01 | 2.0 | 3.6 |", row)
 
 
 def test_the_docs_numbers_are_what_the_runs_measure_now():
@@ -57,20 +61,27 @@ def test_the_real_arm_table_and_its_findings_are_what_the_runs_give_now():
     results = [(label, table.runs(arm, effects)) for label, arm, effects in table.CONDITIONS]
     committed = (ROOT / "docs" / "figures" / "real-arm.md").read_text()
     fresh = table.table(results) + "\n" + table.findings(results)
-    assert_matches(committed, fresh, CHATTERING_RUN, "run scripts/real_arm_table.py")
+    assert_matches(committed, fresh, beyond_labels(CHATTERING_RUN), "run scripts/real_arm_table.py")
 
 
 def test_the_tune_findings_are_what_the_default_search_finds_now():
     """docs/figures/tune.md: scripts/tune_findings.py's sentences from the default search (2000
-    candidates of 5 s runs: about 15 s here), every claim recomputed, and every number within
-    SEARCH_BEST: the letter's own runs are single runs, but a front's ends are the best candidates
-    that the search happened to draw, and which it draws follows the last bits of the runs before
-    (5.8·10⁻⁷ to 6.2·10⁻⁷ rad on three CPUs; the counts of points, 22 against 35, are not stated)."""
+    candidates of 5 s runs: about 15 s here), every claim recomputed: the search's settings and
+    its dominance shares exactly, the letter's own single runs within SLIDING_RUN, and a front's
+    ends within SEARCH_BEST, for they are the best candidates the search happened to draw, and
+    which it draws follows the last bits of the runs before (5.8·10⁻⁷ to 6.2·10⁻⁷ rad on three
+    CPUs; the counts of points, 22 against 35, are not stated)."""
     findings = load("tune_findings")
     committed = (ROOT / "docs" / "figures" / "tune.md").read_text()
-    assert_matches(
-        committed, findings.findings(findings.search()), SEARCH_BEST, "run scripts/tune_findings.py"
-    )
+
+    def tolerance(
+        line: str, k: int
+    ) -> float:  # "The letter's Table 1 (..., 2 values) ...; the front reaches 2"
+        if not line.startswith("The letter's"):
+            return 0.0
+        return {0: 0.0, 1: SLIDING_RUN, 2: SLIDING_RUN}.get(k, SEARCH_BEST)
+
+    assert_matches(committed, findings.findings(findings.search()), tolerance, "run scripts/tune_findings.py")
 
 
 SEARCH_BEST = 0.15

@@ -243,6 +243,9 @@ def test_a_loaded_point_is_a_before_and_after_over_the_same_seconds(dash):
 
     done = load_point_compared(controls, {"pi2": 20.0})
     assert "pinned" in done and "1.5 s" in done, done
+    wait_for(lambda: live.snapshot().playing, 10.0, "the point's run playing")
+    again = load_point_compared(controls, {"pi2": 20.0})  # a double click, mid-way
+    assert "1.5 s" in again, again  # the same instant, not a run on past the pin
     snap = wait_for(
         lambda: (
             (s := live.snapshot()).status == "paused"
@@ -284,6 +287,14 @@ def test_a_presenters_remote_steps_the_lesson_once_per_press(dash):
     time.sleep(NAV_GAP)
     press("◀ Previous")
     assert lessons.index == 0
+    time.sleep(NAV_GAP)
+    calls = []
+    go, lessons.go = lessons.go, lambda *a: calls.append(a) or True
+    try:
+        press("◀ Previous")  # before the first step: nothing, the run is not started again
+        assert lessons.index == 0 and calls == []
+    finally:
+        lessons.go = go
     lessons.leave()
 
 

@@ -118,6 +118,8 @@ def test_a_built_wheel_runs_the_letter_outside_the_repository(tmp_path):
     assert "smc-sim = smc_core.start:script" in entry_points
     assert "smc-lab = smc_lab.__main__:run" in entry_points
     assert "smc_lab/__main__.py" in names and "smc_lab/lessons/1-smc-chatter.toml" in names
+    shipped = {f"smc_lab/{p.relative_to(ROOT / 'app').as_posix()}" for p in (ROOT / "app").rglob("*.py")}
+    assert shipped <= names, sorted(shipped - names)  # every module of every room of the dashboard
     assert not [n for n in names if n.startswith("app/")]  # no top-level "app" (another project's name)
     site = tmp_path / "site"
     subprocess.run(

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from docs_match import assert_matches
+from docs_match import assert_matches, beyond_labels
 from script_module import load
 
 from smc_core import ModelError, RobotModel, SimConfig, make_reference, run_controllers
@@ -71,7 +71,8 @@ def test_observer_smc_beats_smc_on_error_and_chattering_as_the_docs_table_says(a
     assert len(committed) == 1, (
         f"docs/figures/arms.md has no row for {spec.name}: run scripts/robots_table.py"
     )
-    assert_matches(committed[0], row.rstrip("\n"), table.TOLERANCE[spec.name], "run scripts/robots_table.py")
+    tolerance = beyond_labels(table.TOLERANCE, table.WIDER.get(spec.name))
+    assert_matches(committed[0], row.rstrip("\n"), tolerance, "run scripts/robots_table.py")
 
 
 def test_a_ur5_locked_to_three_joints_is_the_letters_topology():

@@ -22,7 +22,7 @@ from urllib.parse import urlsplit
 import viser
 from viser import _messages
 
-log = logging.getLogger("app.access.guard")
+log = logging.getLogger(__name__.rpartition(".")[0] + ".guard")  # (the guard's log, installed or not)
 
 MAX_TEXT = 10_000  # [characters] longest text a client may put in a text input
 

@@ -9,7 +9,7 @@ import threading
 import time
 from typing import Any
 
-log = logging.getLogger("app.access.guard")
+log = logging.getLogger(__name__.rpartition(".")[0] + ".guard")  # (the guard's log, installed or not)
 
 LOG_BURST = 5  # refusal lines per client per period; the rest are counted
 LOG_PERIOD = 10.0  # [s]

@@ -18,7 +18,7 @@ from viser import _messages
 
 from .checks import GuardLimits, Refused, Upload
 
-log = logging.getLogger("app.access.guard")
+log = logging.getLogger(__name__.rpartition(".")[0] + ".guard")  # (the guard's log, installed or not)
 
 CLOSED_KEPT = 2
 """Uploads refused at their start whose parts are still expected, per page (dropped unlogged)."""

@@ -27,6 +27,9 @@ from .run_buttons import RunButtons
 
 FOLLOW_GRACE = 1.0
 """A view's own submission is this long on its way before it follows another view's [s]."""
+COMPARE_AGAIN = 2.0
+"""A load within this long [s] of the last, while its run is on its way, is a second click: it keeps
+the last one's pin and instant."""
 COMPARE_FROM = 0.5
 """A run shorter than this [s] is not pinned before a loaded point replaces it: too little to compare."""
 LETTER = "Letter, Table 1"
@@ -105,6 +108,9 @@ class Controls(Part):
         return self.gains.tabs["plant"]
 
     live = property(lambda self: self._live, doc="The run these controls drive.")
+    comparing: tuple[float, float] | None = None
+    """The instant [s] a loaded point's run is on its way to, beside its pin, and when it was sent
+    (time.monotonic) (`load_point_compared`)."""
 
     @property
     def applied(self) -> LiveSettings:
@@ -309,13 +315,21 @@ def load_point_compared(controls: Controls, point: dict[str, float]) -> str:
     live = controls.live
     snap = live.snapshot()
     t = snap.t_end if snap is not None and snap.runs else 0.0
-    if t >= COMPARE_FROM:
+    # A load while the last one's run is still on its way to its instant (a double click, or the
+    # next point picked at once) keeps that pin and that instant: it would pin the new gains' own
+    # first seconds, or run on past the pin.
+    pending, since = controls.comparing or (0.0, -float("inf"))
+    again = snap is not None and snap.playing and t < pending and time.monotonic() - since < COMPARE_AGAIN
+    t = pending if again else t
+    if t >= COMPARE_FROM and not again:
         live.submit(Pin())
     if not controls.load_point(point):
         return ""
     live.submit(Reset())
     if t < COMPARE_FROM:
+        controls.comparing = None
         live.submit(Play())
         return "loaded; the run starts again from t = 0"
+    controls.comparing = (t, time.monotonic())
     live.submit(Play(until=t))
     return f"loaded: the run so far is pinned (pale), and the new gains run again from 0 to t = {t:.3g} s"

@@ -95,7 +95,11 @@ class Lessons(Part):
         self.leave()
 
     def leave(self) -> None:
-        """End the lesson: its card goes, and the Lessons tab shows the picked lesson's intro."""
+        """End the lesson: its card goes, the Lessons tab shows the picked lesson's intro, and a
+        run still playing to the step's pause plays on (a preset's run stopped at it)."""
+        snap = self._view.live.snapshot()
+        if self.lesson is not None and snap is not None and snap.playing:
+            self._view.live.submit(Play())
         with self._lock:
             self.lesson = None
             self._shown = None
@@ -116,16 +120,20 @@ class Lessons(Part):
         try:
             if choice != "Start" and time.monotonic() - self._moved < NAV_GAP:
                 return  # the same hand's second press: one step per press
+            snap = self._view.live.snapshot()
+            if choice != "Start" and snap is not None and snap.status == "preparing":
+                return  # the step's run is still being set up (an arm's first reference)
             if choice == "Start" or self.lesson is None:
                 lesson = next((x for x in self.lessons if x.title == self.choice.value), None)
                 if lesson is None:
                     return
                 self.lesson, self.index = lesson, 0
                 self._view.live.submit(Unpin())  # a pin from another lesson compares nothing here
-            elif choice == "Next ▶":
-                self.index = min(self.index + 1, len(self.lesson.steps) - 1)
             else:
-                self.index = max(self.index - 1, 0)
+                index = self.index + (1 if choice == "Next ▶" else -1)
+                if not 0 <= index < len(self.lesson.steps):
+                    return  # past either end: the step stays, and its run is not started again
+                self.index = index
             self.go(self.lesson, self.index)
             self._moved = time.monotonic()
         finally:
@@ -219,7 +227,11 @@ class Lessons(Part):
         if step.run_until is None or snap.scrubbing or not snap.runs:
             return
         at_pause = abs(snap.t_end - step.run_until) <= 1.5 * snap.settings.config.dt
-        with self._lock:
+        # Not waited for: a step that loads an arm holds the lock for seconds, and the render loop
+        # (every page's frames) would wait with it; the next snapshot tries again.
+        if not self._lock.acquire(blocking=False):
+            return
+        try:
             if self._shown is not shown:
                 return
             if state == "started":  # the previous step's pause may still be the snapshot
@@ -228,6 +240,8 @@ class Lessons(Part):
             elif at_pause and snap.status == "paused":
                 self._shown = (lesson, index, snap.seq)
                 self._set_text(self._markdown(lesson, index, snap))
+        finally:
+            self._lock.release()
 
     def draw(self, frame: Frame) -> None:
         self.update(frame.snap)

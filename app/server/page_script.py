@@ -265,7 +265,7 @@ _SCRIPT = r"""
   // A lesson step's card ("Lesson 1 · step 3/4 · ...") stays at the top of its tab while the charts
   // below it scroll (a step that names its third chart is read with the card in view), and a new
   // step starts with its tab scrolled back to the top (the last step's scroll hid the next card).
-  var CARD = /^Lesson \d+ · step \d+\/\d+/;
+  var CARD = /^Lesson .{1,120}? · step \d+\/\d+/;
   function cards() {
     document.querySelectorAll("p").forEach(function (p) {
       var head = CARD.exec(p.textContent);
