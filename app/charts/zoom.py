@@ -49,10 +49,11 @@ log = logging.getLogger(__name__)
 DETAIL_POINTS = 2000
 """At most this many rows per controller in a page's zoom detail: a range of up to 2000 control
 steps (2 s at 1 ms, 0.2 s at 0.1 ms) is every step; a longer one is bands that fit."""
-ZOOM_SIZE = (380.0, 318.0)
-"""A page's zoom panel, floating beside the plot panel [CSS px]: it fits the 3-D view's width
-beside the controls and the plots at 1280 × 720 (410 px) with its chart's legend; at that size it
-covers the arms' bases (a floating panel can be moved or folded)."""
+ZOOM_SIZE = {False: (380.0, 318.0), True: (240.0, 300.0)}
+"""A page's zoom panel, floating beside the plot panel [CSS px], in the plain and the presenter
+view: it fits the 3-D view's width beside the controls and the plots at 1280 × 720 (410 px, and
+250 px beside presenter view's wider plots) with its chart's legend; it covers the arms' bases
+(a floating panel can be moved or folded)."""
 LONGEST = 25.0
 """The longest range a page may ask for [s] (more than the longest plot window)."""
 PAGE_GAP = 0.2
@@ -219,11 +220,13 @@ class Zooms(Part):
         # Beside the charts it zooms, where the eye is: floating at the 3-D view's bottom right
         # corner, next to the plot panel (docked under the controls, across the screen, it pushed
         # the lesson's text out of view; a page's own panel may dock only beside the controls).
-        panel.float(x=-8.0, y=-8.0, width=ZOOM_SIZE[0], height=ZOOM_SIZE[1])
+        # (presenter view's wider plot panel leaves the 3-D view some 250 px at 1280 x 720)
+        width, height = ZOOM_SIZE[self._view().presenter]
+        panel.float(x=-8.0, y=-8.0, width=width, height=height)
         key = request[0]
         target: Any = ClientTarget(self._server, client)  # viser's server interface, over this page
         plots = Plots(target, tab, self._view_for(key), detail=True)
-        plots.width = int(ZOOM_SIZE[0]) - 16  # (the floating panel's width, less its margins)
+        plots.width = int(width) - 16  # (the floating panel's width, less its margins)
         detail = _Detail(panel, plots, request)
         with self._lock:
             if client.client_id in self._pages:
