@@ -32,11 +32,12 @@ test: lint
 test-fast: lint
 	$(BIN)/python -m pytest $(FAST)
 
-# The tests that recompute the docs' numbers, again with another CPU's rounding: OpenBLAS's kernels
-# for an old Intel core, whose last bits differ from this machine's (a number that holds only to
-# the last bit fails here, not on a reader's machine).
+# The tests that recompute the docs' numbers, again with two other CPUs' rounding: OpenBLAS's kernels
+# for old Intel cores, whose last bits differ from this machine's (a number that holds only to the
+# last bit fails here, not on a reader's machine).
 test-rounding: $(STAMP)
 	OPENBLAS_CORETYPE=Prescott $(BIN)/python -m pytest -m docs_numbers -n 2 --dist loadfile
+	OPENBLAS_CORETYPE=Sandybridge $(BIN)/python -m pytest -m docs_numbers -n 2 --dist loadfile
 
 DOCS_STAMP := $(VENV)/.docs-installed
 

@@ -25,14 +25,14 @@ DURATION = 10.0
 """Each arm's run [s]."""
 TOLERANCE = 0.02
 """How far an arm's measured numbers may be from the committed table in tests/test_robots.py
-(relative; its label, joints and κ exactly): the runs' last bits differ between CPUs and the
-chattering amplifies them. Measured on five CPUs' roundings (this machine's OpenBLAS kernels and
-others chosen with OPENBLAS_CORETYPE): every number within 0.8 %, but for the Panda's USOSMO-SMC
-error, which varies by 15 % (1.48·10⁻⁴ to 1.75·10⁻⁴ rad, and the ratio with it), which
-docs/arms.md says."""
-WIDER = {"panda": {4: 0.3, 5: 0.3}}
-"""An arm's numbers that vary more, by their place in its row (the title's 7 is the first): the
-Panda's USOSMO-SMC error and the error ratio."""
+(relative; its label exactly): the runs' last bits differ between CPUs and the chattering
+amplifies them. Measured on six CPUs' roundings (this machine's OpenBLAS kernels and others chosen
+with OPENBLAS_CORETYPE): every number within 0.8 %, but the USOSMO-SMC columns of the two arms at
+κ = 8, which docs/arms.md states: the Panda's error 1.48·10⁻⁴ to 1.75·10⁻⁴ rad (15 %), the Z1's
+2.12·10⁻⁴ to 2.33·10⁻⁴ (10 %), the error ratios with them, their torque variation within 2.3 %."""
+WIDER = {arm: {4: 0.3, 5: 0.3, 7: 0.05} for arm in ("panda", "z1")}
+"""The cells of an arm's row that vary more (by their place in it, the label's 0): the
+USOSMO-SMC's error, the error ratio and the USOSMO-SMC's torque variation."""
 
 
 def row(spec: RobotSpec, n: int, metrics: dict[str, dict]) -> str:

@@ -22,14 +22,16 @@ Tolerance = float | Callable[[str, int], float]
 
 def beyond_labels(rel: float, wider: dict[int, float] | None = None) -> Callable[[str, int], float]:
     """A table's tolerance: exact for the numbers of a row's first cell (its label: "17-bit",
-    "7-DOF", a count of joints is not a measurement), `rel` for the others, and `wider`'s for the
-    numbers at those places of the row."""
+    "7-DOF"), `rel` for those of the other cells, and `wider`'s for the cells it names (by their
+    place in the row, the label's 0); a line that is not a table row gets `rel`."""
 
     def tolerance(line: str, k: int) -> float:
-        label = line.split("|")[1] if line.startswith("|") else ""
-        if k < len(NUMBER.findall(label)):
-            return 0.0
-        return (wider or {}).get(k, rel)
+        if not line.startswith("|"):
+            return rel
+        cells = line.split("|")[1:-1]
+        counts = [len(NUMBER.findall(c)) for c in cells]
+        cell = next((i for i in range(len(cells)) if k < sum(counts[: i + 1])), len(cells))
+        return 0.0 if cell == 0 else (wider or {}).get(cell, rel)
 
     return tolerance
 

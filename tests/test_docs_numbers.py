@@ -16,7 +16,7 @@ pytestmark = pytest.mark.docs_numbers
 
 SLIDING_RUN = 0.01
 """Relative tolerance of a mean over a sliding run of the letter's arm (an RMS, a ratio, a reaching
-time): the same on five CPUs' roundings to every digit printed (0.5 % apart at most on other tables'
+time): the same on six CPUs' roundings to every digit printed (0.5 % apart at most on other tables'
 such numbers); 1 % leaves room for a CPU not seen."""
 CHATTERING_RUN = 0.03
 """Relative tolerance of a number of a run whose switching chatters at every step (the real arm's
@@ -35,6 +35,9 @@ def test_a_number_further_from_the_docs_than_its_tolerance_fails_and_a_word_alwa
     assert mismatches("| 7-DOF | 7 | 1.0 | 2.0 | 3.0 |", "| 7-DOF | 6 | 1.0 | 2.0 | 3.0 |", row)  # a count
     assert mismatches("| 7-DOF | 7 | 1.0 | 2.0 | 3.0 |", "| 6-DOF | 7 | 1.0 | 2.0 | 3.0 |", row)  # a label
     assert not mismatches("| 7-DOF | 7 | 1.0 | 2.0 | 3.0 |", "| 7-DOF | 7 | 1.01 | 2.0 | 3.6 |", row)
+    assert mismatches(
+        "| z1: Z1 (6-DOF) | 6 | 1.0 | 2.0 | 3.0 |", "| z1: Z1 (6-DOF) | 6 | 1.0 | 2.5 | 3.0 |", row
+    )
 
 
 def test_the_docs_numbers_are_what_the_runs_measure_now():
@@ -69,7 +72,7 @@ def test_the_tune_findings_are_what_the_default_search_finds_now():
     candidates of 5 s runs: about 15 s here), every claim recomputed: the search's settings and
     its dominance shares exactly, the letter's own single runs within SLIDING_RUN, and a front's
     ends within SEARCH_BEST, for they are the best candidates the search happened to draw, and
-    which it draws follows the last bits of the runs before (5.8·10⁻⁷ to 6.2·10⁻⁷ rad on three
+    which it draws follows the last bits of the runs before (5.8·10⁻⁷ to 6.2·10⁻⁷ rad on four
     CPUs; the counts of points, 22 against 35, are not stated)."""
     findings = load("tune_findings")
     committed = (ROOT / "docs" / "figures" / "tune.md").read_text()

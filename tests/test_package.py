@@ -177,7 +177,7 @@ def test_the_readme_is_a_front_door_whose_result_the_code_measures():
     assert len(readme.splitlines()) <= 200
     table = (ROOT / "docs" / "figures" / "metrics.md").read_text()
     smc, usosmo = run_controllers(SimConfig())
-    # Means and maxima over 18 s of sliding runs: the same on five CPUs' roundings to every digit
+    # Means and maxima over 18 s of sliding runs: the same on six CPUs' roundings to every digit
     # printed; 1 % leaves room for a CPU not seen (tests/docs_match.py says why not exactly).
     assert_matches(table, metrics_table([smc, usosmo]), 0.01, "run smc-sim figures --out docs/figures")
     assert table.strip() in readme and HEADLINE in readme

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from waiting import wait_for
 
+from app.lessons.tab import NAV_GAP
 from smc_core.settings_file import loads
 
 
@@ -92,6 +93,7 @@ def test_a_lesson_runs_its_steps_as_written(ui):
         " && r.top >= 0 && r.bottom <= innerHeight; })"
     )
     ui.wait_js(on_screen, "Lesson 1 · step 2/4", timeout=10.0)
+    time.sleep(NAV_GAP)  # (a Next sooner after the last step change is a double click: ignored)
     ui.click_button("Next ▶")
     ui.wait_snapshot(
         lambda s: (
