@@ -15,7 +15,6 @@ linear scales zoom on one range of e (and β times it of ė).
 from __future__ import annotations
 
 import math
-import time
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -26,7 +25,7 @@ from smc_core.live import LiveSnapshot
 
 from ..part import Frame, Part
 from ..text.numbers import power
-from .styles import FONT_PX, RETIRE_AFTER, rgba, send_data
+from .styles import FONT_PX, Retiring, rgba, send_data
 
 CORE = 1e-6
 """The linear core of the symlog scale [rad]."""
@@ -139,7 +138,7 @@ class PhasePlane(Part):
             self.note = gui.add_markdown("_the phase plane appears once the run starts_")
             self.key = gui.add_html("")
         self.handle: viser.GuiUplotHandle | None = None
-        self._retired: list[tuple[float, viser.GuiUplotHandle]] = []
+        self._retired = Retiring()
         self._layout: tuple | None = None
         self.presenter = presenter
         self.stale = True
@@ -218,23 +217,14 @@ class PhasePlane(Part):
             aspect=1.3,  # (with a lesson's card above it, the e axis stays on a 1280 × 720 page)
             padding=(px // 2 + 2, 16, 0, 0),
         )
-        # As in plots.py: the old chart is hidden now and removed a moment later (an update on its
-        # way to a chart removed at once makes the page report an error).
-        now = time.monotonic()
-        if self.handle is not None:
-            self.handle.visible = False
-            self._retired.append((now, self.handle))
+        if self.handle is not None:  # (hidden now, removed a moment later)
+            self._retired.retire(self.handle)
         with self._server.atomic(), self._container:
             self.handle = self._server.gui.add_uplot(**options)
 
-    def _remove_retired(self) -> None:
-        now = time.monotonic()
-        while self._retired and now - self._retired[0][0] > RETIRE_AFTER:
-            self._retired.pop(0)[1].remove()
-
     def update(self, snap: LiveSnapshot) -> None:
         """Draw the snapshot's trails for the chosen joint."""
-        self._remove_retired()
+        self._retired.remove_due()
         runs = [r for r in snap.runs if len(r.phase.get("t", ())) >= 1]
         if not runs:  # (nothing to draw yet: the next snapshot brings a plot pass anyway)
             self.stale = False

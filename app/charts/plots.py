@@ -11,7 +11,6 @@ is sent.
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -33,10 +32,10 @@ from .styles import (
     ESTIMATE_DECADES,
     FONT_PX,
     NAMES,
-    RETIRE_AFTER,
     S_DECADES,
     SUBSCRIPTS,
     PlotView,
+    Retiring,
     Signal,
     _Chart,
     _data,
@@ -75,7 +74,7 @@ class Plots(Part):
         self.width = 500
         """The plot panel's width [CSS px], for fitting legends (the dashboard sets it)."""
         self.handles: dict[str, viser.GuiUplotHandle] = {}
-        self._retired: list[tuple[float, viser.GuiUplotHandle]] = []  # (when hidden, chart)
+        self._retired = Retiring()
         with container:
             self.style = server.gui.add_html(style_html(view.presenter))
             self.note = server.gui.add_markdown("_the plots appear once the run starts_")
@@ -105,16 +104,9 @@ class Plots(Part):
 
     def _retire_charts(self) -> None:
         """Hide the current charts, to be removed RETIRE_AFTER later."""
-        now = time.monotonic()
         for h in self.handles.values():
-            h.visible = False
-            self._retired.append((now, h))
+            self._retired.retire(h)
         self.handles = {}
-
-    def _remove_retired(self) -> None:
-        now = time.monotonic()
-        while self._retired and now - self._retired[0][0] > RETIRE_AFTER:
-            self._retired.pop(0)[1].remove()
 
     def _build(self, layout: _Layout) -> None:
         names, n, view = layout.names, layout.n, layout.view
@@ -232,7 +224,7 @@ class Plots(Part):
 
     def update(self, snap: LiveSnapshot) -> None:
         """Draw the snapshot's windows (rebuilding the charts first if their layout changed)."""
-        self._remove_retired()
+        self._retired.remove_due()
         runs = [r for r in snap.runs if len(r.window["t"]) >= 2]
         if snap.robot != self._robot:
             self._robot = snap.robot

@@ -5,6 +5,7 @@ axes on fixed decades, and each chart's data (bands and means, or held steps) as
 from __future__ import annotations
 
 import dataclasses
+import time
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -36,6 +37,25 @@ S_DECADES = (-8, 1)
 USOSMO-SMC's ρ·dt ≈ 1e-4 both sit inside it."""
 RETIRE_AFTER = 2.0
 """A replaced chart is removed this long after it was hidden (its last updates have left) [s]."""
+
+
+class Retiring:
+    """Charts taken off the page: hidden at once, removed RETIRE_AFTER later (an update already on
+    its way to a chart removed at once makes the page report an error)."""
+
+    def __init__(self) -> None:
+        self._charts: list[tuple[float, Any]] = []  # (when hidden, chart)
+
+    def retire(self, chart: Any) -> None:
+        """Hide `chart` now; `remove_due` removes it later."""
+        chart.visible = False
+        self._charts.append((time.monotonic(), chart))
+
+    def remove_due(self) -> None:
+        """Remove the charts hidden longer than RETIRE_AFTER."""
+        now = time.monotonic()
+        while self._charts and now - self._charts[0][0] > RETIRE_AFTER:
+            self._charts.pop(0)[1].remove()
 
 
 class PlotView(NamedTuple):
