@@ -16,6 +16,8 @@ from typing import Any
 
 from smc_core.workers import exit_with_parent
 
+from ..part import Part
+
 _SPAWN = multiprocessing.get_context("spawn")
 
 
@@ -89,3 +91,47 @@ class BackgroundJob:
             thread = self._thread
         if thread is not None:
             thread.join(timeout)
+
+
+class SearchTab(Part):
+    """A tab whose button runs one background job over the live run's settings (the landscape, the
+    tuning search): the controls it reads, the arm it runs on, its job and the points it found."""
+
+    def __init__(self, server: Any, controls: Any, model: Any, job: str) -> None:
+        self._server = server
+        self._controls = controls
+        self.model = model
+        """The arm the job runs on (replaced when the robot changes)."""
+        self._jobs = BackgroundJob(job)
+        self._points: dict[str, dict[str, float]] = {}
+        """The found points a menu lists, by their entry: the gains each loads."""
+
+    point: Any
+    """The menu of the found points (each subclass builds it)."""
+    status: Any
+    """The tab's line of text: what the job is doing, or what it found."""
+    _report = ""
+    """What the last finished job found (a loaded point's line stands above it)."""
+
+    def _load(self) -> None:
+        """Load the chosen point into the live run as a before and after (`load_point_compared`)."""
+        from ..controls.panel import load_point_compared
+
+        point = self._points.get(self.point.value)
+        if point is None:
+            return
+        done = load_point_compared(self._controls, point)  # pin, load, run again to the same instant
+        if done:
+            self.status.content = f"**{self.point.value}**: {done}.\n\n" + self._report
+
+    def robot_changed(self, model: Any) -> None:
+        self.model = model.copy()
+
+    def close(self) -> None:
+        """End a running job and its worker process at once, and wait for it (the page or the
+        dashboard is closing); no job starts afterwards."""
+        self._jobs.close()
+
+    def wait(self, timeout: float | None = None) -> None:
+        """Block until the current job (if any) ends."""
+        self._jobs.wait(timeout)

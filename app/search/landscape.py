@@ -22,16 +22,15 @@ import numpy as np
 import viser
 
 from smc_core import REGISTRY, ConfigError, RobotModel, SmcError
-from smc_core.batch import METRIC_LABELS, METRIC_NAMES
+from smc_core.batch import METRIC_BY_LABEL, METRIC_LABELS
 from smc_core.live import MODES as LIVE_MODES
 from smc_core.simulation import ControllerName
 from smc_core.sweep import PARAMETERS, Sweep, apply, check_metric, grid, run_sweep, scalar
 
 from ..controls.choices import SLIDERS
-from ..controls.panel import Controls, load_point_compared
-from ..part import Part
+from ..controls.panel import Controls
 from ..text.numbers import readable
-from .background import BackgroundJob
+from .background import SearchTab
 
 log = logging.getLogger(__name__)
 
@@ -43,22 +42,16 @@ CHOICES = {p.name: p for p in SLIDERS if p.name in PARAMETERS}
 LABELS = {name: PARAMETERS[name].spec.label for name in CHOICES}
 """What the menus show for each parameter: its symbol and unit ("π₂", "ρ [rad/s²]")."""
 BY_LABEL = {label: name for name, label in LABELS.items()}
-METRICS = {METRIC_LABELS[m]: m for m in METRIC_NAMES}
 COARSE = 3
 """Points per axis of the first, coarse map."""
 MAP_SIZE = (4.6, 3.5)  # [in] at 110 dpi: about the plot panel's width, type at ~14 px
 
 
-class Landscape(Part):
+class Landscape(SearchTab):
     """Widgets of the Landscape tab and its background job."""
 
     def __init__(self, server: viser.ViserServer, controls: Controls, model: RobotModel) -> None:
-        self._server = server
-        self._controls = controls
-        self.model = model
-        """The arm the sweep runs on (the dashboard replaces it when the robot changes)."""
-        self._jobs = BackgroundJob("landscape")
-        self._points: dict[str, dict[str, float]] = {}
+        super().__init__(server, controls, model, "landscape")
         gui = server.gui
         names = tuple(LABELS.values())
         self.x = gui.add_dropdown("x parameter", names, initial_value=LABELS["pi2"])
@@ -70,7 +63,7 @@ class Landscape(Part):
         self.y_hi = gui.add_number("y to", 40.0)
         self.y_n = gui.add_slider("y points", min=2, max=MAX_POINTS, step=1, initial_value=6)
         self.metric = gui.add_dropdown(
-            "Metric", tuple(METRICS), initial_value=METRIC_LABELS["rms_error_joint"]
+            "Metric", tuple(METRIC_BY_LABEL), initial_value=METRIC_LABELS["rms_error_joint"]
         )
         self.duration = gui.add_number("Run length [s]", 6.0, min=DURATION[0], max=DURATION[1], step=0.5)
         self.run = gui.add_button("Run landscape", icon=viser.Icon.PLAYER_PLAY)
@@ -120,7 +113,7 @@ class Landscape(Part):
                 raise ConfigError(f"a landscape has 2 to {MAX_POINTS} points per axis")
             if not DURATION[0] <= duration <= DURATION[1]:
                 raise ConfigError(f"a landscape's run length is {DURATION[0]:g} to {DURATION[1]:g} s")
-            metric = METRICS.get(self.metric.value, self.metric.value)
+            metric = METRIC_BY_LABEL.get(self.metric.value, self.metric.value)
             check_metric(metric)
             x, y = BY_LABEL[self.x.value], BY_LABEL.get(self.y.value)
             ranges = [(x, float(self.x_lo.value), float(self.x_hi.value), int(self.x_n.value))]
@@ -144,15 +137,6 @@ class Landscape(Part):
         self._controller = REGISTRY[controller].label
         self.status.content = f"running {len(variants)} variants of the {self._controller} run…"
         return base, variants, metric, ranges
-
-    def close(self) -> None:
-        """End a running landscape, its worker process at once, and wait for it (the page or the
-        dashboard is closing); no landscape starts afterwards."""
-        self._jobs.close()
-
-    def wait(self, timeout: float | None = None) -> None:
-        """Block until the current sweep (if any) ends."""
-        self._jobs.wait(timeout)
 
     def _progress(self, started: float, done: int, total: int) -> None:
         """Move the bar and say how long the rest will take (from the pace so far)."""
@@ -258,17 +242,6 @@ class Landscape(Part):
                 self.status.content = (
                     f"coarse map ({done} of {total} variants, each cell spans its neighbours'); refining…"
                 )
-
-    def _load(self) -> None:
-        point = self._points.get(self.point.value)
-        if point is None:
-            return
-        done = load_point_compared(self._controls, point)  # pin, load, run again to the same instant
-        if done:
-            self.status.content = f"**{self.point.value}**: {done}.  \n" + self._report
-
-    def robot_changed(self, model: RobotModel) -> None:
-        self.model = model.copy()
 
 
 def _coarse(variants: list[dict[str, float]], ranges: list) -> list[dict[str, float]]:

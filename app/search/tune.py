@@ -16,15 +16,14 @@ import numpy as np
 import viser
 
 from smc_core import REGISTRY, ConfigError, RobotModel, SmcError
-from smc_core.batch import METRIC_LABELS, METRIC_NAMES
+from smc_core.batch import METRIC_BY_LABEL, METRIC_LABELS
 from smc_core.live import MODES as LIVE_MODES
 from smc_core.metrics import METRICS as METRIC_INFO
 from smc_core.sweep import PARAMETERS
 
-from ..controls.panel import Controls, load_point_compared
-from ..part import Part
+from ..controls.panel import Controls
 from ..text.numbers import readable
-from .background import BackgroundJob
+from .background import SearchTab
 
 log = logging.getLogger(__name__)
 
@@ -32,22 +31,16 @@ BUDGET = (100, 2000)
 """Fewest and most candidates of a search from the page."""
 DURATION = (2.5, 10.0)
 """Shortest and longest run of a candidate [s]."""
-METRICS = {METRIC_LABELS[m]: m for m in METRIC_NAMES}
 FIGURE_SIZE = (4.6, 3.9)  # [in] at 110 dpi: about the plot panel's width
 
 
-class TuneTab(Part):
+class TuneTab(SearchTab):
     """Widgets of the Tune tab and its background search."""
 
     def __init__(self, server: viser.ViserServer, controls: Controls, model: RobotModel) -> None:
         from smc_core import tune
 
-        self._server = server
-        self._controls = controls
-        self.model = model
-        """The arm the search runs on (replaced when the robot changes)."""
-        self._jobs = BackgroundJob("tune")
-        self._points: dict[str, dict[str, float]] = {}
+        super().__init__(server, controls, model, "tune")
         self._ranges = tune.ranges_from(tune.DEFAULT_RANGES)
         gui = server.gui
         tuned = ", ".join(f"{PARAMETERS[n].spec.symbol} {lo:g}–{hi:g}" for n, lo, hi in self._ranges)
@@ -55,7 +48,7 @@ class TuneTab(Part):
             f"_Searches {tuned} of the running controllers for the best trade-offs (NSGA-II); the "
             "plant, dt and the other gains are the live run's._"
         )
-        labels = tuple(METRICS)
+        labels = tuple(METRIC_BY_LABEL)
         self.x = gui.add_dropdown("Minimise (x)", labels, initial_value=METRIC_LABELS[tune.OBJECTIVES[0]])
         self.y = gui.add_dropdown("and (y)", labels, initial_value=METRIC_LABELS[tune.OBJECTIVES[1]])
         self.budget = gui.add_slider("Candidates", min=BUDGET[0], max=BUDGET[1], step=100, initial_value=400)
@@ -95,7 +88,7 @@ class TuneTab(Part):
                 raise ConfigError(f"a candidate's run is {DURATION[0]:g} to {DURATION[1]:g} s")
             if not BUDGET[0] <= budget <= BUDGET[1]:
                 raise ConfigError(f"a search from the page scores {BUDGET[0]} to {BUDGET[1]} candidates")
-            objectives = (METRICS[self.x.value], METRICS[self.y.value])
+            objectives = (METRIC_BY_LABEL[self.x.value], METRIC_BY_LABEL[self.y.value])
             settings = self._controls.settings()
             # The computed-torque PD uses none of the searched gains (its own are ω_n and ζ): its
             # trials would all be one point, and its menu that point a hundred times.
@@ -185,27 +178,8 @@ class TuneTab(Part):
             else:
                 self.status.content = f"{done} of {budget} candidates scored; the fronts so far"
 
-    def _load(self) -> None:
-        point = self._points.get(self.point.value)
-        if point is None:
-            return
-        done = load_point_compared(self._controls, point)  # pin, load, run again to the same instant
-        if done:
-            self.status.content = f"**{self.point.value}**: {done}.\n\n" + self._report
-
     def _left_out_words(self) -> list[str]:
         return [f"{REGISTRY[c].label}: not searched (it uses none of β, Γ and ρ)" for c in self._left_out]
-
-    def robot_changed(self, model: RobotModel) -> None:
-        self.model = model.copy()
-
-    def close(self) -> None:
-        """End a running search and its worker at once (the page or the dashboard is closing)."""
-        self._jobs.close()
-
-    def wait(self, timeout: float | None = None) -> None:
-        """Block until the current search (if any) ends."""
-        self._jobs.wait(timeout)
 
 
 def _lead(lines: list[str]) -> list[str]:

@@ -38,6 +38,8 @@ METRIC_NAMES = (
 """Per-variant metrics, as in metrics.json (rms_estimation_error for every variant here)."""
 METRIC_LABELS = {name: METRICS[name].title for name in METRIC_NAMES}
 """Each metric in words, with its unit (for axes and menus): `metrics.METRICS`'."""
+METRIC_BY_LABEL = {label: name for name, label in METRIC_LABELS.items()}
+"""Each metric's name by its words (what a menu of METRIC_LABELS gives back)."""
 
 
 def _rows(rows: int, n: int, B: int) -> np.ndarray:
